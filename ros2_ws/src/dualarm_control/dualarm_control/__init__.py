@@ -1,0 +1,1 @@
+"""Core algorithms of the dual-arm unknown-load cell (no ROS here; nodes live in nodes/)."""
