@@ -147,6 +147,11 @@ def example_robot_data_dir() -> Path:
         + ', '.join(str(c) for c in candidates) + '); install the example-robot-data wheel')
 
 
+def _array(values: Sequence[float] | Vector) -> Vector:
+    """Return ``values`` as a float64 ndarray (pinocchio takes no lists)."""
+    return np.asarray(values, dtype=np.float64)
+
+
 class ArmModel:
     """One arm: a pinocchio model, its data, and the cell's end-effector and sensor frames."""
 
@@ -216,21 +221,21 @@ class ArmModel:
     def placement(self, q: Vector, frame: str | None = None) -> pin.SE3:
         """Return worldMframe, the placement of ``frame`` (default: end effector) in world."""
         frame_id = self._frame(frame)
-        pin.framesForwardKinematics(self.model, self.data, q)
+        pin.framesForwardKinematics(self.model, self.data, _array(q))
         return pin.SE3(self.data.oMf[frame_id])
 
     def jacobian(self, q: Vector, frame: str | None = None,
                  reference: Reference = 'world') -> Matrix:
         """Return the (6, nv) frame Jacobian [v; w] at the frame origin (see module doc)."""
         frame_id = self._frame(frame)
-        return pin.computeFrameJacobian(self.model, self.data, q, frame_id,
+        return pin.computeFrameJacobian(self.model, self.data, _array(q), frame_id,
                                         _REFERENCE_FRAMES[reference]).copy()
 
     def frame_velocity(self, q: Vector, qd: Vector, frame: str | None = None,
                        reference: Reference = 'world') -> Vector:
         """Return the frame's twist [v; w] (6,) [m/s, rad/s]: J(q) qd."""
         frame_id = self._frame(frame)
-        pin.forwardKinematics(self.model, self.data, q, qd)
+        pin.forwardKinematics(self.model, self.data, _array(q), _array(qd))
         return pin.getFrameVelocity(self.model, self.data, frame_id,
                                     _REFERENCE_FRAMES[reference]).vector.copy()
 
@@ -242,27 +247,27 @@ class ArmModel:
         position, and the angular acceleration (not pinocchio's spatial acceleration).
         """
         frame_id = self._frame(frame)
-        pin.forwardKinematics(self.model, self.data, q, qd, qdd)
+        pin.forwardKinematics(self.model, self.data, _array(q), _array(qd), _array(qdd))
         return pin.getFrameClassicalAcceleration(self.model, self.data, frame_id,
                                                  _REFERENCE_FRAMES[reference]).vector.copy()
 
     # --- dynamics (Eq. 30) -------------------------------------------------------------
     def inverse_dynamics(self, q: Vector, qd: Vector, qdd: Vector) -> Vector:
         """Return B = D(q) qdd + H(q, qd) qd + G(q) of Eq. 30, armature included [N m]."""
-        return pin.rnea(self.model, self.data, q, qd, qdd).copy()
+        return pin.rnea(self.model, self.data, _array(q), _array(qd), _array(qdd)).copy()
 
     def mass_matrix(self, q: Vector) -> Matrix:
         """Return the symmetric joint-space mass matrix D(q), armature included [kg m^2]."""
-        mass = pin.crba(self.model, self.data, q).copy()
+        mass = pin.crba(self.model, self.data, _array(q)).copy()
         return np.triu(mass) + np.triu(mass, 1).T
 
     def nonlinear_effects(self, q: Vector, qd: Vector) -> Vector:
         """Return H(q, qd) qd + G(q) [N m]."""
-        return pin.nonLinearEffects(self.model, self.data, q, qd).copy()
+        return pin.nonLinearEffects(self.model, self.data, _array(q), _array(qd)).copy()
 
     def gravity_torques(self, q: Vector) -> Vector:
         """Return G(q), the torques that hold the arm still against gravity [N m]."""
-        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+        return pin.computeGeneralizedGravity(self.model, self.data, _array(q)).copy()
 
 
 def _rename(model: pin.Model, prefix: str) -> None:

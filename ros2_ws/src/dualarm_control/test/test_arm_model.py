@@ -72,6 +72,7 @@ def test_puma_ready_pose_is_upright_at_the_documented_point(puma):
     placement = puma.placement(Q_F)
     assert_allclose(placement.translation, [-0.0203, 0.1501, 0.8649], atol=1e-4)
     assert_allclose(placement.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-12)   # z6 up
+    assert_allclose(puma.placement(list(Q_F)).translation, placement.translation)  # lists too
 
 
 def test_puma_zero_pose_point(puma):
