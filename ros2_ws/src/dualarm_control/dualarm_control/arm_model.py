@@ -251,6 +251,34 @@ class ArmModel:
         return pin.getFrameClassicalAcceleration(self.model, self.data, frame_id,
                                                  _REFERENCE_FRAMES[reference]).vector.copy()
 
+    def inverse_kinematics(self, target: pin.SE3, q0: Vector, frame: str | None = None, *,
+                           tolerance: float = 1e-12, max_iterations: int = 100,
+                           damping: float = 1e-12) -> tuple[Vector, float]:
+        """Solve placement(q, frame) = target by damped Gauss-Newton on SE(3), from ``q0``.
+
+        The error is log6(worldMframe^-1 target), a twist in the frame's axes; the step uses
+        its Jacobian -Jlog6 J_local, as pinocchio's inverse-kinematics example does.
+
+        :return: the configuration and the final error norm [m, rad] (the caller decides
+            whether that closes its chain well enough).
+        """
+        frame_id = self._frame(frame)
+        q = _array(q0).copy()
+        error_norm = np.inf
+        for _ in range(max_iterations):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            frameMtarget = self.data.oMf[frame_id].actInv(target)
+            error = pin.log6(frameMtarget).vector
+            error_norm = float(np.linalg.norm(error))
+            if error_norm < tolerance:
+                break
+            jacobian = -pin.Jlog6(frameMtarget.inverse()) @ pin.computeFrameJacobian(
+                self.model, self.data, q, frame_id, pin.ReferenceFrame.LOCAL)
+            step = -jacobian.T @ np.linalg.solve(
+                jacobian @ jacobian.T + damping * np.eye(6), error)
+            q = pin.integrate(self.model, q, step)
+        return q, error_norm
+
     # --- dynamics (Eq. 30) -------------------------------------------------------------
     def inverse_dynamics(self, q: Vector, qd: Vector, qdd: Vector) -> Vector:
         """Return B = D(q) qdd + H(q, qd) qd + G(q) of Eq. 30, armature included [N m]."""

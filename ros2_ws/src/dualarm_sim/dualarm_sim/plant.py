@@ -1,0 +1,349 @@
+"""Two arms rigidly holding one rigid load: closed-chain dynamics with pinocchio.
+
+The plant is one pinocchio model: the leader arm, the follower arm (each from
+:mod:`dualarm_control.arm_model`, prefixed ``leader_`` / ``follower_``) and the load as a
+free-floating body whose frame ``load`` sits at its centre of mass. Two 6-D rigid
+constraints (``CONTACT_6D``) weld each arm's wrist-sensor frame to its grasp frame on the
+load; ``constraintDynamics`` gives the accelerations and the constraint wrenches of each step.
+Drift is held by Baumgarte stabilisation (Kp = omega^2, Kd = 2 omega) and the state is
+integrated with semi-implicit Euler at a fixed step.
+
+Frames and signs:
+
+- ``loadMleader_grasp`` / ``loadMfollower_grasp``: where each arm's sensor frame sits in the
+  load frame when grasped.
+- A sensor's true wrench is the wrench [f; tau] the load exerts on that arm, at the sensor
+  origin, in the sensor frame. pinocchio's constraint force ``lambda_c`` of a constraint
+  between joint 1 (the arm) and joint 2 (the load), expressed LOCAL to joint 1's constraint
+  frame (the sensor frame), is the force the constraint applies to joint 1: exactly that.
+  At rest the two forces rotated to ``world`` sum to m g (tested).
+- Efforts are clamped at each joint's torque limit before they act, as a drive's current
+  limit does; the state reports the clamped effort.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+import pinocchio as pin
+
+from dualarm_control.arm_model import ArmModel, load_arm
+from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
+
+Vector = NDArray[np.float64]
+Matrix3 = NDArray[np.float64]
+
+ARM_ROLES = ('leader', 'follower')
+PAPER_Q_I_DEG = (-90.0, -90.0, 0.0, 0.0, 90.0, 90.0)   # Eq. 47
+
+
+@dataclass(frozen=True)
+class LoadSpec:
+    """The rigid load: mass [kg] and inertia about its centre of mass [kg m^2] (3x3)."""
+
+    mass: float = 8.0
+    inertia: tuple[tuple[float, ...], ...] = ((0.02, 0, 0), (0, 0.17, 0), (0, 0, 0.17))
+
+    def __post_init__(self) -> None:
+        """Refuse a load that no rigid body can be."""
+        inertia = np.asarray(self.inertia, dtype=float)
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f'load mass must be > 0 kg, got {self.mass!r}')
+        if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T):
+            raise ValueError(f'load inertia must be a symmetric 3x3 matrix, got {self.inertia}')
+        moments = np.linalg.eigvalsh(inertia)
+        if moments[0] <= 0 or moments[2] > moments[0] + moments[1] + 1e-12:
+            raise ValueError('load inertia must be positive definite and obey the triangle '
+                             f'inequality, got principal moments {moments}')
+
+    def pinocchio_inertia(self) -> pin.Inertia:
+        """Return the load's inertia in its own (centre-of-mass) frame."""
+        return pin.Inertia(self.mass, np.zeros(3), np.asarray(self.inertia, dtype=float))
+
+
+def _default_follower_base() -> pin.SE3:
+    # Facing the leader across the load (yaw 180 deg), placed so that at the leader's q_i the
+    # follower closes the chain near the mirror image of q_i.
+    return pin.SE3(pin.utils.rotate('z', np.pi), np.array([0.8, 0.8662, 0.0]))
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Everything that defines the simulated cell; SI units, placements in ``world``.
+
+    :ivar leader_torque_limits: per joint [N m], replaces the arm's limits (the paper's
+        Section 4 sets joint 6 to 3 N m); None keeps the arm's.
+    :ivar baumgarte_omega: bandwidth of the drift correction [rad/s]; Kp = omega^2,
+        Kd = 2 omega. Keep omega * dt below about 0.5.
+    :ivar friction: joint friction from the drive data (viscous and Coulomb, motor side
+        mapped to the joint side), for arms that have drive data.
+    """
+
+    leader_arm: str = 'puma560'
+    follower_arm: str = 'puma560'
+    leader_base: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    follower_base: pin.SE3 = field(default_factory=_default_follower_base)
+    load: LoadSpec = field(default_factory=LoadSpec)
+    loadMleader_grasp: pin.SE3 = field(
+        default_factory=lambda: pin.SE3(np.eye(3), np.array([-0.25, 0.0, 0.0])))
+    loadMfollower_grasp: pin.SE3 = field(
+        default_factory=lambda: pin.SE3(pin.utils.rotate('z', np.pi),
+                                        np.array([0.25, 0.0, 0.0])))
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    dt: float = 1e-3
+    baumgarte_omega: float = 300.0
+    leader_torque_limits: tuple[float, ...] | None = None
+    follower_torque_limits: tuple[float, ...] | None = None
+    friction: bool = False
+    leader_sensor: SensorSpec = field(default_factory=SensorSpec)
+    follower_sensor: SensorSpec = field(default_factory=SensorSpec)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        """Refuse a configuration the integrator cannot run."""
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f'dt must be > 0 s, got {self.dt!r}')
+        if not (self.baumgarte_omega >= 0 and self.baumgarte_omega * self.dt <= 1.0):
+            raise ValueError(f'baumgarte_omega must be in [0, 1/dt] = [0, {1 / self.dt:g}] '
+                             f'rad/s, got {self.baumgarte_omega!r}')
+
+
+@dataclass
+class ArmState:
+    """State of one arm after a step: joints in the arm model's order."""
+
+    q: Vector          # [rad]
+    qd: Vector         # [rad/s]
+    qdd: Vector        # [rad/s^2]
+    effort: Vector     # torque the drives applied, after the clamp [N m]
+    at_limit: NDArray[np.bool_]   # the command was clamped at this joint
+    wrench: Vector     # sensor reading (6,) in the sensor frame [N, N m]
+    true_wrench: Vector  # the same without sensor imperfections
+
+
+@dataclass
+class PlantState:
+    """Everything the plant knows after a step (truth; the sensors' readings included)."""
+
+    time: float                  # [s]
+    step: int
+    arms: dict[str, ArmState]
+    load_pose: pin.SE3           # worldMload, the load frame at its centre of mass
+    load_twist: Vector           # [v; w] of the centre of mass, world axes [m/s, rad/s]
+
+
+class DualArmPlant:
+    """The closed chain leader - load - follower, stepped at a fixed ``config.dt``."""
+
+    def __init__(self, config: PlantConfig | None = None) -> None:
+        """Build the model; call :meth:`reset` to place it."""
+        self.config = config = config or PlantConfig()
+        self.arms: dict[str, ArmModel] = {
+            'leader': load_arm(config.leader_arm, 'leader_', base_placement=config.leader_base,
+                               gravity=config.gravity),
+            'follower': load_arm(config.follower_arm, 'follower_',
+                                 base_placement=config.follower_base, gravity=config.gravity),
+        }
+        for role, limits in (('leader', config.leader_torque_limits),
+                             ('follower', config.follower_torque_limits)):
+            if limits is not None:
+                arm = self.arms[role]
+                if len(limits) != arm.nv or min(limits) <= 0:
+                    raise ValueError(f'{role}_torque_limits needs {arm.nv} values > 0 N m, '
+                                     f'got {limits!r}')
+                arm.model.effortLimit = np.asarray(limits, dtype=float)
+        leader, follower = self.arms['leader'], self.arms['follower']
+        model = pin.appendModel(leader.model, follower.model, 0, pin.SE3.Identity())
+        self._load_joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(),
+                                          'load_joint')
+        model.appendBodyToJoint(self._load_joint, config.load.pinocchio_inertia(),
+                                pin.SE3.Identity())
+        model.addBodyFrame('load', self._load_joint, pin.SE3.Identity(), 0)
+        model.armature = np.concatenate([leader.armature, follower.armature, np.zeros(6)])
+        model.gravity = pin.Motion(np.asarray(config.gravity, dtype=float), np.zeros(3))
+        self.model = model
+        self.data = model.createData()
+        self._slices = {'leader': slice(0, leader.nv),
+                        'follower': slice(leader.nv, leader.nv + follower.nv)}
+        self._load_q = model.idx_qs[self._load_joint]
+        self._load_v = model.idx_vs[self._load_joint]
+        self._limit = np.concatenate([leader.torque_limits, follower.torque_limits])
+        self._tau = np.zeros(model.nv)
+
+        self._constraints = pin.StdVec_RigidConstraintModel()
+        for role, grasp in (('leader', config.loadMleader_grasp),
+                            ('follower', config.loadMfollower_grasp)):
+            sensor = model.frames[model.getFrameId(self.arms[role].sensor_frame)]
+            constraint = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D, model, sensor.parentJoint, sensor.placement,
+                self._load_joint, grasp, pin.ReferenceFrame.LOCAL)
+            constraint.name = f'{role}_grasp'
+            gains = constraint.m_baumgarte_parameters
+            gains.Kp = config.baumgarte_omega ** 2
+            gains.Kd = 2.0 * config.baumgarte_omega
+            self._constraints.append(constraint)
+        self._constraint_datas = pin.StdVec_RigidConstraintData()
+        for constraint in self._constraints:
+            self._constraint_datas.append(constraint.createData())
+        pin.initConstraintDynamics(model, self.data, self._constraints, self._constraint_datas)
+        self._prox = pin.ProximalSettings(1e-12, 1e-10, 10)
+        rng = np.random.default_rng(config.seed)
+        self._sensors = {
+            'leader': ForceTorqueSensor(config.leader_sensor, config.dt, rng),
+            'follower': ForceTorqueSensor(config.follower_sensor, config.dt, rng),
+        }
+        self._friction = self._friction_coefficients() if config.friction else None
+        self.q = pin.neutral(model)
+        self.v = np.zeros(model.nv)
+        self.state: PlantState | None = None
+
+    # --- set-up ------------------------------------------------------------------------
+    def reset(self, leader_q: Vector | None = None, follower_q_guess: Vector | None = None,
+              leader_qd: Vector | None = None) -> float:
+        """Place the leader at ``leader_q`` (default q_i of Eq. 47) and close the chain.
+
+        The load follows from the leader's grasp; the follower's q is solved by inverse
+        kinematics from ``follower_q_guess`` (default: the leader's q, the mirror pose).
+        ``leader_qd`` starts the chain moving; the follower's and the load's velocities are
+        the least-squares solution of the constraint J v = 0.
+
+        :return: the closure residual of the follower's inverse kinematics [m, rad].
+        """
+        leader, follower = self.arms['leader'], self.arms['follower']
+        leader_q = (np.deg2rad(PAPER_Q_I_DEG) if leader_q is None
+                    else np.asarray(leader_q, dtype=float))
+        worldMload = leader.placement(leader_q, leader.sensor_frame) \
+            * self.config.loadMleader_grasp.inverse()
+        target = worldMload * self.config.loadMfollower_grasp
+        guess = leader_q if follower_q_guess is None else follower_q_guess
+        follower_q, residual = follower.inverse_kinematics(target, guess, follower.sensor_frame)
+        q = np.empty(self.model.nq)
+        q[self._slices['leader']] = leader_q
+        q[self._slices['follower']] = follower_q
+        q[self._load_q:self._load_q + 7] = pin.SE3ToXYZQUAT(worldMload)
+        v = np.zeros(self.model.nv)
+        if leader_qd is not None:
+            v[self._slices['leader']] = leader_qd
+            jacobian = self.constraint_jacobian(q)
+            rest = slice(leader.nv, self.model.nv)
+            v[rest] = -np.linalg.lstsq(jacobian[:, rest],
+                                       jacobian[:, self._slices['leader']] @ v[
+                                           self._slices['leader']], rcond=None)[0]
+        self.q, self.v = q, v
+        actuated = self._limit.shape[0]
+        self.state = self._make_state(0, 0.0, np.zeros(self.model.nv), np.zeros(actuated),
+                                      np.zeros(actuated, dtype=bool), np.zeros(12))
+        for sensor in self._sensors.values():
+            sensor.reset()          # the first step's reading starts the filters
+        return residual
+
+    def holding_torques(self) -> dict[str, Vector]:
+        """Return the joint torques that hold the present configuration at rest.
+
+        The load's weight is split between the arms by the minimum-norm constraint wrench
+        that balances it (least squares over both grasps), plus each arm's own gravity.
+        """
+        q = self.q
+        jacobian = self.constraint_jacobian(q)            # (12, nv)
+        gravity = pin.computeGeneralizedGravity(self.model, self.data, q)
+        # Static balance of the whole chain: tau = g(q) - J^T lambda, with the load rows
+        # (no actuator) requiring J_load^T lambda = g_load.
+        load = slice(self._load_v, self._load_v + 6)
+        lam = np.linalg.lstsq(jacobian[:, load].T, gravity[load], rcond=None)[0]
+        tau = gravity - jacobian.T @ lam
+        return {role: tau[self._slices[role]] for role in ARM_ROLES}
+
+    # --- the step ----------------------------------------------------------------------
+    def step(self, leader_effort: Vector, follower_effort: Vector) -> PlantState:
+        """Apply the two efforts (clamped at the limits) for one ``dt``; return the state."""
+        assert self.state is not None, 'call reset() first'
+        command = np.concatenate([leader_effort, follower_effort]).astype(float, copy=False)
+        if command.shape != self._limit.shape or not np.isfinite(command).all():
+            raise ValueError(f'efforts must be {self.arms["leader"].nv} + '
+                             f'{self.arms["follower"].nv} finite values, got '
+                             f'{leader_effort!r}, {follower_effort!r}')
+        applied = np.minimum(np.maximum(command, -self._limit), self._limit)
+        tau = self._tau
+        tau[:applied.shape[0]] = applied
+        if self._friction is not None:
+            tau = tau - self._friction_torque(self.v)
+        acceleration = pin.constraintDynamics(self.model, self.data, self.q, self.v, tau,
+                                              self._constraints, self._constraint_datas,
+                                              self._prox).copy()
+        forces = self.data.lambda_c.copy()
+        dt = self.config.dt
+        self.v = self.v + acceleration * dt
+        self.q = pin.integrate(self.model, self.q, self.v * dt)
+        step = self.state.step + 1
+        self.state = self._make_state(step, step * dt, acceleration, applied,
+                                      np.abs(command) > self._limit, forces)
+        return self.state
+
+    # --- helpers -----------------------------------------------------------------------
+    def constraint_jacobian(self, q: Vector) -> NDArray[np.float64]:
+        """Return the (12, nv) Jacobian of the two grasp constraints at ``q``."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        return pin.getConstraintsJacobian(self.model, self.data, self._constraints,
+                                          self._constraint_datas).copy()
+
+    def closure_errors(self, q: Vector | None = None) -> Vector:
+        """Return each grasp's position error [m] (distance between sensor and grasp)."""
+        q = self.q if q is None else q
+        pin.forwardKinematics(self.model, self.data, q)
+        errors = []
+        for constraint in self._constraints:
+            a = self.data.oMi[constraint.joint1_id] * constraint.joint1_placement
+            b = self.data.oMi[constraint.joint2_id] * constraint.joint2_placement
+            errors.append(np.linalg.norm(a.translation - b.translation))
+        return np.array(errors)
+
+    def energy(self) -> float:
+        """Return kinetic plus potential energy of the whole chain [J]."""
+        return (pin.computeKineticEnergy(self.model, self.data, self.q, self.v)
+                + pin.computePotentialEnergy(self.model, self.data, self.q))
+
+    def load_placement(self) -> pin.SE3:
+        """Return worldMload (the load frame, at its centre of mass)."""
+        return pin.XYZQUATToSE3(self.q[self._load_q:self._load_q + 7])
+
+    def _make_state(self, step: int, time: float, acceleration: Vector, applied: Vector,
+                    at_limit: NDArray[np.bool_], forces: Vector) -> PlantState:
+        # self.q, self.v, acceleration, applied and forces are fresh arrays each step, never
+        # written in place: the state holds views of them.
+        arms = {}
+        for index, role in enumerate(ARM_ROLES):
+            part = self._slices[role]
+            true_wrench = forces[6 * index:6 * index + 6]
+            arms[role] = ArmState(
+                q=self.q[part], qd=self.v[part], qdd=acceleration[part], effort=applied[part],
+                at_limit=at_limit[part], wrench=self._sensors[role].measure(true_wrench),
+                true_wrench=true_wrench)
+        pose = self.load_placement()
+        body_twist = self.v[self._load_v:self._load_v + 6]
+        twist = np.concatenate([pose.rotation @ body_twist[:3], pose.rotation @ body_twist[3:]])
+        return PlantState(time=time, step=step, arms=arms, load_pose=pose, load_twist=twist)
+
+    def _friction_coefficients(self) -> dict[str, tuple[Vector, Vector, Vector]]:
+        coefficients = {}
+        for role in ARM_ROLES:
+            drive = self.arms[role].drive
+            if drive is None:
+                raise ValueError(f'friction needs drive data, which the {role} arm lacks')
+            gear = np.abs(drive.gear_ratio)
+            coefficients[role] = (gear ** 2 * drive.viscous_friction_motor,
+                                  gear * drive.coulomb_friction_motor[:, 0],
+                                  gear * np.abs(drive.coulomb_friction_motor[:, 1]))
+        return coefficients
+
+    def _friction_torque(self, v: Vector) -> Vector:
+        """Viscous plus Coulomb joint friction, the Coulomb part smoothed over 1 mrad/s."""
+        torque = np.zeros(self.model.nv)
+        assert self._friction is not None
+        for role in ARM_ROLES:
+            viscous, coulomb_positive, coulomb_negative = self._friction[role]
+            qd = v[self._slices[role]]
+            coulomb = np.where(qd >= 0, coulomb_positive, coulomb_negative)
+            torque[self._slices[role]] = viscous * qd + coulomb * np.tanh(qd / 1e-3)
+        return torque

@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>dualarm_sim</name>
+  <version>0.1.0</version>
+  <description>
+    Plant simulator of the dual-arm cell: two arms rigidly holding one load, closed-chain
+    constrained dynamics with pinocchio, wrist force/torque sensor models.
+  </description>
+  <maintainer email="dualarm-cell@example.com">Dual-arm cell developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>dualarm_control</exec_depend>
+  <exec_depend>dualarm_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- pinocchio and numpy come from the pinned Python environment (requirements/). -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,25 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'dualarm_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Dual-arm cell developers',
+    maintainer_email='dualarm-cell@example.com',
+    description='Plant simulator of the dual-arm cell (pinocchio closed-chain dynamics).',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [],
+    },
+)

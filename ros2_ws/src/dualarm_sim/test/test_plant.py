@@ -1,0 +1,141 @@
+"""The closed-chain plant against physical invariants (no mocks: the real pinocchio model)."""
+
+import numpy as np
+from numpy.testing import assert_allclose, assert_array_equal
+import pytest
+
+from dualarm_sim.plant import DualArmPlant, LoadSpec, PlantConfig
+from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
+
+ROLES = ('leader', 'follower')
+
+
+def sensor_wrench_in_world(plant, state, role, true=True):
+    """Return (force, moment about the world origin) of a sensor's wrench, world axes."""
+    arm = plant.arms[role]
+    placement = arm.placement(state.arms[role].q, arm.sensor_frame)
+    wrench = state.arms[role].true_wrench if true else state.arms[role].wrench
+    force = placement.rotation @ wrench[:3]
+    moment = placement.rotation @ wrench[3:] + np.cross(placement.translation, force)
+    return force, moment
+
+
+def test_energy_is_conserved_without_torque_or_gravity():
+    """Semi-implicit Euler's energy error is first order in dt (3.4e-4 at 1 ms over this
+    motion, 8.6e-5 at 0.25 ms): the invariant is checked at 0.1 ms, where it must hold."""
+    plant = DualArmPlant(PlantConfig(gravity=(0.0, 0.0, 0.0), dt=1e-4))
+    rng = np.random.default_rng(1)
+    assert plant.reset(leader_qd=0.5 * rng.normal(size=6)) < 1e-12
+    energy0 = plant.energy()
+    assert energy0 > 0.1                                   # it really moves
+    zero = np.zeros(6)
+    closure, drift = 0.0, 0.0
+    for k in range(20_000):                                # 2 s
+        plant.step(zero, zero)
+        if k % 100 == 0:
+            closure = max(closure, plant.closure_errors().max())
+            drift = max(drift, abs(plant.energy() - energy0) / energy0)
+    assert drift < 1e-4
+    assert closure < 1e-6
+    assert np.abs(plant.state.arms['leader'].qd).max() > 0.05
+
+
+def test_closure_is_held_at_the_default_step():
+    plant = DualArmPlant(PlantConfig(gravity=(0.0, 0.0, 0.0)))
+    plant.reset(leader_qd=0.5 * np.random.default_rng(1).normal(size=6))
+    zero = np.zeros(6)
+    worst = 0.0
+    for _ in range(2000):
+        plant.step(zero, zero)
+        worst = max(worst, plant.closure_errors().max())
+    assert worst < 1e-5
+
+
+def test_sensors_weigh_the_load_at_rest():
+    """At rest both wrenches, in world, sum to the weight m g acting at the centre of mass."""
+    sigma = (0.5, 0.5, 0.5, 0.05, 0.05, 0.05)
+    config = PlantConfig(leader_sensor=SensorSpec(noise_sigma=sigma),
+                         follower_sensor=SensorSpec(noise_sigma=sigma), seed=7)
+    plant = DualArmPlant(config)
+    plant.reset()
+    hold = plant.holding_torques()
+    centre = plant.load_placement().translation
+    weight = config.load.mass * np.asarray(config.gravity)
+    forces, moments = [], []
+    for _ in range(400):
+        state = plant.step(hold['leader'], hold['follower'])
+        total_force, total_moment = np.zeros(3), np.zeros(3)
+        for role in ROLES:
+            force, moment = sensor_wrench_in_world(plant, state, role, true=False)
+            total_force += force
+            total_moment += moment
+        forces.append(total_force)
+        moments.append(total_moment - np.cross(centre, total_force))   # about the CoM
+    assert np.abs(plant.state.arms['leader'].qd).max() < 1e-9      # it stayed at rest
+    # mean of 400 samples of two sensors: standard error 0.5 * sqrt(2 / 400) = 0.035 N
+    assert_allclose(np.mean(forces, axis=0), weight, atol=0.2)
+    assert_allclose(np.mean(moments, axis=0), np.zeros(3), atol=0.05)
+    # and exactly, without the noise
+    force = sum(sensor_wrench_in_world(plant, state, role)[0] for role in ROLES)
+    assert_allclose(force, weight, atol=1e-6)
+
+
+def test_torque_above_the_limit_is_clamped():
+    limits = (97.6, 186.4, 89.4, 24.2, 20.1, 3.0)
+    plant = DualArmPlant(PlantConfig(gravity=(0.0, 0.0, 0.0), leader_torque_limits=limits))
+    plant.reset()
+    command = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 5.0])
+    state = plant.step(command, np.zeros(6))
+    assert_allclose(state.arms['leader'].effort, [0, 0, 0, 0, 0, 3.0])
+    assert_array_equal(state.arms['leader'].at_limit, [False] * 5 + [True])
+    state = plant.step(-2 * command, np.array([0, 0, 0, 0, 0, 30.0]))
+    assert state.arms['leader'].effort[5] == -3.0
+    assert state.arms['follower'].effort[5] == 21.3            # the published limit
+
+
+def test_same_seed_same_run():
+    def run():
+        spec = SensorSpec(noise_sigma=(1, 1, 1, 0.1, 0.1, 0.1), cutoff_hz=50.0)
+        plant = DualArmPlant(PlantConfig(leader_sensor=spec, follower_sensor=spec, seed=3))
+        plant.reset()
+        hold = plant.holding_torques()
+        states = [plant.step(hold['leader'] + 0.1 * k, hold['follower']) for k in range(50)]
+        return np.array([np.concatenate([s.arms[r].q for r in ROLES]
+                                        + [s.arms[r].wrench for r in ROLES]) for s in states])
+
+    assert_array_equal(run(), run())
+
+
+def test_sensor_model_bias_lowpass_noise():
+    rng = np.random.default_rng(0)
+    bias = (1.0, -2.0, 3.0, 0.1, -0.2, 0.3)
+    lowpass = ForceTorqueSensor(SensorSpec(bias=bias, cutoff_hz=10.0), 1e-3, rng)
+    lowpass.reset(np.zeros(6))
+    step_input = np.ones(6)
+    tau_steps = int(round(1.0 / (2 * np.pi * 10.0) / 1e-3))     # one time constant
+    readings = [lowpass.measure(step_input) for _ in range(tau_steps)]
+    assert_allclose(readings[-1] - bias, 1 - np.exp(-1), rtol=0.03)   # 63 % after tau
+    noisy = ForceTorqueSensor(SensorSpec(noise_sigma=(0.5,) * 3 + (0.01,) * 3), 1e-3, rng)
+    samples = np.array([noisy.measure(np.zeros(6)) for _ in range(4000)])
+    assert_allclose(samples.std(axis=0), [0.5] * 3 + [0.01] * 3, rtol=0.05)
+
+
+def test_bad_configuration_and_commands_are_refused():
+    with pytest.raises(ValueError, match='mass'):
+        LoadSpec(mass=-1.0)
+    with pytest.raises(ValueError, match='triangle'):
+        LoadSpec(inertia=((1.0, 0, 0), (0, 0.1, 0), (0, 0, 0.1)))
+    with pytest.raises(ValueError, match='dt'):
+        PlantConfig(dt=0.0)
+    with pytest.raises(ValueError, match='noise_sigma'):
+        SensorSpec(noise_sigma=(1.0, 2.0))
+    with pytest.raises(ValueError, match='leader_torque_limits'):
+        DualArmPlant(PlantConfig(leader_torque_limits=(1.0, 2.0)))
+    plant = DualArmPlant()
+    plant.reset()
+    before = plant.q.copy()
+    with pytest.raises(ValueError, match='finite'):
+        plant.step(np.array([np.nan, 0, 0, 0, 0, 0]), np.zeros(6))
+    with pytest.raises(ValueError, match='finite'):
+        plant.step(np.zeros(5), np.zeros(6))
+    assert_array_equal(plant.q, before)                         # nothing was applied
