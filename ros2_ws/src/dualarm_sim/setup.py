@@ -20,6 +20,8 @@ setup(
     description='Plant simulator of the dual-arm cell (pinocchio closed-chain dynamics).',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'plant_simulator = dualarm_sim.nodes.plant_simulator:main',
+        ],
     },
 )

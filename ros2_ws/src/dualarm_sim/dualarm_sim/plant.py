@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel, load_arm
+from dualarm_control.estimation import parameter_vector
 from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
 
 Vector = NDArray[np.float64]
@@ -307,6 +308,21 @@ class DualArmPlant:
     def load_placement(self) -> pin.SE3:
         """Return worldMload (the load frame, at its centre of mass)."""
         return pin.XYZQUATToSE3(self.q[self._load_q:self._load_q + 7])
+
+    def true_load_parameters(self, role: str = 'follower') -> tuple[float, Vector, Matrix3,
+                                                                  Vector]:
+        """Return the load's mass, CoM, inertia about the CoM and L, in a sensor frame.
+
+        The frame is ``role``'s wrist-sensor frame while grasped (the paper expresses L in
+        the follower's end-effector frame): origin and axes of that frame.
+        """
+        grasp = (self.config.loadMfollower_grasp if role == 'follower'
+                 else self.config.loadMleader_grasp)
+        sensorMload = grasp.inverse()
+        inertia = sensorMload.act(self.config.load.pinocchio_inertia())
+        mass, com = float(inertia.mass), np.array(inertia.lever)
+        inertia_com = np.array(inertia.inertia)
+        return mass, com, inertia_com, parameter_vector(mass, com, inertia_com)
 
     def _make_state(self, step: int, time: float, acceleration: Vector, applied: Vector,
                     at_limit: NDArray[np.bool_], forces: Vector) -> PlantState:

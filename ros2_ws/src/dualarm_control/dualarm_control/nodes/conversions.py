@@ -1,0 +1,129 @@
+"""The one place where messages become ndarrays and back (SI units throughout).
+
+Validation of incoming messages lives here too, so that every node rejects the same bad
+input in the same words: :class:`MessageError` says what is wrong with a message.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Wrench, WrenchStamped
+import numpy as np
+from numpy.typing import NDArray
+from sensor_msgs.msg import JointState
+
+from dualarm_msgs.msg import LoadEstimate
+
+Vector = NDArray[np.float64]
+NANOSECONDS = 1_000_000_000
+
+
+class MessageError(ValueError):
+    """An incoming message that must not reach a command; the text says why."""
+
+
+def stamp_to_nanoseconds(stamp: Time) -> int:
+    """Return a header stamp as integer nanoseconds (exact, for lockstep comparisons)."""
+    return stamp.sec * NANOSECONDS + stamp.nanosec
+
+
+def nanoseconds_to_stamp(nanoseconds: int) -> Time:
+    """Return integer nanoseconds as a header stamp."""
+    return Time(sec=nanoseconds // NANOSECONDS, nanosec=nanoseconds % NANOSECONDS)
+
+
+def joint_values(msg: JointState, field: str, expected_names: Sequence[str]) -> Vector:
+    """Return ``msg.<field>`` ordered as ``expected_names``, checked.
+
+    Joint names may come in any order; every expected joint must be present once, the field
+    must have one value per name, and every value must be finite.
+    """
+    names = list(msg.name)
+    values = getattr(msg, field)
+    if len(values) != len(names):
+        raise MessageError(f'{field} has {len(values)} values for {len(names)} joint names')
+    index = {name: i for i, name in enumerate(names)}
+    if len(index) != len(names):
+        raise MessageError(f'duplicate joint names: {names}')
+    missing = [name for name in expected_names if name not in index]
+    if missing:
+        raise MessageError(f'missing joints {missing} (got {names})')
+    unknown = sorted(set(names) - set(expected_names))
+    if unknown:
+        raise MessageError(f'unknown joints {unknown}')
+    array = np.array([values[index[name]] for name in expected_names], dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise MessageError(f'{field} is not finite: {array.tolist()}')
+    return array
+
+
+def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None = None,
+                     velocity: Vector | None = None, effort: Vector | None = None,
+                     frame_id: str = '') -> JointState:
+    """Return a JointState with the given fields (empty where None)."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.name = list(names)
+    if position is not None:
+        msg.position = np.asarray(position, dtype=float).tolist()
+    if velocity is not None:
+        msg.velocity = np.asarray(velocity, dtype=float).tolist()
+    if effort is not None:
+        msg.effort = np.asarray(effort, dtype=float).tolist()
+    return msg
+
+
+def wrench_to_array(wrench: Wrench) -> Vector:
+    """Return [fx, fy, fz, tx, ty, tz] [N, N m], checked finite."""
+    array = np.array([wrench.force.x, wrench.force.y, wrench.force.z,
+                      wrench.torque.x, wrench.torque.y, wrench.torque.z])
+    if not np.all(np.isfinite(array)):
+        raise MessageError(f'wrench is not finite: {array.tolist()}')
+    return array
+
+
+def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
+    """Fill (or make) a Wrench from [fx, fy, fz, tx, ty, tz] [N, N m]."""
+    wrench = wrench if wrench is not None else Wrench()
+    (wrench.force.x, wrench.force.y, wrench.force.z,
+     wrench.torque.x, wrench.torque.y, wrench.torque.z) = (float(v) for v in array)
+    return wrench
+
+
+def make_wrench_stamped(array: Vector, stamp: Time, frame_id: str) -> WrenchStamped:
+    """Return a WrenchStamped of [fx, fy, fz, tx, ty, tz] in ``frame_id``."""
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    array_to_wrench(array, msg.wrench)
+    return msg
+
+
+def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64],
+                       parameters: Vector, stamp: Time, frame_id: str, status: int,
+                       status_message: str = '',
+                       covariance: NDArray[np.float64] | None = None,
+                       condition_number: float = 0.0, sample_count: int = 0,
+                       residual_rms: Vector | None = None,
+                       physically_consistent: bool = True) -> LoadEstimate:
+    """Return a LoadEstimate (see its .msg for the frames and the parameter order)."""
+    msg = LoadEstimate()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.status = status
+    msg.status_message = status_message
+    msg.mass = float(mass)
+    msg.center_of_mass.x, msg.center_of_mass.y, msg.center_of_mass.z = (float(v) for v in com)
+    msg.inertia = np.asarray(inertia_com, dtype=float).ravel().tolist()
+    msg.parameters = np.asarray(parameters, dtype=float).tolist()
+    if covariance is not None:
+        msg.parameter_covariance = np.asarray(covariance, dtype=float).ravel().tolist()
+    msg.condition_number = float(condition_number)
+    msg.sample_count = int(sample_count)
+    if residual_rms is not None:
+        msg.residual_rms = np.asarray(residual_rms, dtype=float).tolist()
+    msg.physically_consistent = bool(physically_consistent)
+    return msg

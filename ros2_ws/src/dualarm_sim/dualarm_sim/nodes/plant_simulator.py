@@ -1,0 +1,381 @@
+"""plant_simulator: the simulated cell, publishing exactly what hardware drivers would.
+
+Publishes per step ``/leader/joint_states``, ``/follower/joint_states`` (JointState:
+position [rad], velocity [rad/s], effort [N m] the drives applied), ``/leader/wrench``,
+``/follower/wrench`` (WrenchStamped in the sensor frame: the wrench the load exerts on the
+arm), ``/clock``, and the truth under ``/sim/`` (``load_pose``, ``load_twist``, and, latched,
+``load_parameters``). Subscribes ``/leader/effort_command`` and ``/follower/effort_command``
+(JointState with names and efforts [N m]).
+
+Clock modes (parameter ``clock_mode``):
+
+- ``lockstep``: state k is stamped t_k = k dt. The plant steps to k+1 when both effort
+  commands stamped t_k have arrived: one exchange a step, and a run that depends on its
+  inputs alone. It starts stepping at the first complete pair of commands; afterwards a
+  command missing for ``lockstep_timeout`` wall seconds makes that arm's drives hold, and
+  the step is taken (counted as missed). A state no one answered is sent again every
+  0.25 s, for nodes that join late.
+- ``realtime``: the plant steps on a wall-clock timer with the latest command of each arm;
+  a command not stamped with the previous state's time is counted late, and one older than
+  ``command_timeout`` makes that arm's drives hold (counted missing).
+
+A command with a non-finite effort, missing or unknown joint names, a length that does not
+match, or a stamp from the future is rejected, counted and never applied.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import sys
+import time
+
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+import numpy as np
+import pinocchio as pin
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from dualarm_control.nodes import conversions
+from dualarm_control.nodes.parameters import ParameterError, check_choice, check_length, declare
+from dualarm_msgs.msg import LoadEstimate
+from dualarm_sim.drives import HOLD_MODES, HoldSpec, hold_torque
+from dualarm_sim.plant import ARM_ROLES, PAPER_Q_I_DEG, DualArmPlant, LoadSpec, PlantConfig
+from dualarm_sim.sensors import SensorSpec
+
+CLOCK_MODES = ('lockstep', 'realtime')
+RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclass(frozen=True)
+class SimulatorParameters:
+    """The node's parameters, read once at start."""
+
+    clock_mode: str
+    duration: float
+    command_timeout: float
+    lockstep_timeout: float
+    leader_initial_q: tuple[float, ...]
+    follower_initial_q_guess: tuple[float, ...]
+    hold: HoldSpec
+    plant: PlantConfig
+
+
+def _placement(xyz, rpy) -> pin.SE3:
+    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.asarray(xyz, dtype=float))
+
+
+def _xyz_rpy(placement: pin.SE3) -> tuple[list[float], list[float]]:
+    return (placement.translation.tolist(), pin.rpy.matrixToRpy(placement.rotation).tolist())
+
+
+def declare_parameters(node: Node) -> SimulatorParameters:
+    """Declare every parameter (units in the descriptions) and check it; raise on a bad one."""
+    defaults = PlantConfig()
+    p = {}
+
+    def d(name, default, description, **kwargs):
+        p[name] = declare(node, name, default, description, **kwargs)
+
+    d('clock_mode', 'lockstep', "'lockstep' (step when both commands are in) or 'realtime'")
+    d('dt', defaults.dt, 'integration and control period [s]', low=1e-5, high=0.1)
+    d('duration', 0.0, 'stop stepping after this much simulated time [s]; 0: never',
+      low=0.0, high=1e9)
+    d('seed', defaults.seed, 'seed of the sensor noise [1]', low=0, high=2 ** 31 - 1)
+    d('leader_arm', defaults.leader_arm, "leader arm: 'puma560', 'ur5', 'panda' or a URDF")
+    d('follower_arm', defaults.follower_arm, 'follower arm, as leader_arm')
+    for role in ARM_ROLES:
+        xyz, rpy = _xyz_rpy(getattr(defaults, f'{role}_base'))
+        d(f'{role}_base_xyz', xyz, f'{role} base origin in world [m]')
+        d(f'{role}_base_rpy', rpy, f'{role} base orientation in world, roll-pitch-yaw [rad]')
+        xyz, rpy = _xyz_rpy(getattr(defaults, f'loadM{role}_grasp'))
+        d(f'{role}_grasp_xyz', xyz, f'{role} sensor frame origin in the load frame [m]')
+        d(f'{role}_grasp_rpy', rpy, f'{role} sensor frame orientation in the load frame [rad]')
+        d(f'{role}_torque_limits', [], f"{role} joint torque limits [N m]; empty: the arm's")
+        spec = getattr(defaults, f'{role}_sensor')
+        d(f'{role}_sensor_noise_sigma', list(spec.noise_sigma),
+          f'{role} F/T sensor noise, std per axis [N, N, N, N m, N m, N m]', low=0.0, high=1e6)
+        d(f'{role}_sensor_bias', list(spec.bias), f'{role} F/T sensor bias [N, N m]')
+        d(f'{role}_sensor_cutoff_hz', spec.cutoff_hz,
+          f'{role} F/T sensor first-order low-pass cut-off [Hz]; 0: none', low=0.0, high=1e6)
+    d('load_mass', defaults.load.mass, 'load mass [kg]', low=1e-6, high=1e4)
+    d('load_inertia', np.asarray(defaults.load.inertia, dtype=float).ravel().tolist(),
+      'load inertia about its centre of mass, row-major 3x3 [kg m^2]')
+    d('gravity', list(defaults.gravity), 'gravity in world [m/s^2]; zeros: off')
+    d('friction', defaults.friction, 'joint friction from the drive data [bool]')
+    d('baumgarte_omega', defaults.baumgarte_omega,
+      'closure drift correction bandwidth [rad/s]', low=0.0, high=1e5)
+    d('leader_initial_q', np.deg2rad(PAPER_Q_I_DEG).tolist(),
+      'leader joint positions at start [rad] (default q_i of Eq. 47)')
+    d('follower_initial_q_guess', [],
+      "start of the follower inverse kinematics [rad]; empty: the leader's")
+    d('command_timeout', 0.1, 'realtime: command age after which the drives hold [s]',
+      low=1e-4, high=1e3)
+    d('lockstep_timeout', 2.0,
+      'lockstep: wall time waiting for a command before the drives hold [s]',
+      low=1e-3, high=1e6)
+    d('hold_mode', 'position', "drives without a command: 'position' hold or 'brake'")
+    d('hold_kp', HoldSpec().kp, 'position-hold stiffness [N m/rad]', low=0.0, high=1e6)
+    d('hold_kd', HoldSpec().kd, 'hold damping [N m s/rad]', low=0.0, high=1e6)
+
+    check_choice('clock_mode', p['clock_mode'], CLOCK_MODES)
+    check_choice('hold_mode', p['hold_mode'], HOLD_MODES)
+    for name in ('load_inertia',):
+        check_length(name, p[name], (9,))
+    for name in ('gravity',) + tuple(f'{r}_{k}' for r in ARM_ROLES
+                                     for k in ('base_xyz', 'base_rpy', 'grasp_xyz',
+                                               'grasp_rpy')):
+        check_length(name, p[name], (3,))
+    for role in ARM_ROLES:
+        check_length(f'{role}_sensor_noise_sigma', p[f'{role}_sensor_noise_sigma'], (6,))
+        check_length(f'{role}_sensor_bias', p[f'{role}_sensor_bias'], (6,))
+    try:
+        load = LoadSpec(mass=p['load_mass'],
+                        inertia=tuple(map(tuple, np.reshape(p['load_inertia'], (3, 3)))))
+    except ValueError as error:
+        raise ParameterError(f'parameter load_mass / load_inertia: {error}') from error
+    try:
+        plant = PlantConfig(
+            leader_arm=p['leader_arm'], follower_arm=p['follower_arm'],
+            leader_base=_placement(p['leader_base_xyz'], p['leader_base_rpy']),
+            follower_base=_placement(p['follower_base_xyz'], p['follower_base_rpy']),
+            load=load,
+            loadMleader_grasp=_placement(p['leader_grasp_xyz'], p['leader_grasp_rpy']),
+            loadMfollower_grasp=_placement(p['follower_grasp_xyz'], p['follower_grasp_rpy']),
+            gravity=tuple(p['gravity']), dt=p['dt'], baumgarte_omega=p['baumgarte_omega'],
+            leader_torque_limits=tuple(p['leader_torque_limits']) or None,
+            follower_torque_limits=tuple(p['follower_torque_limits']) or None,
+            friction=p['friction'],
+            leader_sensor=SensorSpec(tuple(p['leader_sensor_noise_sigma']),
+                                     tuple(p['leader_sensor_bias']),
+                                     p['leader_sensor_cutoff_hz']),
+            follower_sensor=SensorSpec(tuple(p['follower_sensor_noise_sigma']),
+                                       tuple(p['follower_sensor_bias']),
+                                       p['follower_sensor_cutoff_hz']),
+            seed=p['seed'])
+    except ValueError as error:
+        raise ParameterError(f'plant parameters: {error}') from error
+    return SimulatorParameters(
+        clock_mode=p['clock_mode'], duration=p['duration'],
+        command_timeout=p['command_timeout'], lockstep_timeout=p['lockstep_timeout'],
+        leader_initial_q=tuple(p['leader_initial_q']),
+        follower_initial_q_guess=tuple(p['follower_initial_q_guess']),
+        hold=HoldSpec(p['hold_mode'], p['hold_kp'], p['hold_kd']), plant=plant)
+
+
+class PlantSimulator(Node):
+    """The ROS shell around :class:`dualarm_sim.plant.DualArmPlant`."""
+
+    def __init__(self) -> None:
+        """Declare parameters, build and place the plant, start publishing."""
+        super().__init__('plant_simulator')
+        self._params = params = declare_parameters(self)
+        try:
+            self._plant = DualArmPlant(params.plant)
+        except (ValueError, KeyError, FileNotFoundError) as error:
+            raise ParameterError(f'cannot build the plant: {error}') from error
+        arms = self._plant.arms
+        self._names = {role: arms[role].joint_names for role in ARM_ROLES}
+        self._sensor_frames = {role: arms[role].sensor_frame for role in ARM_ROLES}
+        check_length('leader_initial_q', params.leader_initial_q, (arms['leader'].nq,))
+        if params.follower_initial_q_guess:
+            check_length('follower_initial_q_guess', params.follower_initial_q_guess,
+                         (arms['follower'].nq,))
+        residual = self._plant.reset(
+            np.asarray(params.leader_initial_q),
+            np.asarray(params.follower_initial_q_guess) if params.follower_initial_q_guess
+            else None)
+        if residual > 1e-6:
+            raise ParameterError(f'the follower cannot close the chain from leader_initial_q: '
+                                 f'inverse kinematics residual {residual:.3g} (> 1e-6); '
+                                 'check the bases, the grasps or follower_initial_q_guess')
+        self._dt_ns = int(round(params.plant.dt * conversions.NANOSECONDS))
+        self._last_step = int(params.duration / params.plant.dt) if params.duration else None
+        self._pending: dict[str, np.ndarray | None] = {role: None for role in ARM_ROLES}
+        self._latest: dict[str, tuple[np.ndarray, int, float] | None] = {
+            role: None for role in ARM_ROLES}
+        self._q_hold: dict[str, np.ndarray | None] = {role: None for role in ARM_ROLES}
+        self.counters = {f'{role}_{kind}': 0 for role in ARM_ROLES
+                         for kind in ('rejected', 'stale', 'late', 'missed')}
+        self._started = False
+        self._finished = False
+        self._last_step_wall = time.monotonic()
+
+        self._joint_state_pubs = {role: self.create_publisher(
+            JointState, f'/{role}/joint_states', STATE_QOS) for role in ARM_ROLES}
+        self._wrench_pubs = {role: self.create_publisher(
+            WrenchStamped, f'/{role}/wrench', STATE_QOS) for role in ARM_ROLES}
+        self._clock_pub = self.create_publisher(Clock, '/clock', STATE_QOS)
+        self._load_pose_pub = self.create_publisher(PoseStamped, '/sim/load_pose', STATE_QOS)
+        self._load_twist_pub = self.create_publisher(TwistStamped, '/sim/load_twist',
+                                                     STATE_QOS)
+        self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
+                                                LATCHED_QOS)
+        self._command_subs = [
+            self.create_subscription(JointState, f'/{role}/effort_command',
+                                     lambda msg, role=role: self.command_callback(role, msg),
+                                     COMMAND_QOS)
+            for role in ARM_ROLES]
+        if params.clock_mode == 'lockstep':
+            self._resend_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
+        else:
+            self._step_timer = self.create_timer(params.plant.dt, self.realtime_callback)
+        self._publish_truth()
+        self._publish_state()
+        self.get_logger().info(
+            f'{params.clock_mode} at dt = {params.plant.dt * 1e3:g} ms, load '
+            f'{params.plant.load.mass:g} kg, gravity {list(params.plant.gravity)}, '
+            f'follower closed the chain with residual {residual:.1e}')
+
+    # --- inputs ------------------------------------------------------------------------
+    def command_callback(self, role: str, msg: JointState) -> None:
+        """Check one effort command; in lockstep, step once both for t_k are in."""
+        try:
+            effort = conversions.joint_values(msg, 'effort', self._names[role])
+        except conversions.MessageError as error:
+            self._reject(role, str(error))
+            return
+        stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        now = self._plant.state.step * self._dt_ns
+        if stamp > now:
+            self._reject(role, f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
+                               f'({now * 1e-9:.6f} s)')
+            return
+        if self._params.clock_mode == 'realtime':
+            self._latest[role] = (effort, stamp, time.monotonic())
+            return
+        if stamp < now:
+            self.counters[f'{role}_stale'] += 1
+            return
+        self._pending[role] = effort
+        if all(self._pending[r] is not None for r in ARM_ROLES):
+            self._started = True
+            self._advance()
+
+    def _reject(self, role: str, reason: str) -> None:
+        self.counters[f'{role}_rejected'] += 1
+        self.get_logger().warning(f'/{role}/effort_command rejected: {reason}',
+                                  throttle_duration_sec=1.0)
+
+    # --- stepping ----------------------------------------------------------------------
+    def resend_callback(self) -> None:
+        """Lockstep: resend an unanswered state; hold the drives of a silent arm."""
+        if self._finished:
+            return
+        waited = time.monotonic() - self._last_step_wall
+        if self._started and waited > self._params.lockstep_timeout:
+            missing = [role for role in ARM_ROLES if self._pending[role] is None]
+            self.get_logger().warning(
+                f'no effort command from {missing} for {waited:.2f} s: their drives hold',
+                throttle_duration_sec=5.0)
+            for role in missing:
+                self.counters[f'{role}_missed'] += 1
+            self._advance()
+        elif waited > RESEND_PERIOD:
+            self._publish_state()
+
+    def realtime_callback(self) -> None:
+        """Realtime: step with the latest command of each arm, or hold."""
+        if self._finished:
+            return
+        previous = self._plant.state.step * self._dt_ns
+        for role in ARM_ROLES:
+            latest = self._latest[role]
+            if latest is None or time.monotonic() - latest[2] > self._params.command_timeout:
+                self.counters[f'{role}_missed'] += 1
+                self._pending[role] = None
+                continue
+            if latest[1] != previous:
+                self.counters[f'{role}_late'] += 1
+            self._pending[role] = latest[0]
+        self._advance()
+
+    def _advance(self) -> None:
+        """Step the plant once with the pending commands (holding where there is none)."""
+        state = self._plant.state
+        efforts = {}
+        for role in ARM_ROLES:
+            command = self._pending[role]
+            arm_state = state.arms[role]
+            if command is None:
+                if self._q_hold[role] is None:
+                    self._q_hold[role] = arm_state.q.copy()
+                    self.get_logger().warning(f'{role} drives hold ({self._params.hold.mode})')
+                command = hold_torque(self._plant.arms[role], self._params.hold, arm_state.q,
+                                      arm_state.qd, self._q_hold[role])
+            elif self._q_hold[role] is not None:
+                self._q_hold[role] = None
+                self.get_logger().info(f'{role} commands are back: drives follow them')
+            efforts[role] = command
+        self._plant.step(efforts['leader'], efforts['follower'])
+        self._pending = {role: None for role in ARM_ROLES}
+        self._last_step_wall = time.monotonic()
+        self._publish_state()
+        if self._last_step is not None and self._plant.state.step >= self._last_step:
+            self._finished = True
+            self.get_logger().info(f'reached duration {self._params.duration:g} s: stopped '
+                                   f'stepping; counters {self.counters}')
+
+    # --- outputs -----------------------------------------------------------------------
+    def _publish_state(self) -> None:
+        state = self._plant.state
+        stamp = conversions.nanoseconds_to_stamp(state.step * self._dt_ns)
+        for role in ARM_ROLES:
+            arm = state.arms[role]
+            self._joint_state_pubs[role].publish(conversions.make_joint_state(
+                self._names[role], stamp, arm.q, arm.qd, arm.effort))
+            self._wrench_pubs[role].publish(conversions.make_wrench_stamped(
+                arm.wrench, stamp, self._sensor_frames[role]))
+        self._clock_pub.publish(Clock(clock=stamp))
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, 'world'
+        xyzquat = pin.SE3ToXYZQUAT(state.load_pose)
+        position, orientation = pose.pose.position, pose.pose.orientation
+        position.x, position.y, position.z = (float(v) for v in xyzquat[:3])
+        orientation.x, orientation.y, orientation.z, orientation.w = (
+            float(v) for v in xyzquat[3:])
+        self._load_pose_pub.publish(pose)
+        twist = TwistStamped()
+        twist.header.stamp, twist.header.frame_id = stamp, 'world'
+        linear, angular = twist.twist.linear, twist.twist.angular
+        linear.x, linear.y, linear.z = (float(v) for v in state.load_twist[:3])
+        angular.x, angular.y, angular.z = (float(v) for v in state.load_twist[3:])
+        self._load_twist_pub.publish(twist)
+
+    def _publish_truth(self) -> None:
+        mass, com, inertia, parameters = self._plant.true_load_parameters('follower')
+        self._truth_pub.publish(conversions.make_load_estimate(
+            mass, com, inertia, parameters, conversions.nanoseconds_to_stamp(0),
+            self._sensor_frames['follower'], LoadEstimate.STATUS_GROUND_TRUTH,
+            'true load of the simulator'))
+
+
+def main(args=None):
+    """Run the node; exit 2 with the reason on a bad parameter."""
+    rclpy.init(args=args)
+    try:
+        node = PlantSimulator()
+    except (ParameterError, InvalidParameterTypeException,
+            InvalidParameterValueException) as error:
+        rclpy.logging.get_logger('plant_simulator').fatal(str(error))
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
