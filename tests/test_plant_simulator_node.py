@@ -14,11 +14,12 @@ from numpy.testing import assert_array_equal
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from ros_graph import graph_environment, private_domain, spin_until, stop
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
+from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,6 +60,11 @@ class Controllers:
         self.wrenches = {role: {} for role in ROLES}
         self.pubs = {role: self.node.create_publisher(JointState, f'/{role}/effort_command',
                                                       QOS) for role in ROLES}
+        self.truth = []
+        self.node.create_subscription(
+            LoadEstimate, '/sim/load_parameters', self.truth.append,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
         for role in ROLES:
             self.node.create_subscription(
                 JointState, f'/{role}/joint_states',
@@ -146,8 +152,12 @@ def test_bad_commands_are_rejected_and_never_applied(env):
     follower_names = [f'follower_joint_{j}' for j in range(1, 7)]
     stamp0 = conversions.nanoseconds_to_stamp(0)
     try:
-        controllers.wait(lambda: all(0 in controllers.states[r] for r in ROLES), 30.0,
-                         'the first state')
+        controllers.wait(lambda: all(0 in controllers.states[r] for r in ROLES)
+                         and controllers.truth, 30.0, 'the first state and the truth')
+        truth = controllers.truth[0]
+        assert truth.status == LoadEstimate.STATUS_GROUND_TRUTH
+        assert truth.mass == 8.0 and truth.header.frame_id == 'follower_ft_sensor'
+        assert truth.center_of_mass.x == pytest.approx(0.25)
         hold = holding_policy(10)
         follower_effort = hold('follower', 0, follower_names)
         bad_commands = [
@@ -195,8 +205,9 @@ def test_realtime_without_commands_the_drives_hold(env):
         # the load's weight bends the stiff hold a little; nothing falls
         assert np.abs(np.array(last.position) - q0).max() < 0.05
         assert np.abs(np.array(last.velocity)).max() < 0.05
-        stamps = sorted(controllers.states[role])
-        assert np.all(np.diff(stamps) == 1_000_000)          # one state per 1 ms step
+        # sim time moves in whole 1 ms steps (this listener may miss a few at 1 kHz: depth 10)
+        steps = np.diff(sorted(controllers.states[role]))
+        assert np.all(steps > 0) and np.all(steps % 1_000_000 == 0)
 
 
 @pytest.mark.parametrize('parameter, named', [

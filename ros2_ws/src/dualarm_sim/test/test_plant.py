@@ -4,6 +4,8 @@ import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
+from dualarm_control.estimation import split_parameter_vector
+from dualarm_sim.drives import HoldSpec, hold_torque
 from dualarm_sim.plant import DualArmPlant, LoadSpec, PlantConfig
 from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
 
@@ -139,3 +141,48 @@ def test_bad_configuration_and_commands_are_refused():
     with pytest.raises(ValueError, match='finite'):
         plant.step(np.zeros(5), np.zeros(6))
     assert_array_equal(plant.q, before)                         # nothing was applied
+
+
+def test_friction_dissipates_energy():
+    plant = DualArmPlant(PlantConfig(gravity=(0.0, 0.0, 0.0), friction=True))
+    plant.reset(leader_qd=0.5 * np.random.default_rng(1).normal(size=6))
+    energies = [plant.energy()]
+    zero = np.zeros(6)
+    for _ in range(5):
+        for _ in range(100):
+            plant.step(zero, zero)
+        energies.append(plant.energy())
+    assert np.all(np.diff(energies) < 0)
+    assert energies[-1] < 0.5 * energies[0]
+
+
+def test_true_load_parameters_in_the_follower_sensor_frame():
+    plant = DualArmPlant()
+    plant.reset()
+    mass, com, inertia, parameters = plant.true_load_parameters('follower')
+    assert mass == 8.0
+    # the follower grasps 0.25 m along the load's x, turned 180 deg about z:
+    # the centre of mass lies 0.25 m along the sensor's +x
+    assert_allclose(com, [0.25, 0.0, 0.0], atol=1e-12)
+    assert_allclose(inertia, np.diag([0.02, 0.17, 0.17]), atol=1e-12)
+    back = split_parameter_vector(parameters)
+    assert_allclose(back[1], com, atol=1e-12)
+    # and the world agrees: sensor placement * com = the load's centre
+    arm = plant.arms['follower']
+    sensor = arm.placement(plant.state.arms['follower'].q, arm.sensor_frame)
+    assert_allclose(sensor.act(com), plant.load_placement().translation, atol=1e-9)
+
+
+def test_position_hold_pulls_back_and_brake_only_damps():
+    plant = DualArmPlant()
+    arm = plant.arms['leader']
+    q = np.zeros(6)
+    qd = np.ones(6)
+    q_hold = np.full(6, 0.1)
+    spec = HoldSpec('position', kp=100.0, kd=10.0)
+    assert_allclose(hold_torque(arm, spec, q, qd, q_hold),
+                    arm.gravity_torques(q) + 100.0 * 0.1 - 10.0)
+    brake = HoldSpec('brake', kp=100.0, kd=10.0)
+    assert_allclose(hold_torque(arm, brake, q, qd, q_hold), arm.gravity_torques(q) - 10.0)
+    with pytest.raises(ValueError, match='hold mode'):
+        HoldSpec('freewheel')
