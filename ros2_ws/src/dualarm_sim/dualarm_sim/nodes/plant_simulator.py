@@ -235,6 +235,11 @@ class PlantSimulator(Node):
             f'{params.plant.load.mass:g} kg, gravity {list(params.plant.gravity)}, '
             f'follower closed the chain with residual {residual:.1e}')
 
+    @property
+    def step(self) -> int:
+        """Return the index k of the plant's present state."""
+        return self._plant.state.step
+
     # --- inputs ------------------------------------------------------------------------
     def command_callback(self, role: str, msg: JointState) -> None:
         """Check one effort command; in lockstep, step once both for t_k are in."""
@@ -373,6 +378,7 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.get_logger().info(f'stopped at step {node.step}; counters {node.counters}')
         node.destroy_node()
         rclpy.try_shutdown()
 
