@@ -157,7 +157,7 @@ def test_bad_commands_are_rejected_and_never_applied(env):
         truth = controllers.truth[0]
         assert truth.status == LoadEstimate.STATUS_GROUND_TRUTH
         assert truth.mass == 8.0 and truth.header.frame_id == 'follower_ft_sensor'
-        assert truth.center_of_mass.x == pytest.approx(0.25)
+        assert truth.center_of_mass.z == pytest.approx(0.25)
         hold = holding_policy(10)
         follower_effort = hold('follower', 0, follower_names)
         bad_commands = [

@@ -11,14 +11,17 @@ plant_simulator:
     follower_arm: puma560
     leader_base_xyz: [0.0, 0.0, 0.0]              # [m] in world
     leader_base_rpy: [0.0, 0.0, 0.0]              # [rad]
-    follower_base_xyz: [0.8, 0.8662, 0.0]         # [m] facing the leader across the load
-    follower_base_rpy: [0.0, 0.0, 3.141592653589793]  # [rad]
+    follower_base_xyz: [0.8, 0.0, 0.3]            # [m] on a 0.3 m pedestal beside the leader
+    follower_base_rpy: [0.0, 0.0, 0.0]            # [rad]
     load_mass: 8.0                                # [kg] the paper's Section 4 load
     load_inertia: [0.02, 0.0, 0.0, 0.0, 0.17, 0.0, 0.0, 0.0, 0.17]  # [kg m^2] about the CoM
     leader_grasp_xyz: [-0.25, 0.0, 0.0]           # [m] leader sensor in the load frame
     leader_grasp_rpy: [0.0, 0.0, 0.0]             # [rad]
     follower_grasp_xyz: [0.25, 0.0, 0.0]          # [m] follower sensor in the load frame
-    follower_grasp_rpy: [0.0, 0.0, 3.141592653589793]  # [rad]
+    follower_grasp_rpy: [0.0, -1.5707963267948966, 0.0]  # [rad] from the side: sensor z = -x
+    follower_initial_q_guess: [1.5707963267948966, -1.2915436464758039, 3.6651914291880923,
+                               1.5707963267948966, 1.5707963267948966, 0.7504915783575616]
+                                                  # [rad] (90, -74, 210, 90, 90, 43 deg)
     gravity: [0.0, 0.0, -9.81]                    # [m/s^2] zeros: off (paper Section 4)
     friction: false                               # joint friction from the drive data
     baumgarte_omega: 300.0                        # [rad/s] closure drift correction

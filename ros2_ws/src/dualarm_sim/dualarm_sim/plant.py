@@ -65,9 +65,16 @@ class LoadSpec:
 
 
 def _default_follower_base() -> pin.SE3:
-    # Facing the leader across the load (yaw 180 deg), placed so that at the leader's q_i the
-    # follower closes the chain near the mirror image of q_i.
-    return pin.SE3(pin.utils.rotate('z', np.pi), np.array([0.8, 0.8662, 0.0]))
+    # On a 0.3 m pedestal, 0.8 m along x from the leader, same heading. Chosen by a search
+    # over base placements and grasps (kept in the commit message): along the paper's
+    # trajectory (Eqs. 47-50, 0 to 3.9 s) the follower's inverse kinematics stays on one
+    # branch inside the joint limits, with the smallest singular value of its Jacobian at
+    # 0.18 or more (the leader's own falls to 0.15 as it nears the wrist singularity of q_f).
+    return pin.SE3(np.eye(3), np.array([0.8, 0.0, 0.3]))
+
+
+# The follower's start pose that closes the chain at q_i with the default layout [deg].
+DEFAULT_FOLLOWER_Q_GUESS_DEG = (90.0, -74.0, 210.0, 90.0, 90.0, 43.0)
 
 
 @dataclass(frozen=True)
@@ -89,9 +96,11 @@ class PlantConfig:
     load: LoadSpec = field(default_factory=LoadSpec)
     loadMleader_grasp: pin.SE3 = field(
         default_factory=lambda: pin.SE3(np.eye(3), np.array([-0.25, 0.0, 0.0])))
-    loadMfollower_grasp: pin.SE3 = field(
-        default_factory=lambda: pin.SE3(pin.utils.rotate('z', np.pi),
+    loadMfollower_grasp: pin.SE3 = field(   # from the side: sensor z along -x of the load
+        default_factory=lambda: pin.SE3(pin.utils.rotate('y', -np.pi / 2),
                                         np.array([0.25, 0.0, 0.0])))
+    follower_q_guess: tuple[float, ...] | None = field(
+        default_factory=lambda: tuple(np.deg2rad(DEFAULT_FOLLOWER_Q_GUESS_DEG)))
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     dt: float = 1e-3
     baumgarte_omega: float = 300.0
@@ -206,7 +215,8 @@ class DualArmPlant:
         """Place the leader at ``leader_q`` (default q_i of Eq. 47) and close the chain.
 
         The load follows from the leader's grasp; the follower's q is solved by inverse
-        kinematics from ``follower_q_guess`` (default: the leader's q, the mirror pose).
+        kinematics from ``follower_q_guess`` (default: ``config.follower_q_guess``, or the
+        leader's q when that is None).
         ``leader_qd`` starts the chain moving; the follower's and the load's velocities are
         the least-squares solution of the constraint J v = 0.
 
@@ -218,7 +228,9 @@ class DualArmPlant:
         worldMload = leader.placement(leader_q, leader.sensor_frame) \
             * self.config.loadMleader_grasp.inverse()
         target = worldMload * self.config.loadMfollower_grasp
-        guess = leader_q if follower_q_guess is None else follower_q_guess
+        guess = follower_q_guess if follower_q_guess is not None else (
+            self.config.follower_q_guess if self.config.follower_q_guess is not None
+            else leader_q)
         follower_q, residual = follower.inverse_kinematics(target, guess, follower.sensor_frame)
         q = np.empty(self.model.nq)
         q[self._slices['leader']] = leader_q

@@ -161,10 +161,11 @@ def test_true_load_parameters_in_the_follower_sensor_frame():
     plant.reset()
     mass, com, inertia, parameters = plant.true_load_parameters('follower')
     assert mass == 8.0
-    # the follower grasps 0.25 m along the load's x, turned 180 deg about z:
-    # the centre of mass lies 0.25 m along the sensor's +x
-    assert_allclose(com, [0.25, 0.0, 0.0], atol=1e-12)
-    assert_allclose(inertia, np.diag([0.02, 0.17, 0.17]), atol=1e-12)
+    # the follower grasps 0.25 m along the load's x from the side, its sensor z along the
+    # load's -x: the centre of mass lies 0.25 m along the sensor's +z, and the load's
+    # x inertia (0.02) is the sensor's z
+    assert_allclose(com, [0.0, 0.0, 0.25], atol=1e-12)
+    assert_allclose(inertia, np.diag([0.17, 0.17, 0.02]), atol=1e-12)
     back = split_parameter_vector(parameters)
     assert_allclose(back[1], com, atol=1e-12)
     # and the world agrees: sensor placement * com = the load's centre
@@ -186,3 +187,21 @@ def test_position_hold_pulls_back_and_brake_only_damps():
     assert_allclose(hold_torque(arm, brake, q, qd, q_hold), arm.gravity_torques(q) - 10.0)
     with pytest.raises(ValueError, match='hold mode'):
         HoldSpec('freewheel')
+
+
+def test_the_shipped_parameters_file_is_the_default_cell():
+    from pathlib import Path
+
+    from dualarm_control.config import load_parameters_file
+    from dualarm_sim.config import simulator_settings
+
+    path = Path(__file__).resolve().parents[1] / 'config' / 'plant_simulator.yaml'
+    shipped = simulator_settings(load_parameters_file(path, 'plant_simulator'))
+    default = simulator_settings({})
+    assert shipped.clock_mode == default.clock_mode
+    assert shipped.hold == default.hold
+    for name in ('leader_base', 'follower_base', 'loadMleader_grasp', 'loadMfollower_grasp'):
+        assert getattr(shipped.plant, name).isApprox(getattr(default.plant, name), 1e-12)
+    assert_allclose(shipped.plant.follower_q_guess, default.plant.follower_q_guess, atol=1e-12)
+    assert shipped.plant.load == default.plant.load
+    assert shipped.plant.gravity == default.plant.gravity

@@ -25,7 +25,6 @@ match, or a stamp from the future is rejected, counted and never applied.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import sys
 import time
 
@@ -33,142 +32,25 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 import numpy as np
 import pinocchio as pin
 import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from dualarm_control.config import ConfigError
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.parameters import ParameterError, check_choice, check_length, declare
+from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS, declare_all
 from dualarm_msgs.msg import LoadEstimate
-from dualarm_sim.drives import HOLD_MODES, HoldSpec, hold_torque
-from dualarm_sim.plant import ARM_ROLES, PAPER_Q_I_DEG, DualArmPlant, LoadSpec, PlantConfig
-from dualarm_sim.sensors import SensorSpec
+from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
+from dualarm_sim.drives import hold_torque
+from dualarm_sim.plant import ARM_ROLES, DualArmPlant
 
-CLOCK_MODES = ('lockstep', 'realtime')
 RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-@dataclass(frozen=True)
-class SimulatorParameters:
-    """The node's parameters, read once at start."""
-
-    clock_mode: str
-    duration: float
-    command_timeout: float
-    lockstep_timeout: float
-    leader_initial_q: tuple[float, ...]
-    follower_initial_q_guess: tuple[float, ...]
-    hold: HoldSpec
-    plant: PlantConfig
-
-
-def _placement(xyz, rpy) -> pin.SE3:
-    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.asarray(xyz, dtype=float))
-
-
-def _xyz_rpy(placement: pin.SE3) -> tuple[list[float], list[float]]:
-    return (placement.translation.tolist(), pin.rpy.matrixToRpy(placement.rotation).tolist())
-
-
-def declare_parameters(node: Node) -> SimulatorParameters:
-    """Declare every parameter (units in the descriptions) and check it; raise on a bad one."""
-    defaults = PlantConfig()
-    p = {}
-
-    def d(name, default, description, **kwargs):
-        p[name] = declare(node, name, default, description, **kwargs)
-
-    d('clock_mode', 'lockstep', "'lockstep' (step when both commands are in) or 'realtime'")
-    d('dt', defaults.dt, 'integration and control period [s]', low=1e-5, high=0.1)
-    d('duration', 0.0, 'stop stepping after this much simulated time [s]; 0: never',
-      low=0.0, high=1e9)
-    d('seed', defaults.seed, 'seed of the sensor noise [1]', low=0, high=2 ** 31 - 1)
-    d('leader_arm', defaults.leader_arm, "leader arm: 'puma560', 'ur5', 'panda' or a URDF")
-    d('follower_arm', defaults.follower_arm, 'follower arm, as leader_arm')
-    for role in ARM_ROLES:
-        xyz, rpy = _xyz_rpy(getattr(defaults, f'{role}_base'))
-        d(f'{role}_base_xyz', xyz, f'{role} base origin in world [m]')
-        d(f'{role}_base_rpy', rpy, f'{role} base orientation in world, roll-pitch-yaw [rad]')
-        xyz, rpy = _xyz_rpy(getattr(defaults, f'loadM{role}_grasp'))
-        d(f'{role}_grasp_xyz', xyz, f'{role} sensor frame origin in the load frame [m]')
-        d(f'{role}_grasp_rpy', rpy, f'{role} sensor frame orientation in the load frame [rad]')
-        d(f'{role}_torque_limits', [], f"{role} joint torque limits [N m]; empty: the arm's")
-        spec = getattr(defaults, f'{role}_sensor')
-        d(f'{role}_sensor_noise_sigma', list(spec.noise_sigma),
-          f'{role} F/T sensor noise, std per axis [N, N, N, N m, N m, N m]', low=0.0, high=1e6)
-        d(f'{role}_sensor_bias', list(spec.bias), f'{role} F/T sensor bias [N, N m]')
-        d(f'{role}_sensor_cutoff_hz', spec.cutoff_hz,
-          f'{role} F/T sensor first-order low-pass cut-off [Hz]; 0: none', low=0.0, high=1e6)
-    d('load_mass', defaults.load.mass, 'load mass [kg]', low=1e-6, high=1e4)
-    d('load_inertia', np.asarray(defaults.load.inertia, dtype=float).ravel().tolist(),
-      'load inertia about its centre of mass, row-major 3x3 [kg m^2]')
-    d('gravity', list(defaults.gravity), 'gravity in world [m/s^2]; zeros: off')
-    d('friction', defaults.friction, 'joint friction from the drive data [bool]')
-    d('baumgarte_omega', defaults.baumgarte_omega,
-      'closure drift correction bandwidth [rad/s]', low=0.0, high=1e5)
-    d('leader_initial_q', np.deg2rad(PAPER_Q_I_DEG).tolist(),
-      'leader joint positions at start [rad] (default q_i of Eq. 47)')
-    d('follower_initial_q_guess', [],
-      "start of the follower inverse kinematics [rad]; empty: the leader's")
-    d('command_timeout', 0.1, 'realtime: command age after which the drives hold [s]',
-      low=1e-4, high=1e3)
-    d('lockstep_timeout', 2.0,
-      'lockstep: wall time waiting for a command before the drives hold [s]',
-      low=1e-3, high=1e6)
-    d('hold_mode', 'position', "drives without a command: 'position' hold or 'brake'")
-    d('hold_kp', HoldSpec().kp, 'position-hold stiffness [N m/rad]', low=0.0, high=1e6)
-    d('hold_kd', HoldSpec().kd, 'hold damping [N m s/rad]', low=0.0, high=1e6)
-
-    check_choice('clock_mode', p['clock_mode'], CLOCK_MODES)
-    check_choice('hold_mode', p['hold_mode'], HOLD_MODES)
-    for name in ('load_inertia',):
-        check_length(name, p[name], (9,))
-    for name in ('gravity',) + tuple(f'{r}_{k}' for r in ARM_ROLES
-                                     for k in ('base_xyz', 'base_rpy', 'grasp_xyz',
-                                               'grasp_rpy')):
-        check_length(name, p[name], (3,))
-    for role in ARM_ROLES:
-        check_length(f'{role}_sensor_noise_sigma', p[f'{role}_sensor_noise_sigma'], (6,))
-        check_length(f'{role}_sensor_bias', p[f'{role}_sensor_bias'], (6,))
-    try:
-        load = LoadSpec(mass=p['load_mass'],
-                        inertia=tuple(map(tuple, np.reshape(p['load_inertia'], (3, 3)))))
-    except ValueError as error:
-        raise ParameterError(f'parameter load_mass / load_inertia: {error}') from error
-    try:
-        plant = PlantConfig(
-            leader_arm=p['leader_arm'], follower_arm=p['follower_arm'],
-            leader_base=_placement(p['leader_base_xyz'], p['leader_base_rpy']),
-            follower_base=_placement(p['follower_base_xyz'], p['follower_base_rpy']),
-            load=load,
-            loadMleader_grasp=_placement(p['leader_grasp_xyz'], p['leader_grasp_rpy']),
-            loadMfollower_grasp=_placement(p['follower_grasp_xyz'], p['follower_grasp_rpy']),
-            gravity=tuple(p['gravity']), dt=p['dt'], baumgarte_omega=p['baumgarte_omega'],
-            leader_torque_limits=tuple(p['leader_torque_limits']) or None,
-            follower_torque_limits=tuple(p['follower_torque_limits']) or None,
-            friction=p['friction'],
-            leader_sensor=SensorSpec(tuple(p['leader_sensor_noise_sigma']),
-                                     tuple(p['leader_sensor_bias']),
-                                     p['leader_sensor_cutoff_hz']),
-            follower_sensor=SensorSpec(tuple(p['follower_sensor_noise_sigma']),
-                                       tuple(p['follower_sensor_bias']),
-                                       p['follower_sensor_cutoff_hz']),
-            seed=p['seed'])
-    except ValueError as error:
-        raise ParameterError(f'plant parameters: {error}') from error
-    return SimulatorParameters(
-        clock_mode=p['clock_mode'], duration=p['duration'],
-        command_timeout=p['command_timeout'], lockstep_timeout=p['lockstep_timeout'],
-        leader_initial_q=tuple(p['leader_initial_q']),
-        follower_initial_q_guess=tuple(p['follower_initial_q_guess']),
-        hold=HoldSpec(p['hold_mode'], p['hold_kp'], p['hold_kd']), plant=plant)
 
 
 class PlantSimulator(Node):
@@ -177,24 +59,24 @@ class PlantSimulator(Node):
     def __init__(self) -> None:
         """Declare parameters, build and place the plant, start publishing."""
         super().__init__('plant_simulator')
-        self._params = params = declare_parameters(self)
+        self._params = params = simulator_settings(declare_all(self, SIMULATOR_PARAMETERS))
         try:
             self._plant = DualArmPlant(params.plant)
         except (ValueError, KeyError, FileNotFoundError) as error:
-            raise ParameterError(f'cannot build the plant: {error}') from error
+            raise ConfigError(f'cannot build the plant: {error}') from error
         arms = self._plant.arms
         self._names = {role: arms[role].joint_names for role in ARM_ROLES}
         self._sensor_frames = {role: arms[role].sensor_frame for role in ARM_ROLES}
-        check_length('leader_initial_q', params.leader_initial_q, (arms['leader'].nq,))
-        if params.follower_initial_q_guess:
-            check_length('follower_initial_q_guess', params.follower_initial_q_guess,
-                         (arms['follower'].nq,))
-        residual = self._plant.reset(
-            np.asarray(params.leader_initial_q),
-            np.asarray(params.follower_initial_q_guess) if params.follower_initial_q_guess
-            else None)
+        for name, role in (('leader_initial_q', 'leader'),
+                           ('follower_initial_q_guess', 'follower')):
+            value = (params.leader_initial_q if role == 'leader'
+                     else params.plant.follower_q_guess)
+            if value is not None and len(value) != arms[role].nq:
+                raise ConfigError(f'parameter {name!r} needs {arms[role].nq} values, got '
+                                  f'{len(value)}')
+        residual = self._plant.reset(np.asarray(params.leader_initial_q))
         if residual > 1e-6:
-            raise ParameterError(f'the follower cannot close the chain from leader_initial_q: '
+            raise ConfigError(f'the follower cannot close the chain from leader_initial_q: '
                                  f'inverse kinematics residual {residual:.3g} (> 1e-6); '
                                  'check the bases, the grasps or follower_initial_q_guess')
         self._dt_ns = int(round(params.plant.dt * conversions.NANOSECONDS))
@@ -368,8 +250,7 @@ def main(args=None):
     rclpy.init(args=args)
     try:
         node = PlantSimulator()
-    except (ParameterError, InvalidParameterTypeException,
-            InvalidParameterValueException) as error:
+    except STARTUP_PARAMETER_ERRORS as error:
         rclpy.logging.get_logger('plant_simulator').fatal(str(error))
         rclpy.try_shutdown()
         sys.exit(2)

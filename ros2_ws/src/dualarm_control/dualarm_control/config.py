@@ -1,0 +1,79 @@
+"""Parameters as data: each node's parameters are a tuple of ParameterSpec, checked here.
+
+The nodes declare them through :mod:`dualarm_control.nodes.parameters`; the core, the
+scripts and the tests read the same specs and scenario files without ROS.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A parameter value the cell cannot run with; the text names the parameter."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter: its default, a description with the unit, and what it accepts.
+
+    :ivar low, high: inclusive range of a number, or of every number of a list.
+    :ivar choices: the accepted strings.
+    :ivar lengths: the accepted lengths of a list.
+    :ivar read_only: fixed after start (structure, not tuning).
+    """
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    lengths: tuple[int, ...] | None = None
+    read_only: bool = True
+
+    def check(self, value: Any) -> Any:
+        """Return ``value`` if this parameter accepts it, else raise ConfigError."""
+        if self.choices is not None and value not in self.choices:
+            raise ConfigError(f'parameter {self.name!r} = {value!r}: expected one of '
+                              f'{list(self.choices)}')
+        if self.lengths is not None and len(value) not in self.lengths:
+            raise ConfigError(f'parameter {self.name!r} needs '
+                              f'{" or ".join(map(str, self.lengths))} values, got '
+                              f'{len(value)}: {list(value)!r}')
+        if self.low is not None or self.high is not None:
+            numbers = value if isinstance(value, (list, tuple)) else [value]
+            for number in numbers:
+                if ((self.low is not None and number < self.low)
+                        or (self.high is not None and number > self.high)):
+                    raise ConfigError(f'parameter {self.name!r} = {value!r} is outside the '
+                                      f'accepted range [{self.low}, {self.high}]')
+        return value
+
+
+def resolve(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> dict[str, Any]:
+    """Return every spec's value (given or default), checked; refuse unknown names."""
+    specs = tuple(specs)
+    known = {spec.name for spec in specs}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(f'unknown parameters {unknown}')
+    return {spec.name: spec.check(values.get(spec.name, spec.default)) for spec in specs}
+
+
+def load_parameters_file(path: str | Path, node: str) -> dict[str, Any]:
+    """Return ``node``'s ros__parameters from a ROS 2 parameters YAML (empty if absent)."""
+    with open(path, encoding='utf-8') as stream:
+        content = yaml.safe_load(stream) or {}
+    section = content.get(node) or content.get(f'/{node}') or {}
+    return dict(section.get('ros__parameters', {}))
+
+
+def floats(values: Sequence[Any]) -> tuple[float, ...]:
+    """Return a parameter list as floats (YAML may give ints)."""
+    return tuple(float(v) for v in values)

@@ -1,0 +1,102 @@
+"""The follower's force control (the paper's Fig. 2, Eqs. 27-28).
+
+Signs (the README's hardware contract): the wrist sensor reads F_c, the wrench the load
+exerts on the follower, at the sensor origin in the sensor frame. The follower exerts
+w2 = -F_c on the load. Its desired wrench on the load is F_d, and the compensating wrench
+dF1 of the supervisor is added to it (Eq. 28: F2' = F2 + dF1), both in the sensor frame.
+
+Eq. 27 prints F_f = F_d - (dF1 + F_c) with F_c the sensor's reaction; in these signs the
+force error the controller drives to zero is
+
+    F_f = (F_d + dF1) - w2 = F_d + dF1 + F_c,
+
+and the torque is the follower's own model with the commanded wrench mapped by J2^T:
+
+    T2 = B2(q, qd, qdd_est) + J2^T (F_d + dF1 + Kp F_f + Ki int F_f dt),
+
+where J2 is the sensor frame's LOCAL Jacobian (so J2^T maps a wrench in the sensor frame)
+and qdd_est is the follower's measured acceleration (a backward difference of its joint
+velocities): the follower moves with the object, and its own inertia must not show up as a
+force error. Through the rigid grasp the wrench answers the torque within the step, so the
+proportional gain must stay below 1 and the integral gain below 1 / dt.
+
+Default gains come from a stability map of the closed loop (leader computed torque at
+omega, this law, the real plant at 1 ms), measured as the growth of a small velocity
+perturbation over 1.5 s at rest in q_i and at t = 2.5 s and 3.5 s of the paper's
+trajectory, for loads of 0.5, 2 and 8 kg. Light loads bind the two arms tightly and are the
+hard case: with leader omega = 60 rad/s, kp = 0.7 and ki = 20 1/s every perturbation decays
+(to 1e-2 or less of its size); kp = 0.5 with ki = 100 grows (x6 at 0.5 kg), and so does
+leader omega = 100 with any of these. Without the acceleration feed-forward every case grew.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dualarm_control.arm_model import ArmModel
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FollowerGains:
+    """Force-loop gains: proportional [1] and integral [1/s] on the wrench error."""
+
+    kp: float = 0.7
+    ki: float = 20.0
+
+    def __post_init__(self) -> None:
+        """Refuse gains outside the stable range of a rigid grasp (see the module doc)."""
+        if not (0.0 <= self.kp < 1.0 and self.ki >= 0.0):
+            raise ValueError(f'follower gains need 0 <= kp < 1 and ki >= 0, got {self}')
+
+
+@dataclass(frozen=True)
+class FollowerOutput:
+    """One step of the follower law."""
+
+    torque: Vector            # command after the clamp [N m]
+    torque_required: Vector   # before the clamp [N m]
+    at_limit: NDArray[np.bool_]
+    wrench_target: Vector     # F_d + dF1: the wrench to exert on the load (sensor frame)
+    wrench_error: Vector      # F_f of Eq. 27 in this project's signs [N, N m]
+
+
+class FollowerController:
+    """Hold the grasp and exert a desired wrench on the load with the follower arm."""
+
+    def __init__(self, arm: ArmModel, dt: float, gains: FollowerGains | None = None) -> None:
+        """Use ``arm``'s own model and limits; ``dt`` is the control period [s]."""
+        self.arm = arm
+        self.dt = dt
+        self.gains = gains or FollowerGains()
+        if self.gains.ki * dt >= 1.0:
+            raise ValueError(f'follower ki * dt must stay below 1, got {self.gains.ki * dt}')
+        self._limit = arm.torque_limits
+        self._integral = np.zeros(6)
+        self._previous_qd: Vector | None = None
+
+    def reset(self) -> None:
+        """Forget the integral and the velocity history (after a hold or a restart)."""
+        self._integral = np.zeros(6)
+        self._previous_qd = None
+
+    def update(self, q: Vector, qd: Vector, sensor_wrench: Vector, desired_wrench: Vector,
+               compensation_wrench: Vector) -> FollowerOutput:
+        """Return the torques; all wrenches (6,) in the sensor frame [N, N m]."""
+        target = desired_wrench + compensation_wrench            # Eq. 28
+        error = target + sensor_wrench                           # Eq. 27: F_d + dF1 - w2
+        self._integral = self._integral + self.gains.ki * self.dt * error
+        command = target + self.gains.kp * error + self._integral
+        qdd = (np.zeros_like(qd) if self._previous_qd is None
+               else (qd - self._previous_qd) / self.dt)
+        self._previous_qd = np.array(qd, dtype=float)
+        jacobian = self.arm.jacobian(q, self.arm.sensor_frame, 'local')
+        required = self.arm.inverse_dynamics(q, qd, qdd) + jacobian.T @ command
+        torque = np.minimum(np.maximum(required, -self._limit), self._limit)
+        return FollowerOutput(torque=torque, torque_required=required,
+                              at_limit=np.abs(required) >= self._limit,
+                              wrench_target=target, wrench_error=error)

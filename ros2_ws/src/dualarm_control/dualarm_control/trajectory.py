@@ -1,0 +1,148 @@
+"""Leader trajectories: the paper's Section 4 profile (Eqs. 47-50), splines, Eq. 51.
+
+Every trajectory answers ``sample(t) -> (q, qd, qdd)`` in joint space [rad, rad/s, rad/s^2];
+:func:`end_effector_motion` turns a joint sample into the end effector's position, velocity
+and acceleration (Eq. 51).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+import pinocchio as pin
+
+from dualarm_control.arm_model import ArmModel
+
+Vector = NDArray[np.float64]
+
+PAPER_Q_I_DEG = (-90.0, -90.0, 0.0, 0.0, 90.0, 90.0)      # Eq. 47, initial leader pose
+PAPER_Q_F_DEG = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)         # Eq. 47, approximate final pose
+PAPER_QDD = (0.2, 0.0, 0.2, 0.0, -0.2, -0.2)              # Eq. 48 [rad/s^2]
+
+
+@dataclass(frozen=True)
+class JointSample:
+    """Desired joint motion at one time: positions, velocities, accelerations."""
+
+    q: Vector      # [rad]
+    qd: Vector     # [rad/s]
+    qdd: Vector    # [rad/s^2]
+
+
+class PaperTrajectory:
+    """Eqs. 47-50: constant joint accelerations from q_i, each joint stopping at its bound.
+
+    Each joint j accelerates at qdd_j (Eq. 48) from rest at q_i; its position is limited by
+    the boundaries of Eq. 47, so it stops at q_f,j when it gets there (velocity and
+    acceleration zero from then on). With the paper's numbers all four moving joints cover
+    90 deg at 0.2 rad/s^2 and reach their bounds together at t = sqrt(2 (pi/2) / 0.2) =
+    3.963 s, moving at 0.793 rad/s: the stop is a velocity step, which no real arm tracks;
+    runs that must be tracked end before it (:attr:`stop_time`).
+
+    Correction: Eq. 50 prints q = q0 + qd delt + qdd delt^2 / 2 with qd the velocity just
+    updated by Eq. 49; with that velocity the positions run ahead by qdd t delt. The exact
+    solution of constant acceleration, q = q_i + qdd t^2 / 2, is used here (and Eqs. 49-50
+    with the previous velocity qd0 integrate it exactly).
+    """
+
+    def __init__(self, q_i: Sequence[float] | None = None, q_f: Sequence[float] | None = None,
+                 qdd: Sequence[float] | None = None) -> None:
+        """Default: the paper's q_i, q_f (Eq. 47, given in deg) and qdd (Eq. 48)."""
+        self.q_i = np.deg2rad(PAPER_Q_I_DEG) if q_i is None else np.asarray(q_i, float)
+        self.q_f = np.deg2rad(PAPER_Q_F_DEG) if q_f is None else np.asarray(q_f, float)
+        self.qdd = np.asarray(PAPER_QDD if qdd is None else qdd, dtype=float)
+        if not (self.q_i.shape == self.q_f.shape == self.qdd.shape):
+            raise ValueError('q_i, q_f and qdd need the same length, got '
+                             f'{self.q_i.shape}, {self.q_f.shape}, {self.qdd.shape}')
+        span = self.q_f - self.q_i
+        moving = self.qdd != 0.0
+        if np.any(np.sign(span[moving]) != np.sign(self.qdd[moving])):
+            raise ValueError('each moving joint must accelerate towards its bound q_f')
+        self._stop = np.where(moving, np.sqrt(2.0 * np.abs(span) / np.where(
+            moving, np.abs(self.qdd), 1.0)), 0.0)
+
+    @property
+    def stop_time(self) -> float:
+        """Return when the first moving joint reaches its bound [s]."""
+        moving = self.qdd != 0.0
+        return float(self._stop[moving].min()) if np.any(moving) else 0.0
+
+    def sample(self, t: float) -> JointSample:
+        """Return the desired motion at time t [s] (t < 0: at rest at q_i)."""
+        t = max(float(t), 0.0)
+        running = t < self._stop
+        q = np.where(running, self.q_i + 0.5 * self.qdd * t * t, self.q_f)
+        q = np.where(self.qdd == 0.0, self.q_i, q)
+        qd = np.where(running, self.qdd * t, 0.0)
+        qdd = np.where(running, self.qdd, 0.0)
+        return JointSample(q, qd, qdd)
+
+
+class JointSpline:
+    """Any joint trajectory through (t_i, q_i): a clamped cubic spline, at rest at both ends.
+
+    Positions, velocities and accelerations are continuous (C2); before the first knot and
+    after the last the arm rests there.
+    """
+
+    def __init__(self, times: Sequence[float], positions: Sequence[Sequence[float]]) -> None:
+        """Fit the spline; ``positions`` is (n_knots, n_joints) [rad] at ``times`` [s]."""
+        self.times = np.asarray(times, dtype=float)
+        self.positions = np.asarray(positions, dtype=float)
+        n = self.times.shape[0]
+        if n < 2 or self.positions.shape[0] != n or self.positions.ndim != 2:
+            raise ValueError('a spline needs >= 2 knots and one row of positions per time, '
+                             f'got times {self.times.shape}, positions {self.positions.shape}')
+        h = np.diff(self.times)
+        if np.any(h <= 0) or not np.all(np.isfinite(self.positions)):
+            raise ValueError('spline times must increase strictly and positions be finite')
+        # Second derivatives M at the knots with zero end slopes (clamped), per joint.
+        system = np.zeros((n, n))
+        rhs = np.zeros((n, self.positions.shape[1]))
+        slopes = np.diff(self.positions, axis=0) / h[:, None]
+        system[0, :2] = [2 * h[0], h[0]]
+        rhs[0] = 6 * slopes[0]
+        system[-1, -2:] = [h[-1], 2 * h[-1]]
+        rhs[-1] = -6 * slopes[-1]
+        for i in range(1, n - 1):
+            system[i, i - 1:i + 2] = [h[i - 1], 2 * (h[i - 1] + h[i]), h[i]]
+            rhs[i] = 6 * (slopes[i] - slopes[i - 1])
+        self._second = np.linalg.solve(system, rhs)
+        self._h = h
+
+    def sample(self, t: float) -> JointSample:
+        """Return the desired motion at time t [s]."""
+        times, positions, second = self.times, self.positions, self._second
+        zero = np.zeros(positions.shape[1])
+        if t <= times[0]:
+            return JointSample(positions[0].copy(), zero, zero.copy())
+        if t >= times[-1]:
+            return JointSample(positions[-1].copy(), zero, zero.copy())
+        i = int(np.searchsorted(times, t, side='right') - 1)
+        h = self._h[i]
+        a, b = (times[i + 1] - t) / h, (t - times[i]) / h
+        m0, m1 = second[i], second[i + 1]
+        p0, p1 = positions[i], positions[i + 1]
+        q = a * p0 + b * p1 + ((a ** 3 - a) * m0 + (b ** 3 - b) * m1) * h * h / 6
+        qd = (p1 - p0) / h + ((1 - 3 * a * a) * m0 + (3 * b * b - 1) * m1) * h / 6
+        qdd = a * m0 + b * m1
+        return JointSample(q, qd, qdd)
+
+
+def end_effector_motion(arm: ArmModel, sample: JointSample,
+                        frame: str | None = None) -> tuple[Vector, Vector, Vector]:
+    """Eq. 51: the end effector's position x, velocity xdot, acceleration xddot (world).
+
+    The paper writes R06 xdot = J qd and R06 xddot = Jdot qd + J qdd with J in frame 6;
+    here J is the world-aligned frame Jacobian, so no rotation is needed:
+    xdot = J qd, xddot = Jdot qd + J qdd (the classical acceleration of the frame origin).
+    Each return is (6,): [position (3) [m], rotation vector log3(R) (3) [rad]] for x,
+    [v; w] for xdot, [a; dw] for xddot.
+    """
+    placement = arm.placement(sample.q, frame)
+    x = np.concatenate([placement.translation, pin.log3(placement.rotation)])
+    return (x, arm.frame_velocity(sample.q, sample.qd, frame),
+            arm.frame_acceleration(sample.q, sample.qd, sample.qdd, frame))
