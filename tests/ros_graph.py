@@ -76,3 +76,90 @@ def spin_until(executor, done: Callable[[], bool], timeout: float, what: str) ->
         if time.monotonic() > deadline:
             pytest.fail(f'timed out after {timeout} s waiting for {what}')
         executor.spin_once(timeout_sec=0.05)
+
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'ros2_ws' / 'install'
+
+
+def executable(package: str, node: str) -> Path:
+    """Return the installed executable of a node, where `ros2 run` finds it."""
+    return INSTALL / package / 'lib' / package / node
+
+
+def share(package: str, *parts: str) -> Path:
+    """Return a file of a package's installed share folder."""
+    return INSTALL.joinpath(package, 'share', package, *parts)
+
+
+def start_node(package: str, node: str, env: dict[str, str], params_files=(),
+               overrides=()) -> subprocess.Popen:
+    """Start a node as `ros2 run package node --ros-args --params-file ... -p ...` would."""
+    args = [str(executable(package, node)), '--ros-args']
+    for path in params_files:
+        args += ['--params-file', str(path)]
+    for override in overrides:
+        args += ['-p', override]
+    return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+
+
+class Listener:
+    """A node in the test process that keeps every message of some topics, by topic."""
+
+    def __init__(self, env: dict[str, str], topics: dict[str, type], depth: int = 1000):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID',
+                                               'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+        self._rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('test_listener', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.messages: dict[str, list] = {topic: [] for topic in topics}
+        self.stamps: dict[str, set[int]] = {topic: set() for topic in topics}
+        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, msg_type in topics.items():
+            self.node.create_subscription(
+                msg_type, topic, lambda msg, topic=topic: self._keep(topic, msg), qos)
+
+    def _keep(self, topic: str, msg) -> None:
+        self.messages[topic].append(msg)
+        header = getattr(msg, 'header', None)
+        if header is not None:
+            self.stamps[topic].add(header.stamp.sec * 10 ** 9 + header.stamp.nanosec)
+
+    def wait(self, done: Callable[[], bool], timeout: float, what: str) -> None:
+        spin_until(self.executor, done, timeout, what)
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self._rclpy.shutdown(context=self.context)
+
+    def wait_for_publishers(self, timeout: float = 30.0) -> None:
+        """Wait until every listened topic has a publisher matched (topics seen)."""
+        topics = list(self.messages)
+        self.wait(lambda: all(self.node.count_publishers(t) > 0 for t in topics), timeout,
+                  f'publishers of {topics}')
+
+    def start_plant(self, timeout: float = 30.0) -> None:
+        """Call /sim/start of a plant_simulator started with autostart:=false."""
+        from std_srvs.srv import Trigger
+
+        client = self.node.create_client(Trigger, '/sim/start')
+        self.wait(client.service_is_ready, timeout, 'the /sim/start service')
+        future = client.call_async(Trigger.Request())
+        self.wait(future.done, timeout, 'the answer of /sim/start')
+        assert future.result().success
+
+
+def by_stamp(messages) -> list:
+    """Return messages in stamp order, one per stamp (a resent state is answered twice)."""
+    unique = {}
+    for msg in messages:
+        unique.setdefault(msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec, msg)
+    return [unique[stamp] for stamp in sorted(unique)]

@@ -12,6 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/urdf', glob('urdf/*')),
+        ('share/' + package_name + '/scenarios', glob('scenarios/*')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -20,6 +21,11 @@ setup(
     description='Control, load estimation and force compensation for two coordinated arms.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'leader_position_controller = '
+            'dualarm_control.nodes.leader_position_controller:main',
+            'follower_force_controller = '
+            'dualarm_control.nodes.follower_force_controller:main',
+        ],
     },
 )

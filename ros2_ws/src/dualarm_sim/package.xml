@@ -16,6 +16,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <!-- pinocchio and numpy come from the pinned Python environment (requirements/). -->
 
   <test_depend>python3-pytest</test_depend>

@@ -77,3 +77,40 @@ def load_parameters_file(path: str | Path, node: str) -> dict[str, Any]:
 def floats(values: Sequence[Any]) -> tuple[float, ...]:
     """Return a parameter list as floats (YAML may give ints)."""
     return tuple(float(v) for v in values)
+
+
+def arm_parameters(base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
+                   base_rpy: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[ParameterSpec, ...]:
+    """Return the specs that describe a controller's own arm model (no load in it)."""
+    return (
+        ParameterSpec('arm', 'puma560', "arm model: 'puma560', 'ur5', 'panda' or a URDF"),
+        ParameterSpec('base_xyz', list(base_xyz), 'arm base origin in world [m]', lengths=(3,)),
+        ParameterSpec('base_rpy', list(base_rpy), 'arm base orientation in world [rad]',
+                      lengths=(3,)),
+        ParameterSpec('torque_limits', [], "joint torque limits [N m]; empty: the arm's",
+                      1e-9, 1e6),
+        ParameterSpec('gravity', [0.0, 0.0, -9.81], 'gravity of the model [m/s^2]; zeros: off',
+                      lengths=(3,)),
+    )
+
+
+def arm_from_parameters(values: Mapping[str, Any], prefix: str):
+    """Load the arm that :func:`arm_parameters` describe, with ``prefix`` on its names."""
+    import numpy as np
+    import pinocchio as pin
+
+    from dualarm_control.arm_model import load_arm
+    base = pin.SE3(pin.rpy.rpyToMatrix(*floats(values['base_rpy'])),
+                   np.asarray(floats(values['base_xyz'])))
+    try:
+        arm = load_arm(values['arm'], prefix, base_placement=base,
+                       gravity=floats(values['gravity']))
+    except (ValueError, KeyError, FileNotFoundError) as error:
+        raise ConfigError(f'parameter arm = {values["arm"]!r}: {error}') from error
+    limits = floats(values['torque_limits'])
+    if limits:
+        if len(limits) != arm.nv:
+            raise ConfigError(f"parameter 'torque_limits' needs {arm.nv} values, got "
+                              f'{len(limits)}')
+        arm.model.effortLimit = np.asarray(limits)
+    return arm

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
+from dualarm_control.config import ParameterSpec, arm_parameters
 
 Vector = NDArray[np.float64]
 
@@ -100,3 +101,15 @@ class FollowerController:
         return FollowerOutput(torque=torque, torque_required=required,
                               at_limit=np.abs(required) >= self._limit,
                               wrench_target=target, wrench_error=error)
+
+
+FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
+    ParameterSpec('force_kp', FollowerGains().kp, 'proportional gain on the wrench error [1]',
+                  0.0, 0.999),
+    ParameterSpec('force_ki', FollowerGains().ki, 'integral gain on the wrench error [1/s]',
+                  0.0, 1e5),
+    ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+    ParameterSpec('compensation_timeout', 0.5,
+                  'a compensating wrench older than this (wall time) falls back to zero [s]',
+                  1e-3, 1e3),
+)

@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.trajectory import JointSample
+from dualarm_control.config import ParameterSpec, arm_parameters
+from dualarm_control.trajectory import PAPER_Q_F_DEG, PAPER_Q_I_DEG, PAPER_QDD, JointSample
 
 Vector = NDArray[np.float64]
 
@@ -79,3 +80,27 @@ def joints_at_limit(required: Vector, limit: Vector) -> NDArray[np.bool_]:
 def position_error_norm(error: Vector) -> float:
     """Eq. 24: eps = |x1 - x1d|, the end effector's position error [m]."""
     return float(np.linalg.norm(error))
+
+
+DELTA_PAPER = 0.004 * 0.0254   # the paper's bound: 0.004 in = 1.016e-4 m (PUMA 560 precision)
+
+LEADER_PARAMETERS = arm_parameters() + (
+    ParameterSpec('omega', LeaderGains().omega, 'closed-loop natural frequency [rad/s]',
+                  1e-3, 1e4, read_only=False),
+    ParameterSpec('zeta', LeaderGains().zeta, 'closed-loop damping ratio [1]', 1e-3, 10.0,
+                  read_only=False),
+    ParameterSpec('position_error_bound', DELTA_PAPER,
+                  'delta: bound of the end-effector position error eps [m]', 1e-9, 1.0,
+                  read_only=False),
+    ParameterSpec('trajectory', 'paper',
+                  "'paper' (Eqs. 47-50), 'spline' (spline_times, spline_positions) or 'hold'",
+                  choices=('paper', 'spline', 'hold')),
+    ParameterSpec('trajectory_start', 0.0, 'time the trajectory starts [s]', 0.0, 1e9),
+    ParameterSpec('q_i', np.deg2rad(PAPER_Q_I_DEG).tolist(),
+                  'paper trajectory: start, and the pose held by hold [rad]'),
+    ParameterSpec('q_f', np.deg2rad(PAPER_Q_F_DEG).tolist(),
+                  'paper trajectory: the bounds the joints stop at [rad]'),
+    ParameterSpec('qdd', list(PAPER_QDD), 'paper trajectory: joint accelerations [rad/s^2]'),
+    ParameterSpec('spline_times', [], 'spline knots [s]'),
+    ParameterSpec('spline_positions', [], 'spline knot positions, row by row [rad]'),
+)

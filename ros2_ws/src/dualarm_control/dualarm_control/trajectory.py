@@ -146,3 +146,23 @@ def end_effector_motion(arm: ArmModel, sample: JointSample,
     x = np.concatenate([placement.translation, pin.log3(placement.rotation)])
     return (x, arm.frame_velocity(sample.q, sample.qd, frame),
             arm.frame_acceleration(sample.q, sample.qd, sample.qdd, frame))
+
+
+def trajectory_from_parameters(values) -> PaperTrajectory | JointSpline:
+    """Build the leader's trajectory from its parameters (see LEADER_PARAMETERS)."""
+    from dualarm_control.config import ConfigError, floats
+    kind = values['trajectory']
+    q_i = np.asarray(floats(values['q_i']))
+    try:
+        if kind == 'paper':
+            return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']))
+        if kind == 'hold':
+            return JointSpline([0.0, 1.0], [q_i, q_i])
+        times = floats(values['spline_times'])
+        flat = np.asarray(floats(values['spline_positions']))
+        if len(times) < 2 or flat.size != len(times) * q_i.size:
+            raise ValueError(f'spline_positions needs {len(times)} x {q_i.size} values, got '
+                             f'{flat.size}')
+        return JointSpline(times, flat.reshape(len(times), q_i.size))
+    except ValueError as error:
+        raise ConfigError(f'trajectory {kind!r}: {error}') from error

@@ -5,6 +5,7 @@ plant_simulator:
   ros__parameters:
     clock_mode: lockstep              # lockstep | realtime
     dt: 0.001                         # [s] integration and control period
+    autostart: true                   # false: wait for the /sim/start service
     duration: 0.0                     # [s] stop stepping after this sim time; 0: never
     seed: 0                           # [1] sensor noise seed
     leader_arm: puma560               # puma560 | ur5 | panda | path to a URDF

@@ -36,6 +36,9 @@ def _specs() -> tuple[ParameterSpec, ...]:
                       "'lockstep' (step when both commands are in) or 'realtime'",
                       choices=CLOCK_MODES),
         ParameterSpec('dt', plant.dt, 'integration and control period [s]', 1e-5, 0.1),
+        ParameterSpec('autostart', True,
+                      'step as soon as commands come; false: wait for the /sim/start service '
+                      '(a graph starter calls it once every node is seen) [bool]'),
         ParameterSpec('duration', 0.0,
                       'stop stepping after this much simulated time [s]; 0: never', 0.0, 1e9),
         ParameterSpec('seed', plant.seed, 'seed of the sensor noise [1]', 0, 2 ** 31 - 1),
@@ -105,6 +108,7 @@ class SimulatorSettings:
     """Everything the plant_simulator node runs with, read once at start."""
 
     clock_mode: str
+    autostart: bool
     duration: float
     command_timeout: float
     lockstep_timeout: float
@@ -146,7 +150,8 @@ def simulator_settings(values: Mapping[str, Any]) -> SimulatorSettings:
     except ValueError as error:
         raise ConfigError(f'plant parameters: {error}') from error
     return SimulatorSettings(
-        clock_mode=p['clock_mode'], duration=float(p['duration']),
+        clock_mode=p['clock_mode'], autostart=bool(p['autostart']),
+        duration=float(p['duration']),
         command_timeout=float(p['command_timeout']),
         lockstep_timeout=float(p['lockstep_timeout']),
         leader_initial_q=floats(p['leader_initial_q']),

@@ -25,22 +25,21 @@ match, or a stamp from the future is rejected, counted and never applied.
 
 from __future__ import annotations
 
-import sys
 import time
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 import numpy as np
 import pinocchio as pin
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from dualarm_control.config import ConfigError
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS, declare_all
+from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.runner import run_node
 from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
 from dualarm_sim.drives import hold_torque
@@ -87,7 +86,8 @@ class PlantSimulator(Node):
         self._q_hold: dict[str, np.ndarray | None] = {role: None for role in ARM_ROLES}
         self.counters = {f'{role}_{kind}': 0 for role in ARM_ROLES
                          for kind in ('rejected', 'stale', 'late', 'missed')}
-        self._started = False
+        self._started = False             # lockstep: the first pair of commands came
+        self._running = params.autostart  # false until /sim/start when not autostart
         self._finished = False
         self._last_step_wall = time.monotonic()
 
@@ -110,6 +110,7 @@ class PlantSimulator(Node):
             self._resend_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
         else:
             self._step_timer = self.create_timer(params.plant.dt, self.realtime_callback)
+        self._start_srv = self.create_service(Trigger, '/sim/start', self.start_callback)
         self._publish_truth()
         self._publish_state()
         self.get_logger().info(
@@ -117,14 +118,34 @@ class PlantSimulator(Node):
             f'{params.plant.load.mass:g} kg, gravity {list(params.plant.gravity)}, '
             f'follower closed the chain with residual {residual:.1e}')
 
+    def on_shutdown(self) -> None:
+        """Say where the run stopped and what was counted."""
+        self.get_logger().info(f'stopped at step {self.step}; counters {self.counters}')
+
     @property
     def step(self) -> int:
         """Return the index k of the plant's present state."""
         return self._plant.state.step
 
+    def start_callback(self, request: Trigger.Request, response: Trigger.Response):
+        """Start stepping (autostart false): answers to state 0 from before are dropped."""
+        del request
+        if self._running:
+            response.success, response.message = True, 'already running'
+            return response
+        self._running = True
+        self._pending = {role: None for role in ARM_ROLES}
+        self._last_step_wall = time.monotonic()
+        self._publish_state()                 # state 0 again, for everyone now listening
+        self.get_logger().info('started by /sim/start')
+        response.success, response.message = True, 'started'
+        return response
+
     # --- inputs ------------------------------------------------------------------------
     def command_callback(self, role: str, msg: JointState) -> None:
         """Check one effort command; in lockstep, step once both for t_k are in."""
+        if self._finished:
+            return
         try:
             effort = conversions.joint_values(msg, 'effort', self._names[role])
         except conversions.MessageError as error:
@@ -138,6 +159,8 @@ class PlantSimulator(Node):
             return
         if self._params.clock_mode == 'realtime':
             self._latest[role] = (effort, stamp, time.monotonic())
+            return
+        if not self._running:
             return
         if stamp < now:
             self.counters[f'{role}_stale'] += 1
@@ -155,7 +178,7 @@ class PlantSimulator(Node):
     # --- stepping ----------------------------------------------------------------------
     def resend_callback(self) -> None:
         """Lockstep: resend an unanswered state; hold the drives of a silent arm."""
-        if self._finished:
+        if self._finished or not self._running:
             return
         waited = time.monotonic() - self._last_step_wall
         if self._started and waited > self._params.lockstep_timeout:
@@ -171,7 +194,7 @@ class PlantSimulator(Node):
 
     def realtime_callback(self) -> None:
         """Realtime: step with the latest command of each arm, or hold."""
-        if self._finished:
+        if self._finished or not self._running:
             return
         previous = self._plant.state.step * self._dt_ns
         for role in ARM_ROLES:
@@ -246,22 +269,8 @@ class PlantSimulator(Node):
 
 
 def main(args=None):
-    """Run the node; exit 2 with the reason on a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = PlantSimulator()
-    except STARTUP_PARAMETER_ERRORS as error:
-        rclpy.logging.get_logger('plant_simulator').fatal(str(error))
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.get_logger().info(f'stopped at step {node.step}; counters {node.counters}')
-        node.destroy_node()
-        rclpy.try_shutdown()
+    """Run the node (exit 2 naming the parameter when one is wrong)."""
+    run_node(PlantSimulator, 'plant_simulator', args)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,159 @@
+"""follower_force_controller: the follower holds on to the object by force control (Fig. 2).
+
+Answers state k (``/follower/joint_states`` and ``/follower/wrench`` stamped t_k, both
+needed) with ``/follower/effort_command`` stamped t_k, and publishes the wrench error F_f of
+Eq. 27 on ``/follower/wrench_error`` (sensor frame). The wrench it exerts on the load is
+the desired wrench (``/follower/desired_wrench``, latched, default zero) plus the
+compensating wrench dF1 of the supervisor (``/follower/compensation_wrench``, default zero;
+older than ``compensation_timeout`` it falls back to zero). Both are WrenchStamped in the
+follower's sensor frame (``follower_ft_sensor``) or in ``world`` (about the world origin).
+
+A state answered once is answered again with the same command if it is sent again (the
+lockstep plant resends unanswered states): the integral does not count it twice.
+"""
+
+from __future__ import annotations
+
+import time
+
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+import pinocchio as pin
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from dualarm_control.config import arm_from_parameters
+from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
+from dualarm_control.nodes import conversions
+from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.runner import run_node
+
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class FollowerForceController(Node):
+    """ROS shell around :class:`dualarm_control.force_control.FollowerController`."""
+
+    def __init__(self) -> None:
+        """Declare parameters, load the follower's own model, subscribe its inputs."""
+        super().__init__('follower_force_controller')
+        values = declare_all(self, FOLLOWER_PARAMETERS)
+        self._arm = arm_from_parameters(values, 'follower_')
+        self._names = self._arm.joint_names
+        self._sensor_frame = self._arm.sensor_frame
+        self._controller = FollowerController(
+            self._arm, float(values['dt']), FollowerGains(values['force_kp'],
+                                                          values['force_ki']))
+        self._compensation_timeout = float(values['compensation_timeout'])
+        self._states: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._wrenches: dict[int, np.ndarray] = {}
+        self._desired: WrenchStamped | None = None
+        self._compensation: tuple[WrenchStamped, float] | None = None
+        self._answered: tuple[int, JointState] | None = None
+        self.rejected = 0
+        self._command_pub = self.create_publisher(JointState, '/follower/effort_command', QOS)
+        self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', QOS)
+        self._subs = [
+            self.create_subscription(JointState, '/follower/joint_states',
+                                     self.joint_state_callback, QOS),
+            self.create_subscription(WrenchStamped, '/follower/wrench', self.wrench_callback,
+                                     QOS),
+            self.create_subscription(WrenchStamped, '/follower/desired_wrench',
+                                     self.desired_wrench_callback, LATCHED_QOS),
+            self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
+                                     self.compensation_wrench_callback, QOS),
+        ]
+        self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
+                               f"ki {values['force_ki']:g} 1/s")
+
+    # --- inputs ------------------------------------------------------------------------
+    def _reject(self, topic: str, reason: str) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f'{topic} rejected: {reason}', throttle_duration_sec=1.0)
+
+    def _check_frame(self, msg: WrenchStamped, topic: str, allowed: tuple[str, ...]) -> bool:
+        if msg.header.frame_id not in allowed:
+            self._reject(topic, f'frame_id {msg.header.frame_id!r} is not one of {allowed}')
+            return False
+        try:
+            conversions.wrench_to_array(msg.wrench)
+        except conversions.MessageError as error:
+            self._reject(topic, str(error))
+            return False
+        return True
+
+    def joint_state_callback(self, msg: JointState) -> None:
+        """Keep state k's joints; answer when its wrench is in too."""
+        try:
+            q = conversions.joint_values(msg, 'position', self._names)
+            qd = conversions.joint_values(msg, 'velocity', self._names)
+        except conversions.MessageError as error:
+            self._reject('/follower/joint_states', str(error))
+            return
+        stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        self._states = {stamp: (q, qd)}
+        self._answer(stamp, msg.header.stamp)
+
+    def wrench_callback(self, msg: WrenchStamped) -> None:
+        """Keep state k's sensor wrench; answer when its joints are in too."""
+        if not self._check_frame(msg, '/follower/wrench', (self._sensor_frame,)):
+            return
+        stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        self._wrenches = {stamp: conversions.wrench_to_array(msg.wrench)}
+        self._answer(stamp, msg.header.stamp)
+
+    def desired_wrench_callback(self, msg: WrenchStamped) -> None:
+        """Take a new desired wrench F_d (kept until the next one)."""
+        if self._check_frame(msg, '/follower/desired_wrench', (self._sensor_frame, 'world')):
+            self._desired = msg
+
+    def compensation_wrench_callback(self, msg: WrenchStamped) -> None:
+        """Take the supervisor's compensating wrench dF1 (Eq. 28)."""
+        if self._check_frame(msg, '/follower/compensation_wrench',
+                             (self._sensor_frame, 'world')):
+            self._compensation = (msg, time.monotonic())
+
+    # --- the step ----------------------------------------------------------------------
+    def _in_sensor_frame(self, msg: WrenchStamped | None, q: np.ndarray) -> np.ndarray:
+        """Return a wrench (6,) in the sensor frame, at its origin; zero for None."""
+        if msg is None:
+            return np.zeros(6)
+        wrench = conversions.wrench_to_array(msg.wrench)
+        if msg.header.frame_id == self._sensor_frame:
+            return wrench
+        worldMsensor = self._arm.placement(q, self._sensor_frame)
+        return worldMsensor.actInv(pin.Force(wrench[:3], wrench[3:])).vector
+
+    def _answer(self, stamp: int, header_stamp) -> None:
+        if stamp not in self._states or stamp not in self._wrenches:
+            return
+        if self._answered is not None and self._answered[0] == stamp:
+            self._command_pub.publish(self._answered[1])       # a resent state
+            return
+        q, qd = self._states[stamp]
+        compensation = None
+        if self._compensation is not None:
+            msg, received = self._compensation
+            if time.monotonic() - received <= self._compensation_timeout:
+                compensation = msg
+        output = self._controller.update(q, qd, self._wrenches[stamp],
+                                         self._in_sensor_frame(self._desired, q),
+                                         self._in_sensor_frame(compensation, q))
+        command = conversions.make_joint_state(self._names, header_stamp,
+                                               effort=output.torque)
+        self._command_pub.publish(command)
+        self._answered = (stamp, command)
+        self._error_pub.publish(conversions.make_wrench_stamped(
+            output.wrench_error, header_stamp, self._sensor_frame))
+
+
+def main(args=None):
+    """Run the node (exit 2 naming the parameter when one is wrong)."""
+    run_node(FollowerForceController, 'follower_force_controller', args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,114 @@
+"""leader_position_controller: the leader carries the object along its path by position control.
+
+Answers every ``/leader/joint_states`` message (state k, stamped t_k) at once with
+``/leader/effort_command`` stamped t_k: one exchange a step, in lockstep and in realtime.
+Also publishes, stamped t_k, ``/leader/joint_reference`` (JointState: q_d [rad], qd_d
+[rad/s]) and ``/leader/tracking`` (dualarm_msgs/LeaderTracking: eps of Eq. 24, delta, the
+joints at their limit of Eq. 23). The trajectory runs on the states' stamps (sim time in
+lockstep), from ``trajectory_start``.
+
+A joint state with missing or unknown joints, non-finite values or mismatched lengths is
+rejected (counted, warned about) and gets no answer: without commands the drives hold.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from dualarm_control.config import ConfigError, arm_from_parameters, resolve
+from dualarm_control.nodes import conversions
+from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.runner import run_node
+from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
+from dualarm_control.trajectory import trajectory_from_parameters
+from dualarm_msgs.msg import LeaderTracking
+
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+TUNABLE = ('omega', 'zeta', 'position_error_bound')
+
+
+class LeaderPositionController(Node):
+    """ROS shell around :class:`dualarm_control.position_control.LeaderController`."""
+
+    def __init__(self) -> None:
+        """Declare parameters, load the leader's own model, subscribe its joint states."""
+        super().__init__('leader_position_controller')
+        self._values = values = declare_all(self, LEADER_PARAMETERS)
+        self._arm = arm_from_parameters(values, 'leader_')
+        self._names = self._arm.joint_names
+        if len(values['q_i']) != self._arm.nq:
+            raise ConfigError(f"parameter 'q_i' needs {self._arm.nq} values, got "
+                              f"{len(values['q_i'])}")
+        self._trajectory = trajectory_from_parameters(values)
+        self._start = float(values['trajectory_start'])
+        self._controller = LeaderController(self._arm, LeaderGains(values['omega'],
+                                                                   values['zeta']))
+        self._bound = float(values['position_error_bound'])
+        self.rejected = 0
+        self._command_pub = self.create_publisher(JointState, '/leader/effort_command', QOS)
+        self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference', QOS)
+        self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', QOS)
+        self._state_sub = self.create_subscription(JointState, '/leader/joint_states',
+                                                   self.joint_state_callback, QOS)
+        self.add_on_set_parameters_callback(self.parameters_callback)
+        self.get_logger().info(
+            f"{values['arm']} leader, trajectory {values['trajectory']}, omega "
+            f"{values['omega']:g} rad/s, delta {self._bound * 1e3:.4f} mm")
+
+    def parameters_callback(self, parameters) -> SetParametersResult:
+        """Accept new gains or delta at run time if valid; keep the old ones otherwise."""
+        changed = {p.name: p.value for p in parameters if p.name in TUNABLE}
+        try:
+            values = resolve(LEADER_PARAMETERS, {**self._values, **changed})
+            gains = LeaderGains(values['omega'], values['zeta'])
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self._values = values
+        self._controller = LeaderController(self._arm, gains)
+        self._bound = float(values['position_error_bound'])
+        return SetParametersResult(successful=True)
+
+    def joint_state_callback(self, msg: JointState) -> None:
+        """Answer state k with the command, the reference and the tracking, stamped t_k."""
+        try:
+            q = conversions.joint_values(msg, 'position', self._names)
+            qd = conversions.joint_values(msg, 'velocity', self._names)
+        except conversions.MessageError as error:
+            self.rejected += 1
+            self.get_logger().warning(f'/leader/joint_states rejected: {error}',
+                                      throttle_duration_sec=1.0)
+            return
+        stamp = msg.header.stamp
+        t = conversions.stamp_to_nanoseconds(stamp) * 1e-9 - self._start
+        desired = self._trajectory.sample(t)
+        output = self._controller.update(q, qd, desired)
+        self._command_pub.publish(conversions.make_joint_state(
+            self._names, stamp, effort=output.torque))
+        self._reference_pub.publish(conversions.make_joint_state(
+            self._names, stamp, position=desired.q, velocity=desired.qd))
+        tracking = LeaderTracking()
+        tracking.header.stamp = stamp
+        tracking.header.frame_id = 'world'
+        error = tracking.position_error
+        error.x, error.y, error.z = (float(v) for v in output.position_error)
+        tracking.position_error_norm = output.error_norm
+        tracking.position_error_bound = self._bound
+        tracking.error_exceeds_bound = output.error_norm > self._bound
+        tracking.joint_names = list(self._names)
+        tracking.joint_position_error = (desired.q - q).tolist()
+        tracking.torque_required = output.torque_required.tolist()
+        tracking.torque_limit = self._arm.torque_limits.tolist()
+        tracking.joint_at_torque_limit = [bool(v) for v in output.at_limit]
+        self._tracking_pub.publish(tracking)
+
+
+def main(args=None):
+    """Run the node (exit 2 naming the parameter when one is wrong)."""
+    run_node(LeaderPositionController, 'leader_position_controller', args)
+
+
+if __name__ == '__main__':
+    main()
