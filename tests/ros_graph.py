@@ -140,11 +140,16 @@ class Listener:
         self.node.destroy_node()
         self._rclpy.shutdown(context=self.context)
 
-    def wait_for_publishers(self, timeout: float = 30.0) -> None:
-        """Wait until every listened topic has a publisher matched (topics seen)."""
-        topics = list(self.messages)
-        self.wait(lambda: all(self.node.count_publishers(t) > 0 for t in topics), timeout,
-                  f'publishers of {topics}')
+    def wait_for_first_messages(self, timeout: float = 30.0) -> None:
+        """Wait until every listened topic has delivered a message.
+
+        A message proves that its writer has matched this reader (a matched count on this
+        side does not: the writer may not know the reader yet, and drops what it sends
+        until then). An unstarted plant sends state 0 again and again, and every node
+        answers it, so this returns once all data paths of the graph are up.
+        """
+        self.wait(lambda: all(self.messages.values()), timeout,
+                  f'a first message on each of {list(self.messages)}')
 
     def start_plant(self, timeout: float = 30.0) -> None:
         """Call /sim/start of a plant_simulator started with autostart:=false."""

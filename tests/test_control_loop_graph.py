@@ -35,20 +35,22 @@ def env():
 
 
 def run_paper_scenario(env, plant_overrides=()):
+    # deep enough to keep a whole run even if this process falls behind for a while
     listener = Listener(env, {'/leader/tracking': LeaderTracking,
-                              '/follower/wrench': WrenchStamped})
+                              '/follower/wrench': WrenchStamped}, depth=2 * STEPS)
     nodes = [start_node('dualarm_control', 'leader_position_controller', env, [SCENARIO]),
              start_node('dualarm_control', 'follower_force_controller', env, [SCENARIO]),
              start_node('dualarm_sim', 'plant_simulator', env, [PLANT_DEFAULTS, SCENARIO],
                         ['autostart:=false', *plant_overrides])]
     try:
-        listener.wait_for_publishers()
+        listener.wait_for_first_messages()
         listener.start_plant()
 
-        listener.wait(lambda: len(listener.stamps['/leader/tracking']) >= STEPS
-                      and len(listener.stamps['/follower/wrench']) >= STEPS
+        last = (STEPS - 1) * 1_000_000
+        listener.wait(lambda: all(last in listener.stamps[t] for t in listener.stamps)
                       or any(node.poll() is not None for node in nodes),
-                      120.0, f'{STEPS} lockstep steps of the paper scenario')
+                      120.0, f'{STEPS} lockstep steps of the paper scenario (got '
+                      f'{ {t: len(s) for t, s in listener.stamps.items()} })')
         assert all(node.poll() is None for node in nodes), [stop(n)[1] for n in nodes]
     finally:
         listener.close()

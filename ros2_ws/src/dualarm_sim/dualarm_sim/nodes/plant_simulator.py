@@ -111,6 +111,8 @@ class PlantSimulator(Node):
         else:
             self._step_timer = self.create_timer(params.plant.dt, self.realtime_callback)
         self._start_srv = self.create_service(Trigger, '/sim/start', self.start_callback)
+        if params.clock_mode == 'realtime' and not params.autostart:
+            self._prime_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
         self._publish_truth()
         self._publish_state()
         self.get_logger().info(
@@ -177,8 +179,15 @@ class PlantSimulator(Node):
 
     # --- stepping ----------------------------------------------------------------------
     def resend_callback(self) -> None:
-        """Lockstep: resend an unanswered state; hold the drives of a silent arm."""
-        if self._finished or not self._running:
+        """Lockstep: resend an unanswered state; hold the drives of a silent arm.
+
+        Before /sim/start, state 0 goes out every RESEND_PERIOD: every node answers it, and
+        a starter that has heard every node's answer knows that all data paths are up.
+        """
+        if self._finished:
+            return
+        if not self._running:
+            self._publish_state()
             return
         waited = time.monotonic() - self._last_step_wall
         if self._started and waited > self._params.lockstep_timeout:
