@@ -20,18 +20,14 @@ from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pinocchio as pin
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
-
-QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class FollowerForceController(Node):
@@ -54,17 +50,17 @@ class FollowerForceController(Node):
         self._compensation: tuple[WrenchStamped, float] | None = None
         self._answered: tuple[int, JointState] | None = None
         self.rejected = 0
-        self._command_pub = self.create_publisher(JointState, '/follower/effort_command', QOS)
-        self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', QOS)
+        self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
+        self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', LOOP_QOS)
         self._subs = [
             self.create_subscription(JointState, '/follower/joint_states',
-                                     self.joint_state_callback, QOS),
+                                     self.joint_state_callback, LOOP_QOS),
             self.create_subscription(WrenchStamped, '/follower/wrench', self.wrench_callback,
-                                     QOS),
+                                     LOOP_QOS),
             self.create_subscription(WrenchStamped, '/follower/desired_wrench',
                                      self.desired_wrench_callback, LATCHED_QOS),
             self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
-                                     self.compensation_wrench_callback, QOS),
+                                     self.compensation_wrench_callback, LOOP_QOS),
         ]
         self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
                                f"ki {values['force_ki']:g} 1/s")

@@ -15,18 +15,17 @@ from __future__ import annotations
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import ConfigError, arm_from_parameters, resolve
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.qos import LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
 from dualarm_control.trajectory import trajectory_from_parameters
 from dualarm_msgs.msg import LeaderTracking
 
-QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 TUNABLE = ('omega', 'zeta', 'position_error_bound')
 
 
@@ -48,11 +47,12 @@ class LeaderPositionController(Node):
                                                                    values['zeta']))
         self._bound = float(values['position_error_bound'])
         self.rejected = 0
-        self._command_pub = self.create_publisher(JointState, '/leader/effort_command', QOS)
-        self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference', QOS)
-        self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', QOS)
+        self._command_pub = self.create_publisher(JointState, '/leader/effort_command', LOOP_QOS)
+        self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference',
+                                                    LOOP_QOS)
+        self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', LOOP_QOS)
         self._state_sub = self.create_subscription(JointState, '/leader/joint_states',
-                                                   self.joint_state_callback, QOS)
+                                                   self.joint_state_callback, LOOP_QOS)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
             f"{values['arm']} leader, trajectory {values['trajectory']}, omega "

@@ -31,7 +31,6 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 import numpy as np
 import pinocchio as pin
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -39,6 +38,7 @@ from std_srvs.srv import Trigger
 from dualarm_control.config import ConfigError
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
@@ -46,10 +46,6 @@ from dualarm_sim.drives import hold_torque
 from dualarm_sim.plant import ARM_ROLES, DualArmPlant
 
 RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class PlantSimulator(Node):
@@ -92,19 +88,19 @@ class PlantSimulator(Node):
         self._last_step_wall = time.monotonic()
 
         self._joint_state_pubs = {role: self.create_publisher(
-            JointState, f'/{role}/joint_states', STATE_QOS) for role in ARM_ROLES}
+            JointState, f'/{role}/joint_states', LOOP_QOS) for role in ARM_ROLES}
         self._wrench_pubs = {role: self.create_publisher(
-            WrenchStamped, f'/{role}/wrench', STATE_QOS) for role in ARM_ROLES}
-        self._clock_pub = self.create_publisher(Clock, '/clock', STATE_QOS)
-        self._load_pose_pub = self.create_publisher(PoseStamped, '/sim/load_pose', STATE_QOS)
+            WrenchStamped, f'/{role}/wrench', LOOP_QOS) for role in ARM_ROLES}
+        self._clock_pub = self.create_publisher(Clock, '/clock', LOOP_QOS)
+        self._load_pose_pub = self.create_publisher(PoseStamped, '/sim/load_pose', LOOP_QOS)
         self._load_twist_pub = self.create_publisher(TwistStamped, '/sim/load_twist',
-                                                     STATE_QOS)
+                                                     LOOP_QOS)
         self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
                                                 LATCHED_QOS)
         self._command_subs = [
             self.create_subscription(JointState, f'/{role}/effort_command',
                                      lambda msg, role=role: self.command_callback(role, msg),
-                                     COMMAND_QOS)
+                                     LOOP_QOS)
             for role in ARM_ROLES]
         if params.clock_mode == 'lockstep':
             self._resend_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
