@@ -168,3 +168,34 @@ def by_stamp(messages) -> list:
     for msg in messages:
         unique.setdefault(msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec, msg)
     return [unique[stamp] for stamp in sorted(unique)]
+
+
+def run_lockstep_graph(env: dict[str, str], nodes: list[tuple[str, str, list, list]],
+                       topics: dict[str, type], steps: int, timeout: float = 180.0):
+    """Run a lockstep graph for ``steps`` steps and return each topic's messages by stamp.
+
+    ``nodes`` are (package, executable, params files, overrides); the plant_simulator among
+    them must have autostart:=false. Every node must exit 0 on SIGINT.
+    """
+    listener = Listener(env, topics, depth=2 * steps)
+    processes = [start_node(package, node, env, files, overrides)
+                 for package, node, files, overrides in nodes]
+    try:
+        listener.wait_for_first_messages()
+        listener.start_plant()
+        last = (steps - 1) * 1_000_000
+        listener.wait(lambda: all(last in listener.stamps[t] for t in listener.stamps)
+                      or any(p.poll() is not None for p in processes), timeout,
+                      f'{steps} lockstep steps (got '
+                      f'{ {t: len(s) for t, s in listener.stamps.items()} })')
+        assert all(p.poll() is None for p in processes), [stop(p)[1] for p in processes]
+    finally:
+        listener.close()
+        results = [stop(p) for p in processes]
+    for code, output in results:
+        assert code == 0, output
+    messages = {topic: by_stamp(listener.messages[topic])[:steps] for topic in topics}
+    for topic, received in messages.items():
+        stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in received]
+        assert stamps == [k * 1_000_000 for k in range(steps)], topic   # all, in order
+    return messages

@@ -11,14 +11,11 @@ from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
 from ros_graph import (
-    Listener,
-    by_stamp,
     executable,
     graph_environment,
     private_domain,
+    run_lockstep_graph,
     share,
-    start_node,
-    stop,
 )
 
 from dualarm_msgs.msg import LeaderTracking
@@ -35,33 +32,13 @@ def env():
 
 
 def run_paper_scenario(env, plant_overrides=()):
-    # deep enough to keep a whole run even if this process falls behind for a while
-    listener = Listener(env, {'/leader/tracking': LeaderTracking,
-                              '/follower/wrench': WrenchStamped}, depth=2 * STEPS)
-    nodes = [start_node('dualarm_control', 'leader_position_controller', env, [SCENARIO]),
-             start_node('dualarm_control', 'follower_force_controller', env, [SCENARIO]),
-             start_node('dualarm_sim', 'plant_simulator', env, [PLANT_DEFAULTS, SCENARIO],
-                        ['autostart:=false', *plant_overrides])]
-    try:
-        listener.wait_for_first_messages()
-        listener.start_plant()
-
-        last = (STEPS - 1) * 1_000_000
-        listener.wait(lambda: all(last in listener.stamps[t] for t in listener.stamps)
-                      or any(node.poll() is not None for node in nodes),
-                      120.0, f'{STEPS} lockstep steps of the paper scenario (got '
-                      f'{ {t: len(s) for t, s in listener.stamps.items()} })')
-        assert all(node.poll() is None for node in nodes), [stop(n)[1] for n in nodes]
-    finally:
-        listener.close()
-        results = [stop(node) for node in nodes]
-    for code, output in results:
-        assert code == 0, output
-    tracking = by_stamp(listener.messages['/leader/tracking'])[:STEPS]
-    wrenches = by_stamp(listener.messages['/follower/wrench'])[:STEPS]
-    stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in tracking]
-    assert stamps == [k * 1_000_000 for k in range(STEPS)]      # every step, in order
-    return tracking, wrenches
+    messages = run_lockstep_graph(
+        env, [('dualarm_control', 'leader_position_controller', [SCENARIO], []),
+              ('dualarm_control', 'follower_force_controller', [SCENARIO], []),
+              ('dualarm_sim', 'plant_simulator', [PLANT_DEFAULTS, SCENARIO],
+               ['autostart:=false', *plant_overrides])],
+        {'/leader/tracking': LeaderTracking, '/follower/wrench': WrenchStamped}, STEPS)
+    return messages['/leader/tracking'], messages['/follower/wrench']
 
 
 def wrench_array(messages):

@@ -26,6 +26,8 @@ setup(
             'dualarm_control.nodes.leader_position_controller:main',
             'follower_force_controller = '
             'dualarm_control.nodes.follower_force_controller:main',
+            'compensation_supervisor = '
+            'dualarm_control.nodes.compensation_supervisor:main',
         ],
     },
 )

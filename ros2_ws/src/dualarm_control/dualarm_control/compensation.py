@@ -223,3 +223,118 @@ class ForceCompensation:
                                       split, np.zeros(6))
         return CompensationResult(active, magnitude, torque, split,
                                   follower_wrench_from_torque(jacobian, torque, self.damping))
+
+
+@dataclass
+class SaturationCompensation:
+    """Strategy 2 beyond the paper: the follower takes over what the leader lacks.
+
+    As printed (:class:`ForceCompensation`), dT1 works against B1' off the direction of
+    motion; in a closed loop that part is the leader's own dynamics, not what saturates it
+    (measured: joint 6 of the paper's scenario still asks for 5.9 N m). Here the same
+    quantities steer it, integrated so that it holds once it has worked:
+
+    - the excess of every joint over ``margin`` times its limit (Eq. 23 made a measure) is
+      integrated at ``excess_rate`` [1/s] into dT1, mapped by Eq. 26's damped inverse;
+    - the position error is integrated as a force, ``error_gain`` [N/(m s)]: Eq. 25's
+      J1^T kp eps read as "the force the leader lacks", its integral so that the error
+      goes to zero rather than being held at the bound.
+
+    Both integrate only while compensation is active (Eqs. 23-24 with hysteresis) and hold
+    when it is released, so that releasing does not bring the overload back.
+
+    Defaults from the paper's scenario in the closed loop (5, 8 and 12 kg panels): an
+    error gain of 2e6 N/(m s) diverges for every load, 1e6 holds 8 kg at 0.95 of the limits;
+    5e5 keeps a 4x margin and holds 8 kg at 0.94 (release after 1 s calm; after 50 ms the
+    overload came back at the end of the path).
+    """
+
+    bound: float
+    dt: float
+    margin: float = 0.9
+    excess_rate: float = 50.0
+    error_gain: float = 5.0e5
+    damping: float = 0.05
+    release_fraction: float = 0.5
+    release_steps: int = 1000
+
+    def __post_init__(self) -> None:
+        """Check the settings and start inactive with nothing integrated."""
+        if not (self.bound > 0 and 0 < self.margin <= 1 and self.excess_rate >= 0
+                and self.error_gain >= 0 and self.damping >= 0 and self.dt > 0):
+            raise ValueError(f'invalid saturation compensation settings: {self}')
+        if self.excess_rate * self.dt >= 1.0:
+            raise ValueError('excess_rate * dt must stay below 1')
+        self.detector = OverloadDetector(self.bound, self.release_fraction,
+                                         self.release_steps)
+        self._torque: Vector | None = None
+        self._force = np.zeros(3)
+
+    def update(self, jacobian: Matrix, error: Vector, torque_required: Vector,
+               limit: Vector) -> CompensationResult:
+        """Return the compensation for one step; ``error`` is x1d - x1 (3,) [m]."""
+        n = jacobian.shape[1]
+        if self._torque is None:
+            self._torque = np.zeros(n)
+        required = np.asarray(torque_required, dtype=float)
+        excess = np.sign(required) * np.maximum(np.abs(required) - self.margin * limit, 0.0)
+        error = np.asarray(error, dtype=float)
+        active = self.detector.update(np.abs(required) >= limit, float(np.linalg.norm(error)))
+        if active:
+            self._torque = self._torque - self.excess_rate * self.dt * excess
+            self._force = self._force + self.error_gain * self.dt * error
+        wrench = (follower_wrench_from_torque(jacobian, self._torque, self.damping)
+                  + np.concatenate([self._force, np.zeros(3)]))
+        torque = -jacobian.T @ wrench                 # what it does to the leader (Eq. 41)
+        split = TorqueSplit(0.0, 0.0, None, None)
+        return CompensationResult(active, float(np.linalg.norm(torque)), torque, split,
+                                  wrench)
+
+    def reset(self) -> None:
+        """Drop what was integrated (a new load, or the strategy switched)."""
+        self._torque = None
+        self._force = np.zeros(3)
+        self.detector = OverloadDetector(self.bound, self.release_fraction,
+                                         self.release_steps)
+
+
+STRATEGIES = ('none', 'force_compensation')
+DIRECTIONS = ('saturation', 'paper')
+
+
+def supervisor_parameters():
+    """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
+    from dualarm_control.config import ParameterSpec, arm_parameters
+    from dualarm_control.position_control import DELTA_PAPER
+
+    leader = tuple(ParameterSpec(f'leader_{s.name}', s.default, f'leader {s.description}',
+                                 s.low, s.high, s.choices, s.lengths)
+                   for s in arm_parameters())
+    follower = tuple(ParameterSpec(f'follower_{s.name}', s.default,
+                                   f'follower {s.description}', s.low, s.high, s.choices,
+                                   s.lengths)
+                     for s in arm_parameters(base_xyz=(0.8, 0.0, 0.3)) if s.name != 'gravity'
+                     and s.name != 'torque_limits')
+    return leader + follower + (
+        ParameterSpec('strategy', 'force_compensation',
+                      "'none' (no compensation) or 'force_compensation' (Strategy 2)",
+                      choices=STRATEGIES, read_only=False),
+        ParameterSpec('direction', 'saturation',
+                      "'saturation' (the follower takes the leader's excess and missing "
+                      "force) or 'paper' (Eqs. 42-46 as printed)", choices=DIRECTIONS),
+        ParameterSpec('position_error_bound', DELTA_PAPER, 'delta of Eq. 24 [m]', 1e-9, 1.0),
+        ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+        ParameterSpec('kp', ForceCompensation(1.0).kp, "paper: Eq. 25's gain [N/m]",
+                      0.0, 1e9),
+        ParameterSpec('damping', ForceCompensation(1.0).damping,
+                      "Eq. 26's damped inverse: lambda [m]", 0.0, 10.0),
+        ParameterSpec('margin', 0.9, 'saturation: fraction of the limit a joint may use [1]',
+                      1e-3, 1.0),
+        ParameterSpec('excess_rate', 50.0, 'saturation: integral rate of the excess [1/s]',
+                      0.0, 999.0),
+        ParameterSpec('error_gain', 5.0e5,
+                      'saturation: integral gain of the position error [N/(m s)]', 0.0, 1e9),
+        ParameterSpec('release_time', 1.0,
+                      'compensation stays on this long after the leader is calm [s]',
+                      0.0, 1e3),
+    )

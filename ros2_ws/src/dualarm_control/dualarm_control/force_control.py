@@ -109,6 +109,9 @@ FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
     ParameterSpec('force_ki', FollowerGains().ki, 'integral gain on the wrench error [1/s]',
                   0.0, 1e5),
     ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+    ParameterSpec('wait_for_compensation', False,
+                  'lockstep with a supervisor: answer state k only with the compensating '
+                  'wrench of step k-1 in (deterministic runs) [bool]'),
     ParameterSpec('compensation_timeout', 0.5,
                   'a compensating wrench older than this (wall time) falls back to zero [s]',
                   1e-3, 1e3),

@@ -15,3 +15,7 @@ leader_position_controller:
 follower_force_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+compensation_supervisor:
+  ros__parameters:
+    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
+    strategy: force_compensation

@@ -30,3 +30,10 @@ leader_position_controller:
 follower_force_controller:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2]
+compensation_supervisor:
+  ros__parameters:
+    leader_gravity: [0.0, 0.0, 0.0]   # [m/s^2] the leader's model, as its controller's
+    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]   # [N m]
+    position_error_bound: 1.016e-4    # [m] delta = 0.004 in
+    strategy: force_compensation      # none | force_compensation
+    direction: saturation             # saturation | paper (Eqs. 42-46 as printed)

@@ -8,7 +8,7 @@
 # All units are SI.
 
 # stamp: time of the leader state this status was computed from [s];
-# frame_id: frame of compensation_wrench (the leader's end-effector frame).
+# frame_id: frame of compensation_wrench (world).
 std_msgs/Header header
 
 # Active strategy: 'none', 'force_compensation' or 'load_estimation'.
@@ -34,5 +34,7 @@ float64[] torque_correction
 float64 b1
 float64 b2
 
-# Compensating wrench dF1 = (J1^T)^-1 dT1 (Eq. 26), in header.frame_id [N, N m].
+# The wrench the follower adds on the object (Eq. 28: F2' = F2 + dF1), in header.frame_id,
+# about its origin [N, N m]. It changes the leader's torque by dT1 = -J1^T dF1 (Eq. 41); the
+# paper's Eq. 26 writes the same wrench as the leader feels it, (J1^T)^-1 dT1 = -dF1.
 geometry_msgs/Wrench compensation_wrench

@@ -44,10 +44,15 @@ class FollowerForceController(Node):
             self._arm, float(values['dt']), FollowerGains(values['force_kp'],
                                                           values['force_ki']))
         self._compensation_timeout = float(values['compensation_timeout'])
+        self._wait_for_compensation = bool(values['wait_for_compensation'])
+        self._deferred_since: float | None = None
         self._states: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._states_header: dict[int, object] = {}
         self._wrenches: dict[int, np.ndarray] = {}
         self._desired: WrenchStamped | None = None
-        self._compensation: tuple[WrenchStamped, float] | None = None
+        # compensating wrenches by stamp, with their arrival (wall) time: state k uses the
+        # one of step k-1, as the design's lockstep says
+        self._compensations: dict[int, tuple[WrenchStamped, float]] = {}
         self._answered: tuple[int, JointState] | None = None
         self.rejected = 0
         self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
@@ -62,6 +67,9 @@ class FollowerForceController(Node):
             self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
                                      self.compensation_wrench_callback, LOOP_QOS),
         ]
+        self._step_ns = int(round(float(values['dt']) * conversions.NANOSECONDS))
+        if self._wait_for_compensation:
+            self._wait_timer = self.create_timer(0.05, self.wait_timer_callback)
         self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
                                f"ki {values['force_ki']:g} 1/s")
 
@@ -91,6 +99,7 @@ class FollowerForceController(Node):
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
         self._states = {stamp: (q, qd)}
+        self._states_header = {stamp: msg.header.stamp}
         self._answer(stamp, msg.header.stamp)
 
     def wrench_callback(self, msg: WrenchStamped) -> None:
@@ -110,7 +119,12 @@ class FollowerForceController(Node):
         """Take the supervisor's compensating wrench dF1 (Eq. 28)."""
         if self._check_frame(msg, '/follower/compensation_wrench',
                              (self._sensor_frame, 'world')):
-            self._compensation = (msg, time.monotonic())
+            stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+            self._compensations[stamp] = (msg, time.monotonic())
+            for old in [s for s in self._compensations if s < stamp - 4 * self._step_ns]:
+                del self._compensations[old]
+            for stamp in self._states:
+                self._answer(stamp, self._states_header[stamp])
 
     # --- the step ----------------------------------------------------------------------
     def _in_sensor_frame(self, msg: WrenchStamped | None, q: np.ndarray) -> np.ndarray:
@@ -123,18 +137,48 @@ class FollowerForceController(Node):
         worldMsensor = self._arm.placement(q, self._sensor_frame)
         return worldMsensor.actInv(pin.Force(wrench[:3], wrench[3:])).vector
 
+    def _compensation_for(self, stamp: int) -> tuple[WrenchStamped | None, bool]:
+        """Return the compensating wrench that state ``stamp`` uses, and whether to wait.
+
+        It is the one of the previous step. Without wait_for_compensation, the newest one
+        older than this step, if it came within compensation_timeout; with it, exactly the
+        previous step's, waited for up to compensation_timeout (then none, with a warning).
+        """
+        now = time.monotonic()
+        previous = stamp - self._step_ns
+        if self._wait_for_compensation and stamp > 0:
+            if previous in self._compensations:
+                self._deferred_since = None
+                return self._compensations[previous][0], False
+            if self._deferred_since is None:
+                self._deferred_since = now
+            if now - self._deferred_since < self._compensation_timeout:
+                return None, True
+            self.get_logger().warning('no compensating wrench for the previous step: '
+                                      'answering without it', throttle_duration_sec=1.0)
+            self._deferred_since = None
+            return None, False
+        older = [s for s in self._compensations if s < stamp]
+        if not older:
+            return None, False
+        msg, received = self._compensations[max(older)]
+        return (msg if now - received <= self._compensation_timeout else None), False
+
+    def wait_timer_callback(self) -> None:
+        """Answer a deferred state once waiting for the compensation has timed out."""
+        for stamp in self._states:
+            self._answer(stamp, self._states_header[stamp])
+
     def _answer(self, stamp: int, header_stamp) -> None:
         if stamp not in self._states or stamp not in self._wrenches:
             return
         if self._answered is not None and self._answered[0] == stamp:
             self._command_pub.publish(self._answered[1])       # a resent state
             return
+        compensation, wait = self._compensation_for(stamp)
+        if wait:
+            return
         q, qd = self._states[stamp]
-        compensation = None
-        if self._compensation is not None:
-            msg, received = self._compensation
-            if time.monotonic() - received <= self._compensation_timeout:
-                compensation = msg
         output = self._controller.update(q, qd, self._wrenches[stamp],
                                          self._in_sensor_frame(self._desired, q),
                                          self._in_sensor_frame(compensation, q))

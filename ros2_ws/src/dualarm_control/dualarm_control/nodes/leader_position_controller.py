@@ -85,8 +85,8 @@ class LeaderPositionController(Node):
         t = conversions.stamp_to_nanoseconds(stamp) * 1e-9 - self._start
         desired = self._trajectory.sample(t)
         output = self._controller.update(q, qd, desired)
-        self._command_pub.publish(conversions.make_joint_state(
-            self._names, stamp, effort=output.torque))
+        # reference and tracking first: the supervisor needs them for step k, and the plant
+        # moves on to k+1 as soon as the command is in
         self._reference_pub.publish(conversions.make_joint_state(
             self._names, stamp, position=desired.q, velocity=desired.qd))
         tracking = LeaderTracking()
@@ -103,6 +103,8 @@ class LeaderPositionController(Node):
         tracking.torque_limit = self._arm.torque_limits.tolist()
         tracking.joint_at_torque_limit = [bool(v) for v in output.at_limit]
         self._tracking_pub.publish(tracking)
+        self._command_pub.publish(conversions.make_joint_state(
+            self._names, stamp, effort=output.torque))
 
 
 def main(args=None):
