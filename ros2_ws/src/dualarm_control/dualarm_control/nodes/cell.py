@@ -1,0 +1,365 @@
+"""Start the whole cell as separate processes, run one scenario, report on it.
+
+Used by scripts/run_cell.py. Each node is started from its installed executable exactly as
+`ros2 run <pkg> <node> --ros-args --params-file ...` would, on a private ROS_DOMAIN_ID with
+discovery limited to localhost. A monitor node in this process listens to the loop's
+topics; once it has heard every one (every data path is up) it calls /sim/start, follows
+the run to its last step, then stops every node with SIGINT and checks their exit codes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import fcntl
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+INSTALL = Path(os.environ.get('DUALARM_ROOT', Path(__file__).resolve().parents[5])) \
+    / 'ros2_ws' / 'install'
+NODES = (  # (package, executable): the order they start in
+    ('dualarm_control', 'leader_position_controller'),
+    ('dualarm_control', 'follower_force_controller'),
+    ('dualarm_control', 'compensation_supervisor'),
+    ('dualarm_sim', 'plant_simulator'),
+)
+STRATEGIES = ('none', 'force_compensation')
+
+
+def share(package: str, *parts: str) -> Path:
+    """Return a file of an installed package's share folder."""
+    return INSTALL.joinpath(package, 'share', package, *parts)
+
+
+def scenario_path(name: str) -> Path:
+    """Return a scenario file from a name (scenarios/<name>.yaml) or a path."""
+    path = Path(name)
+    if path.suffix in ('.yaml', '.yml'):
+        if not path.is_file():
+            raise FileNotFoundError(f'scenario file not found: {path}')
+        return path
+    candidate = share('dualarm_control', 'scenarios', f'{name}.yaml')
+    if not candidate.is_file():
+        known = sorted(p.stem for p in share('dualarm_control', 'scenarios').glob('*.yaml'))
+        raise FileNotFoundError(f'unknown scenario {name!r}; known: {known}')
+    return candidate
+
+
+class DomainLock:
+    """Hold a ROS_DOMAIN_ID no other cell or test on this machine holds (100-199)."""
+
+    def __init__(self, requested: int | None = None) -> None:
+        """Take ``requested`` (if given and free) or the lowest free id."""
+        ids = [requested] if requested is not None else list(range(100, 200))
+        for domain_id in ids:
+            handle = open(Path(tempfile.gettempdir()) / f'dualarm-ros-domain-{domain_id}.lock',
+                          'w')
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.domain_id, self._handle = domain_id, handle
+            return
+        raise RuntimeError(f'no free ROS domain id among {ids}')
+
+    def release(self) -> None:
+        """Let the id go."""
+        fcntl.flock(self._handle, fcntl.LOCK_UN)
+        self._handle.close()
+
+
+@dataclass
+class RunOptions:
+    """What scripts/run_cell.py was asked for."""
+
+    scenario: str = 'paper_section4'
+    strategy: str = 'force_compensation'
+    duration: float | None = None
+    report: Path = Path('out/run')
+    domain_id: int | None = None
+    progress: bool = True
+    timeout: float = 600.0
+    extra: dict[str, list[str]] = field(default_factory=dict)
+
+
+def _environment(domain_id: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env.get('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                                   'LOCALHOST')
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def _stamp(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+class Monitor:
+    """The run's observer: every message of the loop's topics, kept by stamp."""
+
+    TOPICS = {
+        '/leader/tracking': ('dualarm_msgs.msg', 'LeaderTracking'),
+        '/compensation/status': ('dualarm_msgs.msg', 'CompensationStatus'),
+        '/leader/wrench': ('geometry_msgs.msg', 'WrenchStamped'),
+        '/follower/wrench': ('geometry_msgs.msg', 'WrenchStamped'),
+        '/leader/joint_states': ('sensor_msgs.msg', 'JointState'),
+        '/follower/compensation_wrench': ('geometry_msgs.msg', 'WrenchStamped'),
+    }
+
+    def __init__(self, depth: int) -> None:
+        """Create the node and its subscriptions (rclpy already initialised)."""
+        import importlib
+
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        self.node = rclpy.create_node('cell_monitor')
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
+        self.counts = {t: 0 for t in self.TOPICS}
+        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, (module, name) in self.TOPICS.items():
+            msg_type = getattr(importlib.import_module(module), name)
+            self.node.create_subscription(msg_type, topic,
+                                          lambda m, t=topic: self._keep(t, m), qos)
+
+    def _keep(self, topic: str, msg) -> None:
+        self.counts[topic] += 1
+        self.messages[topic].setdefault(_stamp(msg), msg)
+
+    def spin_until(self, done, timeout: float, what: str, tick=None) -> None:
+        """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while not done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'timed out after {timeout:g} s waiting for {what}')
+            self.executor.spin_once(timeout_sec=0.05)
+            if tick is not None:
+                tick()
+
+    def start_plant(self, timeout: float) -> None:
+        """Call /sim/start and wait for its answer."""
+        from std_srvs.srv import Trigger
+
+        client = self.node.create_client(Trigger, '/sim/start')
+        self.spin_until(client.service_is_ready, timeout, 'the /sim/start service')
+        future = client.call_async(Trigger.Request())
+        self.spin_until(future.done, timeout, 'the answer of /sim/start')
+        if not future.result().success:
+            raise RuntimeError(f'/sim/start refused: {future.result().message}')
+
+
+def _progress(sim: float, duration: float, wall: float) -> None:
+    width = 30
+    done = min(sim / duration, 1.0) if duration > 0 else 1.0
+    bar = '#' * int(done * width) + '-' * (width - int(done * width))
+    rate = sim / wall if wall > 0 else 0.0
+    sys.stderr.write(f'\r[{bar}] {sim:6.3f} / {duration:g} s sim   x{rate:5.2f} real time')
+    sys.stderr.flush()
+
+
+def run(options: RunOptions) -> dict:
+    """Run the cell; return the report (also written, with plots, to options.report)."""
+    import rclpy
+
+    from dualarm_control.config import load_parameters_file
+
+    if options.strategy not in STRATEGIES:
+        raise ValueError(f'strategy must be one of {STRATEGIES}, got {options.strategy!r}')
+    scenario = scenario_path(options.scenario)
+    plant = load_parameters_file(scenario, 'plant_simulator')
+    duration = options.duration if options.duration is not None else float(
+        plant.get('duration', 0.0))
+    if not duration > 0:
+        raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
+    dt = float(plant.get('dt', 1e-3))
+    steps = int(round(duration / dt))
+    options.report.mkdir(parents=True, exist_ok=True)
+    lock = DomainLock(options.domain_id)
+    env = _environment(lock.domain_id)
+    overrides = {
+        'dualarm_control/follower_force_controller': ['wait_for_compensation:=true'],
+        'dualarm_control/compensation_supervisor': [f'strategy:={options.strategy}'],
+        'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}'],
+    }
+    processes: list[tuple[str, subprocess.Popen]] = []
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    rclpy.init()
+    monitor = Monitor(depth=2 * steps + 100)
+    wall_start = time.monotonic()
+    failure = None
+    try:
+        for package, node in NODES:
+            files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
+                if node == 'plant_simulator' else []
+            files.append(scenario)
+            args = [str(INSTALL / package / 'lib' / package / node), '--ros-args']
+            for path in files:
+                args += ['--params-file', str(path)]
+            for override in overrides.get(f'{package}/{node}', []) + options.extra.get(
+                    node, []):
+                args += ['-p', override]
+            log = open(options.report / f'{node}.log', 'w')
+            processes.append((node, subprocess.Popen(args, env=env, stdout=log,
+                                                     stderr=subprocess.STDOUT)))
+
+        def died():
+            return [name for name, p in processes if p.poll() is not None]
+
+        monitor.spin_until(lambda: all(monitor.messages.values()) or died(), 60.0,
+                           'every node (a first message on each loop topic)')
+        if died():
+            raise RuntimeError(f'nodes died at start: {died()} (see their logs in '
+                               f'{options.report})')
+        monitor.start_plant(30.0)
+        sim_start = time.monotonic()
+        last = (steps - 1) * int(round(dt * 1e9))
+        tracking = monitor.messages['/leader/tracking']
+
+        def tick():
+            if options.progress:
+                newest = max(tracking) * 1e-9 if tracking else 0.0
+                _progress(newest, duration, time.monotonic() - sim_start)
+
+        monitor.spin_until(lambda: all(last in m for m in monitor.messages.values())
+                           or died(), options.timeout, f'{steps} steps', tick)
+        if options.progress:
+            tick()
+            sys.stderr.write('\n')
+        if died():
+            failure = f'nodes died during the run: {died()}'
+        sim_wall = time.monotonic() - sim_start
+    except KeyboardInterrupt:
+        failure = 'interrupted'
+        sim_wall = time.monotonic() - wall_start
+    except (TimeoutError, RuntimeError) as error:
+        failure = str(error)
+        sim_wall = time.monotonic() - wall_start
+    finally:
+        exits = _stop(processes)
+        monitor.node.destroy_node()
+        rclpy.try_shutdown()
+        lock.release()
+    bad_exits = {name: code for name, code in exits.items() if code != 0}
+    if bad_exits and failure is None:
+        failure = f'nodes exited with errors: {bad_exits}'
+    report = _report(options, scenario, monitor, steps, dt, sim_wall,
+                     time.monotonic() - wall_start, exits, failure)
+    _plots(monitor, options.report, steps)
+    return report
+
+
+def _stop(processes) -> dict[str, int]:
+    """SIGINT every node, as Ctrl-C would; SIGKILL what is still there after 10 s."""
+    for _, process in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    exits = {}
+    for name, process in processes:
+        try:
+            exits[name] = process.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            exits[name] = process.wait()
+    return exits
+
+
+def _series(monitor: Monitor, topic: str, steps: int) -> list:
+    messages = monitor.messages[topic]
+    return [messages[s] for s in sorted(messages)][:steps]
+
+
+def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failure) -> dict:
+    tracking = _series(monitor, '/leader/tracking', steps)
+    status = _series(monitor, '/compensation/status', steps)
+    ratio = max((float(np.max(np.abs(m.torque_required) / m.torque_limit))
+                 for m in tracking), default=float('nan'))
+    report = {
+        'scenario': str(scenario),
+        'strategy': options.strategy,
+        'ok': failure is None,
+        'failure': failure,
+        'steps': len(tracking),
+        'sim_time_s': len(tracking) * dt,
+        'wall_time_s': wall,
+        'real_time_factor': len(tracking) * dt / sim_wall if sim_wall > 0 else 0.0,
+        'leader_torque_over_limit_max': ratio,
+        'leader_steps_at_torque_limit': sum(any(m.joint_at_torque_limit) for m in tracking),
+        'leader_position_error_max_m': max((m.position_error_norm for m in tracking),
+                                           default=float('nan')),
+        'delta_m': tracking[0].position_error_bound if tracking else float('nan'),
+        'compensation_active_s': sum(m.compensation_active for m in status) * dt,
+        'load_estimate': None,      # the load estimator joins with issue 5
+        'messages_received': dict(monitor.counts),
+        # of the run's steps 0 .. steps-1, how many each topic delivered (all: nothing lost)
+        'steps_received': {t: sum(1 for s in m if s < steps * round(dt * 1e9))
+                           for t, m in monitor.messages.items()},
+        'exit_codes': exits,
+    }
+    options.report.mkdir(parents=True, exist_ok=True)
+    (options.report / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    return report
+
+
+def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    tracking = _series(monitor, '/leader/tracking', steps)
+    if not tracking:
+        return
+    t = np.array([_stamp(m) for m in tracking]) * 1e-9
+    required = np.array([m.torque_required for m in tracking])
+    limits = np.array(tracking[0].torque_limit)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    for j in range(required.shape[1]):
+        axes[0, 0].plot(t, required[:, j] / limits[j], label=f'joint {j + 1}')
+    axes[0, 0].axhline(1.0, color='k', linestyle='--', linewidth=0.8)
+    axes[0, 0].axhline(-1.0, color='k', linestyle='--', linewidth=0.8)
+    axes[0, 0].set(title='leader torque required / limit', xlabel='time [s]', ylabel='[1]')
+    axes[0, 0].legend(fontsize=7, ncol=3)
+    eps = np.array([m.position_error_norm for m in tracking])
+    axes[0, 1].plot(t, eps * 1e3, label='eps')
+    axes[0, 1].axhline(tracking[0].position_error_bound * 1e3, color='k', linestyle='--',
+                       label='delta')
+    axes[0, 1].set(title='leader position error (Eq. 24)', xlabel='time [s]', ylabel='mm')
+    axes[0, 1].legend(fontsize=7)
+    for ax, topic, title in ((axes[1, 0], '/leader/wrench', 'leader sensor force'),
+                             (axes[1, 1], '/follower/compensation_wrench',
+                              'compensating wrench (force, world)')):
+        series = _series(monitor, topic, steps)
+        if series:
+            ts = np.array([_stamp(m) for m in series]) * 1e-9
+            force = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]
+                              for m in series])
+            for k, axis in enumerate('xyz'):
+                ax.plot(ts, force[:, k], label=f'f{axis}')
+        ax.set(title=title, xlabel='time [s]', ylabel='N')
+        ax.legend(fontsize=7)
+    follower = _series(monitor, '/follower/wrench', steps)
+    if follower:
+        ts = np.array([_stamp(m) for m in follower]) * 1e-9
+        force = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]
+                          for m in follower])
+        for k, axis in enumerate('xyz'):
+            axes[1, 0].plot(ts, force[:, k], linestyle=':', label=f'follower f{axis}')
+        axes[1, 0].set_title('sensor forces: leader (solid), follower (dotted)')
+        axes[1, 0].legend(fontsize=6, ncol=2)
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(folder / 'run.png', dpi=100)
+    plt.close(fig)

@@ -1,0 +1,62 @@
+#!/usr/bin/env python3
+"""Run the simulated cell: every node as its own process, one scenario, a report.
+
+    python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
+                               [--duration S] [--report DIR] [--domain-id N]
+
+Starts plant_simulator, leader_position_controller, follower_force_controller and
+compensation_supervisor from their installed executables (as `ros2 run` would), on a
+private ROS_DOMAIN_ID with localhost discovery; waits until every node is heard, runs the
+scenario to its end in lockstep, stops the graph with SIGINT and checks every exit code.
+Writes DIR/report.json, DIR/run.png and each node's log. Exit status 1 when the run
+failed (a node died, a timeout, an exit code not 0).
+"""
+
+import argparse
+from pathlib import Path
+import sys
+
+from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
+
+
+def main() -> int:
+    """Parse the options, run, print the summary table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--scenario', default='paper_section4',
+                        help='scenario name (scenarios/NAME.yaml) or a YAML path')
+    parser.add_argument('--strategy', default='force_compensation', choices=STRATEGIES)
+    parser.add_argument('--duration', type=float, default=None,
+                        help="simulated seconds (default: the scenario's)")
+    parser.add_argument('--report', type=Path, default=Path('out/run'),
+                        help='folder for report.json, run.png, logs (default: out/run)')
+    parser.add_argument('--domain-id', type=int, default=None,
+                        help='ROS_DOMAIN_ID (default: a free private one, 100-199)')
+    args = parser.parse_args()
+    try:
+        report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
+                                duration=args.duration, report=args.report,
+                                domain_id=args.domain_id, progress=sys.stderr.isatty()))
+    except (FileNotFoundError, ValueError, RuntimeError) as error:
+        print(f'run_cell: {error}', file=sys.stderr)
+        return 1
+    rows = [
+        ('scenario', Path(report['scenario']).stem),
+        ('strategy', report['strategy']),
+        ('simulated time', f"{report['sim_time_s']:.3f} s ({report['steps']} steps)"),
+        ('wall time', f"{report['wall_time_s']:.1f} s "
+                      f"(x{report['real_time_factor']:.2f} real time)"),
+        ('leader torque / limit, max', f"{report['leader_torque_over_limit_max']:.3f}"),
+        ('leader steps at a limit', str(report['leader_steps_at_torque_limit'])),
+        ('leader error max (eps)', f"{report['leader_position_error_max_m'] * 1e3:.4f} mm "
+                                   f"(delta {report['delta_m'] * 1e3:.4f} mm)"),
+        ('compensation active', f"{report['compensation_active_s']:.3f} s"),
+        ('result', 'ok' if report['ok'] else f"FAILED: {report['failure']}"),
+    ]
+    for name, value in rows:
+        print(f'  {name:<28} {value}')
+    print(f'  written: {args.report}/report.json, run.png, <node>.log')
+    return 0 if report['ok'] else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""scripts/run_cell.py runs the whole cell (separate processes) and reports on the run."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+
+
+def test_a_short_default_run_reports_what_happened(tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPT), '--duration', '0.3', '--report',
+                             str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['ok'] and report['failure'] is None
+    assert report['steps'] == 300
+    assert abs(report['sim_time_s'] - 0.3) < 1e-9
+    assert report['strategy'] == 'force_compensation'
+    assert Path(report['scenario']).name == 'paper_section4.yaml'
+    assert report['delta_m'] == 1.016e-4
+    assert set(report['exit_codes']) == {'plant_simulator', 'leader_position_controller',
+                                         'follower_force_controller',
+                                         'compensation_supervisor'}
+    assert all(code == 0 for code in report['exit_codes'].values())
+    assert all(count == 300 for count in report['steps_received'].values())
+    assert 0 < report['leader_torque_over_limit_max'] < 1.0     # early in the path
+    assert (tmp_path / 'run.png').read_bytes()[:4] == b'\x89PNG'
+    assert 'result                       ok' in result.stdout
+
+
+def test_an_unknown_scenario_is_refused(tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPT), '--scenario', 'moonwalk',
+                             '--report', str(tmp_path)], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 1
+    assert "unknown scenario 'moonwalk'" in result.stderr
+    assert 'paper_section4' in result.stderr
