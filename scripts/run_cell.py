@@ -8,8 +8,9 @@ Starts plant_simulator, leader_position_controller, follower_force_controller an
 compensation_supervisor from their installed executables (as `ros2 run` would), on a
 private ROS_DOMAIN_ID with localhost discovery; waits until every node is heard, runs the
 scenario to its end in lockstep, stops the graph with SIGINT and checks every exit code.
-Writes DIR/report.json, DIR/run.png and each node's log. Exit status 1 when the run
-failed (a node died, a timeout, an exit code not 0).
+Records every topic to DIR/run.mcap (MCAP, rosbag2 profile, metadata.yaml beside it)
+unless --no-record. Writes DIR/report.json, DIR/run.png and each node's log. Exit 1 when
+the run failed (a node died, a timeout, an exit code not 0).
 """
 
 import argparse
@@ -29,13 +30,18 @@ def main() -> int:
                         help="simulated seconds (default: the scenario's)")
     parser.add_argument('--report', type=Path, default=Path('out/run'),
                         help='folder for report.json, run.png, logs (default: out/run)')
+    parser.add_argument('--bag', type=Path, default=None,
+                        help='record every topic to this MCAP file (default: DIR/run.mcap)')
+    parser.add_argument('--no-record', action='store_true', help='do not record a bag')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID (default: a free private one, 100-199)')
     args = parser.parse_args()
     try:
+        bag = None if args.no_record else (args.bag or args.report / 'run.mcap')
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 duration=args.duration, report=args.report,
-                                domain_id=args.domain_id, progress=sys.stderr.isatty()))
+                                domain_id=args.domain_id, progress=sys.stderr.isatty(),
+                                bag=bag))
     except (FileNotFoundError, ValueError, RuntimeError) as error:
         print(f'run_cell: {error}', file=sys.stderr)
         return 1
@@ -54,6 +60,9 @@ def main() -> int:
     ]
     for name, value in rows:
         print(f'  {name:<28} {value}')
+    if report['bag']:
+        print(f"  bag                          {report['bag']} "
+              f"({sum((report['messages_recorded'] or {}).values())} messages)")
     print(f'  written: {args.report}/report.json, run.png, <node>.log')
     return 0 if report['ok'] else 1
 

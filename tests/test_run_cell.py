@@ -22,12 +22,40 @@ def test_a_short_default_run_reports_what_happened(tmp_path):
     assert report['delta_m'] == 1.016e-4
     assert set(report['exit_codes']) == {'plant_simulator', 'leader_position_controller',
                                          'follower_force_controller',
-                                         'compensation_supervisor'}
+                                         'compensation_supervisor', 'bag_recorder'}
     assert all(code == 0 for code in report['exit_codes'].values())
     assert all(count == 300 for count in report['steps_received'].values())
     assert 0 < report['leader_torque_over_limit_max'] < 1.0     # early in the path
     assert (tmp_path / 'run.png').read_bytes()[:4] == b'\x89PNG'
     assert 'result                       ok' in result.stdout
+    check_the_bag(tmp_path / 'run.mcap', report, steps=300)
+
+
+def check_the_bag(path, report, steps):
+    """Every message decodes (an independent reader: mcap_ros2), nothing of the run lost."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    assert (path.parent / 'metadata.yaml').read_text().startswith(
+        'rosbag2_bagfile_information:')
+    stamps, count = {}, 0
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == 'ros2'
+        for schema, channel, _message, decoded in reader.iter_decoded_messages():
+            count += 1
+            assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+            assert 'offered_qos_profiles' in channel.metadata
+            header = getattr(decoded, 'header', None)
+            if header is not None:
+                stamps.setdefault(channel.topic, set()).add(
+                    header.stamp.sec * 10 ** 9 + header.stamp.nanosec)
+    assert count == sum(report['messages_recorded'].values())
+    run = {k * 1_000_000 for k in range(steps)}
+    for topic in ('/leader/joint_states', '/follower/joint_states', '/leader/wrench',
+                  '/follower/wrench', '/leader/effort_command', '/follower/effort_command',
+                  '/leader/tracking', '/compensation/status'):
+        assert run <= stamps[topic], f'{topic}: {len(run - stamps[topic])} steps missing'
 
 
 def test_an_unknown_scenario_is_refused(tmp_path):

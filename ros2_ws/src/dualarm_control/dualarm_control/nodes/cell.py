@@ -87,6 +87,7 @@ class RunOptions:
     domain_id: int | None = None
     progress: bool = True
     timeout: float = 600.0
+    bag: Path | None = None          # None: no recording
     extra: dict[str, list[str]] = field(default_factory=dict)
 
 
@@ -128,11 +129,24 @@ class Monitor:
         self.executor.add_node(self.node)
         self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
         self.counts = {t: 0 for t in self.TOPICS}
+        self._recorder_status = '{}'
+        from std_msgs.msg import String
+
+        from dualarm_control.nodes.qos import LATCHED_QOS
+        self.node.create_subscription(String, '/recorder/status', self._recorder_callback,
+                                      LATCHED_QOS)
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
         for topic, (module, name) in self.TOPICS.items():
             msg_type = getattr(importlib.import_module(module), name)
             self.node.create_subscription(msg_type, topic,
                                           lambda m, t=topic: self._keep(t, m), qos)
+
+    def _recorder_callback(self, msg) -> None:
+        self._recorder_status = msg.data
+
+    def recorder_counts(self) -> dict[str, int]:
+        """Return the recorder's last word on what it has written, per topic."""
+        return json.loads(self._recorder_status)
 
     def _keep(self, topic: str, msg) -> None:
         self.counts[topic] += 1
@@ -199,7 +213,13 @@ def run(options: RunOptions) -> dict:
     monitor = Monitor(depth=2 * steps + 100)
     wall_start = time.monotonic()
     failure = None
+    recorder = None
     try:
+        if options.bag is not None:
+            args = [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' /
+                        'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}']
+            log = open(options.report / 'bag_recorder.log', 'w')
+            recorder = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT)
         for package, node in NODES:
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
@@ -215,10 +235,20 @@ def run(options: RunOptions) -> dict:
                                                      stderr=subprocess.STDOUT)))
 
         def died():
-            return [name for name, p in processes if p.poll() is not None]
+            dead = [name for name, p in processes if p.poll() is not None]
+            if recorder is not None and recorder.poll() is not None:
+                dead.append('bag_recorder')
+            return dead
 
-        monitor.spin_until(lambda: all(monitor.messages.values()) or died(), 60.0,
-                           'every node (a first message on each loop topic)')
+        def recording_everything():
+            if recorder is None:
+                return True
+            counts = monitor.recorder_counts()
+            return all(counts.get(topic, 0) > 0 for topic in monitor.TOPICS)
+
+        monitor.spin_until(lambda: all(monitor.messages.values()) and recording_everything()
+                           or died(), 60.0,
+                           'every node (a first message on each loop topic, recorded)')
         if died():
             raise RuntimeError(f'nodes died at start: {died()} (see their logs in '
                                f'{options.report})')
@@ -248,14 +278,23 @@ def run(options: RunOptions) -> dict:
         sim_wall = time.monotonic() - wall_start
     finally:
         exits = _stop(processes)
+        if recorder is not None:                 # last, so it keeps the final messages
+            exits.update(_stop([('bag_recorder', recorder)]))
         monitor.node.destroy_node()
         rclpy.try_shutdown()
         lock.release()
     bad_exits = {name: code for name, code in exits.items() if code != 0}
     if bad_exits and failure is None:
         failure = f'nodes exited with errors: {bad_exits}'
+    recorded = None
+    if options.bag is not None and Path(options.bag).is_file():
+        from dualarm_control.bag import read_messages
+
+        recorded = {}
+        for topic, *_ in read_messages(options.bag):
+            recorded[topic] = recorded.get(topic, 0) + 1
     report = _report(options, scenario, monitor, steps, dt, sim_wall,
-                     time.monotonic() - wall_start, exits, failure)
+                     time.monotonic() - wall_start, exits, failure, recorded)
     _plots(monitor, options.report, steps)
     return report
 
@@ -280,7 +319,8 @@ def _series(monitor: Monitor, topic: str, steps: int) -> list:
     return [messages[s] for s in sorted(messages)][:steps]
 
 
-def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failure) -> dict:
+def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failure,
+            recorded) -> dict:
     tracking = _series(monitor, '/leader/tracking', steps)
     status = _series(monitor, '/compensation/status', steps)
     ratio = max((float(np.max(np.abs(m.torque_required) / m.torque_limit))
@@ -302,6 +342,8 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
         'compensation_active_s': sum(m.compensation_active for m in status) * dt,
         'load_estimate': None,      # the load estimator joins with issue 5
         'messages_received': dict(monitor.counts),
+        'bag': str(options.bag) if options.bag is not None else None,
+        'messages_recorded': recorded,
         # of the run's steps 0 .. steps-1, how many each topic delivered (all: nothing lost)
         'steps_received': {t: sum(1 for s in m if s < steps * round(dt * 1e9))
                            for t, m in monitor.messages.items()},

@@ -100,7 +100,7 @@ class FollowerForceController(Node):
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
         self._states = {stamp: (q, qd)}
         self._states_header = {stamp: msg.header.stamp}
-        self._answer(stamp, msg.header.stamp)
+        self._answer(stamp, msg.header.stamp, resent=True)
 
     def wrench_callback(self, msg: WrenchStamped) -> None:
         """Keep state k's sensor wrench; answer when its joints are in too."""
@@ -169,11 +169,13 @@ class FollowerForceController(Node):
         for stamp in self._states:
             self._answer(stamp, self._states_header[stamp])
 
-    def _answer(self, stamp: int, header_stamp) -> None:
+    def _answer(self, stamp: int, header_stamp, resent: bool = False) -> None:
+        """Answer state ``stamp`` once its inputs are in; again only if it is resent."""
         if stamp not in self._states or stamp not in self._wrenches:
             return
         if self._answered is not None and self._answered[0] == stamp:
-            self._command_pub.publish(self._answered[1])       # a resent state
+            if resent:
+                self._command_pub.publish(self._answered[1])   # the plant sent it again
             return
         compensation, wait = self._compensation_for(stamp)
         if wait:

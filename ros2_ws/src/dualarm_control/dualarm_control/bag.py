@@ -1,0 +1,196 @@
+"""MCAP bags in the rosbag2 ``ros2`` profile: write, describe, read (mcap only, no ROS).
+
+What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
+
+- profile ``ros2``; one schema per message type, encoding ``ros2msg``, whose data is the
+  type's full .msg text with every dependency appended after a line of 80 ``=`` and
+  ``MSG: pkg/Name`` (what ``mcap_ros2`` and rosbag2 parse);
+- one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles``
+  (YAML, as rosbag2 writes it);
+- each message with its log time (reception) and publish time (the header stamp when it
+  has one) in nanoseconds;
+- small chunks (64 KiB by default) closed as they fill, so that a recorder killed mid-run
+  leaves a file readable up to its last closed chunk; a ``metadata.yaml`` beside it.
+
+The .msg texts come from the installed packages (``share/<pkg>/msg/<Name>.msg`` on
+AMENT_PREFIX_PATH), as the ROS 2 wheels and a system ROS install them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+import os
+from pathlib import Path
+import re
+import struct
+
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
+              'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
+SEPARATOR = '=' * 80
+DEFAULT_QOS = ('- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n'
+               '  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n'
+               '  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n'
+               '  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n'
+               '    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n')
+
+
+def _msg_file(package: str, name: str) -> Path:
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        candidate = Path(prefix) / 'share' / package / 'msg' / f'{name}.msg'
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f'{package}/msg/{name}.msg not found on AMENT_PREFIX_PATH')
+
+
+def _split(type_name: str) -> tuple[str, str]:
+    """Return (package, Name) of 'pkg/msg/Name' or 'pkg/Name'."""
+    parts = type_name.split('/')
+    if len(parts) == 3 and parts[1] == 'msg':
+        return parts[0], parts[2]
+    if len(parts) == 2:
+        return parts[0], parts[1]
+    raise ValueError(f'not a message type name: {type_name!r}')
+
+
+def _field_types(text: str, package: str) -> list[str]:
+    """Return the complex field types of a .msg text, as 'pkg/Name'."""
+    types = []
+    for line in text.splitlines():
+        line = line.split('#', 1)[0].strip()
+        if not line or '=' in line.split()[0] or len(line.split()) < 2:
+            continue
+        if re.match(r'^\S+\s+[A-Z_0-9]+\s*=', line):      # a constant
+            continue
+        base = re.sub(r'\[.*?\]$', '', line.split()[0])
+        base = re.sub(r'<=\d+$', '', base)
+        if base in PRIMITIVES:
+            continue
+        types.append(base if '/' in base else f'{package}/{base}')
+    return types
+
+
+def msg_definition(type_name: str) -> str:
+    """Return the ros2msg schema text of a type: its .msg and every dependency's."""
+    package, name = _split(type_name)
+    root = _msg_file(package, name).read_text()
+    parts, seen = [root.rstrip('\n')], {f'{package}/{name}'}
+    queue = _field_types(root, package)
+    while queue:
+        dependency = queue.pop(0)
+        if dependency in seen:
+            continue
+        seen.add(dependency)
+        dep_package, dep_name = _split(dependency)
+        text = _msg_file(dep_package, dep_name).read_text()
+        parts.append(f'{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{text.rstrip(chr(10))}')
+        queue.extend(_field_types(text, dep_package))
+    return '\n'.join(parts) + '\n'
+
+
+def _ros2_type(type_name: str) -> str:
+    package, name = _split(type_name)
+    return f'{package}/msg/{name}'
+
+
+class BagWriter:
+    """Write one MCAP file in the ros2 profile (see the module doc)."""
+
+    def __init__(self, path: str | Path, chunk_size: int = 64 * 1024) -> None:
+        """Open ``path`` (its folder is made) and start the file."""
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = open(self.path, 'wb')
+        self._writer = Writer(self._stream, chunk_size=chunk_size,
+                              compression=CompressionType.ZSTD)
+        self._writer.start(profile='ros2', library='dualarm_control.bag')
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, tuple[int, str]] = {}
+        self.counts: dict[str, int] = {}
+        self.first_ns: int | None = None
+        self.last_ns = 0
+
+    def add_topic(self, topic: str, type_name: str, qos_yaml: str = DEFAULT_QOS) -> None:
+        """Declare a topic and its type (once) before writing its messages."""
+        ros2_type = _ros2_type(type_name)
+        if ros2_type not in self._schemas:
+            self._schemas[ros2_type] = self._writer.register_schema(
+                ros2_type, 'ros2msg', msg_definition(ros2_type).encode())
+        if topic not in self._channels:
+            channel = self._writer.register_channel(
+                topic, 'cdr', self._schemas[ros2_type], {'offered_qos_profiles': qos_yaml})
+            self._channels[topic] = (channel, ros2_type)
+            self.counts[topic] = 0
+
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        """Write one serialized (CDR) message of a declared topic."""
+        channel, _ = self._channels[topic]
+        self._writer.add_message(channel, log_time_ns, data,
+                                 publish_time_ns if publish_time_ns is not None
+                                 else log_time_ns, self.counts[topic])
+        self.counts[topic] += 1
+        self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns,
+                                                                      log_time_ns)
+        self.last_ns = max(self.last_ns, log_time_ns)
+
+    def close(self) -> None:
+        """Finish the file (summary and footer) and write metadata.yaml beside it."""
+        self._writer.finish()
+        self._stream.close()
+        write_metadata(self.path, {t: (ros2_type, self.counts[t])
+                                   for t, (_, ros2_type) in self._channels.items()},
+                       self.first_ns or 0, self.last_ns)
+
+
+def write_metadata(path: Path, topics: dict[str, tuple[str, int]], first_ns: int,
+                   last_ns: int) -> Path:
+    """Write rosbag2's metadata.yaml for one MCAP file (version 9, Jazzy)."""
+    lines = ['rosbag2_bagfile_information:', '  version: 9', '  storage_identifier: mcap',
+             '  duration:', f'    nanoseconds: {max(last_ns - first_ns, 0)}',
+             '  starting_time:', f'    nanoseconds_since_epoch: {first_ns}',
+             f'  message_count: {sum(count for _, count in topics.values())}',
+             '  topics_with_message_count:']
+    for topic, (type_name, count) in sorted(topics.items()):
+        qos = DEFAULT_QOS.replace('\n', '\\n')
+        lines += ['    - topic_metadata:', f'        name: {topic}',
+                  f'        type: {type_name}', '        serialization_format: cdr',
+                  f'        offered_qos_profiles: "{qos}"', '        type_description_hash: ""',
+                  f'      message_count: {count}']
+    lines += ['  compression_format: ""', '  compression_mode: ""',
+              '  relative_file_paths:', f'    - {path.name}', '  files:',
+              f'    - path: {path.name}', '      starting_time:',
+              f'        nanoseconds_since_epoch: {first_ns}', '      duration:',
+              f'        nanoseconds: {max(last_ns - first_ns, 0)}',
+              f'      message_count: {sum(count for _, count in topics.values())}',
+              '  custom_data: ~', '  ros_distro: jazzy']
+    target = path.parent / 'metadata.yaml'
+    target.write_text('\n'.join(lines) + '\n')
+    return target
+
+
+def read_messages(path: str | Path) -> Iterator[tuple[str, str, bytes, int, int]]:
+    """Yield (topic, type, cdr bytes, log time, publish time) in file order.
+
+    Reads the file as a stream of records, chunk by chunk, without its summary: a finished
+    file whole, and one cut short (a killed recorder) up to its last complete chunk.
+    """
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int]] = {}
+    with open(path, 'rb') as stream:
+        try:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    channels[record.id] = (record.topic, record.schema_id)
+                elif isinstance(record, Message):
+                    topic, schema_id = channels[record.channel_id]
+                    yield (topic, schemas.get(schema_id, ''), record.data, record.log_time,
+                           record.publish_time)
+        except (McapError, EOFError, struct.error):
+            return                      # the tail of a file cut short: all before it read

@@ -1,0 +1,123 @@
+"""bag_recorder: record topics, serialized as they come, to an MCAP bag (rosbag2 profile).
+
+Subscribes raw (no deserialization) to every topic it discovers, or to ``topics`` only, and
+writes each message with its reception time as log time and, for types that start with a
+header or a time stamp, that stamp as publish time (read from the CDR bytes). A topic whose
+publishers are transient local is subscribed transient local, so latched values are kept.
+Every second it publishes ``/recorder/status`` (std_msgs/String, JSON: messages per topic),
+and on SIGINT it finishes the file and writes metadata.yaml beside it. The bag format is in
+dualarm_control/bag.py.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from dualarm_control.bag import BagWriter, msg_definition
+from dualarm_control.config import ParameterSpec
+from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.nodes.runner import run_node
+
+RECORDER_PARAMETERS = (
+    ParameterSpec('path', 'bags/run.mcap', 'the MCAP file to write (its folder is made)'),
+    ParameterSpec('topics', [''], 'topics to record; [""] or empty: every topic seen'),
+    ParameterSpec('discovery_period', 0.2, 'how often to look for new topics [s]', 0.01,
+                  10.0),
+)
+STAMPED_FIRST = ('std_msgs/Header', 'builtin_interfaces/Time')
+DEPTH = 1000
+
+
+def _starts_with_stamp(type_name: str) -> bool:
+    """Return whether a type's first field is a Header or a Time (its stamp comes first)."""
+    try:
+        text = msg_definition(type_name)
+    except (FileNotFoundError, ValueError):
+        return False
+    for line in text.splitlines():
+        line = line.split('#', 1)[0].strip()
+        if line:
+            return line.split()[0] in STAMPED_FIRST
+    return False
+
+
+class BagRecorder(Node):
+    """Record raw messages of the graph to one MCAP file."""
+
+    def __init__(self) -> None:
+        """Open the bag and start looking for topics."""
+        super().__init__('bag_recorder')
+        values = declare_all(self, RECORDER_PARAMETERS)
+        self._wanted = {t for t in values['topics'] if t}
+        self._writer = BagWriter(values['path'])
+        self._stamped: dict[str, bool] = {}
+        self._subs = {}
+        self._status_pub = self.create_publisher(String, '/recorder/status', LATCHED_QOS)
+        self._discovery_timer = self.create_timer(values['discovery_period'],
+                                                  self.discovery_callback)
+        self._status_timer = self.create_timer(1.0, self.status_callback)
+        self.get_logger().info(f"recording {sorted(self._wanted) or 'every topic'} to "
+                               f"{values['path']}")
+
+    def discovery_callback(self) -> None:
+        """Subscribe to topics not recorded yet (one type per topic)."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic == '/recorder/status' or len(types) != 1:
+                continue
+            if self._wanted and topic not in self._wanted:
+                continue
+            type_name = types[0]
+            msg_type = _message_class(type_name)
+            latched = any(info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                          for info in self.get_publishers_info_by_topic(topic))
+            qos = (QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched
+                   else QoSProfile(depth=DEPTH, reliability=LOOP_QOS.reliability))
+            self._writer.add_topic(topic, type_name)
+            self._stamped[topic] = _starts_with_stamp(type_name)
+            self._subs[topic] = self.create_subscription(
+                msg_type, topic, lambda data, t=topic: self.message_callback(t, data), qos,
+                raw=True)
+
+    def message_callback(self, topic: str, data: bytes) -> None:
+        """Write one serialized message."""
+        received = time.time_ns()
+        published = None
+        if self._stamped[topic] and len(data) >= 12:
+            sec, nanosec = struct.unpack_from('<iI', data, 4)     # after the CDR header
+            published = sec * 1_000_000_000 + nanosec
+        self._writer.write(topic, data, received, published)
+
+    def status_callback(self) -> None:
+        """Say how much was recorded, per topic."""
+        self._status_pub.publish(String(data=json.dumps(self._writer.counts)))
+
+    def on_shutdown(self) -> None:
+        """Finish the bag (summary, footer, metadata.yaml)."""
+        self._writer.close()
+        self.get_logger().info(f'wrote {sum(self._writer.counts.values())} messages to '
+                               f'{self._writer.path}')
+
+
+def _message_class(type_name: str):
+    """Return the Python class of 'pkg/msg/Name'."""
+    import importlib
+
+    package, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def main(args=None):
+    """Run the recorder (exit 2 naming the parameter when one is wrong)."""
+    run_node(BagRecorder, 'bag_recorder', args)
+
+
+if __name__ == '__main__':
+    main()
