@@ -1,7 +1,9 @@
 """Load estimation, Section 2 of the seed paper (Eqs. 1-22), after Atkeson, An & Hollerbach.
 
-So far: the layout of the 10 inertial parameters L of Eq. 19 and the parallel-axis theorem
-of Eq. 16, shared by the simulator's ground truth and the estimators.
+The layout of the 10 inertial parameters L of Eq. 19 and the parallel-axis theorem of
+Eq. 16 (shared with the simulator's ground truth), the regressor of Eq. 19, the combined
+wrench of Eqs. 7-8, batch least squares (Eqs. 20-21), Eq. 22, physical consistency and a
+recursive estimator.
 
 L = [m, m cx, m cy, m cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], with c the centre of mass and I the
 inertia about the origin of the frame in which L is expressed (the paper's I'_2 order:
@@ -9,6 +11,8 @@ I11 I12 I13 I22 I23 I33).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,3 +50,184 @@ def split_parameter_vector(parameters: Vector) -> tuple[float, Vector, Matrix3]:
     for value, (i, j) in zip(parameters[4:], _UPPER, strict=True):
         inertia[i, j] = inertia[j, i] = value
     return mass, com, inertia - mass * (com @ com * np.eye(3) - np.outer(com, com))
+
+
+def skew(vector: Vector) -> Matrix3:
+    """Return [v x], the matrix of the cross product v x (.)."""
+    x, y, z = vector
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def _inertia_operator(w: Vector) -> NDArray[np.float64]:
+    """Return the 3 x 6 matrix L(w) with I w = L(w) [Ixx, Ixy, Ixz, Iyy, Iyz, Izz]."""
+    x, y, z = w
+    return np.array([[x, y, z, 0.0, 0.0, 0.0],
+                     [0.0, x, 0.0, y, z, 0.0],
+                     [0.0, 0.0, x, 0.0, y, z]])
+
+
+def regressor(linear_acceleration: Vector, angular_velocity: Vector,
+              angular_acceleration: Vector, gravity: Vector) -> NDArray[np.float64]:
+    """Eq. 19: the 6 x 10 W_i with [f; N] = W_i L, in the frame of L (the follower's).
+
+    Newton-Euler of the load about the frame origin o, in its axes, with a the linear
+    acceleration of o, w and dw the angular velocity and acceleration, g gravity:
+
+        f = m (a - g) + ([dw x] + [w x][w x]) m c                 (Eq. 14)
+        N = [(g - a) x] m c + I dw + w x (I w)                    (Eq. 17)
+
+    Corrections to the printed equations: Eq. 9 writes xdot_c where the acceleration xddot_c
+    belongs (f = m (xddot_c - g), Newton's law); Eqs. 14, 15 and 17 repeat it as xdot_2 for
+    the acceleration of the follower's frame. Eq. 18's matrix is garbled in print; the one
+    here is Eqs. 14 and 17 written out, which is also Eq. 19's W_i. Eq. 17's ``dw' I'_2``
+    is I w = L(w) I' with L(w) of the paper's text, so I dw + w x I w = (L(dw) + [w x] L(w)) I'.
+    [f; N] is the total wrench the arms exert on the load (not counting gravity), at o.
+    """
+    a_g = np.asarray(linear_acceleration, dtype=float) - np.asarray(gravity, dtype=float)
+    w = np.asarray(angular_velocity, dtype=float)
+    dw = np.asarray(angular_acceleration, dtype=float)
+    rows = np.zeros((6, 10))
+    rows[:3, 0] = a_g
+    rows[:3, 1:4] = skew(dw) + skew(w) @ skew(w)
+    rows[3:, 1:4] = skew(-a_g)
+    rows[3:, 4:] = _inertia_operator(dw) + skew(w) @ _inertia_operator(w)
+    return rows
+
+
+def combined_wrench(leader_reading: Vector, follower_reading: Vector,
+                    followerMleader_translation: Vector,
+                    followerMleader_rotation: Matrix3) -> Vector:
+    """Eqs. 7-8 in this project's signs: the arms' total wrench on the load, follower frame.
+
+    Each sensor reads the wrench the load exerts on its arm (the README's contract), so the
+    arms exert the opposite on the load. The leader's, at the leader's sensor, is moved to
+    the follower's: rotated into its axes, plus r x f for the moment (r from the follower's
+    origin to the leader's). The paper's f = f1 - f2 and N = N1 - N2 - r12 x f1 are this
+    sum with its sign conventions: here [f; N] = -(F_c2 + X F_c1).
+    """
+    rotation = np.asarray(followerMleader_rotation, dtype=float)
+    r = np.asarray(followerMleader_translation, dtype=float)
+    f1 = rotation @ np.asarray(leader_reading[:3], dtype=float)
+    n1 = rotation @ np.asarray(leader_reading[3:], dtype=float) + np.cross(r, f1)
+    return -np.concatenate([f1 + follower_reading[:3], n1 + follower_reading[3:]])
+
+
+def centroid_to_leader(r12: Vector, r2: Vector) -> Vector:
+    """Eq. 22: r1 = r12 - r2, from the load's centroid to the leader's end effector.
+
+    r12 = x1 - x2 (Eq. 6, from the follower's end effector to the leader's) and r2 from the
+    follower's end effector to the centroid (Eq. 11), both in the same axes.
+    """
+    return np.asarray(r12, dtype=float) - np.asarray(r2, dtype=float)
+
+
+def pseudo_inertia(parameters: Vector) -> NDArray[np.float64]:
+    """Return the 4 x 4 pseudo-inertia [[S, h], [h^T, m]], S = tr(I)/2 E - I, h = m c.
+
+    L is physically consistent (a rigid body can have it) iff this is positive definite
+    (Wensing, Kim & Slotine 2017): positive mass, and an inertia about the centre of mass
+    that is positive definite and obeys the triangle inequalities.
+    """
+    inertia = np.zeros((3, 3))
+    for value, (i, j) in zip(parameters[4:], _UPPER, strict=True):
+        inertia[i, j] = inertia[j, i] = value
+    matrix = np.zeros((4, 4))
+    matrix[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    matrix[:3, 3] = matrix[3, :3] = parameters[1:4]
+    matrix[3, 3] = parameters[0]
+    return matrix
+
+
+def is_physically_consistent(parameters: Vector, tolerance: float = 0.0) -> bool:
+    """Return whether L describes a rigid body (pseudo-inertia positive definite)."""
+    return bool(np.linalg.eigvalsh(pseudo_inertia(np.asarray(parameters, float)))[0]
+                > tolerance)
+
+
+@dataclass(frozen=True)
+class BatchEstimate:
+    """Eqs. 20-22 and 16 over a batch of samples."""
+
+    parameters: Vector            # L (10,)
+    covariance: NDArray[np.float64]   # (10, 10) [squared units of L]
+    condition_number: float       # of the column-scaled stacked regressor [1]
+    residual_rms: Vector          # (6,) [N, N m]
+    samples: int
+    identifiable: bool            # condition_number below the threshold
+    consistent: bool              # a rigid body can have these parameters
+
+    @property
+    def std(self) -> Vector:
+        """Return the standard deviation of each parameter."""
+        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+
+
+def batch_estimate(regressors: NDArray[np.float64], wrenches: NDArray[np.float64],
+                   max_condition: float = 1e4) -> BatchEstimate:
+    """Eqs. 20-21: L from n >= 2 samples, by least squares on the stacked W and F_t.
+
+    Solved by SVD on the column-scaled system (never the normal equations (W^T W)^-1 of
+    Eq. 21, whose condition is the square of W's). The covariance is s^2 (W^T W)^-1 with s^2
+    the residual variance (white, equal noise on every row assumed). Data that cannot
+    identify all 10 parameters (one static pose, a pure translation) give a huge or infinite
+    condition number and ``identifiable`` False.
+
+    :param regressors: (n, 6, 10) W_i; :param wrenches: (n, 6) [f; N] of each sample.
+    """
+    w = np.asarray(regressors, dtype=float).reshape(-1, 10)
+    y = np.asarray(wrenches, dtype=float).reshape(-1)
+    n = w.shape[0] // 6
+    scale = np.linalg.norm(w, axis=0)
+    scale[scale == 0.0] = 1.0
+    scaled = w / scale
+    u, singular, vt = np.linalg.svd(scaled, full_matrices=False)
+    full_rank = singular.shape[0] == 10 and singular[-1] > 0
+    condition = float(singular[0] / singular[-1]) if full_rank else float('inf')
+    keep = singular > singular[0] * 1e-12
+    solution = vt[keep].T @ ((u[:, keep].T @ y) / singular[keep])
+    parameters = solution / scale
+    residual = y - w @ parameters
+    dof = max(w.shape[0] - 10, 1)
+    variance = float(residual @ residual) / dof
+    inverse = (vt[keep].T / singular[keep] ** 2) @ vt[keep]
+    covariance = variance * inverse / np.outer(scale, scale)
+    rms = np.sqrt(np.mean(residual.reshape(n, 6) ** 2, axis=0))
+    return BatchEstimate(parameters, covariance, condition, rms, n,
+                         identifiable=condition < max_condition,
+                         consistent=is_physically_consistent(parameters))
+
+
+class RecursiveEstimator:
+    """Recursive least squares with exponential forgetting, one 6-D sample at a time.
+
+    Beyond the paper: an estimate per sample. P starts at ``initial_covariance`` E (large:
+    no prior), and each sample (W_i, F_i) updates L and P with the gain
+    K = P W^T (lambda E + W P W^T)^-1; ``forgetting`` lambda < 1 weights old samples down
+    (time constant dt / (1 - lambda)), 1 keeps them all.
+    """
+
+    def __init__(self, forgetting: float = 1.0, initial_covariance: float = 1e6) -> None:
+        """Start from L = 0 with a wide covariance."""
+        if not 0.0 < forgetting <= 1.0:
+            raise ValueError(f'forgetting must be in (0, 1], got {forgetting}')
+        self.forgetting = forgetting
+        self._initial = initial_covariance
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything."""
+        self.parameters = np.zeros(10)
+        self.covariance = self._initial * np.eye(10)
+        self.samples = 0
+
+    def update(self, regressor_i: NDArray[np.float64], wrench: Vector) -> Vector:
+        """Take one sample (6 x 10 W_i, 6 wrench); return the new L."""
+        w = np.asarray(regressor_i, dtype=float)
+        p_wt = self.covariance @ w.T
+        gain = np.linalg.solve(self.forgetting * np.eye(6) + w @ p_wt, p_wt.T).T
+        self.parameters = self.parameters + gain @ (np.asarray(wrench, float)
+                                                    - w @ self.parameters)
+        self.covariance = (self.covariance - gain @ w @ self.covariance) / self.forgetting
+        self.covariance = 0.5 * (self.covariance + self.covariance.T)
+        self.samples += 1
+        return self.parameters

@@ -207,6 +207,7 @@ class DualArmPlant:
         self._friction = self._friction_coefficients() if config.friction else None
         self.q = pin.neutral(model)
         self.v = np.zeros(model.nv)
+        self.acceleration = np.zeros(model.nv)
         self.state: PlantState | None = None
 
     # --- set-up ------------------------------------------------------------------------
@@ -286,6 +287,7 @@ class DualArmPlant:
                                               self._constraints, self._constraint_datas,
                                               self._prox).copy()
         forces = self.data.lambda_c.copy()
+        self.acceleration = acceleration      # of the whole chain, at the start of the step
         dt = self.config.dt
         self.v = self.v + acceleration * dt
         self.q = pin.integrate(self.model, self.q, self.v * dt)
@@ -316,6 +318,11 @@ class DualArmPlant:
         """Return kinetic plus potential energy of the whole chain [J]."""
         return (pin.computeKineticEnergy(self.model, self.data, self.q, self.v)
                 + pin.computePotentialEnergy(self.model, self.data, self.q))
+
+    def load_motion(self, v: Vector, acceleration: Vector) -> tuple[Vector, Vector]:
+        """Return the load's body twist and spatial acceleration (6,) each, in its frame."""
+        part = slice(self._load_v, self._load_v + 6)
+        return v[part].copy(), acceleration[part].copy()
 
     def load_placement(self) -> pin.SE3:
         """Return worldMload (the load frame, at its centre of mass)."""

@@ -205,3 +205,51 @@ def test_the_shipped_parameters_file_is_the_default_cell():
     assert_allclose(shipped.plant.follower_q_guess, default.plant.follower_q_guess, atol=1e-12)
     assert shipped.plant.load == default.plant.load
     assert shipped.plant.gravity == default.plant.gravity
+
+
+def test_the_estimation_model_explains_the_simulated_sensors():
+    """Eqs. 7-8 on the simulator's two sensors equal Eq. 19 with the true L.
+
+    To 1e-5 with the load's own motion at the follower's grasp; within 2 % with the motion
+    seen through the follower's kinematics, which differ from the load's by the closure's
+    drift correction (Baumgarte accelerations, a simulation artefact of ~1e-6 m errors).
+    A state's wrench and accelerations come from the start of its step, its positions and
+    velocities from its end: the previous state's are used with them.
+    """
+    import pinocchio as pin
+
+    from dualarm_control.estimation import combined_wrench, regressor
+
+    plant = DualArmPlant()
+    plant.reset(leader_qd=0.3 * np.random.default_rng(3).normal(size=6))
+    hold = plant.holding_torques()
+    _, _, _, parameters = plant.true_load_parameters('follower')
+    follower, leader = plant.arms['follower'], plant.arms['leader']
+    graspMload = plant.config.loadMfollower_grasp.inverse()
+    previous, q_before, v_before = plant.state, plant.q.copy(), plant.v.copy()
+    for _ in range(30):
+        state = plant.step(hold['leader'], hold['follower'])
+        fq = previous.arms['follower'].q
+        sensor = follower.placement(fq, follower.sensor_frame)
+        leader_sensor = leader.placement(previous.arms['leader'].q, leader.sensor_frame)
+        followerMleader = sensor.actInv(leader_sensor)
+        measured = combined_wrench(state.arms['leader'].true_wrench,
+                                   state.arms['follower'].true_wrench,
+                                   followerMleader.translation, followerMleader.rotation)
+        # the load's own motion, moved to its follower grasp frame
+        twist, acceleration = plant.load_motion(v_before, plant.acceleration)
+        v_g = graspMload.act(pin.Motion(twist))
+        a_g = graspMload.act(pin.Motion(acceleration))
+        worldMgrasp = pin.XYZQUATToSE3(q_before[-7:]) * plant.config.loadMfollower_grasp
+        gravity = worldMgrasp.rotation.T @ np.asarray(plant.config.gravity)
+        linear = a_g.linear + np.cross(v_g.angular, v_g.linear)      # classical
+        exact = regressor(linear, v_g.angular, a_g.angular, gravity) @ parameters
+        assert_allclose(measured, exact, rtol=1e-5, atol=1e-3)   # closure error 1e-6 m x 75 N
+        # through the follower's kinematics (what an estimator sees)
+        fqd, fqdd = previous.arms['follower'].qd, state.arms['follower'].qdd
+        twist_f = follower.frame_velocity(fq, fqd, follower.sensor_frame, 'local')
+        acc_f = follower.frame_acceleration(fq, fqd, fqdd, follower.sensor_frame, 'local')
+        seen = regressor(acc_f[:3], twist_f[3:], acc_f[3:],
+                         sensor.rotation.T @ np.asarray(plant.config.gravity)) @ parameters
+        assert np.linalg.norm(seen - measured) < 0.02 * np.linalg.norm(measured)
+        previous, q_before, v_before = state, plant.q.copy(), plant.v.copy()
