@@ -22,6 +22,8 @@ import time
 
 import numpy as np
 
+from dualarm_control.compensation import STRATEGIES
+
 INSTALL = Path(os.environ.get('DUALARM_ROOT', Path(__file__).resolve().parents[5])) \
     / 'ros2_ws' / 'install'
 NODES = (  # (package, executable): the order they start in
@@ -30,7 +32,6 @@ NODES = (  # (package, executable): the order they start in
     ('dualarm_control', 'compensation_supervisor'),
     ('dualarm_sim', 'plant_simulator'),
 )
-STRATEGIES = ('none', 'force_compensation')
 
 
 def share(package: str, *parts: str) -> Path:
