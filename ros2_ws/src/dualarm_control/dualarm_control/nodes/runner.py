@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -15,8 +16,10 @@ from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     """Run ``make_node()`` until Ctrl-C / SIGTERM; exit 2 naming a bad parameter at start.
 
-    A callback still publishing while Ctrl-C shuts the context down raises an RCLError
-    ('context is invalid'): that is the shutdown, not a fault, and the exit stays clean.
+    Ctrl-C racing the executor can raise from inside rclpy (an RCLError 'context is
+    invalid' from a callback still publishing, or a RuntimeError from take_message): when
+    the context goes down within 0.5 s of such an error, it was the shutdown, not a fault,
+    and the exit stays clean; otherwise the error is raised.
     """
     rclpy.init(args=args)
     try:
@@ -30,6 +33,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:                   # noqa: BLE001 - re-raised unless shutting down
+        deadline = time.monotonic() + 0.5
+        while rclpy.ok() and time.monotonic() < deadline:
+            time.sleep(0.01)
         if rclpy.ok():
             raise
     finally:
