@@ -2,7 +2,8 @@
 """Run the simulated cell: every node as its own process, one scenario, a report.
 
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
-                               [--duration S] [--report DIR] [--domain-id N]
+                               [--duration S] [--report DIR] [--domain-id N] [--composed]
+                               [--bag PATH | --no-record]
 
 Starts plant_simulator, leader_position_controller, follower_force_controller and
 compensation_supervisor from their installed executables (as `ros2 run` would), on a
@@ -33,6 +34,8 @@ def main() -> int:
     parser.add_argument('--bag', type=Path, default=None,
                         help='record every topic to this MCAP file (default: DIR/run.mcap)')
     parser.add_argument('--no-record', action='store_true', help='do not record a bag')
+    parser.add_argument('--composed', action='store_true',
+                        help='every node in this one process, on one executor')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID (default: a free private one, 100-199)')
     args = parser.parse_args()
@@ -41,7 +44,7 @@ def main() -> int:
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 duration=args.duration, report=args.report,
                                 domain_id=args.domain_id, progress=sys.stderr.isatty(),
-                                bag=bag))
+                                bag=bag, composed=args.composed))
     except (FileNotFoundError, ValueError, RuntimeError) as error:
         print(f'run_cell: {error}', file=sys.stderr)
         return 1

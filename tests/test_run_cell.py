@@ -65,3 +65,21 @@ def test_an_unknown_scenario_is_refused(tmp_path):
     assert result.returncode == 1
     assert "unknown scenario 'moonwalk'" in result.stderr
     assert 'paper_section4' in result.stderr
+
+
+def test_composed_gives_the_same_run_in_one_process(tmp_path):
+    """--composed: every node on one executor; lockstep makes it the same run, to the bit."""
+    reports = {}
+    for mode in ('processes', 'composed'):
+        folder = tmp_path / mode
+        args = [sys.executable, str(SCRIPT), '--duration', '0.3', '--report', str(folder)]
+        result = subprocess.run(args + (['--composed'] if mode == 'composed' else []),
+                                capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stdout + result.stderr
+        reports[mode] = json.loads((folder / 'report.json').read_text())
+    composed, processes = reports['composed'], reports['processes']
+    assert composed['ok'] and composed['steps'] == 300
+    assert all(count == 300 for count in composed['steps_received'].values())
+    for key in ('leader_position_error_max_m', 'leader_torque_over_limit_max'):
+        assert composed[key] == processes[key]
+    check_the_bag(tmp_path / 'composed' / 'run.mcap', composed, steps=300)

@@ -51,9 +51,9 @@ def _starts_with_stamp(type_name: str) -> bool:
 class BagRecorder(Node):
     """Record raw messages of the graph to one MCAP file."""
 
-    def __init__(self) -> None:
-        """Open the bag and start looking for topics."""
-        super().__init__('bag_recorder')
+    def __init__(self, **kwargs) -> None:
+        """Open the bag and start looking for topics (kwargs go to Node)."""
+        super().__init__('bag_recorder', **kwargs)
         values = declare_all(self, RECORDER_PARAMETERS)
         self._wanted = {t for t in values['topics'] if t}
         self._writer = BagWriter(values['path'])

@@ -89,6 +89,7 @@ class RunOptions:
     progress: bool = True
     timeout: float = 600.0
     bag: Path | None = None          # None: no recording
+    composed: bool = False           # every node in this process, on one executor
     extra: dict[str, list[str]] = field(default_factory=dict)
 
 
@@ -209,19 +210,32 @@ def run(options: RunOptions) -> dict:
         'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}'],
     }
     processes: list[tuple[str, subprocess.Popen]] = []
+    in_process: list = []
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
-    rclpy.init()
+    if options.composed:
+        # one process: the params files and overrides go to every node of the context;
+        # each node picks its own section and the parameters it declares
+        args = ['--ros-args', '--params-file',
+                str(share('dualarm_sim', 'config', 'plant_simulator.yaml')),
+                '--params-file', str(scenario)]
+        for override in sum(overrides.values(), []):
+            args += ['-p', override]
+        rclpy.init(args=args)
+    else:
+        rclpy.init()
     monitor = Monitor(depth=2 * steps + 100)
     wall_start = time.monotonic()
     failure = None
     recorder = None
     try:
-        if options.bag is not None:
+        if options.composed:
+            in_process = _compose(monitor, options.bag)
+        if options.bag is not None and not options.composed:
             args = [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' /
                         'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}']
             log = open(options.report / 'bag_recorder.log', 'w')
             recorder = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT)
-        for package, node in NODES:
+        for package, node in NODES if not options.composed else ():
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
             files.append(scenario)
@@ -242,7 +256,7 @@ def run(options: RunOptions) -> dict:
             return dead
 
         def recording_everything():
-            if recorder is None:
+            if options.bag is None:
                 return True
             counts = monitor.recorder_counts()
             return all(counts.get(topic, 0) > 0 for topic in monitor.TOPICS)
@@ -274,11 +288,19 @@ def run(options: RunOptions) -> dict:
     except KeyboardInterrupt:
         failure = 'interrupted'
         sim_wall = time.monotonic() - wall_start
-    except (TimeoutError, RuntimeError) as error:
+    except (TimeoutError, RuntimeError, ValueError) as error:
         failure = str(error)
         sim_wall = time.monotonic() - wall_start
     finally:
         exits = _stop(processes)
+        for node in in_process:                  # the recorder is the last of them
+            on_shutdown = getattr(node, 'on_shutdown', None)
+            if on_shutdown is not None:
+                on_shutdown()
+            name = node.get_name()
+            monitor.executor.remove_node(node)
+            node.destroy_node()
+            exits[name] = 0
         if recorder is not None:                 # last, so it keeps the final messages
             exits.update(_stop([('bag_recorder', recorder)]))
         monitor.node.destroy_node()
@@ -298,6 +320,27 @@ def run(options: RunOptions) -> dict:
                      time.monotonic() - wall_start, exits, failure, recorded)
     _plots(monitor, options.report, steps)
     return report
+
+
+def _compose(monitor: Monitor, bag: Path | None) -> list:
+    """Create every node in this process, on the monitor's executor (recorder last)."""
+    import rclpy
+
+    from dualarm_control.nodes.compensation_supervisor import CompensationSupervisor
+    from dualarm_control.nodes.follower_force_controller import FollowerForceController
+    from dualarm_control.nodes.leader_position_controller import LeaderPositionController
+    from dualarm_sim.nodes.plant_simulator import PlantSimulator
+
+    nodes = [LeaderPositionController(), FollowerForceController(), CompensationSupervisor(),
+             PlantSimulator()]
+    if bag is not None:
+        from dualarm_control.nodes.bag_recorder import BagRecorder
+
+        nodes.append(BagRecorder(parameter_overrides=[
+            rclpy.parameter.Parameter('path', rclpy.Parameter.Type.STRING, str(bag))]))
+    for node in nodes:
+        monitor.executor.add_node(node)
+    return nodes
 
 
 def _stop(processes) -> dict[str, int]:
