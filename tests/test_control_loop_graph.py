@@ -22,6 +22,7 @@ from dualarm_msgs.msg import LeaderTracking
 
 SCENARIO = share('dualarm_control', 'scenarios', 'paper_section4.yaml')
 PLANT_DEFAULTS = share('dualarm_sim', 'config', 'plant_simulator.yaml')
+LIGHT = share('dualarm_control', 'scenarios', 'light_load.yaml')
 STEPS = 3900                                            # duration 3.9 s at 1 ms
 
 
@@ -31,12 +32,12 @@ def env():
         yield graph_environment(domain_id)
 
 
-def run_paper_scenario(env, plant_overrides=()):
+def run_paper_scenario(env, extra_files=()):
     messages = run_lockstep_graph(
         env, [('dualarm_control', 'leader_position_controller', [SCENARIO], []),
               ('dualarm_control', 'follower_force_controller', [SCENARIO], []),
-              ('dualarm_sim', 'plant_simulator', [PLANT_DEFAULTS, SCENARIO],
-               ['autostart:=false', *plant_overrides])],
+              ('dualarm_sim', 'plant_simulator', [PLANT_DEFAULTS, SCENARIO, *extra_files],
+               ['autostart:=false'])],
         {'/leader/tracking': LeaderTracking, '/follower/wrench': WrenchStamped}, STEPS)
     return messages['/leader/tracking'], messages['/follower/wrench']
 
@@ -48,11 +49,7 @@ def wrench_array(messages):
 
 
 def test_a_2kg_load_is_carried_within_delta(env):
-    mass, side = 2.0, 1.6
-    inertia = [mass * side ** 2 / 12, 0.0, 0.0, 0.0, mass * side ** 2 / 12, 0.0,
-               0.0, 0.0, mass * side ** 2 / 6]
-    tracking, wrenches = run_paper_scenario(
-        env, [f'load_mass:={mass}', f'load_inertia:={inertia}'])
+    tracking, wrenches = run_paper_scenario(env, [LIGHT])          # scenarios/light_load
     eps = np.array([m.position_error_norm for m in tracking])
     delta = tracking[0].position_error_bound
     assert delta == pytest.approx(1.016e-4)

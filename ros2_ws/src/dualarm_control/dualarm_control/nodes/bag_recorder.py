@@ -95,6 +95,11 @@ class BagRecorder(Node):
             published = sec * 1_000_000_000 + nanosec
         self._writer.write(topic, data, received, published)
 
+    @property
+    def counts(self) -> dict[str, int]:
+        """Return the messages written so far, per topic."""
+        return dict(self._writer.counts)
+
     def status_callback(self) -> None:
         """Say how much was recorded, per topic."""
         self._status_pub.publish(String(data=json.dumps(self._writer.counts)))

@@ -293,6 +293,7 @@ def run(options: RunOptions) -> dict:
         sim_wall = time.monotonic() - wall_start
     finally:
         exits = _stop(processes)
+        _drain(monitor, in_process)
         for node in in_process:                  # the recorder is the last of them
             on_shutdown = getattr(node, 'on_shutdown', None)
             if on_shutdown is not None:
@@ -341,6 +342,25 @@ def _compose(monitor: Monitor, bag: Path | None) -> list:
     for node in nodes:
         monitor.executor.add_node(node)
     return nodes
+
+
+def _drain(monitor: Monitor, nodes: list, quiet: float = 0.2, limit: float = 2.0) -> None:
+    """Composed: let the in-process recorder take what is still queued for it.
+
+    Spins until its message count has not grown for ``quiet`` seconds (at most ``limit``).
+    """
+    recorder = next((n for n in nodes if n.get_name() == 'bag_recorder'), None)
+    if recorder is None:
+        return
+    deadline = time.monotonic() + limit
+    last, since = -1, time.monotonic()
+    while time.monotonic() < deadline:
+        total = sum(recorder.counts.values())
+        if total != last:
+            last, since = total, time.monotonic()
+        elif time.monotonic() - since > quiet:
+            return
+        monitor.executor.spin_once(timeout_sec=0.02)
 
 
 def _stop(processes) -> dict[str, int]:
