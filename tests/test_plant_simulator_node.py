@@ -4,7 +4,6 @@ The test process plays both controllers: it answers every state with effort comm
 """
 
 import os
-from pathlib import Path
 import subprocess
 import time
 
@@ -15,17 +14,23 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from ros_graph import graph_environment, private_domain, spin_until, stop
+from ros_graph import (
+    executable,
+    graph_environment,
+    private_domain,
+    share,
+    spin_until,
+    start_node,
+    stop,
+)
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
 from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 
-ROOT = Path(__file__).resolve().parents[1]
-INSTALL = ROOT / 'ros2_ws' / 'install' / 'dualarm_sim'
-EXECUTABLE = INSTALL / 'lib' / 'dualarm_sim' / 'plant_simulator'
-PARAMS_FILE = INSTALL / 'share' / 'dualarm_sim' / 'config' / 'plant_simulator.yaml'
+EXECUTABLE = executable('dualarm_sim', 'plant_simulator')
+PARAMS_FILE = share('dualarm_sim', 'config', 'plant_simulator.yaml')
 ROLES = ('leader', 'follower')
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -37,11 +42,7 @@ def env():
 
 
 def start_simulator(env, *parameters):
-    args = [str(EXECUTABLE), '--ros-args', '--params-file', str(PARAMS_FILE)]
-    for parameter in parameters:
-        args += ['-p', parameter]
-    return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+    return start_node('dualarm_sim', 'plant_simulator', env, [PARAMS_FILE], parameters)
 
 
 class Controllers:

@@ -11,7 +11,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import pinocchio as pin
 import yaml
+
+from dualarm_control.arm_model import ArmModel, load_arm
 
 
 class ConfigError(ValueError):
@@ -94,12 +98,8 @@ def arm_parameters(base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
     )
 
 
-def arm_from_parameters(values: Mapping[str, Any], prefix: str):
+def arm_from_parameters(values: Mapping[str, Any], prefix: str) -> ArmModel:
     """Load the arm that :func:`arm_parameters` describe, with ``prefix`` on its names."""
-    import numpy as np
-    import pinocchio as pin
-
-    from dualarm_control.arm_model import load_arm
     base = pin.SE3(pin.rpy.rpyToMatrix(*floats(values['base_rpy'])),
                    np.asarray(floats(values['base_xyz'])))
     try:

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel
+from dualarm_control.config import ConfigError, floats
 
 Vector = NDArray[np.float64]
 
@@ -150,7 +151,6 @@ def end_effector_motion(arm: ArmModel, sample: JointSample,
 
 def trajectory_from_parameters(values) -> PaperTrajectory | JointSpline:
     """Build the leader's trajectory from its parameters (see LEADER_PARAMETERS)."""
-    from dualarm_control.config import ConfigError, floats
     kind = values['trajectory']
     q_i = np.asarray(floats(values['q_i']))
     try:

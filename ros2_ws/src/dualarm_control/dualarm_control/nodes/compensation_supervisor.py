@@ -34,7 +34,14 @@ from dualarm_control.nodes.runner import run_node
 from dualarm_control.trajectory import JointSample, end_effector_motion
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking
 
-INPUTS = ('leader_state', 'leader_reference', 'tracking', 'follower_state', 'follower_wrench')
+# the step's inputs: name -> (type, topic); a step is computed once all five share a stamp
+INPUTS = {
+    'leader_state': (JointState, '/leader/joint_states'),
+    'leader_reference': (JointState, '/leader/joint_reference'),
+    'tracking': (LeaderTracking, '/leader/tracking'),
+    'follower_state': (JointState, '/follower/joint_states'),
+    'follower_wrench': (WrenchStamped, '/follower/wrench'),
+}
 
 
 def _arm_values(values: dict, role: str) -> dict:
@@ -73,21 +80,10 @@ class CompensationSupervisor(Node):
         self._status_pub = self.create_publisher(CompensationStatus, '/compensation/status',
                                                  LOOP_QOS)
         self._subs = [
-            self.create_subscription(JointState, '/leader/joint_states',
-                                     lambda m: self.input_callback('leader_state', m),
-                                     LOOP_QOS),
-            self.create_subscription(JointState, '/leader/joint_reference',
-                                     lambda m: self.input_callback('leader_reference', m),
-                                     LOOP_QOS),
-            self.create_subscription(LeaderTracking, '/leader/tracking',
-                                     lambda m: self.input_callback('tracking', m), LOOP_QOS),
-            self.create_subscription(JointState, '/follower/joint_states',
-                                     lambda m: self.input_callback('follower_state', m),
-                                     LOOP_QOS),
-            self.create_subscription(WrenchStamped, '/follower/wrench',
-                                     lambda m: self.input_callback('follower_wrench', m),
-                                     LOOP_QOS),
-        ]
+            self.create_subscription(msg_type, topic,
+                                     lambda m, name=name: self.input_callback(name, m),
+                                     LOOP_QOS)
+            for name, (msg_type, topic) in INPUTS.items()]
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(f'strategy {self._strategy}, direction {self._direction}, '
                                f'delta {self._bound * 1e3:.4f} mm')

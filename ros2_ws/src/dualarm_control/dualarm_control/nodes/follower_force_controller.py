@@ -46,8 +46,8 @@ class FollowerForceController(Node):
         self._compensation_timeout = float(values['compensation_timeout'])
         self._wait_for_compensation = bool(values['wait_for_compensation'])
         self._deferred_since: float | None = None
-        self._states: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._states_header: dict[int, object] = {}
+        # the newest state by stamp: (q, qd, its header stamp)
+        self._states: dict[int, tuple[np.ndarray, np.ndarray, object]] = {}
         self._wrenches: dict[int, np.ndarray] = {}
         self._desired: WrenchStamped | None = None
         # compensating wrenches by stamp, with their arrival (wall) time: state k uses the
@@ -98,8 +98,7 @@ class FollowerForceController(Node):
             self._reject('/follower/joint_states', str(error))
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        self._states = {stamp: (q, qd)}
-        self._states_header = {stamp: msg.header.stamp}
+        self._states = {stamp: (q, qd, msg.header.stamp)}
         self._answer(stamp, msg.header.stamp, resent=True)
 
     def wrench_callback(self, msg: WrenchStamped) -> None:
@@ -123,8 +122,8 @@ class FollowerForceController(Node):
             self._compensations[stamp] = (msg, time.monotonic())
             for old in [s for s in self._compensations if s < stamp - 4 * self._step_ns]:
                 del self._compensations[old]
-            for stamp in self._states:
-                self._answer(stamp, self._states_header[stamp])
+            for stamp, (_, _, header_stamp) in self._states.items():
+                self._answer(stamp, header_stamp)
 
     # --- the step ----------------------------------------------------------------------
     def _in_sensor_frame(self, msg: WrenchStamped | None, q: np.ndarray) -> np.ndarray:
@@ -166,8 +165,8 @@ class FollowerForceController(Node):
 
     def wait_timer_callback(self) -> None:
         """Answer a deferred state once waiting for the compensation has timed out."""
-        for stamp in self._states:
-            self._answer(stamp, self._states_header[stamp])
+        for stamp, (_, _, header_stamp) in self._states.items():
+            self._answer(stamp, header_stamp)
 
     def _answer(self, stamp: int, header_stamp, resent: bool = False) -> None:
         """Answer state ``stamp`` once its inputs are in; again only if it is resent."""
@@ -180,7 +179,7 @@ class FollowerForceController(Node):
         compensation, wait = self._compensation_for(stamp)
         if wait:
             return
-        q, qd = self._states[stamp]
+        q, qd, _ = self._states[stamp]
         output = self._controller.update(q, qd, self._wrenches[stamp],
                                          self._in_sensor_frame(self._desired, q),
                                          self._in_sensor_frame(compensation, q))
