@@ -4,9 +4,11 @@ Subscribes raw (no deserialization) to every topic it discovers, or to ``topics`
 writes each message with its reception time as log time and, for types that start with a
 header or a time stamp, that stamp as publish time (read from the CDR bytes). A topic whose
 publishers are transient local is subscribed transient local, so latched values are kept.
-Every second it publishes ``/recorder/status`` (std_msgs/String, JSON: messages per topic),
-and on SIGINT it finishes the file and writes metadata.yaml beside it. The bag format is in
-dualarm_control/bag.py.
+Five times a second it publishes ``/recorder/status`` (std_msgs/String, JSON:
+``{"messages": {topic: count}, "newest_stamp_ns": {topic: stamp}}``, the stamp being the
+newest header stamp written), so that whoever stops it can first wait for the last message of
+a run to be on disk; on SIGINT it finishes the file and writes metadata.yaml beside it. The
+bag format is in dualarm_control/bag.py.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ RECORDER_PARAMETERS = (
     ParameterSpec('path', 'bags/run.mcap', 'the MCAP file to write (its folder is made)'),
     ParameterSpec('topics', [''], 'topics to record; [""] or empty: every topic seen'),
     ParameterSpec('discovery_period', 0.2, 'how often to look for new topics [s]', 0.01,
+                  10.0),
+    ParameterSpec('status_period', 0.2, 'how often to publish /recorder/status [s]', 0.01,
                   10.0),
 )
 STAMPED_FIRST = ('std_msgs/Header', 'builtin_interfaces/Time')
@@ -59,10 +63,11 @@ class BagRecorder(Node):
         self._writer = BagWriter(values['path'])
         self._stamped: dict[str, bool] = {}
         self._subs = {}
+        self._newest: dict[str, int] = {}
         self._status_pub = self.create_publisher(String, '/recorder/status', LATCHED_QOS)
         self._discovery_timer = self.create_timer(values['discovery_period'],
                                                   self.discovery_callback)
-        self._status_timer = self.create_timer(1.0, self.status_callback)
+        self._status_timer = self.create_timer(values['status_period'], self.status_callback)
         self.get_logger().info(f"recording {sorted(self._wanted) or 'every topic'} to "
                                f"{values['path']}")
 
@@ -93,6 +98,7 @@ class BagRecorder(Node):
         if self._stamped[topic] and len(data) >= 12:
             sec, nanosec = struct.unpack_from('<iI', data, 4)     # after the CDR header
             published = sec * 1_000_000_000 + nanosec
+            self._newest[topic] = max(published, self._newest.get(topic, published))
         self._writer.write(topic, data, received, published)
 
     @property
@@ -101,8 +107,9 @@ class BagRecorder(Node):
         return dict(self._writer.counts)
 
     def status_callback(self) -> None:
-        """Say how much was recorded, per topic."""
-        self._status_pub.publish(String(data=json.dumps(self._writer.counts)))
+        """Say how much was recorded, per topic, and the newest stamp written."""
+        self._status_pub.publish(String(data=json.dumps(
+            {'messages': self._writer.counts, 'newest_stamp_ns': self._newest})))
 
     def on_shutdown(self) -> None:
         """Finish the bag (summary, footer, metadata.yaml)."""

@@ -116,6 +116,8 @@ class Monitor:
         '/follower/wrench': ('geometry_msgs.msg', 'WrenchStamped'),
         '/leader/joint_states': ('sensor_msgs.msg', 'JointState'),
         '/follower/compensation_wrench': ('geometry_msgs.msg', 'WrenchStamped'),
+        '/leader/effort_command': ('sensor_msgs.msg', 'JointState'),
+        '/follower/effort_command': ('sensor_msgs.msg', 'JointState'),
     }
 
     def __init__(self, depth: int) -> None:
@@ -146,9 +148,11 @@ class Monitor:
     def _recorder_callback(self, msg) -> None:
         self._recorder_status = msg.data
 
-    def recorder_counts(self) -> dict[str, int]:
-        """Return the recorder's last word on what it has written, per topic."""
-        return json.loads(self._recorder_status)
+    def recorder_status(self) -> dict:
+        """Return the recorder's last word: messages and newest stamp written, per topic."""
+        status = json.loads(self._recorder_status)
+        return {'messages': status.get('messages', {}),
+                'newest_stamp_ns': status.get('newest_stamp_ns', {})}
 
     def _keep(self, topic: str, msg) -> None:
         self.counts[topic] += 1
@@ -258,8 +262,14 @@ def run(options: RunOptions) -> dict:
         def recording_everything():
             if options.bag is None:
                 return True
-            counts = monitor.recorder_counts()
+            counts = monitor.recorder_status()['messages']
             return all(counts.get(topic, 0) > 0 for topic in monitor.TOPICS)
+
+        def recorded_to_the_end():
+            if options.bag is None or died():
+                return True
+            newest = monitor.recorder_status()['newest_stamp_ns']
+            return all(newest.get(topic, -1) >= last for topic in monitor.TOPICS)
 
         monitor.spin_until(lambda: all(monitor.messages.values()) and recording_everything()
                            or died(), 60.0,
@@ -279,12 +289,13 @@ def run(options: RunOptions) -> dict:
 
         monitor.spin_until(lambda: all(last in m for m in monitor.messages.values())
                            or died(), options.timeout, f'{steps} steps', tick)
+        sim_wall = time.monotonic() - sim_start
         if options.progress:
             tick()
             sys.stderr.write('\n')
+        monitor.spin_until(recorded_to_the_end, 10.0, 'the recorder to write the last step')
         if died():
             failure = f'nodes died during the run: {died()}'
-        sim_wall = time.monotonic() - sim_start
     except KeyboardInterrupt:
         failure = 'interrupted'
         sim_wall = time.monotonic() - wall_start
