@@ -251,6 +251,21 @@ class ArmModel:
         return pin.getFrameClassicalAcceleration(self.model, self.data, frame_id,
                                                  _REFERENCE_FRAMES[reference]).vector.copy()
 
+    def frame_motion(self, q: Vector, qd: Vector, qdd: Vector, frame: str | None = None
+                     ) -> tuple[pin.SE3, Vector, Vector]:
+        """Return worldMframe, the twist and the classical acceleration, both in frame axes.
+
+        One forward-kinematics pass for what :meth:`placement`, :meth:`frame_velocity` and
+        :meth:`frame_acceleration` (reference 'local') give one by one.
+        """
+        frame_id = self._frame(frame)
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, _array(q), _array(qd), _array(qdd))
+        placement = pin.updateFramePlacement(model, data, frame_id)
+        local = pin.ReferenceFrame.LOCAL
+        return (pin.SE3(placement), pin.getFrameVelocity(model, data, frame_id, local).vector,
+                pin.getFrameClassicalAcceleration(model, data, frame_id, local).vector)
+
     def inverse_kinematics(self, target: pin.SE3, q0: Vector, frame: str | None = None, *,
                            tolerance: float = 1e-12, max_iterations: int = 100,
                            damping: float = 1e-12) -> tuple[Vector, float]:

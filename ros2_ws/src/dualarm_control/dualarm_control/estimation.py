@@ -108,7 +108,7 @@ def combined_wrench(leader_reading: Vector, follower_reading: Vector,
     rotation = np.asarray(followerMleader_rotation, dtype=float)
     r = np.asarray(followerMleader_translation, dtype=float)
     f1 = rotation @ np.asarray(leader_reading[:3], dtype=float)
-    n1 = rotation @ np.asarray(leader_reading[3:], dtype=float) + np.cross(r, f1)
+    n1 = rotation @ np.asarray(leader_reading[3:], dtype=float) + skew(r) @ f1
     return -np.concatenate([f1 + follower_reading[:3], n1 + follower_reading[3:]])
 
 

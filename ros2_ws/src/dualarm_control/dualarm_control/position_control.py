@@ -17,7 +17,15 @@ from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import ParameterSpec, arm_parameters
-from dualarm_control.trajectory import PAPER_Q_F_DEG, PAPER_Q_I_DEG, PAPER_QDD, JointSample
+from dualarm_control.trajectory import (
+    EXCITATION_AMPLITUDES,
+    EXCITATION_FREQUENCIES,
+    EXCITATION_PHASES,
+    PAPER_Q_F_DEG,
+    PAPER_Q_I_DEG,
+    PAPER_QDD,
+    JointSample,
+)
 
 Vector = NDArray[np.float64]
 
@@ -93,8 +101,9 @@ LEADER_PARAMETERS = arm_parameters() + (
                   'delta: bound of the end-effector position error eps [m]', 1e-9, 1.0,
                   read_only=False),
     ParameterSpec('trajectory', 'paper',
-                  "'paper' (Eqs. 47-50), 'spline' (spline_times, spline_positions) or 'hold'",
-                  choices=('paper', 'spline', 'hold')),
+                  "'paper' (Eqs. 47-50), 'spline' (spline_times, spline_positions), 'hold', "
+                  "'excitation' (excitation_*, about q_i) or 'excitation_then_paper'",
+                  choices=('paper', 'spline', 'hold', 'excitation', 'excitation_then_paper')),
     ParameterSpec('trajectory_start', 0.0, 'time the trajectory starts [s]', 0.0, 1e9),
     ParameterSpec('q_i', np.deg2rad(PAPER_Q_I_DEG).tolist(),
                   'paper trajectory: start, and the pose held by hold [rad]'),
@@ -103,4 +112,12 @@ LEADER_PARAMETERS = arm_parameters() + (
     ParameterSpec('qdd', list(PAPER_QDD), 'paper trajectory: joint accelerations [rad/s^2]'),
     ParameterSpec('spline_times', [], 'spline knots [s]'),
     ParameterSpec('spline_positions', [], 'spline knot positions, row by row [rad]'),
+    ParameterSpec('excitation_amplitudes', list(EXCITATION_AMPLITUDES),
+                  'excitation: amplitude per joint [rad]'),
+    ParameterSpec('excitation_frequencies', list(EXCITATION_FREQUENCIES),
+                  'excitation: frequency per joint [Hz]', 0.0, 10.0),
+    ParameterSpec('excitation_phases', list(EXCITATION_PHASES),
+                  'excitation: phase per joint [rad]'),
+    ParameterSpec('excitation_duration', 10.0, 'excitation: how long [s]', 1e-3, 1e4),
+    ParameterSpec('excitation_ramp', 1.0, 'excitation: fade in and out over [s]', 1e-3, 1e3),
 )

@@ -22,6 +22,12 @@ Vector = NDArray[np.float64]
 PAPER_Q_I_DEG = (-90.0, -90.0, 0.0, 0.0, 90.0, 90.0)      # Eq. 47, initial leader pose
 PAPER_Q_F_DEG = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)         # Eq. 47, approximate final pose
 PAPER_QDD = (0.2, 0.0, 0.2, 0.0, -0.2, -0.2)              # Eq. 48 [rad/s^2]
+# The default identification motion about q_i (PUMA 560 pair of the default cell): the
+# wrist turns the load by up to 0.3 rad about three axes, the arm moves it by some 0.1 m;
+# frequencies apart so that no two joints move together.
+EXCITATION_AMPLITUDES = (0.1, 0.1, 0.15, 0.3, 0.3, 0.3)    # [rad]
+EXCITATION_FREQUENCIES = (0.11, 0.17, 0.23, 0.29, 0.37, 0.41)   # [Hz]
+EXCITATION_PHASES = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)        # [rad]
 
 
 @dataclass(frozen=True)
@@ -133,6 +139,87 @@ class JointSpline:
         return JointSample(q, qd, qdd)
 
 
+class ExcitationTrajectory:
+    """Identification motion: one sine per joint about q0, faded in and out (beyond the paper).
+
+    q_j(t) = q0_j + a_j w(t) sin(2 pi f_j t + phi_j) for 0 <= t <= T, at rest at q0 before
+    and after, with the window w(t) = sin^2(pi t / (2 T_r)) over the first and last T_r
+    seconds and 1 between, so that position, velocity and acceleration are continuous and
+    zero at both ends. Distinct, incommensurate f_j make the joints' motions independent, so
+    that the wrist rotates the load about changing axes and every inertial parameter shows
+    in the wrenches (Swevers et al. 1997 use sums of such harmonics).
+    """
+
+    def __init__(self, q0: Sequence[float], amplitudes: Sequence[float],
+                 frequencies: Sequence[float], phases: Sequence[float] | None = None,
+                 duration: float = 10.0, ramp: float = 1.0) -> None:
+        """Set the motion: q0 [rad], amplitudes [rad], frequencies [Hz], phases [rad], [s]."""
+        self.q0 = np.asarray(q0, dtype=float)
+        n = self.q0.shape[0]
+        self.amplitudes = np.asarray(amplitudes, dtype=float)
+        self.frequencies = np.asarray(frequencies, dtype=float)
+        self.phases = np.zeros(n) if phases is None else np.asarray(phases, dtype=float)
+        for name in ('amplitudes', 'frequencies', 'phases'):
+            value = getattr(self, name)
+            if value.shape != (n,) or not np.all(np.isfinite(value)):
+                raise ValueError(f'excitation {name} needs {n} finite values, got {value}')
+        if np.any(self.frequencies < 0):
+            raise ValueError(f'excitation frequencies must be >= 0 Hz, got {self.frequencies}')
+        if not (duration > 0 and 0 < ramp <= duration / 2):
+            raise ValueError(f'excitation needs duration > 0 and 0 < ramp <= duration / 2, '
+                             f'got {duration}, {ramp}')
+        self.duration, self.ramp = float(duration), float(ramp)
+
+    @property
+    def stop_time(self) -> float:
+        """Return the time the motion ends [s]."""
+        return self.duration
+
+    def _window(self, t: float) -> tuple[float, float, float]:
+        """Return w, w', w'' at t."""
+        ramp, end = self.ramp, self.duration
+        if t <= 0.0 or t >= end:
+            return 0.0, 0.0, 0.0
+        sign = 1.0
+        if t > end - ramp:
+            t, sign = end - t, -1.0
+        elif t >= ramp:
+            return 1.0, 0.0, 0.0
+        k = np.pi / (2.0 * ramp)
+        return (float(np.sin(k * t) ** 2), sign * k * float(np.sin(2 * k * t)),
+                2.0 * k * k * float(np.cos(2 * k * t)))
+
+    def sample(self, t: float) -> JointSample:
+        """Return the desired motion at time t [s]."""
+        w, wd, wdd = self._window(t)
+        omega = 2.0 * np.pi * self.frequencies
+        angle = omega * t + self.phases
+        sine, cosine = self.amplitudes * np.sin(angle), self.amplitudes * np.cos(angle)
+        q = self.q0 + w * sine
+        qd = wd * sine + w * omega * cosine
+        qdd = wdd * sine + 2.0 * wd * omega * cosine - w * omega * omega * sine
+        return JointSample(q, qd, qdd)
+
+
+class TrajectorySequence:
+    """One trajectory after another: each from its start time on, in its own time."""
+
+    def __init__(self, parts: Sequence[tuple[float, object]]) -> None:
+        """Take (start time [s], trajectory) pairs in increasing start time."""
+        starts = [start for start, _ in parts]
+        if not parts or starts != sorted(starts):
+            raise ValueError(f'a sequence needs parts in increasing start time, got {starts}')
+        self.parts = list(parts)
+
+    def sample(self, t: float) -> JointSample:
+        """Return the desired motion of the part that is on at t [s]."""
+        start, part = self.parts[0]
+        for candidate in self.parts:
+            if t >= candidate[0]:
+                start, part = candidate
+        return part.sample(t - start)
+
+
 def end_effector_motion(arm: ArmModel, sample: JointSample,
                         frame: str | None = None) -> tuple[Vector, Vector, Vector]:
     """Eq. 51: the end effector's position x, velocity xdot, acceleration xddot (world).
@@ -149,13 +236,22 @@ def end_effector_motion(arm: ArmModel, sample: JointSample,
             arm.frame_acceleration(sample.q, sample.qd, sample.qdd, frame))
 
 
-def trajectory_from_parameters(values) -> PaperTrajectory | JointSpline:
+def trajectory_from_parameters(values):
     """Build the leader's trajectory from its parameters (see LEADER_PARAMETERS)."""
     kind = values['trajectory']
     q_i = np.asarray(floats(values['q_i']))
     try:
         if kind == 'paper':
             return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']))
+        if kind in ('excitation', 'excitation_then_paper'):
+            excitation = ExcitationTrajectory(
+                q_i, floats(values['excitation_amplitudes']),
+                floats(values['excitation_frequencies']), floats(values['excitation_phases']),
+                float(values['excitation_duration']), float(values['excitation_ramp']))
+            if kind == 'excitation':
+                return excitation
+            return TrajectorySequence([(0.0, excitation), (excitation.stop_time, PaperTrajectory(
+                q_i, floats(values['q_f']), floats(values['qdd'])))])
         if kind == 'hold':
             return JointSpline([0.0, 1.0], [q_i, q_i])
         times = floats(values['spline_times'])

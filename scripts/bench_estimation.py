@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Accuracy of the load estimator on the simulated cell, with real wrist-sensor noise.
+
+    python scripts/bench_estimation.py [--mass 8] [--duration 10] [--json out/estimation.json]
+
+The default cell (two PUMA 560s, a bar held at two points 0.5 m apart, gravity on) runs the
+default excitation trajectory in one Python loop (dualarm_sim.closed_loop: plant, leader
+and follower laws, no ROS) with sensor noise sigma 0.05 N and 0.002 N m per axis at 1 kHz;
+every state goes to the estimator as the node would give it. Printed and written: the
+errors of mass, centre of mass and inertia (relative Frobenius norm of I_c) against the
+simulator's truth, the time until the mass stays within 1 %, the condition number, and the
+estimator's cost per sample. Targets (issue 5): mass <= 0.5 %, CoM <= 2 mm, inertia <= 5 %.
+"""
+
+import argparse
+import json
+from pathlib import Path
+import statistics
+import time
+
+import numpy as np
+
+from dualarm_control.arm_model import load_arm
+from dualarm_control.load_estimator import STATUS_NAMES, EstimatorSettings, LoadEstimator, Sample
+from dualarm_control.trajectory import (
+    EXCITATION_AMPLITUDES,
+    EXCITATION_FREQUENCIES,
+    EXCITATION_PHASES,
+    PAPER_Q_I_DEG,
+    ExcitationTrajectory,
+)
+from dualarm_sim.closed_loop import run_closed_loop
+from dualarm_sim.plant import DualArmPlant, LoadSpec, PlantConfig
+from dualarm_sim.sensors import SensorSpec
+
+NOISE = (0.05, 0.05, 0.05, 0.002, 0.002, 0.002)      # [N, N m] per axis
+
+
+def main() -> None:
+    """Run the excitation, estimate, compare with the truth, print and write the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--mass', type=float, default=8.0, help='load mass [kg]')
+    parser.add_argument('--duration', type=float, default=10.0, help='excitation [s]')
+    parser.add_argument('--seed', type=int, default=0, help='sensor noise seed')
+    parser.add_argument('--json', type=Path, default=Path('out/estimation.json'))
+    args = parser.parse_args()
+
+    scale = args.mass / LoadSpec().mass
+    load = LoadSpec(mass=args.mass, inertia=tuple(tuple(scale * v for v in row)
+                                                   for row in LoadSpec().inertia))
+    config = PlantConfig(load=load, leader_sensor=SensorSpec(noise_sigma=NOISE),
+                         follower_sensor=SensorSpec(noise_sigma=NOISE), seed=args.seed)
+    trajectory = ExcitationTrajectory(np.deg2rad(PAPER_Q_I_DEG), EXCITATION_AMPLITUDES,
+                                      EXCITATION_FREQUENCIES, EXCITATION_PHASES,
+                                      args.duration, min(1.0, args.duration / 4))
+    estimator = LoadEstimator(
+        load_arm(config.leader_arm, 'leader_', base_placement=config.leader_base,
+                 gravity=config.gravity),
+        load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
+                 gravity=config.gravity),
+        EstimatorSettings(dt=config.dt, wrench_delay_steps=1, leader_noise_sigma=NOISE,
+                          follower_noise_sigma=NOISE))
+    mass, com, inertia, _ = DualArmPlant(config).true_load_parameters('follower')
+    costs, history = [], []
+
+    def take(state) -> None:
+        leader, follower = state.arms['leader'], state.arms['follower']
+        sample = Sample(int(round(state.time * 1e9)), leader.q, leader.qd, follower.q,
+                        follower.qd, leader.wrench, follower.wrench)
+        start = time.perf_counter()
+        if estimator.add(sample):
+            estimator.latest_parameters()
+            costs.append(time.perf_counter() - start)
+            if state.step % 10 == 0:
+                history.append((state.time, estimator.latest_parameters()[0]))
+
+    loop = run_closed_loop(config, trajectory, args.duration, take)
+    estimate = estimator.estimate()
+    outside = [t for t, m in history if not abs(m - mass) <= 0.01 * mass]
+    figures = {
+        'mass_true_kg': mass,
+        'mass_kg': estimate.mass,
+        'mass_error_rel': abs(estimate.mass - mass) / mass,
+        'mass_std_kg': float(estimate.std[0]),
+        'com_error_mm': 1e3 * float(np.linalg.norm(estimate.com - com)),
+        'inertia_error_rel': float(np.linalg.norm(estimate.inertia - inertia)
+                                   / np.linalg.norm(inertia)),
+        'time_to_mass_within_1pct_s': (max(outside) + 0.01) if outside else history[0][0],
+        'condition_number': estimate.condition_number,
+        'samples': estimate.samples,
+        'status': STATUS_NAMES[estimate.status],
+        'residual_rms': estimate.residual_rms.tolist(),
+        'estimator_sample_us_median': 1e6 * statistics.median(costs),
+        'leader_torque_over_limit_max': loop['leader_torque_over_limit_max'],
+        'excitation_s': args.duration,
+        'noise_sigma': list(NOISE),
+    }
+    for name, value in figures.items():
+        shown = f'{value:.6g}' if isinstance(value, float) else str(value)
+        print(f'{name:<30} {shown}')
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(figures, indent=2) + '\n')
+    print(f'written: {args.json}')
+
+
+if __name__ == '__main__':
+    main()
