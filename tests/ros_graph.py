@@ -107,10 +107,12 @@ def start_node(package: str, node: str, env: dict[str, str], params_files=(),
 class Listener:
     """A node in the test process that keeps every message of some topics, by topic."""
 
-    def __init__(self, env: dict[str, str], topics: dict[str, type], depth: int = 1000):
+    def __init__(self, env: dict[str, str], topics: dict[str, type], depth: int = 1000,
+                 latched: tuple[str, ...] = ()):
+        """Subscribe ``topics`` (reliable; transient local for those in ``latched``)."""
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID',
                                                'ROS_AUTOMATIC_DISCOVERY_RANGE')})
@@ -123,9 +125,12 @@ class Listener:
         self.messages: dict[str, list] = {topic: [] for topic in topics}
         self.stamps: dict[str, set[int]] = {topic: set() for topic in topics}
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        kept = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for topic, msg_type in topics.items():
             self.node.create_subscription(
-                msg_type, topic, lambda msg, topic=topic: self._keep(topic, msg), qos)
+                msg_type, topic, lambda msg, topic=topic: self._keep(topic, msg),
+                kept if topic in latched else qos)
 
     def _keep(self, topic: str, msg) -> None:
         self.messages[topic].append(msg)

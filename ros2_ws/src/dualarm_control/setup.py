@@ -28,6 +28,7 @@ setup(
             'dualarm_control.nodes.follower_force_controller:main',
             'compensation_supervisor = '
             'dualarm_control.nodes.compensation_supervisor:main',
+            'load_estimator = dualarm_control.nodes.load_estimator:main',
             'bag_recorder = dualarm_control.nodes.bag_recorder:main',
         ],
     },

@@ -304,17 +304,12 @@ DIRECTIONS = ('saturation', 'paper')
 
 def supervisor_parameters():
     """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
-    from dualarm_control.config import ParameterSpec, arm_parameters
+    from dualarm_control.config import ParameterSpec, role_arm_parameters
     from dualarm_control.position_control import DELTA_PAPER
 
-    leader = tuple(ParameterSpec(f'leader_{s.name}', s.default, f'leader {s.description}',
-                                 s.low, s.high, s.choices, s.lengths)
-                   for s in arm_parameters())
-    follower = tuple(ParameterSpec(f'follower_{s.name}', s.default,
-                                   f'follower {s.description}', s.low, s.high, s.choices,
-                                   s.lengths)
-                     for s in arm_parameters(base_xyz=(0.8, 0.0, 0.3)) if s.name != 'gravity'
-                     and s.name != 'torque_limits')
+    leader = role_arm_parameters('leader')
+    follower = role_arm_parameters('follower', (0.8, 0.0, 0.3),
+                                   exclude=('gravity', 'torque_limits'))
     return leader + follower + (
         ParameterSpec('strategy', 'force_compensation',
                       "'none' (no compensation) or 'force_compensation' (Strategy 2)",

@@ -98,6 +98,25 @@ def arm_parameters(base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
     )
 
 
+def role_arm_parameters(role: str, base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
+                        exclude: Iterable[str] = ()) -> tuple[ParameterSpec, ...]:
+    """Return :func:`arm_parameters` named ``<role>_...``, for a node that models two arms."""
+    exclude = set(exclude)
+    return tuple(ParameterSpec(f'{role}_{s.name}', s.default, f'{role} {s.description}',
+                               s.low, s.high, s.choices, s.lengths)
+                 for s in arm_parameters(base_xyz) if s.name not in exclude)
+
+
+def role_arm_values(values: Mapping[str, Any], role: str,
+                    defaults: Mapping[str, Any]) -> dict[str, Any]:
+    """Return one role's arm values (prefix removed), completed by ``defaults``."""
+    prefix = f'{role}_'
+    arm = {k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)}
+    for name, value in defaults.items():
+        arm.setdefault(name, value)
+    return arm
+
+
 def arm_from_parameters(values: Mapping[str, Any], prefix: str) -> ArmModel:
     """Load the arm that :func:`arm_parameters` describe, with ``prefix`` on its names."""
     base = pin.SE3(pin.rpy.rpyToMatrix(*floats(values['base_rpy'])),

@@ -369,3 +369,72 @@ class LoadEstimator:
                                 f'{settings.converged_mass_rel_std:g}')
         return CONVERGED, (f'{self.samples} samples, condition {condition:.3g}, std(m)/m '
                            f'{relative:.2g}')
+
+
+def estimator_parameters():
+    """Return the load_estimator node's parameter specs (units in the descriptions)."""
+    from dualarm_control.config import ParameterSpec, role_arm_parameters
+
+    default = EstimatorSettings()
+    return (role_arm_parameters('leader', exclude=('gravity', 'torque_limits'))
+            + role_arm_parameters('follower', (0.8, 0.0, 0.3),
+                                  exclude=('gravity', 'torque_limits')) + (
+        ParameterSpec('gravity', [0.0, 0.0, -9.81], 'gravity in world [m/s^2]; zeros: off',
+                      lengths=(3,)),
+        ParameterSpec('dt', default.dt, 'sample period of the joint states [s]', 1e-5, 1.0),
+        ParameterSpec('filter_half_window', default.filter_half_window,
+                      'Savitzky-Golay half window h (2h+1 samples, h samples late) [1]', 1, 50),
+        ParameterSpec('wrench_delay_steps', default.wrench_delay_steps,
+                      'the wrench stamped t + this * dt goes with the joints of t [1]', 0, 50),
+        ParameterSpec('estimate_bias', default.estimate_bias,
+                      'also estimate the constant offset of the two sensors [bool]'),
+        ParameterSpec('leader_noise_sigma', list(default.leader_noise_sigma),
+                      'leader sensor noise per axis (weights the rows) [N, N m]', 1e-12, 1e6,
+                      lengths=(6,)),
+        ParameterSpec('follower_noise_sigma', list(default.follower_noise_sigma),
+                      'follower sensor noise per axis [N, N m]', 1e-12, 1e6, lengths=(6,)),
+        ParameterSpec('forgetting', default.forgetting,
+                      'lambda: a sample weighs lambda^age; 1 keeps all [1]', 1e-6, 1.0),
+        ParameterSpec('min_samples', default.min_samples,
+                      'samples before the estimate can be more than collecting [1]', 1, 10**9),
+        ParameterSpec('max_condition', default.max_condition,
+                      'above this condition number the data are ill-conditioned [1]',
+                      1.0 + 1e-9, 1e12),
+        ParameterSpec('converged_mass_rel_std', default.converged_mass_rel_std,
+                      'converged once std(m) / m is below this [1]', 1e-9, 1.0),
+        ParameterSpec('publish_period', 0.1,
+                      'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
+    ))
+
+
+def settings_from_parameters(values) -> EstimatorSettings:
+    """Return the core's settings from the node's parameter values (ConfigError if bad)."""
+    from dualarm_control.config import ConfigError
+
+    try:
+        return _settings(values)
+    except ValueError as error:
+        raise ConfigError(f'load estimator parameter {error}') from error
+
+
+def _settings(values) -> EstimatorSettings:
+    return EstimatorSettings(
+        dt=float(values['dt']), filter_half_window=int(values['filter_half_window']),
+        wrench_delay_steps=int(values['wrench_delay_steps']),
+        estimate_bias=bool(values['estimate_bias']),
+        leader_noise_sigma=tuple(float(v) for v in values['leader_noise_sigma']),
+        follower_noise_sigma=tuple(float(v) for v in values['follower_noise_sigma']),
+        forgetting=float(values['forgetting']), min_samples=int(values['min_samples']),
+        max_condition=float(values['max_condition']),
+        converged_mass_rel_std=float(values['converged_mass_rel_std']))
+
+
+def estimator_from_parameters(values) -> LoadEstimator:
+    """Build the estimator (both arm models and its settings) from parameter values."""
+    from dualarm_control.config import arm_from_parameters, role_arm_values
+
+    defaults = {'gravity': values['gravity'], 'torque_limits': []}
+    return LoadEstimator(
+        arm_from_parameters(role_arm_values(values, 'leader', defaults), 'leader_'),
+        arm_from_parameters(role_arm_values(values, 'follower', defaults), 'follower_'),
+        settings_from_parameters(values))

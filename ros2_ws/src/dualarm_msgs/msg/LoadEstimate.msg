@@ -47,6 +47,10 @@ float64 condition_number
 uint32 sample_count
 # Root mean square of the wrench residual F_t - W L per axis [N, N, N, N m, N m, N m].
 float64[6] residual_rms
+# Constant offset of the two sensors' combined wrench (the arms' total wrench on the load,
+# at the origin of header.frame_id, in its axes) [N, N, N, N m, N m, N m]: what sensors
+# zeroed with the load already held add. Estimated with the parameters; zeros when not.
+float64[6] wrench_offset
 # True when mass > 0 and the inertia about the centre of mass is positive definite and obeys
 # the triangle inequalities (a physically consistent rigid body).
 bool physically_consistent

@@ -26,7 +26,7 @@ from dualarm_control.compensation import (
     SaturationCompensation,
     supervisor_parameters,
 )
-from dualarm_control.config import arm_from_parameters
+from dualarm_control.config import arm_from_parameters, role_arm_values
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LOOP_QOS
@@ -44,14 +44,6 @@ INPUTS = {
 }
 
 
-def _arm_values(values: dict, role: str) -> dict:
-    prefix = f'{role}_'
-    arm = {k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)}
-    arm.setdefault('gravity', values['leader_gravity'])
-    arm.setdefault('torque_limits', [])
-    return arm
-
-
 class CompensationSupervisor(Node):
     """ROS shell around the compensation laws of dualarm_control.compensation."""
 
@@ -59,8 +51,11 @@ class CompensationSupervisor(Node):
         """Declare parameters, load both arms' models, subscribe the step's inputs."""
         super().__init__('compensation_supervisor')
         values = declare_all(self, supervisor_parameters())
-        self._leader = arm_from_parameters(_arm_values(values, 'leader'), 'leader_')
-        self._follower = arm_from_parameters(_arm_values(values, 'follower'), 'follower_')
+        defaults = {'gravity': values['leader_gravity'], 'torque_limits': []}
+        self._leader = arm_from_parameters(role_arm_values(values, 'leader', defaults),
+                                           'leader_')
+        self._follower = arm_from_parameters(role_arm_values(values, 'follower', defaults),
+                                             'follower_')
         self._strategy = values['strategy']
         self._direction = values['direction']
         self._bound = float(values['position_error_bound'])

@@ -127,3 +127,31 @@ def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64
         msg.residual_rms = np.asarray(residual_rms, dtype=float).tolist()
     msg.physically_consistent = bool(physically_consistent)
     return msg
+
+
+def estimate_to_message(estimate, frame_id: str) -> LoadEstimate:
+    """Return a LoadEstimate from a :class:`dualarm_control.load_estimator.Estimate`."""
+    msg = make_load_estimate(
+        estimate.mass, estimate.com, estimate.inertia, estimate.parameters,
+        nanoseconds_to_stamp(max(estimate.stamp_ns, 0)), frame_id, estimate.status,
+        estimate.message, estimate.covariance, estimate.condition_number, estimate.samples,
+        estimate.residual_rms, estimate.consistent)
+    msg.wrench_offset = np.asarray(estimate.bias, dtype=float).tolist()
+    return msg
+
+
+def message_to_estimate_fields(msg: LoadEstimate) -> dict:
+    """Return a LoadEstimate's numbers as plain Python (for reports and JSON)."""
+    covariance = np.asarray(msg.parameter_covariance, dtype=float).reshape(10, 10)
+    return {
+        'status': int(msg.status), 'status_message': msg.status_message,
+        'frame_id': msg.header.frame_id, 'stamp_ns': stamp_to_nanoseconds(msg.header.stamp),
+        'mass_kg': float(msg.mass),
+        'com_m': [msg.center_of_mass.x, msg.center_of_mass.y, msg.center_of_mass.z],
+        'inertia_kgm2': np.asarray(msg.inertia, dtype=float).reshape(3, 3).tolist(),
+        'parameters': list(msg.parameters),
+        'std': np.sqrt(np.maximum(np.diag(covariance), 0.0)).tolist(),
+        'condition_number': float(msg.condition_number), 'samples': int(msg.sample_count),
+        'residual_rms': list(msg.residual_rms), 'wrench_offset': list(msg.wrench_offset),
+        'physically_consistent': bool(msg.physically_consistent),
+    }

@@ -1,0 +1,366 @@
+"""Strategy 1: the optimal distribution of a known load (Eqs. 30-34, 53-54).
+
+Once the load is known (estimated by :mod:`dualarm_control.estimation`, Eqs. 1-22), the
+paper hands it to an existing known-load method; this is one after Zheng & Luh (1988): the
+two arms share the load's wrench so that their weighted joint torques are smallest, within
+every joint's torque limit.
+
+Frames and signs (world axes throughout):
+
+- ``F_i = [f_i; n_i]`` (6,) [N, N m]: the wrench arm i exerts ON the load, at its grasp
+  point p_i. ``F = [F_1; F_2]`` (12,).
+- ``F0`` (6,): the total wrench the two arms must exert on the load, about its centre of
+  mass c (Eqs. 33-34); :func:`object_wrench`.
+- ``r_i = p_i - c``: from the centre of mass to grasp point i; :func:`grasp_matrix` is the W
+  of Eq. 54 with W F = F0.
+- ``J_i`` (6, n_i): the Jacobian of grasp point i in world axes at that point, pinocchio's
+  LOCAL_WORLD_ALIGNED (``ArmModel.jacobian(q, frame, 'world')``): rows [v; w], so the
+  power of F_i through the arm's motion is F_i^T J_i qd and its joint torque J_i^T F_i.
+
+The joint torques, Eqs. 30-32 with the sign written out. Eq. 30 is
+D(q) qdd + H(q, qd) qd + G(q) = T + J^T F with F the wrench the environment exerts on the
+end effector; its left side is B, the torque the arm alone needs for its motion
+(``ArmModel.inverse_dynamics``, armature included). Arm i exerts F_i on the load, so the
+load exerts -F_i on arm i (Newton's third law) and
+
+    T_i = B_i - J_i^T (-F_i) = B_i + J_i^T F_i.
+
+The paper prints T_i = B_i - J_i^T F_i (Eqs. 31-32) with the same F_i that Eq. 33 sums into
+the load's dynamics (F_1 + F_2 = F0): both cannot hold, and the physics gives the plus.
+(``paper_section4`` reproduces the printed sign on purpose.)
+
+The split. Every F with W F = F0 is F = W^+ F0 + N z, where W^+ F0 is the minimum-norm
+split (no internal wrench) and N (12, 6) spans the null space of W
+(:func:`internal_wrench_basis`): N z is a pair of wrenches that cancel on the load and only
+squeeze, stretch or twist it. z (6,) [N, N m] is the internal wrench arm 1 exerts on the
+load at grasp point 1; arm 2 exerts -z, referred to grasp point 1. :func:`distribute`
+minimises the weighted torque norm
+
+    sum_i || D_i T_i ||^2,   D_i = diag(weights_i)  (default 1 / limit_i: load ratios)
+
+over z subject to |T_ij| <= limit_ij, a quadratic program in the six entries of z: first
+the unconstrained weighted least-squares solution in closed form; when it meets every limit
+it is also the constrained optimum, otherwise ``quadprog`` (Goldfarb-Idnani dual active set)
+solves the QP. When no z meets every limit, the limits are relaxed by a slack s >= 0
+(|T| <= limit + s) and VIOLATION_WEIGHT * sum (D s)^2 + cost is minimised: the solution
+approaches the least weighted squared violation, with the cost breaking ties, and the
+result says ``feasible=False``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+import quadprog
+
+from dualarm_control.arm_model import STANDARD_GRAVITY, ArmModel
+from dualarm_control.estimation import parameter_vector, regressor, skew
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+Solver = Literal['auto', 'quadprog']
+
+# Weight of the squared weighted limit violation against the cost, when no split meets
+# every limit (both are in the units of D T squared).
+VIOLATION_WEIGHT = 1e6
+# Arm 2's 6x6 block of W must be invertible to parameterise the internal wrench from arm 1.
+_MAX_CONDITION = 1e12
+# Smallest eigenvalue of the cost's Hessian in z, relative to its largest.
+_RIDGE = 1e-10
+
+
+class ActiveBound(NamedTuple):
+    """A torque limit the solution sits on (or beyond): T[arm][joint] = sign * limit."""
+
+    arm: int     # 0 or 1, in the order of ``jacobians``
+    joint: int   # index in that arm's joints
+    sign: int    # +1 the upper limit, -1 the lower
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """The split of F0 between two arms and what it costs their joints.
+
+    ``solver`` is 'closed_form' (the weighted least-squares optimum meets every limit),
+    'quadprog' (a limit is active, or the QP was asked for), 'quadprog_slack' (no split
+    meets every limit: the least violating one) or 'fixed' (the caller chose the internal
+    wrench). ``active_bounds`` is quadprog's active set on the 'quadprog' path (those
+    torques sit on their limit up to rounding, so a margin may read -1e-15), and otherwise
+    the bounds with margin <= 0 (none for 'closed_form').
+    """
+
+    wrenches: Vector              # (2, 6) F_i, arm i on the load at p_i, world [N, N m]
+    internal_wrench: Vector       # (6,) z: F = W^+ F0 + N z [N, N m]
+    torques: list[Vector]         # T_i = B_i + J_i^T F_i, (n_i,) each [N m]
+    margins: list[Vector]         # limit_i - |T_i|, (n_i,) each [N m]; < 0 violated
+    min_margin: float             # smallest margin over both arms [N m]
+    violations: Vector            # (2,) each arm's worst max(0, |T| - limit) [N m]
+    feasible: bool                # every |T_ij| <= limit_ij (by quadprog: up to rounding)
+    active_bounds: list[ActiveBound]
+    solver: str
+    cost: float                   # sum_i ||D_i T_i||^2 [units of D T squared]
+
+
+def object_wrench(mass: float, inertia_com: ArrayLike, linear_acceleration: ArrayLike,
+                  angular_velocity: ArrayLike, angular_acceleration: ArrayLike,
+                  gravity: ArrayLike = STANDARD_GRAVITY) -> Vector:
+    """Eqs. 33-34: F0 = [m (a_c - g); I_c dw + w x (I_c w)], the arms' total wrench on the load.
+
+    The left side of Eq. 33, about the centre of mass, world axes; the paper's ``+ M G``
+    with G = [0, 0, g] is ``- m g`` here with the gravity vector g = [0, 0, -9.81]. So a
+    load at rest needs F0 = [-m g; 0], its weight held up. Computed as Eq. 19's regressor
+    (:func:`estimation.regressor`) with the frame at the centre of mass, the one home of
+    the load's Newton-Euler equations.
+
+    :param mass: [kg] > 0.
+    :param inertia_com: (3, 3) inertia about the centre of mass in world axes [kg m^2].
+    :param linear_acceleration: (3,) of the centre of mass [m/s^2].
+    :param angular_velocity: (3,) [rad/s].
+    :param angular_acceleration: (3,) [rad/s^2].
+    :param gravity: (3,) [m/s^2].
+    :return: F0 (6,) [N, N m].
+    """
+    mass = float(_array(mass, (), 'mass'))
+    if mass <= 0:
+        raise ValueError(f'mass must be > 0 kg, got {mass}')
+    return regressor(_array(linear_acceleration, (3,), 'linear_acceleration'),
+                     _array(angular_velocity, (3,), 'angular_velocity'),
+                     _array(angular_acceleration, (3,), 'angular_acceleration'),
+                     _array(gravity, (3,), 'gravity')) @ parameter_vector(
+        mass, np.zeros(3), _array(inertia_com, (3, 3), 'inertia_com'))
+
+
+def grasp_matrix(r1: ArrayLike, r2: ArrayLike) -> Matrix:
+    """Eq. 54: W = [[E, 0, E, 0], [S1, E, S2, E]] (6 x 12), S_i = [r_i x].
+
+    W [F_1; F_2] = F0 sums the wrenches the arms exert at their grasp points into the total
+    about the centre of mass: forces add, and each moment gains r_i x f_i, r_i (3,) [m]
+    from the centre of mass to grasp point i in world axes. Eq. 53's W = [E6, E6] is the
+    same with r_i = 0: it takes wrenches already referred to the centre of mass (the F_i of
+    Eq. 33). ``paper_section4.distribution_matrix`` is this with Eq. 55's S1, S2.
+    """
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    return np.block([[eye, zero, eye, zero],
+                     [skew(_array(r1, (3,), 'r1')), eye, skew(_array(r2, (3,), 'r2')), eye]])
+
+
+def internal_wrench_basis(w: ArrayLike) -> Matrix:
+    """Return N (12, 6) with W N = 0: F = N z are the internal wrenches (Eq. 53's null space).
+
+    N = [E6; -W_2^-1 W_1] for W = [W_1, W_2]: arm 1 exerts z at its grasp point, arm 2 the
+    wrench that cancels it on the load. For Eq. 54's W that is -[z_f; z_n + (r1 - r2) x z_f]
+    at grasp point 2, i.e. -z referred to grasp point 1. Needs W_2 invertible.
+    """
+    return _basis(_array(w, (6, 12), 'w'))
+
+
+def distribute(f0: ArrayLike, w: ArrayLike, jacobians: Sequence[ArrayLike],
+               biases: Sequence[ArrayLike], torque_limits: Sequence[ArrayLike],
+               weights: Sequence[ArrayLike] | None = None,
+               internal_wrench: ArrayLike | None = None, *,
+               solver: Solver = 'auto') -> Distribution:
+    """Split F0 into the two arms' wrenches on the load, W F = F0, at least weighted torque.
+
+    See the module doc for the frames, the signs and the problem solved.
+
+    :param f0: (6,) the total wrench on the load about its centre of mass [N, N m].
+    :param w: (6, 12) W of Eq. 54 (:func:`grasp_matrix`) or of Eq. 53.
+    :param jacobians: two (6, n_i) world-aligned Jacobians of the grasp points.
+    :param biases: two (n_i,) B_i of Eq. 30, each arm's own inverse dynamics [N m].
+    :param torque_limits: two (n_i,) [N m], finite and > 0.
+    :param weights: two (n_i,) D_i's diagonals, > 0 (default 1 / torque_limits).
+    :param internal_wrench: (6,) z to use instead of the optimal one (zeros: the
+        minimum-norm split W^+ F0); the result then only reports torques and margins.
+    :param solver: 'auto' (closed form, the QP when a limit binds) or 'quadprog' (always
+        the QP); only without ``internal_wrench``.
+    """
+    f0 = _array(f0, (6,), 'f0')
+    w = _array(w, (6, 12), 'w')
+    jac = [_array(j, (6, None), f'jacobians[{i}]')
+           for i, j in enumerate(_pair(jacobians, 'jacobians'))]
+    shapes = [(j.shape[1],) for j in jac]
+    bias = [_array(b, s, f'biases[{i}]') for i, (b, s) in enumerate(zip(
+        _pair(biases, 'biases'), shapes, strict=True))]
+    limits = [_positive(_array(v, s, f'torque_limits[{i}]'), f'torque_limits[{i}]')
+              for i, (v, s) in enumerate(zip(_pair(torque_limits, 'torque_limits'), shapes,
+                                             strict=True))]
+    if weights is None:
+        weight = [1.0 / v for v in limits]
+    else:
+        weight = [_positive(_array(v, s, f'weights[{i}]'), f'weights[{i}]')
+                  for i, (v, s) in enumerate(zip(_pair(weights, 'weights'), shapes,
+                                                 strict=True))]
+    if solver not in ('auto', 'quadprog'):
+        raise ValueError(f"solver must be 'auto' or 'quadprog', got {solver!r}")
+    if internal_wrench is not None and solver != 'auto':
+        raise ValueError('solver applies only when internal_wrench is None')
+
+    basis = _basis(w)
+    particular = w.T @ np.linalg.solve(w @ w.T, f0)                      # W^+ F0
+    active: list[int] | None = None
+    if internal_wrench is not None:
+        z = _array(internal_wrench, (6,), 'internal_wrench')
+        method = 'fixed'
+    else:
+        # T(z) = t0 + tz z, both arms stacked; the cost is ||d * T(z)||^2
+        t0 = np.concatenate([bias[i] + jac[i].T @ particular[6 * i:6 * i + 6]
+                             for i in (0, 1)])
+        tz = np.vstack([jac[i].T @ basis[6 * i:6 * i + 6] for i in (0, 1)])
+        d = np.concatenate(weight)
+        limit = np.concatenate(limits)
+        weighted = d[:, None] * tz
+        hessian = _positive_definite(weighted.T @ weighted)
+        gradient = weighted.T @ (d * t0)
+        z = -np.linalg.solve(hessian, gradient)                           # weighted LSQ
+        method = 'closed_form'
+        if solver == 'quadprog' or np.any(np.abs(t0 + tz @ z) >= limit):
+            z, active, method = _solve_qp(hessian, gradient, t0, tz, d, limit)
+    return _result(particular + basis @ z, z, jac, bias, limits, weight, active, method)
+
+
+def distribute_for_motion(arms: Sequence[ArmModel], q: Sequence[ArrayLike],
+                          qd: Sequence[ArrayLike], qdd: Sequence[ArrayLike],
+                          load_com: ArrayLike, f0: ArrayLike,
+                          frames: Sequence[str] | None = None,
+                          weights: Sequence[ArrayLike] | None = None,
+                          internal_wrench: ArrayLike | None = None, *,
+                          solver: Solver = 'auto') -> Distribution:
+    """Split F0 between two arms at their present motion; J, B, limits and W from the models.
+
+    :param arms: the two arms, in the order of the result.
+    :param q: two (nv,) joint positions [rad].
+    :param qd: two (nv,) joint velocities [rad/s].
+    :param qdd: two (nv,) joint accelerations [rad/s^2].
+    :param load_com: (3,) the load's centre of mass in world [m].
+    :param f0: (6,) from :func:`object_wrench` [N, N m].
+    :param frames: each arm's grasp frame (default: its wrist-sensor frame, where the
+        plant welds the load).
+    """
+    arm_pair = _pair(arms, 'arms')
+    frame_names = ([arm.sensor_frame for arm in arm_pair] if frames is None
+                   else list(_pair(frames, 'frames')))
+    com = _array(load_com, (3,), 'load_com')
+    jac, bias, grasp = [], [], []
+    for i, arm in enumerate(arm_pair):
+        shape = (arm.nv,)
+        qi = _array(_pair(q, 'q')[i], shape, f'q[{i}]')
+        qdi = _array(_pair(qd, 'qd')[i], shape, f'qd[{i}]')
+        qddi = _array(_pair(qdd, 'qdd')[i], shape, f'qdd[{i}]')
+        grasp.append(arm.placement(qi, frame_names[i]).translation - com)
+        jac.append(arm.jacobian(qi, frame_names[i], 'world'))
+        bias.append(arm.inverse_dynamics(qi, qdi, qddi))
+    return distribute(f0, grasp_matrix(*grasp), jac, bias,
+                      [arm.torque_limits for arm in arm_pair], weights, internal_wrench,
+                      solver=solver)
+
+
+def _solve_qp(hessian: Matrix, gradient: Vector, t0: Vector, tz: Matrix, d: Vector,
+              limit: Vector) -> tuple[Vector, list[int] | None, str]:
+    """Minimise the cost over z with -limit <= t0 + tz z <= limit.
+
+    quadprog minimises 1/2 x^T G x - a^T x subject to C^T x >= b; the cost is
+    z^T H z + 2 g^T z + const, so G = 2 H and a = -2 g. The limits are written weighted,
+    |D T| <= D limit, in the units of the cost, which keeps the slack problem well scaled.
+    """
+    m = t0.shape[0]
+    weighted = d[:, None] * tz
+    constraints = np.hstack([weighted.T, -weighted.T])                   # (6, 2m)
+    bounds = np.concatenate([-d * (limit + t0), d * (t0 - limit)])
+    try:
+        solution = quadprog.solve_qp(2.0 * hessian, -2.0 * gradient, constraints, bounds)
+        return solution[0], [int(k) - 1 for k in solution[5]], 'quadprog'
+    except ValueError as error:
+        if 'inconsistent' not in str(error):
+            raise
+    # no z meets every limit: |D T| <= D limit + sigma, sigma (m,) = D s penalised
+    size = 6 + m
+    relaxed = np.zeros((size, size))
+    relaxed[:6, :6] = 2.0 * hessian
+    relaxed[6:, 6:] = 2.0 * VIOLATION_WEIGHT * np.eye(m)
+    relaxed_constraints = np.vstack([constraints, np.hstack([np.eye(m), np.eye(m)])])
+    solution = quadprog.solve_qp(relaxed, np.concatenate([-2.0 * gradient, np.zeros(m)]),
+                                 relaxed_constraints, bounds)
+    return solution[0][:6], None, 'quadprog_slack'
+
+
+def _result(wrench: Vector, z: Vector, jac: list[Matrix], bias: list[Vector],
+            limits: list[Vector], weight: list[Vector], active: list[int] | None,
+            method: str) -> Distribution:
+    torques = [bias[i] + jac[i].T @ wrench[6 * i:6 * i + 6] for i in (0, 1)]
+    margins = [limits[i] - np.abs(torques[i]) for i in (0, 1)]
+    if active is None:       # the bounds the solution sits on or beyond
+        bounds = [ActiveBound(i, int(j), int(np.sign(torques[i][j])) or 1)
+                  for i in (0, 1) for j in np.flatnonzero(margins[i] <= 0.0)]
+    else:                    # quadprog's active set: [lower bounds, upper bounds] stacked
+        m, n0 = sum(t.shape[0] for t in torques), torques[0].shape[0]
+        bounds = []
+        for k in sorted(active):
+            sign, index = (-1, k) if k < m else (1, k - m)
+            arm = 0 if index < n0 else 1
+            bounds.append(ActiveBound(arm, index - arm * n0, sign))
+    min_margin = float(min(margin.min() for margin in margins))
+    return Distribution(
+        wrenches=wrench.reshape(2, 6), internal_wrench=np.array(z, dtype=float),
+        torques=torques, margins=margins, min_margin=min_margin,
+        violations=np.array([max(0.0, -float(margin.min())) for margin in margins]),
+        feasible=method in ('closed_form', 'quadprog') or min_margin >= 0.0,
+        active_bounds=bounds, solver=method,
+        cost=float(sum(np.sum((weight[i] * torques[i]) ** 2) for i in (0, 1))))
+
+
+def _basis(w: Matrix) -> Matrix:
+    left, right = w[:, :6], w[:, 6:]
+    if not np.linalg.cond(right) < _MAX_CONDITION:
+        raise ValueError('w: its right 6x6 block (arm 2) must be invertible, got condition '
+                         f'number {np.linalg.cond(right):.3g}')
+    return np.vstack([np.eye(6), -np.linalg.solve(right, left)])
+
+
+def _positive_definite(hessian: Matrix) -> Matrix:
+    """Return the symmetric Hessian, with a ridge if some z (nearly) changes no torque.
+
+    That happens only when both arms are singular along one internal wrench (or have
+    fewer than six joints between them); the ridge keeps the condition number at or below
+    1 / _RIDGE (quadprog needs G > 0) and picks the least such internal wrench.
+    """
+    hessian = 0.5 * (hessian + hessian.T)
+    eigenvalues = np.linalg.eigvalsh(hessian)
+    floor = _RIDGE * eigenvalues[-1] if eigenvalues[-1] > 0 else 1.0
+    if eigenvalues[0] >= floor:
+        return hessian
+    return hessian + (floor - eigenvalues[0]) * np.eye(6)
+
+
+def _pair(values: Sequence, name: str) -> Sequence:
+    if isinstance(values, (str, bytes)) or not hasattr(values, '__len__') \
+            or len(values) != 2:
+        raise ValueError(f'{name} must hold one entry per arm (two), got {values!r}')
+    return values
+
+
+def _array(value: ArrayLike, shape: tuple[int | None, ...], name: str) -> Vector:
+    """Return ``value`` as a finite float64 array of ``shape`` (None: any length)."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f'{name} must be numeric, got {value!r}') from error
+    if array.ndim != len(shape) or any(
+            want is not None and have != want for have, want in zip(array.shape, shape,
+                                                                    strict=True)):
+        want = tuple('n' if s is None else s for s in shape)
+        raise ValueError(f'{name} must have shape {want}, got {array.shape}')
+    if array.size == 0 and None in shape:
+        raise ValueError(f'{name} must not be empty')
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f'{name} must be finite, got {array}')
+    return array
+
+
+def _positive(array: Vector, name: str) -> Vector:
+    if not np.all(array > 0):
+        raise ValueError(f'{name} must be > 0, got {array}')
+    return array

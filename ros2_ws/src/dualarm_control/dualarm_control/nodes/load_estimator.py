@@ -1,0 +1,170 @@
+"""load_estimator: Strategy 1's estimate of the unknown load, from the cell's sensors.
+
+Subscribes ``/leader/joint_states``, ``/follower/joint_states``, ``/leader/wrench`` and
+``/follower/wrench``; once all four of a stamp are in, they are one sample of the core
+estimator (dualarm_control/load_estimator.py: differentiation, Eqs. 7-8 and 19, recursive
+least squares in square-root form). At its first sample, and then at every multiple of
+``publish_period`` in data time (so that a replayed bag gives the same messages), it publishes
+``/load_estimate`` (dualarm_msgs/LoadEstimate, latched: the newest estimate with its
+covariance, condition number and status, in the follower's sensor frame). Services
+(std_srvs/Trigger): ``~/reset`` forgets every sample, ``~/freeze`` holds the estimate,
+``~/resume`` takes samples again. A message that fails validation is counted and skipped.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from dualarm_control.load_estimator import (
+    STATUS_NAMES,
+    Sample,
+    estimator_from_parameters,
+    estimator_parameters,
+)
+from dualarm_control.nodes import conversions
+from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.nodes.runner import run_node
+from dualarm_msgs.msg import LoadEstimate
+
+# one sample: name -> (type, topic); a sample is taken once all four share a stamp
+INPUTS = {
+    'leader_state': (JointState, '/leader/joint_states'),
+    'follower_state': (JointState, '/follower/joint_states'),
+    'leader_wrench': (WrenchStamped, '/leader/wrench'),
+    'follower_wrench': (WrenchStamped, '/follower/wrench'),
+}
+
+
+class LoadEstimatorNode(Node):
+    """ROS shell around dualarm_control.load_estimator.LoadEstimator."""
+
+    def __init__(self, **kwargs) -> None:
+        """Declare parameters, build both arms' models, subscribe, offer the services."""
+        super().__init__('load_estimator', **kwargs)
+        values = declare_all(self, estimator_parameters())
+        self._estimator = estimator_from_parameters(values)
+        self._frame = self._estimator.follower.sensor_frame
+        self._frames = {'leader_wrench': self._estimator.leader.sensor_frame,
+                        'follower_wrench': self._frame}
+        self._period_ns = int(round(values['publish_period'] * 1e9))
+        self._next_publish: int | None = None        # data time of the next publish [ns]
+        self._taken: int | None = None               # stamp of the newest sample taken
+        self.duplicates = 0
+        self._inputs: dict[int, dict[str, object]] = {}
+        self.rejected = 0
+        self._estimate_pub = self.create_publisher(LoadEstimate, '/load_estimate', LATCHED_QOS)
+        self._subs = [
+            self.create_subscription(msg_type, topic,
+                                     lambda m, name=name: self.input_callback(name, m),
+                                     LOOP_QOS)
+            for name, (msg_type, topic) in INPUTS.items()]
+        self._services = [
+            self.create_service(Trigger, '~/reset', self.reset_callback),
+            self.create_service(Trigger, '~/freeze', self.freeze_callback),
+            self.create_service(Trigger, '~/resume', self.resume_callback),
+        ]
+        self._last_status: int | None = None
+        self.get_logger().info(
+            f'estimating in {self._frame}: {self._estimator.unknowns} unknowns, '
+            f'window {2 * self._estimator.settings.filter_half_window + 1} samples, '
+            f'wrench delay {self._estimator.settings.wrench_delay_steps} steps')
+
+    # --- inputs -------------------------------------------------------------------------
+    def input_callback(self, name: str, msg) -> None:
+        """Gather the four inputs of a stamp; take them as one sample when complete."""
+        stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        inputs = self._inputs.setdefault(stamp, {})
+        inputs[name] = msg
+        if len(inputs) < len(INPUTS):
+            if len(self._inputs) > 100:                  # a stamp that never completes
+                for old in sorted(self._inputs)[:-50]:
+                    del self._inputs[old]
+            return
+        for old in [s for s in self._inputs if s <= stamp]:
+            del self._inputs[old]
+        try:
+            sample = self._sample(stamp, inputs)
+        except conversions.MessageError as error:
+            self.rejected += 1
+            self.get_logger().warning(f'sample {stamp} skipped: {error}',
+                                      throttle_duration_sec=1.0)
+            return
+        if self._taken is not None and stamp <= self._taken:
+            self.duplicates += 1                 # an unstarted plant resends state 0
+            return
+        self._taken = stamp
+        self._estimator.add(sample)
+        if self._next_publish is None or stamp >= self._next_publish:
+            self._next_publish = (stamp // self._period_ns + 1) * self._period_ns
+            self.publish()
+
+    def _sample(self, stamp: int, inputs: dict) -> Sample:
+        estimator = self._estimator
+        for name, frame in self._frames.items():
+            got = inputs[name].header.frame_id
+            if got != frame:
+                raise conversions.MessageError(f'{name} in frame {got!r}, expected {frame!r}')
+        leader_names, follower_names = (estimator.leader.joint_names,
+                                        estimator.follower.joint_names)
+        leader, follower = inputs['leader_state'], inputs['follower_state']
+        return Sample(
+            stamp,
+            conversions.joint_values(leader, 'position', leader_names),
+            conversions.joint_values(leader, 'velocity', leader_names),
+            conversions.joint_values(follower, 'position', follower_names),
+            conversions.joint_values(follower, 'velocity', follower_names),
+            conversions.wrench_to_array(inputs['leader_wrench'].wrench),
+            conversions.wrench_to_array(inputs['follower_wrench'].wrench))
+
+    # --- output -------------------------------------------------------------------------
+    def publish(self) -> None:
+        """Publish the estimate now; log when its status changes."""
+        estimate = self._estimator.estimate()
+        self._estimate_pub.publish(conversions.estimate_to_message(estimate, self._frame))
+        if estimate.status != self._last_status:
+            self._last_status = estimate.status
+            self.get_logger().info(f'estimate {STATUS_NAMES[estimate.status]}: '
+                                   f'{estimate.message}; m = {estimate.mass:.4g} kg')
+
+    def reset_callback(self, _request, response):
+        """Forget every sample."""
+        self._estimator.reset()
+        self._next_publish = self._taken = None
+        self.publish()
+        response.success, response.message = True, 'estimator reset'
+        return response
+
+    def freeze_callback(self, _request, response):
+        """Hold the estimate; samples are ignored until resumed."""
+        self._estimator.freeze(True)
+        self.publish()
+        response.success = True
+        response.message = f'frozen at {self._estimator.samples} samples'
+        return response
+
+    def resume_callback(self, _request, response):
+        """Take samples again (the differentiation window restarts)."""
+        self._estimator.freeze(False)
+        self.publish()
+        response.success, response.message = True, 'resumed'
+        return response
+
+    def on_shutdown(self) -> None:
+        """Publish the final estimate before the node goes."""
+        try:
+            self.publish()
+        except Exception:           # noqa: BLE001 - the context may already be down
+            pass
+
+
+def main(args=None):
+    """Run the node (exit 2 naming the parameter when one is wrong)."""
+    run_node(LoadEstimatorNode, 'load_estimator', args)
+
+
+if __name__ == '__main__':
+    main()

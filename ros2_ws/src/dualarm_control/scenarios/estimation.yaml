@@ -1,0 +1,39 @@
+# Strategy 1's first half: identify the load. The default cell (two PUMA 560s, a bar held at
+# two points 0.5 m apart, gravity on) with a 4 kg bar (the rated payload of one PUMA 560, so
+# that the leader carries it alone within its limits), wrist sensors with the noise of a
+# real F/T sensor at 1 kHz (sigma 0.05 N, 0.002 N m per axis) and zeroed with the load
+# already held (a constant offset each). The leader runs the excitation trajectory (one
+# faded sine per joint about q_i, 10 s); load_estimator identifies the 10 parameters and the
+# sensors' combined offset.
+plant_simulator:
+  ros__parameters:
+    duration: 10.0                    # [s] the excitation
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    load_mass: 4.0                    # [kg]
+    load_inertia: [0.01, 0.0, 0.0, 0.0, 0.085, 0.0, 0.0, 0.0, 0.085]   # [kg m^2] about CoM
+    leader_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]   # [N, N m]
+    follower_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002] # [N, N m]
+    leader_sensor_bias: [0.4, -0.3, 1.2, 0.02, -0.03, 0.01]    # [N, N m]
+    follower_sensor_bias: [-0.5, 0.2, 0.8, -0.01, 0.02, 0.015] # [N, N m]
+leader_position_controller:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    trajectory: excitation            # faded sines about q_i
+    excitation_duration: 10.0         # [s]
+    excitation_ramp: 1.0              # [s]
+follower_force_controller:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+compensation_supervisor:
+  ros__parameters:
+    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
+    strategy: force_compensation
+load_estimator:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    wrench_delay_steps: 1             # the simulator's reading at t_k is the force of the
+                                      # step from t_{k-1}: it goes with the joints of t_{k-1}
+    estimate_bias: true               # the sensors were zeroed with the load held
+    leader_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]    # [N, N m]
+    follower_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N m]
+    publish_period: 0.1               # [s] of data time
