@@ -5,10 +5,11 @@
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
                                [--bag PATH | --no-record]
 
-Starts plant_simulator, leader_position_controller, follower_force_controller and
-compensation_supervisor from their installed executables (as `ros2 run` would), on a
-private ROS_DOMAIN_ID with localhost discovery; waits until every node is heard, runs the
-scenario to its end in lockstep, stops the graph with SIGINT and checks every exit code.
+Starts plant_simulator, leader_position_controller, follower_force_controller,
+compensation_supervisor and load_estimator from their installed executables (as `ros2 run`
+would), on a private ROS_DOMAIN_ID with localhost discovery; waits until every node is
+heard, runs the scenario to its end in lockstep, stops the graph with SIGINT and checks
+every exit code.
 Records every topic to DIR/run.mcap (MCAP, rosbag2 profile, metadata.yaml beside it)
 unless --no-record. Writes DIR/report.json, DIR/run.png and each node's log. Exit 1 when
 the run failed (a node died, a timeout, an exit code not 0).
@@ -18,6 +19,7 @@ import argparse
 from pathlib import Path
 import sys
 
+from dualarm_control.load_estimator import STATUS_NAMES
 from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
 
 
@@ -59,6 +61,7 @@ def main() -> int:
         ('leader error max (eps)', f"{report['leader_position_error_max_m'] * 1e3:.4f} mm "
                                    f"(delta {report['delta_m'] * 1e3:.4f} mm)"),
         ('compensation active', f"{report['compensation_active_s']:.3f} s"),
+        *_estimate_rows(report),
         ('result', 'ok' if report['ok'] else f"FAILED: {report['failure']}"),
     ]
     for name, value in rows:
@@ -68,6 +71,23 @@ def main() -> int:
               f"({sum((report['messages_recorded'] or {}).values())} messages)")
     print(f'  written: {args.report}/report.json, run.png, <node>.log')
     return 0 if report['ok'] else 1
+
+
+def _estimate_rows(report: dict) -> list[tuple[str, str]]:
+    estimate, truth = report['load_estimate'], report['load_truth']
+    if estimate is None:
+        return [('load estimate', 'none published')]
+    rows = [('load estimate', f"{estimate['mass_kg']:.4f} kg +- {estimate['std'][0]:.1g} "
+                              f"({estimate['samples']} samples, "
+                              f"{STATUS_NAMES.get(estimate['status'], estimate['status'])})")]
+    if truth is not None:
+        rows.append(('load true', f"{truth['mass_kg']:.4f} kg"))
+    errors = report['load_estimate_error']
+    if errors is not None:
+        rows.append(('estimate error', f"mass {errors['mass_rel'] * 100:.3f} %, CoM "
+                                       f"{errors['com_mm']:.3f} mm, inertia "
+                                       f"{errors['inertia_rel'] * 100:.2f} %"))
+    return rows
 
 
 if __name__ == '__main__':

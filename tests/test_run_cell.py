@@ -22,12 +22,17 @@ def test_a_short_default_run_reports_what_happened(tmp_path):
     assert report['delta_m'] == 1.016e-4
     assert set(report['exit_codes']) == {'plant_simulator', 'leader_position_controller',
                                          'follower_force_controller',
-                                         'compensation_supervisor', 'bag_recorder'}
+                                         'compensation_supervisor', 'load_estimator',
+                                         'bag_recorder'}
     assert all(code == 0 for code in report['exit_codes'].values())
     assert all(count == 300 for count in report['steps_received'].values())
     assert 0 < report['leader_torque_over_limit_max'] < 1.0     # early in the path
     assert (tmp_path / 'run.png').read_bytes()[:4] == b'\x89PNG'
     assert 'result                       ok' in result.stdout
+    # the estimator's last word and the simulator's truth, side by side
+    assert report['load_truth']['mass_kg'] == 8.0
+    assert report['load_estimate']['frame_id'] == report['load_truth']['frame_id']
+    assert report['load_estimate']['samples'] > 200
     check_the_bag(tmp_path / 'run.mcap', report, steps=300)
 
 
@@ -82,4 +87,7 @@ def test_composed_gives_the_same_run_in_one_process(tmp_path):
     assert all(count == 300 for count in composed['steps_received'].values())
     for key in ('leader_position_error_max_m', 'leader_torque_over_limit_max'):
         assert composed[key] == processes[key]
+    # the estimator took the same samples in both: the same estimate, to the bit
+    assert composed['load_estimate']['samples'] == processes['load_estimate']['samples'] > 200
+    assert composed['load_estimate']['parameters'] == processes['load_estimate']['parameters']
     check_the_bag(tmp_path / 'composed' / 'run.mcap', composed, steps=300)

@@ -371,6 +371,62 @@ class LoadEstimator:
                            f'{relative:.2g}')
 
 
+class EstimationStream:
+    """Samples from four streams of inputs, and when to publish: the same live and offline.
+
+    Inputs come one at a time as (stamp, name, value) with the names of :attr:`INPUTS`; once
+    the four of a stamp are in they make one :class:`Sample`. A stamp not newer than the
+    last sample taken is a duplicate (an unstarted plant resends state 0) and is skipped.
+    An estimate is due at the first sample and at every multiple of ``period_ns`` of data
+    time after it. The node and scripts/estimate_from_bag.py both run this, so a bag
+    replayed offline gives the live node's estimates.
+    """
+
+    INPUTS = ('leader_state', 'follower_state', 'leader_wrench', 'follower_wrench')
+
+    def __init__(self, estimator: LoadEstimator, period_ns: int) -> None:
+        """Wrap ``estimator``; publish every ``period_ns`` of data time [ns]."""
+        if period_ns <= 0:
+            raise ValueError(f'the publish period must be > 0 ns, got {period_ns}')
+        self.estimator = estimator
+        self.period_ns = int(period_ns)
+        self.duplicates = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the inputs, the samples and the publish schedule."""
+        self.estimator.reset()
+        self._inputs: dict[int, dict[str, object]] = {}
+        self._taken: int | None = None
+        self._next: int | None = None
+
+    def offer(self, stamp_ns: int, name: str, value) -> Estimate | None:
+        """Take one input; return the estimate when one is due, else None.
+
+        ``value``: (q, qd) for a state, the (6,) reading for a wrench.
+        """
+        inputs = self._inputs.setdefault(stamp_ns, {})
+        inputs[name] = value
+        if len(inputs) < len(self.INPUTS):
+            if len(self._inputs) > 100:              # stamps that never complete
+                for old in sorted(self._inputs)[:-50]:
+                    del self._inputs[old]
+            return None
+        for old in [s for s in self._inputs if s <= stamp_ns]:
+            del self._inputs[old]
+        if self._taken is not None and stamp_ns <= self._taken:
+            self.duplicates += 1
+            return None
+        self._taken = stamp_ns
+        (lq, lqd), (fq, fqd) = inputs['leader_state'], inputs['follower_state']
+        self.estimator.add(Sample(stamp_ns, lq, lqd, fq, fqd, inputs['leader_wrench'],
+                                  inputs['follower_wrench']))
+        if self._next is None or stamp_ns >= self._next:
+            self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
+            return self.estimator.estimate()
+        return None
+
+
 def estimator_parameters():
     """Return the load_estimator node's parameter specs (units in the descriptions)."""
     from dualarm_control.config import ParameterSpec, role_arm_parameters

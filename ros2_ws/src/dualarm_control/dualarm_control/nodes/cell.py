@@ -30,6 +30,7 @@ NODES = (  # (package, executable): the order they start in
     ('dualarm_control', 'leader_position_controller'),
     ('dualarm_control', 'follower_force_controller'),
     ('dualarm_control', 'compensation_supervisor'),
+    ('dualarm_control', 'load_estimator'),
     ('dualarm_sim', 'plant_simulator'),
 )
 
@@ -139,6 +140,18 @@ class Monitor:
         from dualarm_control.nodes.qos import LATCHED_QOS
         self.node.create_subscription(String, '/recorder/status', self._recorder_callback,
                                       LATCHED_QOS)
+        from rclpy.qos import DurabilityPolicy
+
+        from dualarm_msgs.msg import LoadEstimate
+        # every estimate (its history is the convergence plot) and the simulator's truth
+        self.estimates: list = []
+        self.truth: list = []
+        kept = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.node.create_subscription(LoadEstimate, '/load_estimate', self.estimates.append,
+                                      kept)
+        self.node.create_subscription(LoadEstimate, '/sim/load_parameters', self.truth.append,
+                                      kept)
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
         for topic, (module, name) in self.TOPICS.items():
             msg_type = getattr(importlib.import_module(module), name)
@@ -271,9 +284,10 @@ def run(options: RunOptions) -> dict:
             newest = monitor.recorder_status()['newest_stamp_ns']
             return all(newest.get(topic, -1) >= last for topic in monitor.TOPICS)
 
-        monitor.spin_until(lambda: all(monitor.messages.values()) and recording_everything()
-                           or died(), 60.0,
-                           'every node (a first message on each loop topic, recorded)')
+        monitor.spin_until(lambda: all(monitor.messages.values()) and monitor.estimates
+                           and recording_everything() or died(), 60.0,
+                           'every node (a first message on each loop topic and an estimate, '
+                           'recorded)')
         if died():
             raise RuntimeError(f'nodes died at start: {died()} (see their logs in '
                                f'{options.report})')
@@ -341,10 +355,11 @@ def _compose(monitor: Monitor, bag: Path | None) -> list:
     from dualarm_control.nodes.compensation_supervisor import CompensationSupervisor
     from dualarm_control.nodes.follower_force_controller import FollowerForceController
     from dualarm_control.nodes.leader_position_controller import LeaderPositionController
+    from dualarm_control.nodes.load_estimator import LoadEstimatorNode
     from dualarm_sim.nodes.plant_simulator import PlantSimulator
 
     nodes = [LeaderPositionController(), FollowerForceController(), CompensationSupervisor(),
-             PlantSimulator()]
+             LoadEstimatorNode(), PlantSimulator()]
     if bag is not None:
         from dualarm_control.nodes.bag_recorder import BagRecorder
 
@@ -415,7 +430,7 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
                                            default=float('nan')),
         'delta_m': tracking[0].position_error_bound if tracking else float('nan'),
         'compensation_active_s': sum(m.compensation_active for m in status) * dt,
-        'load_estimate': None,      # the load estimator joins with issue 5
+        **_estimate_report(monitor),
         'messages_received': dict(monitor.counts),
         'bag': str(options.bag) if options.bag is not None else None,
         'messages_recorded': recorded,
@@ -427,6 +442,26 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
     options.report.mkdir(parents=True, exist_ok=True)
     (options.report / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
+
+
+def _estimate_report(monitor: Monitor) -> dict:
+    """Return the final estimate (the node's last word), the truth, and the errors."""
+    from dualarm_control.nodes.conversions import message_to_estimate_fields
+
+    estimate = message_to_estimate_fields(monitor.estimates[-1]) if monitor.estimates else None
+    truth = message_to_estimate_fields(monitor.truth[-1]) if monitor.truth else None
+    errors = None
+    if estimate is not None and truth is not None and estimate['mass_kg'] > 0:
+        inertia, true_inertia = (np.array(estimate['inertia_kgm2']),
+                                 np.array(truth['inertia_kgm2']))
+        errors = {
+            'mass_rel': abs(estimate['mass_kg'] - truth['mass_kg']) / truth['mass_kg'],
+            'com_mm': 1e3 * float(np.linalg.norm(np.subtract(estimate['com_m'],
+                                                             truth['com_m']))),
+            'inertia_rel': float(np.linalg.norm(inertia - true_inertia)
+                                 / np.linalg.norm(true_inertia)),
+        }
+    return {'load_estimate': estimate, 'load_truth': truth, 'load_estimate_error': errors}
 
 
 def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
@@ -441,7 +476,7 @@ def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
     t = np.array([_stamp(m) for m in tracking]) * 1e-9
     required = np.array([m.torque_required for m in tracking])
     limits = np.array(tracking[0].torque_limit)
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    fig, axes = plt.subplots(3, 2, figsize=(12, 11))
     for j in range(required.shape[1]):
         axes[0, 0].plot(t, required[:, j] / limits[j], label=f'joint {j + 1}')
     axes[0, 0].axhline(1.0, color='k', linestyle='--', linewidth=0.8)
@@ -475,8 +510,38 @@ def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
             axes[1, 0].plot(ts, force[:, k], linestyle=':', label=f'follower f{axis}')
         axes[1, 0].set_title('sensor forces: leader (solid), follower (dotted)')
         axes[1, 0].legend(fontsize=6, ncol=2)
+    _plot_estimate(monitor, axes[2])
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(folder / 'run.png', dpi=100)
     plt.close(fig)
+
+
+def _plot_estimate(monitor: Monitor, axes) -> None:
+    """Mass and centre of mass of the estimate with +-1 std bands, against the truth."""
+    estimates = [m for m in monitor.estimates if m.sample_count > 0 and m.mass > 0]
+    truth = monitor.truth[-1] if monitor.truth else None
+    axes[0].set(title='load mass estimate +- 1 std', xlabel='time [s]', ylabel='kg')
+    axes[1].set(title='centre of mass estimate +- 1 std (follower sensor frame)',
+                xlabel='time [s]', ylabel='m')
+    if not estimates:
+        return
+    t = np.array([_stamp(m) for m in estimates]) * 1e-9
+    std = np.array([np.sqrt(np.maximum(np.diag(np.reshape(m.parameter_covariance, (10, 10))),
+                                       0.0)) for m in estimates])
+    mass = np.array([m.mass for m in estimates])
+    axes[0].plot(t, mass, label='estimate')
+    axes[0].fill_between(t, mass - std[:, 0], mass + std[:, 0], alpha=0.3)
+    com = np.array([[m.center_of_mass.x, m.center_of_mass.y, m.center_of_mass.z]
+                    for m in estimates])
+    for k, axis in enumerate('xyz'):
+        spread = std[:, 1 + k] / mass
+        axes[1].plot(t, com[:, k], label=f'c{axis}')
+        axes[1].fill_between(t, com[:, k] - spread, com[:, k] + spread, alpha=0.3)
+    if truth is not None:
+        axes[0].axhline(truth.mass, color='k', linestyle='--', label='true')
+        for value in (truth.center_of_mass.x, truth.center_of_mass.y, truth.center_of_mass.z):
+            axes[1].axhline(value, color='k', linestyle='--', linewidth=0.8)
+    axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=7)

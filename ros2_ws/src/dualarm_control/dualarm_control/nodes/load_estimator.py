@@ -20,7 +20,7 @@ from std_srvs.srv import Trigger
 
 from dualarm_control.load_estimator import (
     STATUS_NAMES,
-    Sample,
+    EstimationStream,
     estimator_from_parameters,
     estimator_parameters,
 )
@@ -50,11 +50,8 @@ class LoadEstimatorNode(Node):
         self._frame = self._estimator.follower.sensor_frame
         self._frames = {'leader_wrench': self._estimator.leader.sensor_frame,
                         'follower_wrench': self._frame}
-        self._period_ns = int(round(values['publish_period'] * 1e9))
-        self._next_publish: int | None = None        # data time of the next publish [ns]
-        self._taken: int | None = None               # stamp of the newest sample taken
-        self.duplicates = 0
-        self._inputs: dict[int, dict[str, object]] = {}
+        self._stream = EstimationStream(self._estimator,
+                                        int(round(values['publish_period'] * 1e9)))
         self.rejected = 0
         self._estimate_pub = self.create_publisher(LoadEstimate, '/load_estimate', LATCHED_QOS)
         self._subs = [
@@ -75,55 +72,37 @@ class LoadEstimatorNode(Node):
 
     # --- inputs -------------------------------------------------------------------------
     def input_callback(self, name: str, msg) -> None:
-        """Gather the four inputs of a stamp; take them as one sample when complete."""
+        """Convert and check one input; publish when the stream says an estimate is due."""
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        inputs = self._inputs.setdefault(stamp, {})
-        inputs[name] = msg
-        if len(inputs) < len(INPUTS):
-            if len(self._inputs) > 100:                  # a stamp that never completes
-                for old in sorted(self._inputs)[:-50]:
-                    del self._inputs[old]
-            return
-        for old in [s for s in self._inputs if s <= stamp]:
-            del self._inputs[old]
         try:
-            sample = self._sample(stamp, inputs)
+            value = self._convert(name, msg)
         except conversions.MessageError as error:
             self.rejected += 1
-            self.get_logger().warning(f'sample {stamp} skipped: {error}',
+            self.get_logger().warning(f'{INPUTS[name][1]} at {stamp} ns rejected: {error}',
                                       throttle_duration_sec=1.0)
             return
-        if self._taken is not None and stamp <= self._taken:
-            self.duplicates += 1                 # an unstarted plant resends state 0
-            return
-        self._taken = stamp
-        self._estimator.add(sample)
-        if self._next_publish is None or stamp >= self._next_publish:
-            self._next_publish = (stamp // self._period_ns + 1) * self._period_ns
-            self.publish()
+        estimate = self._stream.offer(stamp, name, value)
+        if estimate is not None:
+            self._publish(estimate)
 
-    def _sample(self, stamp: int, inputs: dict) -> Sample:
+    def _convert(self, name: str, msg):
         estimator = self._estimator
-        for name, frame in self._frames.items():
-            got = inputs[name].header.frame_id
+        if name in self._frames:
+            got, frame = msg.header.frame_id, self._frames[name]
             if got != frame:
-                raise conversions.MessageError(f'{name} in frame {got!r}, expected {frame!r}')
-        leader_names, follower_names = (estimator.leader.joint_names,
-                                        estimator.follower.joint_names)
-        leader, follower = inputs['leader_state'], inputs['follower_state']
-        return Sample(
-            stamp,
-            conversions.joint_values(leader, 'position', leader_names),
-            conversions.joint_values(leader, 'velocity', leader_names),
-            conversions.joint_values(follower, 'position', follower_names),
-            conversions.joint_values(follower, 'velocity', follower_names),
-            conversions.wrench_to_array(inputs['leader_wrench'].wrench),
-            conversions.wrench_to_array(inputs['follower_wrench'].wrench))
+                raise conversions.MessageError(f'frame {got!r}, expected {frame!r}')
+            return conversions.wrench_to_array(msg.wrench)
+        names = (estimator.leader if name == 'leader_state' else estimator.follower).joint_names
+        return (conversions.joint_values(msg, 'position', names),
+                conversions.joint_values(msg, 'velocity', names))
 
     # --- output -------------------------------------------------------------------------
     def publish(self) -> None:
-        """Publish the estimate now; log when its status changes."""
-        estimate = self._estimator.estimate()
+        """Publish the estimate now."""
+        self._publish(self._estimator.estimate())
+
+    def _publish(self, estimate) -> None:
+        """Publish ``estimate``; log when its status changes."""
         self._estimate_pub.publish(conversions.estimate_to_message(estimate, self._frame))
         if estimate.status != self._last_status:
             self._last_status = estimate.status
@@ -132,8 +111,7 @@ class LoadEstimatorNode(Node):
 
     def reset_callback(self, _request, response):
         """Forget every sample."""
-        self._estimator.reset()
-        self._next_publish = self._taken = None
+        self._stream.reset()
         self.publish()
         response.success, response.message = True, 'estimator reset'
         return response

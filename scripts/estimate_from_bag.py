@@ -1,0 +1,171 @@
+#!/usr/bin/env python3
+"""Estimate the load from a recorded MCAP bag, without any ROS graph.
+
+    python scripts/estimate_from_bag.py BAG [--params-file FILE ...] [-p NAME:=VALUE ...]
+                                        [--json OUT]
+
+Runs the load_estimator node's own code (dualarm_control.load_estimator.EstimationStream,
+fed through the node's message conversions) over the bag's /leader/joint_states,
+/follower/joint_states, /leader/wrench and /follower/wrench, in the order they were
+recorded. Parameters as the node takes them: the load_estimator section of each
+--params-file (e.g. the run's scenario), then -p overrides. Prints the estimate with its
+standard deviations; with --json writes mass_kg, com_m, com_frame, inertia_kgm2 (about the
+centre of mass), std, condition_number, samples, status. When the bag also holds the live
+node's /load_estimate, the estimate at the stamp of its last one is compared with it.
+"""
+
+import argparse
+import json
+from pathlib import Path
+import sys
+
+import numpy as np
+import yaml
+
+from dualarm_control.bag import read_messages
+from dualarm_control.config import ConfigError, load_parameters_file, resolve
+from dualarm_control.load_estimator import (
+    STATUS_NAMES,
+    EstimationStream,
+    estimator_from_parameters,
+    estimator_parameters,
+)
+
+TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
+          '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
+
+
+def _values(files: list[Path], overrides: list[str]) -> dict:
+    given = {}
+    for path in files:
+        given.update(load_parameters_file(path, 'load_estimator'))
+    for override in overrides:
+        name, separator, text = override.partition(':=')
+        if not separator:
+            raise ConfigError(f'-p needs NAME:=VALUE, got {override!r}')
+        given[name] = yaml.safe_load(text)
+    return resolve(estimator_parameters(), given)
+
+
+def run(bag: Path, values: dict):
+    """Return every estimate the node would have published, and the bag's live ones."""
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from dualarm_control.nodes import conversions
+    from dualarm_msgs.msg import LoadEstimate
+
+    estimator = estimator_from_parameters(values)
+    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)))
+    frames = {'leader_wrench': estimator.leader.sensor_frame,
+              'follower_wrench': estimator.follower.sensor_frame}
+    estimates, live, rejected = [], [], 0
+    for topic, _type, data, _log, _publish in read_messages(bag):
+        if topic == '/load_estimate':
+            live.append(deserialize_message(data, LoadEstimate))
+            continue
+        name = TOPICS.get(topic)
+        if name is None:
+            continue
+        try:
+            if name in frames:
+                msg = deserialize_message(data, WrenchStamped)
+                if msg.header.frame_id != frames[name]:
+                    raise conversions.MessageError(f'frame {msg.header.frame_id!r}')
+                value = conversions.wrench_to_array(msg.wrench)
+            else:
+                msg = deserialize_message(data, JointState)
+                arm = estimator.leader if name == 'leader_state' else estimator.follower
+                value = (conversions.joint_values(msg, 'position', arm.joint_names),
+                         conversions.joint_values(msg, 'velocity', arm.joint_names))
+        except conversions.MessageError:
+            rejected += 1
+            continue
+        estimate = stream.offer(conversions.stamp_to_nanoseconds(msg.header.stamp), name,
+                                value)
+        if estimate is not None:
+            estimates.append(estimate)
+    final = estimator.estimate()
+    if not estimates or estimates[-1].samples != final.samples:
+        estimates.append(final)
+    return estimates, live, rejected
+
+
+def summary(estimate, frame: str) -> dict:
+    """Return the JSON of one estimate."""
+    std = estimate.std
+    mass = estimate.mass
+    return {
+        'mass_kg': mass,
+        'com_m': np.asarray(estimate.com).tolist(),
+        'com_frame': frame,
+        'inertia_kgm2': np.asarray(estimate.inertia).tolist(),
+        'std': {'mass_kg': float(std[0]),
+                'com_m': (std[1:4] / mass).tolist() if mass > 0 else None,
+                'parameters': std.tolist()},
+        'parameters': estimate.parameters.tolist(),
+        'wrench_offset': np.asarray(estimate.bias).tolist(),
+        'condition_number': estimate.condition_number,
+        'samples': estimate.samples,
+        'status': STATUS_NAMES[estimate.status],
+        'status_message': estimate.message,
+        'stamp_ns': estimate.stamp_ns,
+    }
+
+
+def main() -> int:
+    """Parse the options, estimate, print, write."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('bag', type=Path, help='the .mcap file')
+    parser.add_argument('--params-file', type=Path, action='append', default=[],
+                        help='a ROS 2 parameters YAML with a load_estimator section')
+    parser.add_argument('-p', dest='overrides', action='append', default=[],
+                        metavar='NAME:=VALUE', help='one parameter, as ros2 run takes it')
+    parser.add_argument('--json', type=Path, help='write the estimate here')
+    args = parser.parse_args()
+    if not args.bag.is_file():
+        print(f'estimate_from_bag: no such bag: {args.bag}', file=sys.stderr)
+        return 1
+    try:
+        values = _values(args.params_file, args.overrides)
+    except (ConfigError, OSError, yaml.YAMLError) as error:
+        print(f'estimate_from_bag: {error}', file=sys.stderr)
+        return 2
+    estimates, live, rejected = run(args.bag, values)
+    frame = estimator_from_parameters(values).follower.sensor_frame
+    result = summary(estimates[-1], frame)
+    result['rejected_messages'] = rejected
+    if live:
+        last = live[-1]
+        stamp = last.header.stamp.sec * 1_000_000_000 + last.header.stamp.nanosec
+        same = [e for e in estimates if e.stamp_ns == stamp and e.samples == last.sample_count]
+        result['live'] = {'stamp_ns': stamp, 'mass_kg': last.mass,
+                          'samples': last.sample_count,
+                          'offline_at_same_stamp': bool(same)}
+        if same:
+            result['live']['max_parameter_difference'] = float(np.max(np.abs(
+                same[-1].parameters - np.asarray(last.parameters))))
+    std = result['std']
+    print(f"status      {result['status']} ({result['status_message']})")
+    print(f"samples     {result['samples']}   condition number {result['condition_number']:.4g}")
+    print(f"mass        {result['mass_kg']:.6g} kg  +- {std['mass_kg']:.2g}")
+    if std['com_m'] is not None:
+        com = ', '.join(f'{c:.5f}' for c in result['com_m'])
+        spread = ', '.join(f'{s:.1e}' for s in std['com_m'])
+        print(f'com         [{com}] m in {frame}  +- [{spread}]')
+    for row in result['inertia_kgm2']:
+        print('inertia     ' + '  '.join(f'{v:10.6f}' for v in row) + '  kg m^2 (about CoM)')
+    if 'live' in result:
+        difference = result['live'].get('max_parameter_difference')
+        print(f"live        m = {result['live']['mass_kg']:.6g} kg at "
+              f"{result['live']['stamp_ns'] * 1e-9:.3f} s; offline differs by "
+              f"{difference if difference is not None else 'n/a (no estimate at that stamp)'}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result, indent=2) + '\n')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
