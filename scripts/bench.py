@@ -7,6 +7,12 @@ Each figure is the median of repeats, measured in this one run (compare ratios, 
 absolute numbers, across machines). Figures so far:
   plant_steps_per_s   core plant steps per second at a 1 ms step (8 kg load, gravity,
                       holding torques, sensor noise on): target >= 20,000 (20x real time)
+  estimator_update_us the recursive estimator's update per sample: one QR of
+                      [R; 6 whitened rows] and the solve for L (16 unknowns): target <= 50
+  estimator_sample_us a whole sample of the load estimator (kinematics, Eqs. 7-8 and 19,
+                      whitening, update)
+  estimator_batch_1e6_s batch least squares (estimation.batch_estimate) over 10^6 samples
+                      (6e6 x 10 rows): target <= 2 s
 """
 
 import argparse
@@ -35,6 +41,53 @@ def bench_plant(steps: int, repeats: int) -> float:
     return statistics.median(rates)
 
 
+def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
+    """Return the median [us] of the recursive update alone and of a whole sample."""
+    import numpy as np
+    import pinocchio as pin
+
+    from dualarm_control.arm_model import load_arm
+    from dualarm_control.load_estimator import LoadEstimator, Sample
+
+    rng = np.random.default_rng(0)
+    estimator = LoadEstimator(load_arm('puma560', 'leader_'), load_arm(
+        'puma560', 'follower_', base_placement=pin.SE3(np.eye(3), np.array([0.8, 0.0, 0.3]))))
+    q_l, q_f = rng.normal(size=6), rng.normal(size=6)
+    data = [Sample(k * 1_000_000, q_l, rng.normal(size=6), q_f, rng.normal(size=6),
+                   rng.normal(size=6), rng.normal(size=6)) for k in range(samples)]
+    rows, wrench = rng.normal(size=(6, 16)), rng.normal(size=6)
+    updates, whole = [], []
+    for _ in range(repeats):
+        estimator.reset()
+        start = time.perf_counter()
+        for sample in data:
+            estimator.add(sample)
+        whole.append((time.perf_counter() - start) / samples * 1e6)
+        start = time.perf_counter()
+        for _ in range(samples):
+            estimator._accumulate(rows, wrench)       # noqa: SLF001 - the update alone
+            estimator.latest_parameters()
+        updates.append((time.perf_counter() - start) / samples * 1e6)
+    return statistics.median(updates), statistics.median(whole)
+
+
+def bench_batch(samples: int, repeats: int) -> float:
+    """Return the median seconds of batch_estimate over ``samples`` synthetic samples."""
+    import numpy as np
+
+    from dualarm_control.estimation import batch_estimate
+
+    rng = np.random.default_rng(1)
+    regressors = rng.normal(size=(samples, 6, 10))
+    wrenches = regressors @ rng.normal(size=10) + 0.01 * rng.normal(size=(samples, 6))
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        batch_estimate(regressors, wrenches)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
 def main() -> None:
     """Run the benchmarks, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -45,6 +98,10 @@ def main() -> None:
     steps, repeats = (2000, 3) if args.quick else (10_000, 7)
     figures = {'plant_steps_per_s': bench_plant(steps, repeats)}
     figures['plant_real_time_factor_at_1ms'] = figures['plant_steps_per_s'] * 1e-3
+    update, whole = bench_estimator(500 if args.quick else 2000, repeats)
+    figures['estimator_update_us'] = update
+    figures['estimator_sample_us'] = whole
+    figures['estimator_batch_1e6_s'] = bench_batch(1_000_000, 1 if args.quick else 3)
     print(f'{"figure":<34}{"value":>14}')
     for name, value in figures.items():
         print(f'{name:<34}{value:>14,.1f}')

@@ -21,6 +21,7 @@ Vector = NDArray[np.float64]
 Matrix3 = NDArray[np.float64]
 
 _UPPER = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+_QR_BLOCK_ROWS = 60_000          # rows of W per Householder QR of batch_estimate
 
 
 def inertia_about_origin(mass: float, com: Vector, inertia_com: Matrix3) -> Matrix3:
@@ -166,8 +167,9 @@ def batch_estimate(regressors: NDArray[np.float64], wrenches: NDArray[np.float64
                    max_condition: float = 1e4) -> BatchEstimate:
     """Eqs. 20-21: L from n >= 2 samples, by least squares on the stacked W and F_t.
 
-    Solved by SVD on the column-scaled system (never the normal equations (W^T W)^-1 of
-    Eq. 21, whose condition is the square of W's). The covariance is s^2 (W^T W)^-1 with s^2
+    Solved on the column-scaled system by Householder QR, in blocks of rows (constant extra
+    memory), then an SVD of the 10 x 10 factor: never the normal equations (W^T W)^-1 of
+    Eq. 21, whose condition is the square of W's. The covariance is s^2 (W^T W)^-1 with s^2
     the residual variance (white, equal noise on every row assumed). Data that cannot
     identify all 10 parameters (one static pose, a pure translation) give a huge or infinite
     condition number and ``identifiable`` False.
@@ -179,12 +181,21 @@ def batch_estimate(regressors: NDArray[np.float64], wrenches: NDArray[np.float64
     n = w.shape[0] // 6
     scale = np.linalg.norm(w, axis=0)
     scale[scale == 0.0] = 1.0
-    scaled = w / scale
-    u, singular, vt = np.linalg.svd(scaled, full_matrices=False)
-    full_rank = singular.shape[0] == 10 and singular[-1] > 0
+    factor = np.zeros((0, 11))
+    for start in range(0, w.shape[0], _QR_BLOCK_ROWS):
+        block = np.empty((min(_QR_BLOCK_ROWS, w.shape[0] - start), 11))
+        block[:, :10] = w[start:start + block.shape[0]] / scale
+        block[:, 10] = y[start:start + block.shape[0]]
+        factor = np.linalg.qr(np.concatenate([factor, block]), mode='r')
+    r_ww = np.zeros((10, 10))
+    r_wy = np.zeros(10)
+    rows = min(factor.shape[0], 10)
+    r_ww[:rows], r_wy[:rows] = factor[:rows, :10], factor[:rows, 10]
+    u, singular, vt = np.linalg.svd(r_ww)
+    full_rank = singular[-1] > 0
     condition = float(singular[0] / singular[-1]) if full_rank else float('inf')
     keep = singular > singular[0] * 1e-12
-    solution = vt[keep].T @ ((u[:, keep].T @ y) / singular[keep])
+    solution = vt[keep].T @ ((u[:, keep].T @ r_wy) / singular[keep])
     parameters = solution / scale
     residual = y - w @ parameters
     dof = max(w.shape[0] - 10, 1)
