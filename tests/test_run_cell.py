@@ -32,7 +32,7 @@ def test_a_short_default_run_reports_what_happened(tmp_path):
     # the estimator's last word and the simulator's truth, side by side
     assert report['load_truth']['mass_kg'] == 8.0
     assert report['load_estimate']['frame_id'] == report['load_truth']['frame_id']
-    assert report['load_estimate']['samples'] > 200
+    assert report['load_estimate']['samples'] >= 190    # the 0.2 s publish, or a later one
     check_the_bag(tmp_path / 'run.mcap', report, steps=300)
 
 
@@ -72,6 +72,22 @@ def test_an_unknown_scenario_is_refused(tmp_path):
     assert 'paper_section4' in result.stderr
 
 
+def estimates_in_bag(path):
+    """Return the bag's /load_estimate messages: stamp -> (samples, parameters)."""
+    from rclpy.serialization import deserialize_message
+
+    from dualarm_control.bag import read_messages
+    from dualarm_msgs.msg import LoadEstimate
+
+    estimates = {}
+    for topic, _type, data, _log, _publish in read_messages(path):
+        if topic == '/load_estimate':
+            msg = deserialize_message(data, LoadEstimate)
+            stamp = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+            estimates[(stamp, msg.sample_count)] = list(msg.parameters)
+    return estimates
+
+
 def test_composed_gives_the_same_run_in_one_process(tmp_path):
     """--composed: every node on one executor; lockstep makes it the same run, to the bit."""
     reports = {}
@@ -87,7 +103,11 @@ def test_composed_gives_the_same_run_in_one_process(tmp_path):
     assert all(count == 300 for count in composed['steps_received'].values())
     for key in ('leader_position_error_max_m', 'leader_torque_over_limit_max'):
         assert composed[key] == processes[key]
-    # the estimator took the same samples in both: the same estimate, to the bit
-    assert composed['load_estimate']['samples'] == processes['load_estimate']['samples'] > 200
-    assert composed['load_estimate']['parameters'] == processes['load_estimate']['parameters']
+    # the estimator took the same samples in both: the same estimates, to the bit (from the
+    # bags: the report holds the last one heard, which may be the shutdown's or not)
+    both = [estimates_in_bag(tmp_path / mode / 'run.mcap') for mode in ('processes',
+                                                                        'composed')]
+    common = set(both[0]) & set(both[1])
+    assert len(common) >= 2
+    assert all(both[0][stamp] == both[1][stamp] for stamp in common)
     check_the_bag(tmp_path / 'composed' / 'run.mcap', composed, steps=300)
