@@ -56,6 +56,7 @@ def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
     data = [Sample(k * 1_000_000, q_l, rng.normal(size=6), q_f, rng.normal(size=6),
                    rng.normal(size=6), rng.normal(size=6)) for k in range(samples)]
     rows, wrench = rng.normal(size=(6, 16)), rng.normal(size=6)
+    followerMleader = pin.SE3.Identity()
     updates, whole = [], []
     for _ in range(repeats):
         estimator.reset()
@@ -65,7 +66,7 @@ def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
         whole.append((time.perf_counter() - start) / samples * 1e6)
         start = time.perf_counter()
         for _ in range(samples):
-            estimator._accumulate(rows, wrench)       # noqa: SLF001 - the update alone
+            estimator._accumulate(rows, wrench, followerMleader)  # noqa: SLF001 - the update alone
             estimator.latest_parameters()
         updates.append((time.perf_counter() - start) / samples * 1e6)
     return statistics.median(updates), statistics.median(whole)

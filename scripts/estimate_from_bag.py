@@ -54,12 +54,13 @@ def run(bag: Path, values: dict):
     from sensor_msgs.msg import JointState
 
     from dualarm_control.nodes import conversions
+    from dualarm_control.nodes.load_estimator import estimator_input
     from dualarm_msgs.msg import LoadEstimate
 
     estimator = estimator_from_parameters(values)
     stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)))
-    frames = {'leader_wrench': estimator.leader.sensor_frame,
-              'follower_wrench': estimator.follower.sensor_frame}
+    types = {'leader_state': JointState, 'follower_state': JointState,
+             'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
     estimates, live, rejected = [], [], 0
     for topic, _type, data, _log, _publish in read_messages(bag):
         if topic == '/load_estimate':
@@ -68,17 +69,9 @@ def run(bag: Path, values: dict):
         name = TOPICS.get(topic)
         if name is None:
             continue
+        msg = deserialize_message(data, types[name])
         try:
-            if name in frames:
-                msg = deserialize_message(data, WrenchStamped)
-                if msg.header.frame_id != frames[name]:
-                    raise conversions.MessageError(f'frame {msg.header.frame_id!r}')
-                value = conversions.wrench_to_array(msg.wrench)
-            else:
-                msg = deserialize_message(data, JointState)
-                arm = estimator.leader if name == 'leader_state' else estimator.follower
-                value = (conversions.joint_values(msg, 'position', arm.joint_names),
-                         conversions.joint_values(msg, 'velocity', arm.joint_names))
+            value = estimator_input(estimator, name, msg)
         except conversions.MessageError:
             rejected += 1
             continue

@@ -231,12 +231,12 @@ class LoadEstimator:
         self._window.append(sample)
         if len(self._window) < self._window.maxlen:
             return False
-        row, wrench = self._row()
-        self._accumulate(row, wrench)
+        row, wrench, followerMleader = self._row()
+        self._accumulate(row, wrench, followerMleader)
         return True
 
-    def _row(self) -> tuple[Matrix, Vector]:
-        """Return [W_i (E)] and y_i for the window's centre sample (unweighted)."""
+    def _row(self):
+        """Return [W_i (E)], y_i (unweighted) and X for the window's centre sample."""
         h = self.settings.filter_half_window
         window = list(self._window)
         centre = window[h]
@@ -256,13 +256,12 @@ class LoadEstimator:
             rows[:, 10:] = np.eye(6)
         wrench = combined_wrench(measured.leader_wrench, measured.follower_wrench,
                                  followerMleader.translation, followerMleader.rotation)
-        self._xform = followerMleader
         self._newest_used = centre.stamp_ns
-        return rows, wrench
+        return rows, wrench, followerMleader
 
-    def _accumulate(self, rows: Matrix, wrench: Vector) -> None:
+    def _accumulate(self, rows: Matrix, wrench: Vector, followerMleader) -> None:
         """Whiten one sample and fold it into R (one QR of [sqrt(lambda) R; new rows])."""
-        whitening = self._whitening()
+        whitening = self._whitening(followerMleader)
         augmented = np.empty((6, self.unknowns + 1))
         augmented[:, :-1], augmented[:, -1] = rows, wrench
         whitened = np.linalg.solve(whitening, augmented)
@@ -275,9 +274,8 @@ class LoadEstimator:
         if len(self._pending) >= self.settings.block:
             self._fold()
 
-    def _whitening(self) -> Matrix:
+    def _whitening(self, xform) -> Matrix:
         """Return the Cholesky factor of the combined wrench's noise (kept while X holds)."""
-        xform = self._xform
         key = np.concatenate([xform.translation, xform.rotation.ravel()])
         if self._whitening_key is None or np.max(np.abs(key - self._whitening_key)) > 1e-6:
             self._whitening_key = key
@@ -332,8 +330,7 @@ class LoadEstimator:
         parameters = solution[:10]
         bias = solution[10:] if self.settings.estimate_bias else np.zeros(6)
         consistent = is_physically_consistent(parameters)
-        status, message = self._status(parameters, covariance, condition, consistent, vt,
-                                       singular)
+        status, message = self._status(parameters, covariance, condition, consistent, vt)
         mass, com, inertia = float('nan'), np.full(3, np.nan), np.full((3, 3), np.nan)
         if parameters[0] > 0:
             mass, com, inertia = split_parameter_vector(parameters)
@@ -346,7 +343,7 @@ class LoadEstimator:
         return estimate
 
     def _status(self, parameters: Vector, covariance: Matrix, condition: float,
-                consistent: bool, vt: Matrix, singular: Vector) -> tuple[int, str]:
+                consistent: bool, vt: Matrix) -> tuple[int, str]:
         settings = self.settings
         names = PARAMETER_NAMES + (BIAS_NAMES if settings.estimate_bias else ())
         if self.frozen:

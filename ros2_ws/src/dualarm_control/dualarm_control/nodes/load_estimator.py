@@ -39,6 +39,22 @@ INPUTS = {
 }
 
 
+def estimator_input(estimator, name: str, msg):
+    """Return one checked input of EstimationStream from its message (MessageError if bad).
+
+    A wrench must be in its arm's sensor frame; a state needs every joint, finite.
+    """
+    if name.endswith('_wrench'):
+        arm = estimator.leader if name == 'leader_wrench' else estimator.follower
+        if msg.header.frame_id != arm.sensor_frame:
+            raise conversions.MessageError(f'frame {msg.header.frame_id!r}, expected '
+                                           f'{arm.sensor_frame!r}')
+        return conversions.wrench_to_array(msg.wrench)
+    arm = estimator.leader if name == 'leader_state' else estimator.follower
+    return (conversions.joint_values(msg, 'position', arm.joint_names),
+            conversions.joint_values(msg, 'velocity', arm.joint_names))
+
+
 class LoadEstimatorNode(Node):
     """ROS shell around dualarm_control.load_estimator.LoadEstimator."""
 
@@ -48,8 +64,6 @@ class LoadEstimatorNode(Node):
         values = declare_all(self, estimator_parameters())
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
-        self._frames = {'leader_wrench': self._estimator.leader.sensor_frame,
-                        'follower_wrench': self._frame}
         self._stream = EstimationStream(self._estimator,
                                         int(round(values['publish_period'] * 1e9)))
         self.rejected = 0
@@ -75,7 +89,7 @@ class LoadEstimatorNode(Node):
         """Convert and check one input; publish when the stream says an estimate is due."""
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
         try:
-            value = self._convert(name, msg)
+            value = estimator_input(self._estimator, name, msg)
         except conversions.MessageError as error:
             self.rejected += 1
             self.get_logger().warning(f'{INPUTS[name][1]} at {stamp} ns rejected: {error}',
@@ -84,17 +98,6 @@ class LoadEstimatorNode(Node):
         estimate = self._stream.offer(stamp, name, value)
         if estimate is not None:
             self._publish(estimate)
-
-    def _convert(self, name: str, msg):
-        estimator = self._estimator
-        if name in self._frames:
-            got, frame = msg.header.frame_id, self._frames[name]
-            if got != frame:
-                raise conversions.MessageError(f'frame {got!r}, expected {frame!r}')
-            return conversions.wrench_to_array(msg.wrench)
-        names = (estimator.leader if name == 'leader_state' else estimator.follower).joint_names
-        return (conversions.joint_values(msg, 'position', names),
-                conversions.joint_values(msg, 'velocity', names))
 
     # --- output -------------------------------------------------------------------------
     def publish(self) -> None:
