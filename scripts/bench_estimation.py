@@ -21,7 +21,13 @@ import time
 import numpy as np
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.load_estimator import STATUS_NAMES, EstimatorSettings, LoadEstimator, Sample
+from dualarm_control.load_estimator import (
+    STATUS_NAMES,
+    EstimatorSettings,
+    LoadEstimator,
+    Sample,
+    estimate_errors,
+)
 from dualarm_control.trajectory import (
     EXCITATION_AMPLITUDES,
     EXCITATION_FREQUENCIES,
@@ -76,15 +82,15 @@ def main() -> None:
 
     loop = run_closed_loop(config, trajectory, args.duration, take)
     estimate = estimator.estimate()
+    errors = estimate_errors(estimate.mass, estimate.com, estimate.inertia, mass, com, inertia)
     outside = [t for t, m in history if not abs(m - mass) <= 0.01 * mass]
     figures = {
         'mass_true_kg': mass,
         'mass_kg': estimate.mass,
-        'mass_error_rel': abs(estimate.mass - mass) / mass,
+        'mass_error_rel': errors['mass_rel'],
         'mass_std_kg': float(estimate.std[0]),
-        'com_error_mm': 1e3 * float(np.linalg.norm(estimate.com - com)),
-        'inertia_error_rel': float(np.linalg.norm(estimate.inertia - inertia)
-                                   / np.linalg.norm(inertia)),
+        'com_error_mm': errors['com_mm'],
+        'inertia_error_rel': errors['inertia_rel'],
         'time_to_mass_within_1pct_s': (max(outside) + 0.01) if outside else history[0][0],
         'condition_number': estimate.condition_number,
         'samples': estimate.samples,

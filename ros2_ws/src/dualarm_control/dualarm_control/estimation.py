@@ -145,6 +145,11 @@ def is_physically_consistent(parameters: Vector, tolerance: float = 0.0) -> bool
                 > tolerance)
 
 
+def standard_deviations(covariance: NDArray[np.float64]) -> Vector:
+    """Return the square roots of a covariance's diagonal (round-off negatives as 0)."""
+    return np.sqrt(np.maximum(np.diag(np.asarray(covariance, dtype=float)), 0.0))
+
+
 @dataclass(frozen=True)
 class BatchEstimate:
     """Eqs. 20-22 and 16 over a batch of samples."""
@@ -160,7 +165,7 @@ class BatchEstimate:
     @property
     def std(self) -> Vector:
         """Return the standard deviation of each parameter."""
-        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        return standard_deviations(self.covariance)
 
 
 def batch_estimate(regressors: NDArray[np.float64], wrenches: NDArray[np.float64],

@@ -59,6 +59,7 @@ from dualarm_control.estimation import (
     regressor,
     skew,
     split_parameter_vector,
+    standard_deviations,
 )
 
 Vector = NDArray[np.float64]
@@ -145,7 +146,7 @@ class Estimate:
     @property
     def std(self) -> Vector:
         """Return the standard deviation of each of the 10 parameters."""
-        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        return standard_deviations(self.covariance)
 
 
 def savitzky_golay_coefficients(half_window: int, dt: float) -> Matrix:
@@ -173,6 +174,22 @@ def wrench_noise_covariance(leader_sigma: Vector, follower_sigma: Vector,
     mapping[3:, :3] = skew(np.asarray(followerMleader_translation, dtype=float)) @ rotation
     return (np.diag(np.square(follower_sigma))
             + mapping @ np.diag(np.square(leader_sigma)) @ mapping.T)
+
+
+def estimate_errors(mass: float, com: Vector, inertia: Matrix, true_mass: float,
+                    true_com: Vector, true_inertia: Matrix) -> dict[str, float]:
+    """Return an estimate's errors against the truth, as the benchmarks and reports give them.
+
+    Mass relative [1], centre of mass distance [mm], inertia about the centre of mass as
+    the relative Frobenius norm of the difference [1].
+    """
+    true_inertia = np.asarray(true_inertia, dtype=float)
+    return {
+        'mass_rel': abs(mass - true_mass) / true_mass,
+        'com_mm': 1e3 * float(np.linalg.norm(np.subtract(com, true_com))),
+        'inertia_rel': float(np.linalg.norm(np.asarray(inertia, dtype=float) - true_inertia)
+                             / np.linalg.norm(true_inertia)),
+    }
 
 
 class LoadEstimator:

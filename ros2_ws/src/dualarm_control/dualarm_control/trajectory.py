@@ -236,13 +236,17 @@ def end_effector_motion(arm: ArmModel, sample: JointSample,
             arm.frame_acceleration(sample.q, sample.qd, sample.qdd, frame))
 
 
+def _paper(values, q_i: Vector) -> PaperTrajectory:
+    return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']))
+
+
 def trajectory_from_parameters(values):
     """Build the leader's trajectory from its parameters (see LEADER_PARAMETERS)."""
     kind = values['trajectory']
     q_i = np.asarray(floats(values['q_i']))
     try:
         if kind == 'paper':
-            return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']))
+            return _paper(values, q_i)
         if kind in ('excitation', 'excitation_then_paper'):
             excitation = ExcitationTrajectory(
                 q_i, floats(values['excitation_amplitudes']),
@@ -250,8 +254,8 @@ def trajectory_from_parameters(values):
                 float(values['excitation_duration']), float(values['excitation_ramp']))
             if kind == 'excitation':
                 return excitation
-            return TrajectorySequence([(0.0, excitation), (excitation.stop_time, PaperTrajectory(
-                q_i, floats(values['q_f']), floats(values['qdd'])))])
+            return TrajectorySequence([(0.0, excitation),
+                                       (excitation.stop_time, _paper(values, q_i))])
         if kind == 'hold':
             return JointSpline([0.0, 1.0], [q_i, q_i])
         times = floats(values['spline_times'])

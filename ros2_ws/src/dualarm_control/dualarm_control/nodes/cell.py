@@ -446,21 +446,16 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
 
 def _estimate_report(monitor: Monitor) -> dict:
     """Return the final estimate (the node's last word), the truth, and the errors."""
+    from dualarm_control.load_estimator import estimate_errors
     from dualarm_control.nodes.conversions import message_to_estimate_fields
 
     estimate = message_to_estimate_fields(monitor.estimates[-1]) if monitor.estimates else None
     truth = message_to_estimate_fields(monitor.truth[-1]) if monitor.truth else None
     errors = None
     if estimate is not None and truth is not None and estimate['mass_kg'] > 0:
-        inertia, true_inertia = (np.array(estimate['inertia_kgm2']),
-                                 np.array(truth['inertia_kgm2']))
-        errors = {
-            'mass_rel': abs(estimate['mass_kg'] - truth['mass_kg']) / truth['mass_kg'],
-            'com_mm': 1e3 * float(np.linalg.norm(np.subtract(estimate['com_m'],
-                                                             truth['com_m']))),
-            'inertia_rel': float(np.linalg.norm(inertia - true_inertia)
-                                 / np.linalg.norm(true_inertia)),
-        }
+        errors = estimate_errors(estimate['mass_kg'], estimate['com_m'],
+                                 estimate['inertia_kgm2'], truth['mass_kg'], truth['com_m'],
+                                 truth['inertia_kgm2'])
     return {'load_estimate': estimate, 'load_truth': truth, 'load_estimate_error': errors}
 
 
@@ -520,6 +515,8 @@ def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
 
 def _plot_estimate(monitor: Monitor, axes) -> None:
     """Mass and centre of mass of the estimate with +-1 std bands, against the truth."""
+    from dualarm_control.estimation import standard_deviations
+
     estimates = [m for m in monitor.estimates if m.sample_count > 0 and m.mass > 0]
     truth = monitor.truth[-1] if monitor.truth else None
     axes[0].set(title='load mass estimate +- 1 std', xlabel='time [s]', ylabel='kg')
@@ -528,8 +525,8 @@ def _plot_estimate(monitor: Monitor, axes) -> None:
     if not estimates:
         return
     t = np.array([_stamp(m) for m in estimates]) * 1e-9
-    std = np.array([np.sqrt(np.maximum(np.diag(np.reshape(m.parameter_covariance, (10, 10))),
-                                       0.0)) for m in estimates])
+    std = np.array([standard_deviations(np.reshape(m.parameter_covariance, (10, 10)))
+                    for m in estimates])
     mass = np.array([m.mass for m in estimates])
     axes[0].plot(t, mass, label='estimate')
     axes[0].fill_between(t, mass - std[:, 0], mass + std[:, 0], alpha=0.3)

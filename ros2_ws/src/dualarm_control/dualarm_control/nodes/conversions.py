@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from sensor_msgs.msg import JointState
 
+from dualarm_control.estimation import standard_deviations
 from dualarm_msgs.msg import LoadEstimate
 
 Vector = NDArray[np.float64]
@@ -150,7 +151,7 @@ def message_to_estimate_fields(msg: LoadEstimate) -> dict:
         'com_m': [msg.center_of_mass.x, msg.center_of_mass.y, msg.center_of_mass.z],
         'inertia_kgm2': np.asarray(msg.inertia, dtype=float).reshape(3, 3).tolist(),
         'parameters': list(msg.parameters),
-        'std': np.sqrt(np.maximum(np.diag(covariance), 0.0)).tolist(),
+        'std': standard_deviations(covariance).tolist(),
         'condition_number': float(msg.condition_number), 'samples': int(msg.sample_count),
         'residual_rms': list(msg.residual_rms), 'wrench_offset': list(msg.wrench_offset),
         'physically_consistent': bool(msg.physically_consistent),
