@@ -19,3 +19,7 @@ compensation_supervisor:
   ros__parameters:
     leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
+load_estimator:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    wrench_delay_steps: 1             # the simulator's reading at t_k belongs to t_{k-1}

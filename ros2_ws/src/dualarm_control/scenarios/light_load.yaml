@@ -30,3 +30,7 @@ compensation_supervisor:
     position_error_bound: 1.016e-4    # [m] delta = 0.004 in
     strategy: force_compensation      # none | force_compensation
     direction: saturation             # saturation | paper (Eqs. 42-46 as printed)
+load_estimator:
+  ros__parameters:
+    gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
+    wrench_delay_steps: 1             # the simulator's reading at t_k belongs to t_{k-1}
