@@ -3,16 +3,17 @@
 
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
-                               [--bag PATH | --no-record]
+                               [--bag PATH | --no-record] [--realtime]
 
 Starts plant_simulator, leader_position_controller, follower_force_controller,
 compensation_supervisor and load_estimator from their installed executables (as `ros2 run`
 would), on a private ROS_DOMAIN_ID with localhost discovery; waits until every node is
-heard, runs the scenario to its end in lockstep, stops the graph with SIGINT and checks
-every exit code.
+heard, runs the scenario to its end in lockstep (or, with --realtime, on the plant's
+wall-clock timer), stops the graph with SIGINT and checks every exit code.
 Records every topic to DIR/run.mcap (MCAP, rosbag2 profile, metadata.yaml beside it)
 unless --no-record. Writes DIR/report.json, DIR/run.png and each node's log. Exit 1 when
-the run failed (a node died, a timeout, an exit code not 0).
+the run failed (a node died, a timeout, an exit code not 0); 130 when Ctrl-C (SIGINT),
+SIGTERM or SIGHUP stopped it, after every node it started is gone.
 """
 
 import argparse
@@ -21,6 +22,8 @@ import sys
 
 from dualarm_control.load_estimator import STATUS_NAMES
 from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
+
+INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)
 
 
 def main() -> int:
@@ -40,22 +43,31 @@ def main() -> int:
                         help='every node in this one process, on one executor')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID (default: a free private one, 100-199)')
+    parser.add_argument('--realtime', action='store_true',
+                        help='the plant steps on a wall-clock timer with whatever commands '
+                             'came (clock_mode realtime); nobody waits in lockstep')
     args = parser.parse_args()
     try:
         bag = None if args.no_record else (args.bag or args.report / 'run.mcap')
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 duration=args.duration, report=args.report,
                                 domain_id=args.domain_id, progress=sys.stderr.isatty(),
-                                bag=bag, composed=args.composed))
+                                bag=bag, composed=args.composed, realtime=args.realtime))
+    except KeyboardInterrupt as interrupt:        # before any node was started
+        print(f'run_cell: interrupted by {str(interrupt) or "SIGINT"} before the graph '
+              'started', file=sys.stderr)
+        return INTERRUPTED
     except (FileNotFoundError, ValueError, RuntimeError) as error:
         print(f'run_cell: {error}', file=sys.stderr)
         return 1
     rows = [
         ('scenario', Path(report['scenario']).stem),
         ('strategy', report['strategy']),
+        ('clock', report['clock_mode']),
         ('simulated time', f"{report['sim_time_s']:.3f} s ({report['steps']} steps)"),
         ('wall time', f"{report['wall_time_s']:.1f} s "
                       f"(x{report['real_time_factor']:.2f} real time)"),
+        *_realtime_rows(report['realtime']),
         ('leader torque / limit, max', f"{report['leader_torque_over_limit_max']:.3f}"),
         ('leader steps at a limit', str(report['leader_steps_at_torque_limit'])),
         ('leader error max (eps)', f"{report['leader_position_error_max_m'] * 1e3:.4f} mm "
@@ -70,7 +82,29 @@ def main() -> int:
         print(f"  bag                          {report['bag']} "
               f"({sum((report['messages_recorded'] or {}).values())} messages)")
     print(f'  written: {args.report}/report.json, run.png, <node>.log')
+    if report['interrupted']:
+        print(f"run_cell: interrupted by {report['interrupted']}: every node stopped",
+              file=sys.stderr)
+        return INTERRUPTED
     return 0 if report['ok'] else 1
+
+
+def _realtime_rows(realtime: dict | None) -> list[tuple[str, str]]:
+    if realtime is None:
+        return []
+    fractions = ', '.join(f"{role} {realtime['late_fraction'][role] * 100:.1f} %"
+                          for role in realtime['late_fraction']
+                          if realtime['late_fraction'][role] is not None)
+    missing = ', '.join(f'{role} {count}' for role, count in realtime['missing'].items())
+    period = realtime['step_period_s']
+    return [
+        ('achieved rate', f"{realtime['achieved_rate_hz']:.0f} Hz of "
+                          f"{realtime['target_rate_hz']:.0f} Hz ({realtime['steps']} steps)"),
+        ('step period', f"{period['mean'] * 1e3:.3f} ms, jitter (std) "
+                        f"{period['std'] * 1e3:.3f} ms, max {period['max'] * 1e3:.2f} ms"),
+        ('late commands', fractions or 'none measured'),
+        ('missing commands (held)', missing),
+    ]
 
 
 def _estimate_rows(report: dict) -> list[tuple[str, str]]:

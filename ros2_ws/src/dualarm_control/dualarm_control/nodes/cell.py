@@ -5,10 +5,23 @@ Used by scripts/run_cell.py. Each node is started from its installed executable 
 discovery limited to localhost. A monitor node in this process listens to the loop's
 topics; once it has heard every one (every data path is up) it calls /sim/start, follows
 the run to its last step, then stops every node with SIGINT and checks their exit codes.
+
+In lockstep (the default) the run ends when every loop topic has delivered the last step.
+With ``realtime`` the plant steps on its wall-clock timer with whatever commands came, the
+controllers answer without waiting for each other, and the run ends when the plant says
+(``/sim/status``) that it reached the duration; the report then gives the rate it
+achieved, its step period's jitter and the commands it found late or missing.
+
+SIGINT, SIGTERM or SIGHUP (Ctrl-C, a kill, a closed terminal) at any moment stop the run:
+the nodes started so far (in the starter's process group, so a terminal's Ctrl-C reaches
+them too) get 2 s to end on their own, then SIGINT, then SIGKILL after 10 s (at once on a
+second signal); the recorder goes last; the report says ``interrupted by SIG...``, and no
+process is left behind.
 """
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 import fcntl
 import json
@@ -18,6 +31,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 import numpy as np
@@ -33,6 +47,18 @@ NODES = (  # (package, executable): the order they start in
     ('dualarm_control', 'load_estimator'),
     ('dualarm_sim', 'plant_simulator'),
 )
+CLOCK_MODES = ('lockstep', 'realtime')
+# parameters by node that make a controller wait for another node's output of the previous
+# step: lockstep only (in realtime nobody waits, the plant takes what has come)
+LOCKSTEP_WAITS = {
+    'dualarm_control/follower_force_controller': ['wait_for_compensation:=true'],
+}
+REALTIME_NO_WAITS = {
+    'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
+}
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
+STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
 
 
 def share(package: str, *parts: str) -> Path:
@@ -91,7 +117,61 @@ class RunOptions:
     timeout: float = 600.0
     bag: Path | None = None          # None: no recording
     composed: bool = False           # every node in this process, on one executor
+    realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
     extra: dict[str, list[str]] = field(default_factory=dict)
+
+
+class Interruption:
+    """SIGINT, SIGTERM and SIGHUP as KeyboardInterrupt, or held while children start or stop.
+
+    While ``held`` a signal is only noted (``pending``); :meth:`deferred` raises it once the
+    block is done, so that no child is started without being recorded. :meth:`hold` holds
+    every later one (the clean-up, which a second signal only hurries).
+    """
+
+    def __init__(self) -> None:
+        """Note no signal yet; nothing installed."""
+        self.received: str | None = None     # the first signal's name
+        self.pending = False
+        self.held = False
+        self._previous: dict[int, object] = {}
+
+    def install(self) -> None:
+        """Take over the stop signals (only the main thread can; elsewhere, leave them)."""
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for number in STOP_SIGNALS:
+            self._previous[number] = signal.signal(number, self._handler)
+
+    def restore(self) -> None:
+        """Give the stop signals back to their previous handlers."""
+        for number, handler in self._previous.items():
+            signal.signal(number, handler)
+        self._previous.clear()
+
+    def _handler(self, number, frame) -> None:
+        del frame
+        self.received = self.received or signal.Signals(number).name
+        if self.held:
+            self.pending = True
+            return
+        raise KeyboardInterrupt(self.received)
+
+    def hold(self) -> None:
+        """From now on, only note signals."""
+        self.held = True
+
+    @contextlib.contextmanager
+    def deferred(self):
+        """Hold signals inside the block; raise KeyboardInterrupt after it if one came."""
+        self.held = True
+        try:
+            yield
+        finally:
+            self.held = False
+        if self.pending:
+            self.pending = False
+            raise KeyboardInterrupt(self.received)
 
 
 def _environment(domain_id: int) -> dict[str, str]:
@@ -140,6 +220,9 @@ class Monitor:
         from dualarm_control.nodes.qos import LATCHED_QOS
         self.node.create_subscription(String, '/recorder/status', self._recorder_callback,
                                       LATCHED_QOS)
+        self._plant_status = '{}'
+        self.node.create_subscription(String, '/sim/status', self._plant_status_callback,
+                                      LATCHED_QOS)
         from rclpy.qos import DurabilityPolicy
 
         from dualarm_msgs.msg import LoadEstimate
@@ -161,6 +244,13 @@ class Monitor:
     def _recorder_callback(self, msg) -> None:
         self._recorder_status = msg.data
 
+    def _plant_status_callback(self, msg) -> None:
+        self._plant_status = msg.data
+
+    def plant_status(self) -> dict:
+        """Return the plant's last /sim/status (empty before the first)."""
+        return json.loads(self._plant_status)
+
     def recorder_status(self) -> dict:
         """Return the recorder's last word: messages and newest stamp written, per topic."""
         status = json.loads(self._recorder_status)
@@ -170,6 +260,17 @@ class Monitor:
     def _keep(self, topic: str, msg) -> None:
         self.counts[topic] += 1
         self.messages[topic].setdefault(_stamp(msg), msg)
+
+    def spin_while_busy(self, quiet: float = 0.3, limit: float = 5.0) -> None:
+        """Spin until no loop message came for ``quiet`` s (at most ``limit`` s)."""
+        deadline = time.monotonic() + limit
+        total, since = -1, time.monotonic()
+        while time.monotonic() < deadline:
+            if sum(self.counts.values()) != total:
+                total, since = sum(self.counts.values()), time.monotonic()
+            elif time.monotonic() - since > quiet:
+                return
+            self.executor.spin_once(timeout_sec=0.02)
 
     def spin_until(self, done, timeout: float, what: str, tick=None) -> None:
         """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s."""
@@ -203,32 +304,60 @@ def _progress(sim: float, duration: float, wall: float) -> None:
 
 
 def run(options: RunOptions) -> dict:
-    """Run the cell; return the report (also written, with plots, to options.report)."""
-    import rclpy
+    """Run the cell; return the report (also written, with plots, to options.report).
 
+    A stop signal before the first node is started raises KeyboardInterrupt; after that the
+    run is stopped, cleaned up and reported with ``interrupted`` set.
+    """
     from dualarm_control.config import load_parameters_file
 
-    if options.strategy not in STRATEGIES:
-        raise ValueError(f'strategy must be one of {STRATEGIES}, got {options.strategy!r}')
-    scenario = scenario_path(options.scenario)
-    plant = load_parameters_file(scenario, 'plant_simulator')
-    duration = options.duration if options.duration is not None else float(
-        plant.get('duration', 0.0))
-    if not duration > 0:
-        raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
-    dt = float(plant.get('dt', 1e-3))
-    steps = int(round(duration / dt))
-    options.report.mkdir(parents=True, exist_ok=True)
-    lock = DomainLock(options.domain_id)
-    env = _environment(lock.domain_id)
+    interruption = Interruption()
+    interruption.install()
+    try:
+        if options.strategy not in STRATEGIES:
+            raise ValueError(f'strategy must be one of {STRATEGIES}, got {options.strategy!r}')
+        scenario = scenario_path(options.scenario)
+        plant = load_parameters_file(scenario, 'plant_simulator')
+        duration = options.duration if options.duration is not None else float(
+            plant.get('duration', 0.0))
+        if not duration > 0:
+            raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
+        dt = float(plant.get('dt', 1e-3))
+        options.report.mkdir(parents=True, exist_ok=True)
+        lock = DomainLock(options.domain_id)
+        try:
+            return _run(options, scenario, duration, dt, lock.domain_id, interruption)
+        finally:
+            lock.release()
+    finally:
+        interruption.restore()
+
+
+def _overrides(options: RunOptions, duration: float) -> dict[str, list[str]]:
+    """Return the parameters the starter sets, by package/node, over the scenario's."""
+    clock_mode = 'realtime' if options.realtime else 'lockstep'
     overrides = {
-        'dualarm_control/follower_force_controller': ['wait_for_compensation:=true'],
         'dualarm_control/compensation_supervisor': [f'strategy:={options.strategy}'],
-        'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}'],
+        'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}',
+                                        f'clock_mode:={clock_mode}'],
     }
+    for node, values in (REALTIME_NO_WAITS if options.realtime else LOCKSTEP_WAITS).items():
+        overrides.setdefault(node, []).extend(values)
+    return overrides
+
+
+def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain_id: int,
+         interruption: Interruption) -> dict:
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    steps = int(round(duration / dt))
+    env = _environment(domain_id)
+    overrides = _overrides(options, duration)
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    args = None
     if options.composed:
         # one process: the params files and overrides go to every node of the context;
         # each node picks its own section and the parameters it declares
@@ -237,21 +366,24 @@ def run(options: RunOptions) -> dict:
                 '--params-file', str(scenario)]
         for override in sum(overrides.values(), []):
             args += ['-p', override]
-        rclpy.init(args=args)
-    else:
-        rclpy.init()
+    # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
+    # for the clean-up
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     monitor = Monitor(depth=2 * steps + 100)
     wall_start = time.monotonic()
     failure = None
     recorder = None
+    sim_wall = 0.0
     try:
         if options.composed:
             in_process = _compose(monitor, options.bag)
         if options.bag is not None and not options.composed:
             args = [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' /
                         'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}']
-            log = open(options.report / 'bag_recorder.log', 'w')
-            recorder = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT)
+            with interruption.deferred():
+                log = open(options.report / 'bag_recorder.log', 'w')
+                recorder = subprocess.Popen(args, env=env, stdout=log,
+                                            stderr=subprocess.STDOUT)
         for package, node in NODES if not options.composed else ():
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
@@ -262,9 +394,10 @@ def run(options: RunOptions) -> dict:
             for override in overrides.get(f'{package}/{node}', []) + options.extra.get(
                     node, []):
                 args += ['-p', override]
-            log = open(options.report / f'{node}.log', 'w')
-            processes.append((node, subprocess.Popen(args, env=env, stdout=log,
-                                                     stderr=subprocess.STDOUT)))
+            with interruption.deferred():
+                log = open(options.report / f'{node}.log', 'w')
+                processes.append((node, subprocess.Popen(args, env=env, stdout=log,
+                                                         stderr=subprocess.STDOUT)))
 
         def died():
             dead = [name for name, p in processes if p.poll() is not None]
@@ -282,7 +415,7 @@ def run(options: RunOptions) -> dict:
             if options.bag is None or died():
                 return True
             newest = monitor.recorder_status()['newest_stamp_ns']
-            return all(newest.get(topic, -1) >= last for topic in monitor.TOPICS)
+            return all(newest.get(topic, -1) >= target[topic] for topic in target)
 
         monitor.spin_until(lambda: all(monitor.messages.values()) and monitor.estimates
                            and recording_everything() or died(), 60.0,
@@ -301,37 +434,56 @@ def run(options: RunOptions) -> dict:
                 newest = max(tracking) * 1e-9 if tracking else 0.0
                 _progress(newest, duration, time.monotonic() - sim_start)
 
-        monitor.spin_until(lambda: all(last in m for m in monitor.messages.values())
-                           or died(), options.timeout, f'{steps} steps', tick)
+        if options.realtime:
+            # the plant steps on its own; it says when it reached the duration
+            monitor.spin_until(lambda: monitor.plant_status().get('finished') or died(),
+                               options.timeout, f'the plant to reach {duration:g} s', tick)
+            monitor.spin_while_busy()           # the answers to its last states
+        else:
+            monitor.spin_until(lambda: all(last in m for m in monitor.messages.values())
+                               or died(), options.timeout, f'{steps} steps', tick)
+            # the plant takes its last step once it has the last commands: its final word
+            monitor.spin_until(lambda: monitor.plant_status().get('finished') or died(),
+                               10.0, "the plant's final /sim/status")
         sim_wall = time.monotonic() - sim_start
         if options.progress:
             tick()
             sys.stderr.write('\n')
+        # lockstep: every topic to its last step; realtime: whatever the monitor heard
+        target = ({topic: max(m) for topic, m in monitor.messages.items() if m}
+                  if options.realtime else dict.fromkeys(monitor.TOPICS, last))
         monitor.spin_until(recorded_to_the_end, 10.0, 'the recorder to write the last step')
         if died():
             failure = f'nodes died during the run: {died()}'
     except KeyboardInterrupt:
-        failure = 'interrupted'
+        failure = f'interrupted by {interruption.received or "SIGINT"}'
         sim_wall = time.monotonic() - wall_start
     except (TimeoutError, RuntimeError, ValueError) as error:
         failure = str(error)
         sim_wall = time.monotonic() - wall_start
     finally:
-        exits = _stop(processes)
-        _drain(monitor, in_process)
-        for node in in_process:                  # the recorder is the last of them
-            on_shutdown = getattr(node, 'on_shutdown', None)
-            if on_shutdown is not None:
-                on_shutdown()
-            name = node.get_name()
-            monitor.executor.remove_node(node)
-            node.destroy_node()
-            exits[name] = 0
-        if recorder is not None:                 # last, so it keeps the final messages
-            exits.update(_stop([('bag_recorder', recorder)]))
-        monitor.node.destroy_node()
-        rclpy.try_shutdown()
-        lock.release()
+        # from here on a stop signal only hurries the clean-up: SIGKILL instead of waiting
+        interruption.hold()
+        # a terminal's Ctrl-C (or a kill of the process group) reached every node too
+        grace_until = time.monotonic() + STOP_GRACE if interruption.received else None
+        exits: dict[str, int] = {}
+        try:
+            exits.update(_stop(processes, interruption, grace_until))
+            _drain(monitor, in_process)
+            for node in in_process:                  # the recorder is the last of them
+                on_shutdown = getattr(node, 'on_shutdown', None)
+                if on_shutdown is not None:
+                    on_shutdown()
+                name = node.get_name()
+                monitor.executor.remove_node(node)
+                node.destroy_node()
+                exits[name] = 0
+        finally:
+            if recorder is not None:             # last, so it keeps the final messages
+                exits.update(_stop([('bag_recorder', recorder)], interruption,
+                                   grace_until))
+            monitor.node.destroy_node()
+            rclpy.try_shutdown()
     bad_exits = {name: code for name, code in exits.items() if code != 0}
     if bad_exits and failure is None:
         failure = f'nodes exited with errors: {bad_exits}'
@@ -343,7 +495,8 @@ def run(options: RunOptions) -> dict:
         for topic, *_ in read_messages(options.bag):
             recorded[topic] = recorded.get(topic, 0) + 1
     report = _report(options, scenario, monitor, steps, dt, sim_wall,
-                     time.monotonic() - wall_start, exits, failure, recorded)
+                     time.monotonic() - wall_start, exits, failure, recorded,
+                     interruption.received)
     _plots(monitor, options.report, steps)
     return report
 
@@ -389,18 +542,37 @@ def _drain(monitor: Monitor, nodes: list, quiet: float = 0.2, limit: float = 2.0
         monitor.executor.spin_once(timeout_sec=0.02)
 
 
-def _stop(processes) -> dict[str, int]:
-    """SIGINT every node, as Ctrl-C would; SIGKILL what is still there after 10 s."""
+def _stop(processes, interruption: Interruption | None = None,
+          grace_until: float | None = None) -> dict[str, int]:
+    """SIGINT every process, as Ctrl-C would; SIGKILL what is still there after STOP_TIMEOUT.
+
+    Until ``grace_until`` (monotonic time) the processes are first given the chance to end
+    on their own: a terminal's Ctrl-C reached them already, and a second SIGINT would cut
+    their own shutdown short (the recorder's closing of its bag). A stop signal noted by
+    ``interruption`` meanwhile (a second Ctrl-C) kills at once.
+    """
+    def hurry() -> bool:
+        return interruption is not None and interruption.pending
+
+    def wait(process, until: float) -> None:
+        while process.poll() is None and time.monotonic() < until and not hurry():
+            try:
+                process.wait(timeout=0.05)
+            except subprocess.TimeoutExpired:
+                pass
+
+    for _, process in processes:
+        wait(process, grace_until or 0.0)
     for _, process in processes:
         if process.poll() is None:
             process.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + STOP_TIMEOUT
     exits = {}
     for name, process in processes:
-        try:
-            exits[name] = process.wait(timeout=10.0)
-        except subprocess.TimeoutExpired:
+        wait(process, deadline)
+        if process.poll() is None:
             process.kill()
-            exits[name] = process.wait()
+        exits[name] = process.wait()
     return exits
 
 
@@ -410,7 +582,7 @@ def _series(monitor: Monitor, topic: str, steps: int) -> list:
 
 
 def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failure,
-            recorded) -> dict:
+            recorded, interrupted) -> dict:
     tracking = _series(monitor, '/leader/tracking', steps)
     status = _series(monitor, '/compensation/status', steps)
     ratio = max((float(np.max(np.abs(m.torque_required) / m.torque_limit))
@@ -418,8 +590,10 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
     report = {
         'scenario': str(scenario),
         'strategy': options.strategy,
+        'clock_mode': 'realtime' if options.realtime else 'lockstep',
         'ok': failure is None,
         'failure': failure,
+        'interrupted': interrupted,          # the stop signal's name, or None
         'steps': len(tracking),
         'sim_time_s': len(tracking) * dt,
         'wall_time_s': wall,
@@ -438,10 +612,45 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
         'steps_received': {t: sum(1 for s in m if s < steps * round(dt * 1e9))
                            for t, m in monitor.messages.items()},
         'exit_codes': exits,
+        # the plant's last word: its counters (rejected, stale, late, missed commands per
+        # arm) and its wall-clock step period
+        'plant_status': monitor.plant_status() or None,
+        'realtime': _realtime_report(monitor.plant_status(), dt) if options.realtime else None,
     }
     options.report.mkdir(parents=True, exist_ok=True)
     (options.report / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
+
+
+def _realtime_report(status: dict, dt: float) -> dict | None:
+    """Return what a realtime run achieved, from the plant's /sim/status (None without one).
+
+    ``late``: steps that used a command not answering the state before them (an older one
+    again, or none came in time); ``missing``: steps without a command within
+    command_timeout (the drives held). Fractions are of the steps taken.
+    """
+    if not status:
+        return None
+    steps, wall = int(status['step']), float(status['wall_time_s'])
+    counters, period = status['counters'], status['step_period_s']
+    roles = ('leader', 'follower')
+    late = {role: int(counters[f'{role}_late']) for role in roles}
+    missing = {role: int(counters[f'{role}_missed']) for role in roles}
+    return {
+        'finished': bool(status['finished']),
+        'steps': steps,
+        'wall_time_s': wall,
+        'target_rate_hz': 1.0 / dt,
+        'achieved_rate_hz': steps / wall if wall > 0 else 0.0,
+        'real_time_factor': steps * dt / wall if wall > 0 else 0.0,
+        'step_period_s': period,               # count, mean, std, min, max of the wall period
+        'period_jitter_s': period['std'],
+        'late': late,
+        'missing': missing,
+        'late_fraction': {r: late[r] / steps if steps else None for r in roles},
+        'missing_fraction': {r: missing[r] / steps if steps else None for r in roles},
+        'rejected': {role: int(counters[f'{role}_rejected']) for role in roles},
+    }
 
 
 def _estimate_report(monitor: Monitor) -> dict:

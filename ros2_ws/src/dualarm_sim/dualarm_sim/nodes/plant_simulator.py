@@ -21,10 +21,18 @@ Clock modes (parameter ``clock_mode``):
 
 A command with a non-finite effort, missing or unknown joint names, a length that does not
 match, or a stamp from the future is rejected, counted and never applied.
+
+``/sim/status`` (std_msgs/String, JSON, latched) says at /sim/start and when the run reaches
+``duration``: the clock mode, the step, whether it finished, the counters above per arm
+(rejected, stale, late, missed), and the wall-clock period between steps (count, mean, std,
+min, max [s]) with the wall time from the start to that step: what a run achieved in
+``realtime``.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import time
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
@@ -33,6 +41,7 @@ import pinocchio as pin
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from dualarm_control.config import ConfigError
@@ -86,6 +95,8 @@ class PlantSimulator(Node):
         self._running = params.autostart  # false until /sim/start when not autostart
         self._finished = False
         self._last_step_wall = time.monotonic()
+        self._start_wall = self._last_step_wall
+        self._periods = [0, 0.0, 0.0, math.inf, 0.0]   # count, sum, sum of squares, min, max
 
         self._joint_state_pubs = {role: self.create_publisher(
             JointState, f'/{role}/joint_states', LOOP_QOS) for role in ARM_ROLES}
@@ -97,6 +108,7 @@ class PlantSimulator(Node):
                                                      LOOP_QOS)
         self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
                                                 LATCHED_QOS)
+        self._status_pub = self.create_publisher(String, '/sim/status', LATCHED_QOS)
         self._command_subs = [
             self.create_subscription(JointState, f'/{role}/effort_command',
                                      lambda msg, role=role: self.command_callback(role, msg),
@@ -133,8 +145,9 @@ class PlantSimulator(Node):
             return response
         self._running = True
         self._pending = {role: None for role in ARM_ROLES}
-        self._last_step_wall = time.monotonic()
+        self._last_step_wall = self._start_wall = time.monotonic()
         self._publish_state()                 # state 0 again, for everyone now listening
+        self._publish_status()
         self.get_logger().info('started by /sim/start')
         response.success, response.message = True, 'started'
         return response
@@ -232,10 +245,20 @@ class PlantSimulator(Node):
             efforts[role] = command
         self._plant.step(efforts['leader'], efforts['follower'])
         self._pending = {role: None for role in ARM_ROLES}
-        self._last_step_wall = time.monotonic()
+        now = time.monotonic()
+        if self._plant.state.step > 1:        # the first step follows /sim/start, not a step
+            period = now - self._last_step_wall
+            stats = self._periods
+            stats[0] += 1
+            stats[1] += period
+            stats[2] += period * period
+            stats[3] = min(stats[3], period)
+            stats[4] = max(stats[4], period)
+        self._last_step_wall = now
         self._publish_state()
         if self._last_step is not None and self._plant.state.step >= self._last_step:
             self._finished = True
+            self._publish_status()
             self.get_logger().info(f'reached duration {self._params.duration:g} s: stopped '
                                    f'stepping; counters {self.counters}')
 
@@ -264,6 +287,18 @@ class PlantSimulator(Node):
         linear.x, linear.y, linear.z = (float(v) for v in state.load_twist[:3])
         angular.x, angular.y, angular.z = (float(v) for v in state.load_twist[3:])
         self._load_twist_pub.publish(twist)
+
+    def _publish_status(self) -> None:
+        count, total, squares, low, high = self._periods
+        mean = total / count if count else 0.0
+        period = {'count': count, 'mean': mean,
+                  'std': math.sqrt(max(squares / count - mean * mean, 0.0)) if count else 0.0,
+                  'min': low if count else 0.0, 'max': high}
+        self._status_pub.publish(String(data=json.dumps({
+            'clock_mode': self._params.clock_mode, 'dt': self._params.plant.dt,
+            'step': self.step, 'finished': self._finished, 'counters': self.counters,
+            'step_period_s': period, 'wall_time_s': self._last_step_wall - self._start_wall,
+        })))
 
     def _publish_truth(self) -> None:
         mass, com, inertia, parameters = self._plant.true_load_parameters('follower')

@@ -1,0 +1,140 @@
+"""Ctrl-C (SIGINT), SIGTERM or SIGHUP stop scripts/run_cell.py cleanly at any moment.
+
+The starter runs in its own session, as from a terminal; the signal goes to its whole
+process group (a terminal's Ctrl-C: the starter and every node at once) or to the starter
+alone (`kill -INT <pid>`). Before the signal every process of the starter's tree is read
+from /proc; after the starter exits each of them must be gone within a few seconds.
+"""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+NODES = 5                       # started by run_cell.py (the recorder is a sixth)
+INTERRUPTED = 130               # run_cell.py's exit code when a stop signal ended it
+
+
+def _stat(pid: int) -> tuple[int, str, int] | None:
+    """Return (parent pid, state, start time in clock ticks) of a process, None if gone."""
+    try:
+        text = Path(f'/proc/{pid}/stat').read_text()
+    except (FileNotFoundError, ProcessLookupError, PermissionError):
+        return None
+    fields = text[text.rindex(')') + 2:].split()    # after "pid (comm) "
+    return int(fields[1]), fields[0], int(fields[19])
+
+
+def descendants(root: int) -> dict[int, int]:
+    """Return every process below ``root`` (walking /proc): pid -> start time."""
+    children: dict[int, list[tuple[int, int]]] = {}
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            stat = _stat(int(entry.name))
+            if stat is not None:
+                children.setdefault(stat[0], []).append((int(entry.name), stat[2]))
+    found, todo = {}, [root]
+    while todo:
+        for pid, start in children.get(todo.pop(), []):
+            found[pid] = start
+            todo.append(pid)
+    return found
+
+
+def alive(pid: int, start: int) -> bool:
+    """Return whether that process (not a later one with its pid) still runs (not a zombie)."""
+    stat = _stat(pid)
+    return stat is not None and stat[2] == start and stat[1] != 'Z'
+
+
+def wait_for(condition, timeout: float, what: str, process: subprocess.Popen) -> None:
+    """Poll ``condition`` every 20 ms; fail naming ``what`` (with the starter's output)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if process.poll() is not None:
+            pytest.fail(f'run_cell.py ended (exit {process.returncode}) before {what}:\n'
+                        f'{process.communicate()[0]}')
+        if time.monotonic() > deadline:
+            process.kill()
+            pytest.fail(f'timed out after {timeout} s waiting for {what}')
+        time.sleep(0.02)
+
+
+def start_cell(report: Path, *extra: str) -> subprocess.Popen:
+    """Start run_cell.py in its own session (a terminal's job), localhost discovery only."""
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    env.pop('ROS_STATIC_PEERS', None)
+    # the starter takes a free private ROS_DOMAIN_ID (100-199) under a lock: one per test
+    return subprocess.Popen([sys.executable, str(SCRIPT), '--report', str(report), *extra],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+
+
+def log_says(path: Path, text: str) -> bool:
+    return path.is_file() and text in path.read_text(errors='replace')
+
+
+@pytest.mark.parametrize('moment, target, signal_number, record', [
+    ('spawning', 'group', signal.SIGINT, False),     # Ctrl-C as the first node is started
+    ('starting', 'group', signal.SIGINT, False),     # Ctrl-C while the nodes start up
+    ('starting', 'starter', signal.SIGINT, True),    # kill -INT while they start, recording
+    ('running', 'group', signal.SIGINT, True),       # Ctrl-C mid-run, recording
+    ('running', 'starter', signal.SIGTERM, False),   # kill (SIGTERM) mid-run
+])
+def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, target,
+                                                          signal_number, record):
+    report = tmp_path / 'run'
+    # long enough that "running" is mid-run on any machine: the run never ends by itself
+    args = ['--duration', '60'] + ([] if record else ['--no-record'])
+    cell = start_cell(report, *args)
+    try:
+        if moment == 'spawning':
+            # the starter is still starting the others
+            wait_for(lambda: len(descendants(cell.pid)) >= 1, 60.0, 'a first node', cell)
+        elif moment == 'starting':
+            # every node's process exists: they are importing, or creating their nodes
+            wait_for(lambda: len(descendants(cell.pid)) >= NODES + record, 60.0,
+                     'every node process', cell)
+        else:
+            wait_for(lambda: log_says(report / 'plant_simulator.log', 'started by /sim/start'),
+                     120.0, 'the plant to start stepping', cell)
+        tree = descendants(cell.pid)
+        assert len(tree) >= (1 if moment == 'spawning' else NODES + record), tree
+        if target == 'group':
+            os.killpg(cell.pid, signal_number)
+        else:
+            cell.send_signal(signal_number)
+        output, _ = cell.communicate(timeout=60.0)
+    finally:
+        if cell.poll() is None:
+            os.killpg(cell.pid, signal.SIGKILL)
+            cell.wait()
+    deadline = time.monotonic() + 5.0
+    while any(alive(pid, start) for pid, start in tree.items()) and (
+            time.monotonic() < deadline):
+        time.sleep(0.05)
+    left = [pid for pid, start in tree.items() if alive(pid, start)]
+    for pid in left:                            # do not leave them to the next test
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f'processes left behind: {left}\n{output}'
+    name = signal.Signals(signal_number).name
+    assert cell.returncode == INTERRUPTED, output
+    assert f'run_cell: interrupted by {name}: every node stopped' in output
+    result = json.loads((report / 'report.json').read_text())
+    assert result['interrupted'] == name and not result['ok']
+    assert result['failure'] == f'interrupted by {name}'
+    assert 'FAILED: interrupted by' in output
+    if moment == 'running':
+        assert result['steps'] > 0                  # it was stepping
+    if record and moment == 'running':
+        # the recorder is stopped last: the bag it leaves is whole and readable
+        from dualarm_control.bag import read_messages
+
+        assert sum(1 for _ in read_messages(report / 'run.mcap')) > 0

@@ -1,0 +1,52 @@
+"""scripts/run_cell.py --realtime: the plant on its wall-clock timer, nobody in lockstep.
+
+What the run achieves on this machine is a benchmark, not a test; the test checks that a
+realtime run ends cleanly and reports what the plant counted.
+"""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+
+
+def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPT), '--realtime', '--duration', '1',
+                             '--report', str(tmp_path)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['ok'] and report['failure'] is None and report['interrupted'] is None
+    assert report['clock_mode'] == 'realtime'
+    assert all(code == 0 for code in report['exit_codes'].values()), report['exit_codes']
+    status = report['plant_status']
+    assert status['clock_mode'] == 'realtime' and status['finished']
+    realtime = report['realtime']
+    assert set(realtime) == {'finished', 'steps', 'wall_time_s', 'target_rate_hz',
+                             'achieved_rate_hz', 'real_time_factor', 'step_period_s',
+                             'period_jitter_s', 'late', 'missing', 'late_fraction',
+                             'missing_fraction', 'rejected'}
+    steps = realtime['steps']
+    assert steps == 1000 and realtime['target_rate_hz'] == 1000.0       # 1 s at 1 ms
+    # a 1 ms timer steps at most once a period on average (it skips, it does not burst)
+    assert 0 < realtime['achieved_rate_hz'] <= 1.02 * realtime['target_rate_hz']
+    period = realtime['step_period_s']
+    assert period['count'] == steps - 1            # between the steps after the first
+    assert 0 < period['min'] <= period['mean'] <= period['max']
+    assert abs(period['mean'] * (steps - 1) - realtime['wall_time_s']) < period['max'] + 0.05
+    assert realtime['period_jitter_s'] == period['std'] >= 0
+    for role in ('leader', 'follower'):
+        late, missing = realtime['late'][role], realtime['missing'][role]
+        assert 0 <= late + missing <= steps
+        assert realtime['late_fraction'][role] == late / steps
+        assert realtime['missing_fraction'][role] == missing / steps
+        assert realtime['rejected'][role] == 0
+    # the controllers answered states without waiting for each other: most were answered
+    assert report['steps_received']['/leader/effort_command'] > steps / 2
+    assert report['steps_received']['/follower/effort_command'] > steps / 2
+    assert 'achieved rate' in result.stdout and 'late commands' in result.stdout
+    # the recorder kept up with what the monitor heard
+    assert report['messages_recorded']['/leader/joint_states'] >= steps

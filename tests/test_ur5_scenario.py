@@ -1,0 +1,105 @@
+"""scenarios/ur5_pair.yaml: two example-robot-data UR5s carry a 2.5 kg bar, the load is identified.
+
+The whole graph (five processes, lockstep, force compensation) runs 2 s of the scenario's
+excitation; the report must show every node alive and exiting cleanly, the leader's error
+and torque bounded, and the estimator's last estimate at the simulator's truth.
+"""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'ur5_pair.yaml'
+
+
+def test_every_key_of_the_scenario_is_one_its_node_declares():
+    """A misspelled key would be dropped by rclpy without a word: check them all here."""
+    from dualarm_control.config import load_parameters_file, resolve
+    from dualarm_control.nodes.compensation_supervisor import supervisor_parameters
+    from dualarm_control.nodes.follower_force_controller import FOLLOWER_PARAMETERS
+    from dualarm_control.nodes.leader_position_controller import LEADER_PARAMETERS
+    from dualarm_control.nodes.load_estimator import estimator_parameters
+    from dualarm_sim.nodes.plant_simulator import SIMULATOR_PARAMETERS
+
+    for node, specs in (('plant_simulator', SIMULATOR_PARAMETERS),
+                        ('leader_position_controller', LEADER_PARAMETERS),
+                        ('follower_force_controller', FOLLOWER_PARAMETERS),
+                        ('compensation_supervisor', supervisor_parameters()),
+                        ('load_estimator', estimator_parameters())):
+        section = load_parameters_file(SCENARIO, node)
+        assert section, node
+        resolve(specs, section)           # ConfigError naming an unknown or refused key
+
+
+def test_the_ur5_pair_closes_its_chain_far_from_singularities():
+    """The plant's start: the follower's inverse kinematics closes the chain at q_i."""
+    from dualarm_control.config import load_parameters_file
+    from dualarm_sim.config import simulator_settings
+    from dualarm_sim.plant import DualArmPlant
+
+    values = load_parameters_file(SCENARIO, 'plant_simulator')
+    settings = simulator_settings(values)
+    plant = DualArmPlant(settings.plant)
+    assert plant.reset(np.asarray(settings.leader_initial_q)) < 1e-9
+    for role in ('leader', 'follower'):
+        arm, q = plant.arms[role], plant.state.arms[role].q
+        assert arm.nv == 6 and 'shoulder_pan' in arm.joint_names[0]
+        # well away from singular: UR5's Jacobian singular values span 0.25 ... 1.85 here
+        assert np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1] > 0.2, role
+        low, high = arm.position_limits
+        assert np.min(np.minimum(q - low, high - q)) > 1.0, role     # [rad]
+        # holding the bar at rest, with the plant's minimum-norm split of its weight
+        assert np.max(np.abs(plant.holding_torques()[role]) / arm.torque_limits) < 0.3
+    # the symmetric layout: the follower holds the bar with the leader's own joint angles
+    np.testing.assert_allclose(plant.state.arms['follower'].q, settings.leader_initial_q,
+                               atol=1e-5)
+    # every node of the scenario models the same two arms where the plant has them
+    for node, prefix in (('leader_position_controller', ''),
+                         ('follower_force_controller', ''),
+                         ('compensation_supervisor', 'follower_'),
+                         ('load_estimator', 'follower_')):
+        section = load_parameters_file(SCENARIO, node)
+        arm = section.get(f'{prefix}arm') or section.get('arm')
+        assert arm == 'ur5', node
+        if node != 'leader_position_controller':
+            assert section[f'{prefix}base_xyz'] == values['follower_base_xyz'], node
+            assert section[f'{prefix}base_rpy'] == values['follower_base_rpy'], node
+
+
+def test_the_ur5_pair_runs_stably_and_the_load_is_identified(tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPT), '--scenario', 'ur5_pair',
+                             '--duration', '2', '--no-record', '--report', str(tmp_path)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['ok'] and report['failure'] is None
+    assert Path(report['scenario']).name == 'ur5_pair.yaml'
+    assert report['steps'] == 2000
+    assert all(code == 0 for code in report['exit_codes'].values()), report['exit_codes']
+    assert all(count == 2000 for count in report['steps_received'].values())
+    # no command refused, no step taken without both (a lockstep timeout); a late answer to
+    # a resent state 0 may count as stale, harmlessly
+    counters = report['plant_status']['counters']
+    assert report['plant_status']['finished'], report['plant_status']
+    assert not any(counters[f'{role}_{kind}'] for role in ('leader', 'follower')
+                   for kind in ('rejected', 'missed', 'late')), counters
+    # the leader sags under the unknown bar (1.80 mm at 0.07 s) until the follower takes over
+    assert report['leader_position_error_max_m'] < 2e-3
+    assert report['leader_torque_over_limit_max'] < 0.5            # measured 0.28
+    assert report['leader_steps_at_torque_limit'] == 0
+    # the estimate after 2 s of excitation, noisy and offset sensors: the issue's targets
+    # (mass 0.5 %, CoM 2 mm, inertia 5 %); measured 0.05 %, 0.21 mm, 1.1 %
+    estimate, truth = report['load_estimate'], report['load_truth']
+    assert truth['mass_kg'] == 2.5 and estimate['frame_id'] == truth['frame_id']
+    # 1896 when it kept up; nothing waits for the estimator, so under load it may lose some
+    assert estimate['samples'] >= 1800
+    assert 'converged' in result.stdout
+    errors = report['load_estimate_error']
+    assert errors['mass_rel'] < 5e-3, errors
+    assert errors['com_mm'] < 2.0, errors
+    assert errors['inertia_rel'] < 0.05, errors
