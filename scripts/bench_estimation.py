@@ -2,14 +2,20 @@
 """Accuracy of the load estimator on the simulated cell, with real wrist-sensor noise.
 
     python scripts/bench_estimation.py [--mass 8] [--duration 10] [--json out/estimation.json]
+                                       [--spikes 0.01] [--outlier-gate inf]
 
 The default cell (two PUMA 560s, a bar held at two points 0.5 m apart, gravity on) runs the
 default excitation trajectory in one Python loop (dualarm_sim.closed_loop: plant, leader
 and follower laws, no ROS) with sensor noise sigma 0.05 N and 0.002 N m per axis at 1 kHz;
-every state goes to the estimator as the node would give it. Printed and written: the
-errors of mass, centre of mass and inertia (relative Frobenius norm of I_c) against the
-simulator's truth, the time until the mass stays within 1 %, the condition number, and the
-estimator's cost per sample. Targets (issue 5): mass <= 0.5 %, CoM <= 2 mm, inertia <= 5 %.
+every state goes to the estimator as the node would give it. With --spikes, that fraction
+of the readings (from sample 100 on) gets a 200 N spike on one force axis of one sensor
+(drawn with --seed). Printed and written: the errors of mass, centre of mass and inertia
+(relative Frobenius norm of I_c) against the simulator's truth, the mass error over its
+reported standard deviation, the covariance inflation for serial correlation, the samples
+skipped as outliers or saturated, the time until the mass stays within 1 %, the condition
+number, and the estimator's cost per sample (wall and thread CPU time: the CPU time does
+not count waiting for a busy machine's cores). Targets (issue 5): mass <= 0.5 %,
+CoM <= 2 mm, inertia <= 5 %.
 """
 
 import argparse
@@ -40,6 +46,7 @@ from dualarm_sim.plant import DualArmPlant, LoadSpec, PlantConfig
 from dualarm_sim.sensors import SensorSpec
 
 NOISE = (0.05, 0.05, 0.05, 0.002, 0.002, 0.002)      # [N, N m] per axis
+SPIKE = 200.0                                          # [N]
 
 
 def main() -> None:
@@ -49,6 +56,10 @@ def main() -> None:
     parser.add_argument('--duration', type=float, default=10.0, help='excitation [s]')
     parser.add_argument('--seed', type=int, default=0, help='sensor noise seed')
     parser.add_argument('--json', type=Path, default=Path('out/estimation.json'))
+    parser.add_argument('--spikes', type=float, default=0.0,
+                        help='fraction of readings with a 200 N spike [1]')
+    parser.add_argument('--outlier-gate', type=float, default=EstimatorSettings().outlier_gate,
+                        help='chi-square gate of the estimator; inf: off [1]')
     args = parser.parse_args()
 
     scale = args.mass / LoadSpec().mass
@@ -65,17 +76,22 @@ def main() -> None:
         load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
                  gravity=config.gravity),
         EstimatorSettings(dt=config.dt, wrench_delay_steps=1, leader_noise_sigma=NOISE,
-                          follower_noise_sigma=NOISE))
+                          follower_noise_sigma=NOISE, outlier_gate=args.outlier_gate))
     mass, com, inertia, _ = DualArmPlant(config).true_load_parameters('follower')
-    costs, history = [], []
+    costs, cpu_costs, history = [], [], []
+    spikes = np.random.default_rng([args.seed, 5])
 
     def take(state) -> None:
         leader, follower = state.arms['leader'], state.arms['follower']
+        readings = leader.wrench.copy(), follower.wrench.copy()
+        if state.step >= 100 and spikes.random() < args.spikes:
+            readings[spikes.integers(2)][spikes.integers(3)] += spikes.choice([-SPIKE, SPIKE])
         sample = Sample(int(round(state.time * 1e9)), leader.q, leader.qd, follower.q,
-                        follower.qd, leader.wrench, follower.wrench)
-        start = time.perf_counter()
+                        follower.qd, *readings)
+        start, cpu_start = time.perf_counter(), time.thread_time()
         if estimator.add(sample):
             estimator.latest_parameters()
+            cpu_costs.append(time.thread_time() - cpu_start)
             costs.append(time.perf_counter() - start)
             if state.step % 10 == 0:
                 history.append((state.time, estimator.latest_parameters()[0]))
@@ -89,14 +105,20 @@ def main() -> None:
         'mass_kg': estimate.mass,
         'mass_error_rel': errors['mass_rel'],
         'mass_std_kg': float(estimate.std[0]),
+        'mass_error_over_std': (estimate.mass - mass) / float(estimate.std[0]),
+        'covariance_inflation': estimate.covariance_inflation,
         'com_error_mm': errors['com_mm'],
         'inertia_error_rel': errors['inertia_rel'],
+        'projected': estimate.projected,
         'time_to_mass_within_1pct_s': (max(outside) + 0.01) if outside else history[0][0],
         'condition_number': estimate.condition_number,
         'samples': estimate.samples,
+        'rejected_outliers': estimate.rejected_outliers,
+        'rejected_saturated': estimate.rejected_saturated,
         'status': STATUS_NAMES[estimate.status],
         'residual_rms': estimate.residual_rms.tolist(),
         'estimator_sample_us_median': 1e6 * statistics.median(costs),
+        'estimator_sample_cpu_us_median': 1e6 * statistics.median(cpu_costs),
         'leader_torque_over_limit_max': loop['leader_torque_over_limit_max'],
         'excitation_s': args.duration,
         'noise_sigma': list(NOISE),

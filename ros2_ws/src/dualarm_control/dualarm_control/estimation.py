@@ -2,8 +2,9 @@
 
 The layout of the 10 inertial parameters L of Eq. 19 and the parallel-axis theorem of
 Eq. 16 (shared with the simulator's ground truth), the regressor of Eq. 19, the combined
-wrench of Eqs. 7-8, batch least squares (Eqs. 20-21), Eq. 22, physical consistency and a
-recursive estimator.
+wrench of Eqs. 7-8, batch least squares (Eqs. 20-21), Eq. 22, physical consistency and the
+projection of an estimate onto the consistent set, the serial-correlation factor of a
+covariance, and a recursive estimator.
 
 L = [m, m cx, m cy, m cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], with c the centre of mass and I the
 inertia about the origin of the frame in which L is expressed (the paper's I'_2 order:
@@ -47,9 +48,7 @@ def split_parameter_vector(parameters: Vector) -> tuple[float, Vector, Matrix3]:
     if not mass > 0:
         raise ValueError(f'mass must be > 0 to split L, got {mass}')
     com = np.asarray(parameters[1:4], dtype=float) / mass
-    inertia = np.zeros((3, 3))
-    for value, (i, j) in zip(parameters[4:], _UPPER, strict=True):
-        inertia[i, j] = inertia[j, i] = value
+    inertia = _symmetric(parameters[4:])
     return mass, com, inertia - mass * (com @ com * np.eye(3) - np.outer(com, com))
 
 
@@ -122,16 +121,22 @@ def centroid_to_leader(r12: Vector, r2: Vector) -> Vector:
     return np.asarray(r12, dtype=float) - np.asarray(r2, dtype=float)
 
 
+def _symmetric(upper: Vector) -> Matrix3:
+    """Return the symmetric 3 x 3 matrix of the entries [xx, xy, xz, yy, yz, zz]."""
+    matrix = np.zeros((3, 3))
+    for value, (i, j) in zip(upper, _UPPER, strict=True):
+        matrix[i, j] = matrix[j, i] = value
+    return matrix
+
+
 def pseudo_inertia(parameters: Vector) -> NDArray[np.float64]:
     """Return the 4 x 4 pseudo-inertia [[S, h], [h^T, m]], S = tr(I)/2 E - I, h = m c.
 
     L is physically consistent (a rigid body can have it) iff this is positive definite
     (Wensing, Kim & Slotine 2017): positive mass, and an inertia about the centre of mass
-    that is positive definite and obeys the triangle inequalities.
+    that is positive definite and obeys the triangle inequalities. Linear in L.
     """
-    inertia = np.zeros((3, 3))
-    for value, (i, j) in zip(parameters[4:], _UPPER, strict=True):
-        inertia[i, j] = inertia[j, i] = value
+    inertia = _symmetric(parameters[4:])
     matrix = np.zeros((4, 4))
     matrix[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
     matrix[:3, 3] = matrix[3, :3] = parameters[1:4]
@@ -145,9 +150,132 @@ def is_physically_consistent(parameters: Vector, tolerance: float = 0.0) -> bool
                 > tolerance)
 
 
+def clip_to_consistent(parameters: Vector, floor: float = 1e-6) -> Vector:
+    """Return L with its second moment about the CoM made positive definite; m and c kept.
+
+    A rigid body's Sigma_c = tr(I_c)/2 E - I_c (its mass distribution's second moment about
+    the centre of mass, the pseudo-inertia's Schur complement) is positive semi-definite;
+    its eigenvalues below ``floor`` times the largest (times m (1 mm)^2 when none is
+    positive) are raised to that, and I_c = tr(Sigma_c) E - Sigma_c rebuilt; floor 0 gives
+    the semi-definite clip. This is the nearest consistent L with m and c held, in the
+    Frobenius norm of Sigma_c: not in the estimate's own metric
+    (:func:`project_to_consistent`), of which it is the start. Raises ValueError for m <= 0.
+    """
+    mass, com, inertia = split_parameter_vector(np.asarray(parameters, dtype=float))
+    eigenvalues, axes = np.linalg.eigh(0.5 * np.trace(inertia) * np.eye(3) - inertia)
+    lowest = floor * max(float(eigenvalues[-1]), mass * 1e-6)
+    second_moment = (axes * np.maximum(eigenvalues, lowest)) @ axes.T
+    return parameter_vector(mass, com, np.trace(second_moment) * np.eye(3) - second_moment)
+
+
+def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
+                          tolerance: float = 1e-9) -> tuple[Vector, float]:
+    """Return the consistent L nearest to ``parameters`` in ``covariance``'s metric, and d.
+
+    Minimises d^2 = (L - L^)^T C^-1 (L - L^), the squared Mahalanobis distance of the move,
+    over the L whose pseudo-inertia J(L) is positive definite. J is linear in L, so the set
+    is a convex cone and the minimum is unique: it is found by a log-barrier interior-point
+    method, Newton's method with backtracking on d^2 / 2 - mu log det J(L) from
+    :func:`clip_to_consistent`'s start, mu divided by 10 after each centring until 4 mu
+    (the barrier's bound on the excess of d^2 / 2) is below ``tolerance``, or once J's
+    smallest eigenvalue is below 1e-10 of its largest (the next centring would bring it
+    towards the round-off of :func:`is_physically_consistent`). Newton's method is affine
+    invariant, so the entries' different units and scales do not matter; the result is
+    strictly consistent. A consistent L is returned unchanged with d = 0.
+
+    :param covariance: (10, 10) positive definite, of ``parameters``.
+    :return: the projected L (10,) and the Mahalanobis distance d of the move [1].
+    :raises ValueError: for m <= 0 or a covariance that is not positive definite.
+    """
+    estimate = np.asarray(parameters, dtype=float)
+    if is_physically_consistent(estimate):
+        return estimate.copy(), 0.0
+    covariance = np.asarray(covariance, dtype=float)
+    scale = np.sqrt(np.diag(covariance))
+    if not (np.all(np.isfinite(covariance)) and np.all(scale > 0)):
+        raise ValueError('the covariance needs finite entries and positive variances')
+    eigenvalues, eigenvectors = np.linalg.eigh(covariance / np.outer(scale, scale))
+    if not eigenvalues[0] > 1e-12 * eigenvalues[-1]:
+        raise ValueError('the covariance is not positive definite')
+    # z = (L - L^) / scale: d^2 = z^T metric z, J(z) = origin + sum_k z_k basis_k
+    metric = (eigenvectors / eigenvalues) @ eigenvectors.T
+    basis = np.stack([pseudo_inertia(unit) for unit in np.eye(10)]) * scale[:, None, None]
+    flat, origin = basis.reshape(10, 16), pseudo_inertia(estimate).reshape(16)
+    z = (clip_to_consistent(estimate) - estimate) / scale
+
+    def pseudo(point: Vector) -> NDArray[np.float64]:
+        return (origin + point @ flat).reshape(4, 4)
+
+    def barrier(point: Vector, mu: float) -> float:
+        try:
+            factor = np.linalg.cholesky(pseudo(point))
+        except np.linalg.LinAlgError:
+            return float('inf')
+        return 0.5 * point @ metric @ point - 2.0 * mu * float(np.sum(np.log(np.diag(factor))))
+
+    if not np.isfinite(barrier(z, 1.0)):
+        raise ValueError('no strictly consistent start (the clipped L rounds to singular)')
+    mu = max(0.5 * float(z @ metric @ z), tolerance)
+    while True:
+        for _ in range(50):                                     # centring by Newton
+            inverse = np.linalg.inv(pseudo(z))
+            products = np.einsum('ab,kbc->kac', inverse, basis)     # J^-1 dJ/dz_k
+            gradient = metric @ z - mu * np.einsum('kaa->k', products)
+            hessian = metric + mu * np.einsum('iab,jba->ij', products, products)
+            step = -np.linalg.solve(hessian, gradient)
+            decrement = -float(gradient @ step)
+            if decrement < 1e-12:
+                break
+            value, t = barrier(z, mu), 1.0
+            while t > 1e-12 and barrier(z + t * step, mu) > value - 0.25 * t * decrement:
+                t *= 0.5
+            if t <= 1e-12:
+                break
+            z = z + t * step
+        if 4.0 * mu < tolerance:
+            break
+        margin = np.linalg.eigvalsh(pseudo(z))
+        if margin[0] < 1e-10 * margin[-1]:       # the next centring would come too close
+            break
+        mu *= 0.1
+    return estimate + scale * z, float(np.sqrt(z @ metric @ z))
+
+
 def standard_deviations(covariance: NDArray[np.float64]) -> Vector:
     """Return the square roots of a covariance's diagonal (round-off negatives as 0)."""
     return np.sqrt(np.maximum(np.diag(np.asarray(covariance, dtype=float)), 0.0))
+
+
+def serial_correlation_factor(residuals: NDArray[np.float64], batch: int = 0,
+                              min_batches: int = 10) -> float:
+    """Return max(1, max_a tau_a), tau_a the integrated autocorrelation time of column a.
+
+    By batch means: over nb = n // B batches of B consecutive samples (the newest nb B),
+    tau_a = B mean_b(ebar_ba^2) / mean(e_a^2), ebar_ba the mean of batch b. For white
+    residuals tau_a is 1 (it scatters by about sqrt(2 / nb)); for serially correlated ones
+    it tends to 1 + 2 sum_k rho_a(k), the factor by which their sum's variance exceeds the
+    white one's, less about 2 sum_k k rho_a(k) / B: correlation longer than B is under-
+    counted, and tau_a cannot exceed about B. No mean is removed (a mean over the series is
+    an error that does not average out). Fewer than ``min_batches`` batches, or a column
+    of zeros: 1 for it.
+
+    :param residuals: (n, k) time series, one column per axis, oldest first.
+    :param batch: B [samples]; 0: floor(sqrt(n)).
+    """
+    residuals = np.asarray(residuals, dtype=float)
+    n = residuals.shape[0]
+    size = int(batch) if batch > 0 else int(np.sqrt(n))
+    count = n // size if size > 0 else 0
+    if count < min_batches:
+        return 1.0
+    series = residuals[n - count * size:]
+    power = np.mean(series * series, axis=0)
+    means = series.reshape(count, size, -1).mean(axis=1)
+    seen = power > 0
+    if not np.any(seen):
+        return 1.0
+    tau = size * np.mean(means * means, axis=0)[seen] / power[seen]
+    return max(1.0, float(np.max(tau)))
 
 
 @dataclass(frozen=True)

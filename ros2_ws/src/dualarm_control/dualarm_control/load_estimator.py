@@ -32,13 +32,60 @@ q and qd, both sensors' readings):
    solution of R is, after every sample, exactly the batch least squares of Eqs. 20-21
    over all samples so far, in constant memory and never through the normal equations
    (whose condition is the square of W's); lambda < 1 forgets old samples. L, its
-   covariance s^2 (R^T R)^-1 and the condition number of the column-scaled W follow from
-   R. The residual RMS per axis (unweighted) is over every sample since the reset.
-7. **Status**: collecting (too few samples), ill-conditioned (the condition number above
+   covariance s^2 (R^T R)^-1 (s^2 the whitened residual's variance, over the weighted
+   number of rows less the unknowns) and the condition number of the column-scaled W
+   follow from R. The residual RMS per axis (unweighted) is over every sample since the
+   reset.
+7. **Serial correlation**: s^2 (R^T R)^-1 holds for white residuals. Model error (the
+   differentiation's, a delay or a model slightly wrong) is smooth in time, so neighbouring
+   residuals are correlated, the data hold fewer independent samples than rows, and that
+   covariance is too small. The whitened rows of the last ``correlation_window`` samples
+   taken are kept in a ring; at :meth:`LoadEstimator.estimate` their residuals at the
+   solution give, per whitened axis a, the integrated autocorrelation time tau_a by batch
+   means (:func:`~dualarm_control.estimation.serial_correlation_factor`; batches of
+   ``correlation_batch`` samples, sqrt of the ring's samples when 0), and the covariance is
+   multiplied by max(1, max_a tau_a). The largest, because when the regressors vary slowly
+   against the correlation the parameters' covariance is
+   (W^T W)^-1 (sum_a tau_a W_a^T W_a) (W^T W)^-1 <= tau_max (W^T W)^-1. Limits: each tau_a
+   scatters by about sqrt(2 / batches), so white residuals give about 1.2 to 1.5 with 2000
+   samples (the largest of six), not 1; correlation longer than a batch is under-counted
+   (the factor cannot exceed about the batch length) and longer than the ring is not seen;
+   an error that does not average out over the run (a wrong model, a wrong delay) is a bias,
+   which no covariance covers; with lambda < 1 the ring is not weighted. Fewer than 10
+   batches: 1. Cost per sample: two copies of 6 rows into the ring.
+8. **Saturation and outliers**: a sample whose leader or follower reading reaches
+   ``leader_sensor_range`` / ``follower_sensor_range`` on any axis, or is not finite, is a
+   saturated reading: its row is skipped and counted. Once ``min_samples`` rows are in and
+   they are well conditioned (condition number below ``max_condition``), an outlier gate is
+   set up: on the rows so far (from the ring, when it still holds all of them) least
+   squares, each sample's chi-square sum_a e_a^2 / c_a of its whitened residual e, with a
+   robust scale per whitened axis c_a = max(1, median e_a^2 / 0.455) (0.455: the median of
+   chi-square with 1 degree of freedom; never tighter than the stated sensor noise, and a
+   stated noise of the wrong shape is not taken for outliers), the samples above
+   ``outlier_gate`` dropped and the fit repeated until none more drops; R is rebuilt
+   without them. From then on a sample is skipped and counted when its chi-square at the
+   reference solution, divided by 1 + |W R^-1|_F^2 (a bound on the reference's own
+   prediction error: its leverage), exceeds ``outlier_gate``. The reference (the solution
+   of R, and R^-1) and the c_a (from the last ``block`` samples' e_a^2, leverage included)
+   are renewed every ``block`` samples taken, so a lasting change of the residuals (larger
+   motion, a changed load) widens the gate rather than rejecting every sample. The default
+   50 is exceeded with probability 4.7e-9 by a Gaussian sample of the model (chi-square, 6
+   degrees of freedom). Cost per sample: one product by [L; -1] (and the leverage's 6 x p
+   product for the few samples above the gate). Samples that the ring no longer holds
+   when the gate is set up (``min_samples`` > ``correlation_window``, or conditioning
+   reached late) are not screened.
+9. **Status**: collecting (too few samples), ill-conditioned (the condition number above
    ``max_condition``: the motion does not identify all 10 parameters; the message names
    the least excited ones), inconsistent (no rigid body has this L: pseudo-inertia not
-   positive definite), converged (the mass's relative standard deviation below
-   ``converged_mass_rel_std``), or frozen on request.
+   positive definite, and the nearest L that is lies more than ``consistency_gate``
+   standard deviations away), converged (the mass's relative standard deviation below
+   ``converged_mass_rel_std``), or frozen on request. An L that is not consistent but
+   whose nearest consistent L (in the metric of its covariance,
+   :func:`~dualarm_control.estimation.project_to_consistent`) lies within
+   ``consistency_gate`` (a Mahalanobis distance) is reported as that L, the least squares
+   one kept as ``raw_parameters``: a load whose true inertia lies on the boundary (a flat
+   panel: Izz = Ixx + Iyy) is then not inconsistent half of the time. The covariance is
+   the least-squares one (of ``raw_parameters``).
 
 Samples must come at the period ``dt``; a gap or a stamp that does not advance restarts the
 differentiation window (and is counted), without losing what was accumulated.
@@ -56,7 +103,9 @@ from dualarm_control.arm_model import ArmModel
 from dualarm_control.estimation import (
     combined_wrench,
     is_physically_consistent,
+    project_to_consistent,
     regressor,
+    serial_correlation_factor,
     skew,
     split_parameter_vector,
     standard_deviations,
@@ -69,6 +118,7 @@ PARAMETER_NAMES = ('m', 'm cx', 'm cy', 'm cz', 'Ixx', 'Ixy', 'Ixz', 'Iyy', 'Iyz
 BIAS_NAMES = ('bias fx', 'bias fy', 'bias fz', 'bias tx', 'bias ty', 'bias tz')
 
 COLLECTING, CONVERGED, ILL_CONDITIONED, FROZEN, INCONSISTENT = 0, 1, 2, 3, 4
+CHI2_1_MEDIAN = 0.454936423119572      # the median of chi-square with 1 degree of freedom
 STATUS_NAMES = {COLLECTING: 'collecting', CONVERGED: 'converged',
                 ILL_CONDITIONED: 'ill_conditioned', FROZEN: 'frozen',
                 INCONSISTENT: 'inconsistent'}
@@ -88,7 +138,15 @@ class EstimatorSettings:
     min_samples: int = 200                 # before any status but collecting
     max_condition: float = 1e4             # above: ill-conditioned [1]
     converged_mass_rel_std: float = 0.005  # std(m) / m below: converged [1]
-    block: int = 256                       # samples per update of the residual sums
+    block: int = 256                       # samples per update of the residual sums and
+                                           # of the outlier gate's reference
+    consistency_gate: float = 3.0          # largest Mahalanobis distance of the move onto
+                                           # the consistent set still reported [1]
+    correlation_window: int = 2000         # samples whose residuals give the inflation
+    correlation_batch: int = 0             # batch means' length; 0: sqrt(n); 1: white
+    leader_sensor_range: tuple[float, ...] = (1e9,) * 6    # saturated at |w| >= [N, N m]
+    follower_sensor_range: tuple[float, ...] = (1e9,) * 6  # saturated at |w| >= [N, N m]
+    outlier_gate: float = 50.0             # chi-square (6 dof) above: an outlier [1]
 
     def __post_init__(self) -> None:
         """Refuse settings the estimator cannot run with, naming the field."""
@@ -101,6 +159,11 @@ class EstimatorSettings:
             ('max_condition', self.max_condition > 1.0, '> 1'),
             ('converged_mass_rel_std', self.converged_mass_rel_std > 0.0, '> 0'),
             ('block', 1 <= self.block <= 10000, 'in [1, 10000]'),
+            ('consistency_gate', self.consistency_gate >= 0.0, '>= 0'),
+            ('correlation_window', 1 <= self.correlation_window <= 10**5, 'in [1, 1e5]'),
+            ('correlation_batch', 0 <= self.correlation_batch <= self.correlation_window,
+             'in [0, correlation_window]'),
+            ('outlier_gate', self.outlier_gate >= 10.0, '>= 10 (inf: off)'),
         )
         for name, ok, accepted in checks:
             if not ok:
@@ -109,6 +172,11 @@ class EstimatorSettings:
             sigma = np.asarray(getattr(self, name), dtype=float)
             if sigma.shape != (6,) or not np.all(np.isfinite(sigma)) or np.any(sigma <= 0):
                 raise ValueError(f'{name} needs 6 values > 0 [N, N m], got '
+                                 f'{getattr(self, name)!r}')
+        for name in ('leader_sensor_range', 'follower_sensor_range'):
+            limit = np.asarray(getattr(self, name), dtype=float)
+            if limit.shape != (6,) or np.any(np.isnan(limit)) or np.any(limit <= 0):
+                raise ValueError(f'{name} needs 6 values > 0 [N, N m] (inf: off), got '
                                  f'{getattr(self, name)!r}')
 
 
@@ -133,7 +201,7 @@ class Estimate:
     status: int
     message: str
     parameters: Vector             # L (10,)
-    covariance: Matrix             # (10, 10) of L
+    covariance: Matrix             # (10, 10) of the least-squares L, inflated
     bias: Vector                   # (6,) combined wrench offset [N, N m]; zeros if off
     condition_number: float        # of the column-scaled, whitened W [1]
     residual_rms: Vector           # (6,) unweighted [N, N m]
@@ -142,6 +210,14 @@ class Estimate:
     mass: float = float('nan')     # [kg]
     com: Vector = field(default_factory=lambda: np.full(3, np.nan))       # [m]
     inertia: Matrix = field(default_factory=lambda: np.full((3, 3), np.nan))  # about CoM
+    # the least-squares L (10,); ``parameters`` is it moved onto the consistent set when
+    # ``projected``, by the Mahalanobis distance ``projection_distance`` [1] (nan: none found)
+    raw_parameters: Vector = field(default_factory=lambda: np.full(10, np.nan))
+    projected: bool = False
+    projection_distance: float = 0.0
+    covariance_inflation: float = 1.0  # for serial correlation, already in ``covariance`` [1]
+    rejected_outliers: int = 0     # samples skipped by the outlier gate
+    rejected_saturated: int = 0    # samples skipped for a saturated reading
 
     @property
     def std(self) -> Vector:
@@ -192,6 +268,35 @@ def estimate_errors(mass: float, com: Vector, inertia: Matrix, true_mass: float,
     }
 
 
+def _column_scaled_svd(r_ww: Matrix) -> tuple[Matrix, Vector, Matrix, Vector, Vector, float]:
+    """Return u, singular values, vt, the column scale, the kept values and the condition.
+
+    Of R's W block with its columns scaled to unit norm, so that the condition number does
+    not depend on the parameters' units; values below 1e-12 of the largest are not kept.
+    """
+    scale = np.linalg.norm(r_ww, axis=0)
+    scale[scale == 0.0] = 1.0
+    u, singular, vt = np.linalg.svd(r_ww / scale)
+    condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else float('inf')
+    return u, singular, vt, scale, singular > singular[0] * 1e-12, condition
+
+
+def _robust_weights(squares: Matrix) -> Vector:
+    """Return 1 / c_a, c_a = max(1, median_k e_ka^2 / 0.455): each whitened axis's scale.
+
+    0.455 is the median of chi-square with one degree of freedom, so c_a estimates the
+    variance of a Gaussian axis a robustly (half the samples may be outliers); never below
+    the stated noise.
+    """
+    return 1.0 / np.maximum(1.0, np.median(squares, axis=0) / CHI2_1_MEDIAN)
+
+
+def _solution(r_ww: Matrix, r_wy: Vector) -> tuple[Vector, float]:
+    """Return the (minimum-norm) least-squares solution of R and the condition number."""
+    u, singular, vt, scale, keep, condition = _column_scaled_svd(r_ww)
+    return (vt[keep].T @ ((u[:, keep].T @ r_wy) / singular[keep])) / scale, condition
+
+
 class LoadEstimator:
     """Streaming estimator: :meth:`add` samples in stamp order, :meth:`estimate` any time."""
 
@@ -206,6 +311,9 @@ class LoadEstimator:
         self._gravity = follower.gravity
         self._leader_sigma = np.asarray(settings.leader_noise_sigma, dtype=float)
         self._follower_sigma = np.asarray(settings.follower_noise_sigma, dtype=float)
+        self._ranges = tuple(float(v) for v in settings.leader_sensor_range
+                             + settings.follower_sensor_range)
+        self._gating = bool(np.isfinite(settings.outlier_gate))
         self._dt_ns = int(round(settings.dt * 1e9))
         self.reset()
 
@@ -213,15 +321,29 @@ class LoadEstimator:
     def reset(self) -> None:
         """Forget every sample and unfreeze."""
         p = self.unknowns
+        settings = self.settings
         self._window: deque[Sample] = deque(
-            maxlen=2 * self.settings.filter_half_window + 1 + self.settings.wrench_delay_steps)
+            maxlen=2 * settings.filter_half_window + 1 + settings.wrench_delay_steps)
         self._r = np.zeros((0, p + 1))
         self._pending: list[Matrix] = []
         self._gram = np.zeros((6, p + 1, p + 1))      # unweighted, per axis: residual RMS
         self._whitening_key: Vector | None = None
-        self._whitening_factor = np.eye(6)
+        self._unwhitening = np.eye(6)
+        # the last correlation_window samples taken: whitened and unweighted [W y]
+        self._ring = np.zeros((settings.correlation_window, 6, p + 1))
+        self._ring_raw = np.zeros_like(self._ring)
+        self._ring_count = 0                           # written since the reset
+        self._gate_solution: Vector | None = None      # the outlier gate's reference: [L; -1]
+        self._gate_inverse = np.zeros((p, p))          # R^-1 then: for the leverage
+        self._gate_weights = np.ones(6)                # 1 / c_a, the axes' scales
+        self._gate_squares = np.zeros((settings.block, 6))   # e_a^2 since the reference
+        self._gate_seen = 0
+        self._next_refresh = settings.min_samples
+        self._weight = 0.0                             # sum of lambda^age over samples
         self.samples = 0
         self.gaps = 0
+        self.rejected_outliers = 0
+        self.rejected_saturated = 0
         self.frozen = False
         self._last_stamp: int | None = None
         self._newest_used: int | None = None
@@ -236,8 +358,8 @@ class LoadEstimator:
     def add(self, sample: Sample) -> bool:
         """Take one sample; return whether it added a regression row.
 
-        No row while the differentiation window fills (after a reset or a gap) or when
-        frozen.
+        No row while the differentiation window fills (after a reset or a gap), when
+        frozen, or for a row whose reading is saturated or an outlier (both counted).
         """
         if self.frozen:
             return False
@@ -248,8 +370,26 @@ class LoadEstimator:
         self._window.append(sample)
         if len(self._window) < self._window.maxlen:
             return False
+        measured = self._window[self.settings.filter_half_window
+                                + self.settings.wrench_delay_steps]
+        readings = measured.leader_wrench.tolist() + measured.follower_wrench.tolist()
+        if not all(abs(value) < limit
+                   for value, limit in zip(readings, self._ranges, strict=True)):
+            self.rejected_saturated += 1               # NaN is not < the range either
+            self._cached = None
+            return False
         row, wrench, followerMleader = self._row()
-        self._accumulate(row, wrench, followerMleader)
+        augmented = np.empty((6, self.unknowns + 1))
+        augmented[:, :-1], augmented[:, -1] = row, wrench
+        whitened = self._unwhitening_factor(followerMleader) @ augmented
+        if self._gate_solution is not None and self._outlier(whitened):
+            self.rejected_outliers += 1
+            self._cached = None
+            return False
+        self._accumulate(augmented, whitened)
+        self._newest_used = self._window[self.settings.filter_half_window].stamp_ns
+        if self._gating and self.samples >= self._next_refresh:
+            self._refresh_gate()
         return True
 
     def _row(self):
@@ -273,32 +413,35 @@ class LoadEstimator:
             rows[:, 10:] = np.eye(6)
         wrench = combined_wrench(measured.leader_wrench, measured.follower_wrench,
                                  followerMleader.translation, followerMleader.rotation)
-        self._newest_used = centre.stamp_ns
         return rows, wrench, followerMleader
 
-    def _accumulate(self, rows: Matrix, wrench: Vector, followerMleader) -> None:
-        """Whiten one sample and fold it into R (one QR of [sqrt(lambda) R; new rows])."""
-        whitening = self._whitening(followerMleader)
-        augmented = np.empty((6, self.unknowns + 1))
-        augmented[:, :-1], augmented[:, -1] = rows, wrench
-        whitened = np.linalg.solve(whitening, augmented)
+    def _accumulate(self, augmented: Matrix, whitened: Matrix) -> None:
+        """Fold one whitened sample into R (one QR of [sqrt(lambda) R; new rows])."""
         lam = self.settings.forgetting
         previous = self._r if lam == 1.0 else np.sqrt(lam) * self._r
         self._r = np.linalg.qr(np.concatenate([previous, whitened]), mode='r')
+        slot = self._ring_count % self._ring.shape[0]
+        self._ring[slot] = whitened
+        self._ring_raw[slot] = augmented
+        self._ring_count += 1
         self._pending.append(augmented)
         self.samples += 1
+        self._weight = lam * self._weight + 1.0
         self._cached = None
         if len(self._pending) >= self.settings.block:
             self._fold()
 
-    def _whitening(self, xform) -> Matrix:
-        """Return the Cholesky factor of the combined wrench's noise (kept while X holds)."""
+    def _unwhitening_factor(self, xform) -> Matrix:
+        """Return the inverse Cholesky factor of the combined wrench's noise, kept while X is.
+
+        Rows multiplied by it have white noise of unit variance.
+        """
         key = np.concatenate([xform.translation, xform.rotation.ravel()])
         if self._whitening_key is None or np.max(np.abs(key - self._whitening_key)) > 1e-6:
             self._whitening_key = key
-            self._whitening_factor = np.linalg.cholesky(wrench_noise_covariance(
-                self._leader_sigma, self._follower_sigma, xform.translation, xform.rotation))
-        return self._whitening_factor
+            self._unwhitening = np.linalg.inv(np.linalg.cholesky(wrench_noise_covariance(
+                self._leader_sigma, self._follower_sigma, xform.translation, xform.rotation)))
+        return self._unwhitening
 
     def _fold(self) -> None:
         """Add the pending samples to the per-axis Gram matrices (for the residual RMS)."""
@@ -306,6 +449,86 @@ class LoadEstimator:
             block = np.stack(self._pending)                          # (n, 6, p + 1)
             self._gram += np.einsum('nai,naj->aij', block, block)
             self._pending = []
+
+    def _ring_residuals(self, solution: Vector) -> Matrix:
+        """Return the ring's whitened residuals (n, 6) at ``solution``, oldest first."""
+        p, size = self.unknowns, self._ring.shape[0]
+        rows = self._ring[:min(self._ring_count, size)]
+        residuals = rows[:, :, :p] @ solution - rows[:, :, p]
+        if self._ring_count > size:
+            residuals = np.roll(residuals, -(self._ring_count % size), axis=0)
+        return residuals
+
+    # --- the outlier gate -------------------------------------------------------------
+    def _outlier(self, whitened: Matrix) -> bool:
+        """Return whether a whitened sample's chi-square at the reference exceeds the gate.
+
+        The leverage (a 6 x p product) is only needed, and computed, above the gate.
+        """
+        error = whitened.dot(self._gate_solution)
+        squares = error * error
+        if self._gate_seen < self._gate_squares.shape[0]:
+            self._gate_squares[self._gate_seen] = squares
+            self._gate_seen += 1
+        chi2 = float(squares.dot(self._gate_weights))
+        if chi2 <= self.settings.outlier_gate:
+            return False
+        leverage = whitened[:, :-1] @ self._gate_inverse
+        return chi2 > self.settings.outlier_gate * (1.0 + float(np.vdot(leverage, leverage)))
+
+    def _refresh_gate(self) -> None:
+        """Renew the gate's reference solution and scale; set it up the first time."""
+        p = self.unknowns
+        self._next_refresh = self.samples + self.settings.block
+        solution, condition = _solution(self._r[:p, :p], self._r[:p, p])
+        if not condition < self.settings.max_condition:
+            return                                   # not yet: keep what there is
+        if self._gate_solution is None:
+            self._set_up_gate(solution)
+        else:
+            self._gate_solution = np.append(solution, -1.0)
+            self._gate_inverse = np.linalg.inv(self._r[:p, :p])
+            if self._gate_seen:
+                self._gate_weights = _robust_weights(self._gate_squares[:self._gate_seen])
+        self._gate_seen = 0
+
+    def _set_up_gate(self, solution: Vector) -> None:
+        """Screen the samples so far for outliers, rebuild R without them, start the gate."""
+        p, gate = self.unknowns, self.settings.outlier_gate
+        count = min(self._ring_count, self._ring.shape[0])
+        rows, raw = self._ring[:count], self._ring_raw[:count]     # any order: the median
+        squares = (rows[:, :, :p] @ solution - rows[:, :, p]) ** 2
+        accepted = np.ones(count, dtype=bool)
+        weights = np.ones(6)
+        for _ in range(20):
+            weights = _robust_weights(squares[accepted])
+            keep = squares @ weights <= gate
+            if np.array_equal(keep, accepted) or not np.any(keep):
+                break
+            accepted = keep
+            factor = np.linalg.qr(rows[accepted].reshape(-1, p + 1), mode='r')
+            solution = _solution(factor[:p, :p], factor[:p, p])[0]
+            squares = (rows[:, :, :p] @ solution - rows[:, :, p]) ** 2
+        dropped = int(np.count_nonzero(~accepted))
+        if dropped and self._ring_count <= self._ring.shape[0]:    # all samples are there
+            self._rebuild(rows[accepted], raw[accepted])
+            self.rejected_outliers += dropped
+            solution = _solution(self._r[:p, :p], self._r[:p, p])[0]
+        self._gate_solution, self._gate_weights = np.append(solution, -1.0), weights
+        self._gate_inverse = np.linalg.inv(self._r[:p, :p])
+
+    def _rebuild(self, rows: Matrix, raw: Matrix) -> None:
+        """Make R, the residual sums and the ring from these samples only (oldest first)."""
+        count = rows.shape[0]
+        weights = self.settings.forgetting ** (0.5 * np.arange(count - 1, -1, -1.0))
+        self._r = np.linalg.qr((rows * weights[:, None, None]).reshape(-1, rows.shape[2]),
+                               mode='r')
+        self._gram = np.einsum('nai,naj->aij', raw, raw)
+        self._pending = []
+        self._ring[:count], self._ring_raw[:count] = rows, raw
+        self._ring_count = self.samples = count
+        self._weight = float(np.sum(weights ** 2))
+        self._cached = None
 
     # --- the estimate -----------------------------------------------------------------
     def latest_parameters(self) -> Vector:
@@ -325,42 +548,80 @@ class LoadEstimator:
         self._fold()
         p = self.unknowns
         stamp = self._newest_used if self._newest_used is not None else -1
+        counts = {'rejected_outliers': self.rejected_outliers,
+                  'rejected_saturated': self.rejected_saturated}
         if self.samples * 6 < p + 1 or self._r.shape[0] < p:
-            return self._store(Estimate(stamp, COLLECTING, f'{self.samples} samples',
-                                        np.zeros(10), np.zeros((10, 10)), np.zeros(6),
-                                        float('inf'), np.zeros(6), self.samples, False))
+            return self._store(Estimate(stamp, COLLECTING, f'{self.samples} samples'
+                                        + self._rejections(), np.zeros(10),
+                                        np.zeros((10, 10)), np.zeros(6), float('inf'),
+                                        np.zeros(6), self.samples, False,
+                                        raw_parameters=np.zeros(10), **counts))
         r_ww, r_wy = self._r[:p, :p], self._r[:p, p]
         rss = float(np.sum(self._r[p:, p] ** 2))
-        scale = np.linalg.norm(r_ww, axis=0)
-        scale[scale == 0.0] = 1.0
-        u, singular, vt = np.linalg.svd(r_ww / scale)
-        condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else float('inf')
-        keep = singular > singular[0] * 1e-12
+        u, singular, vt, scale, keep, condition = _column_scaled_svd(r_ww)
         solution = (vt[keep].T @ ((u[:, keep].T @ r_wy) / singular[keep])) / scale
-        dof = max(6 * self.samples - p, 1)
+        dof = max(6.0 * self._weight - p, 1.0)
         variance = (rss + float(np.sum((r_wy - r_ww @ solution) ** 2))) / dof
         inverse = (vt[keep].T / singular[keep] ** 2) @ vt[keep] / np.outer(scale, scale)
-        covariance = variance * inverse
+        inflation = serial_correlation_factor(self._ring_residuals(solution),
+                                              self.settings.correlation_batch)
+        covariance = inflation * variance * inverse
         augmented = np.append(solution, -1.0)
         residual_rms = np.sqrt(np.maximum(
             np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / self.samples)
-        parameters = solution[:10]
+        raw = solution[:10]
         bias = solution[10:] if self.settings.estimate_bias else np.zeros(6)
-        consistent = is_physically_consistent(parameters)
-        status, message = self._status(parameters, covariance, condition, consistent, vt)
+        parameters, distance, failure = self._consistent(raw, covariance[:10, :10], condition)
+        consistent = parameters is not None
+        projected = consistent and distance > 0.0
+        parameters = raw if parameters is None else parameters
+        status, message = self._status(parameters, raw, covariance, condition, inflation, vt,
+                                       consistent, distance, failure)
         mass, com, inertia = float('nan'), np.full(3, np.nan), np.full((3, 3), np.nan)
         if parameters[0] > 0:
             mass, com, inertia = split_parameter_vector(parameters)
-        return self._store(Estimate(stamp, status, message, parameters,
+        return self._store(Estimate(stamp, status, message + self._rejections(), parameters,
                                     covariance[:10, :10], bias, condition, residual_rms,
-                                    self.samples, consistent, mass, com, inertia))
+                                    self.samples, consistent, mass, com, inertia, raw,
+                                    projected, distance, inflation, **counts))
+
+    def _consistent(self, raw: Vector, covariance: Matrix,
+                    condition: float) -> tuple[Vector | None, float, str]:
+        """Return the consistent L to report (None: none), the move's distance, and why not.
+
+        ``raw`` itself when consistent (distance 0); else its projection when that moves it
+        by at most ``consistency_gate`` (a Mahalanobis distance); else None with the
+        distance (nan when no projection was found: the reason is given).
+        """
+        if is_physically_consistent(raw):
+            return raw, 0.0, ''
+        if not condition < self.settings.max_condition:
+            return None, float('nan'), 'not identified'
+        try:
+            nearest, distance = project_to_consistent(raw, covariance)
+        except ValueError as error:
+            return None, float('nan'), str(error)
+        if distance <= self.settings.consistency_gate:
+            return nearest, distance, ''
+        return None, distance, ''
 
     def _store(self, estimate: Estimate) -> Estimate:
         self._cached = estimate
         return estimate
 
-    def _status(self, parameters: Vector, covariance: Matrix, condition: float,
-                consistent: bool, vt: Matrix) -> tuple[int, str]:
+    def _rejections(self) -> str:
+        """Return the message's note of the samples skipped, if any."""
+        notes = []
+        if self.rejected_outliers:
+            notes.append(f'{self.rejected_outliers} outliers (chi-square > '
+                         f'{self.settings.outlier_gate:g})')
+        if self.rejected_saturated:
+            notes.append(f'{self.rejected_saturated} saturated readings')
+        return f'; skipped {" and ".join(notes)}' if notes else ''
+
+    def _status(self, parameters: Vector, raw: Vector, covariance: Matrix, condition: float,
+                inflation: float, vt: Matrix, consistent: bool, distance: float,
+                failure: str) -> tuple[int, str]:
         settings = self.settings
         names = PARAMETER_NAMES + (BIAS_NAMES if settings.estimate_bias else ())
         if self.frozen:
@@ -374,15 +635,26 @@ class LoadEstimator:
                 f'does not identify {", ".join(names[i] for i in weakest)} (least excited '
                 'direction); rotate the load about more axes')
         if not consistent:
-            return INCONSISTENT, 'no rigid body has these parameters (pseudo-inertia not ' \
-                'positive definite)'
-        mass_std = float(np.sqrt(max(covariance[0, 0], 0.0)))
+            nearest = (f'none near ({failure})' if np.isnan(distance) else
+                       f'the nearest that is lies {distance:.3g} standard deviations away '
+                       f'(Mahalanobis) > consistency_gate {settings.consistency_gate:g}')
+            return INCONSISTENT, ('no rigid body has these parameters (pseudo-inertia not '
+                                  f'positive definite): {nearest}')
+        std = standard_deviations(covariance[:10, :10])
+        mass_std = float(std[0])
         relative = mass_std / parameters[0]
+        notes = f', covariance inflation {inflation:.3g}'
+        if distance > 0.0:                             # consistent here: projected
+            moves = np.abs(parameters - raw) / np.where(std > 0, std, np.inf)
+            worst = int(np.argmax(moves))
+            notes += (f'; projected onto the physically consistent set: Mahalanobis distance '
+                      f'{distance:.3g} <= {settings.consistency_gate:g}, largest move '
+                      f'{moves[worst]:.2g} std ({PARAMETER_NAMES[worst]})')
         if relative > settings.converged_mass_rel_std:
             return COLLECTING, (f'std(m)/m = {relative:.3g} > '
-                                f'{settings.converged_mass_rel_std:g}')
+                                f'{settings.converged_mass_rel_std:g}{notes}')
         return CONVERGED, (f'{self.samples} samples, condition {condition:.3g}, std(m)/m '
-                           f'{relative:.2g}')
+                           f'{relative:.2g}{notes}')
 
 
 class EstimationStream:
@@ -472,6 +744,26 @@ def estimator_parameters():
                       1.0 + 1e-9, 1e12),
         ParameterSpec('converged_mass_rel_std', default.converged_mass_rel_std,
                       'converged once std(m) / m is below this [1]', 1e-9, 1.0),
+        ParameterSpec('consistency_gate', default.consistency_gate,
+                      'an estimate no rigid body has is moved onto the nearest one that is if '
+                      'the move is at most this Mahalanobis distance, else inconsistent; '
+                      '0: never moved [1]', 0.0, 1e6),
+        ParameterSpec('correlation_window', default.correlation_window,
+                      'samples whose residuals estimate the serial correlation that inflates '
+                      'the covariance (1.6 kB each) [1]', 1, 10**5),
+        ParameterSpec('correlation_batch', default.correlation_batch,
+                      'batch length of those batch means; 0: sqrt of the samples in the window, '
+                      '1: residuals taken as white (no inflation) [1]', 0, 10**5),
+        ParameterSpec('leader_sensor_range', list(default.leader_sensor_range),
+                      'a leader reading at or beyond this on any axis is saturated, its '
+                      'sample skipped [N, N m]', 1e-9, 1e12, lengths=(6,)),
+        ParameterSpec('follower_sensor_range', list(default.follower_sensor_range),
+                      'a follower reading at or beyond this on any axis is saturated, its '
+                      'sample skipped [N, N m]', 1e-9, 1e12, lengths=(6,)),
+        ParameterSpec('outlier_gate', default.outlier_gate,
+                      'a sample whose whitened residual has a chi-square (6 dof) above this '
+                      'is an outlier and skipped (50: p = 4.7e-9 for a good one) [1]',
+                      10.0, 1e12),
         ParameterSpec('publish_period', 0.1,
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
     ))
@@ -496,7 +788,13 @@ def _settings(values) -> EstimatorSettings:
         follower_noise_sigma=tuple(float(v) for v in values['follower_noise_sigma']),
         forgetting=float(values['forgetting']), min_samples=int(values['min_samples']),
         max_condition=float(values['max_condition']),
-        converged_mass_rel_std=float(values['converged_mass_rel_std']))
+        converged_mass_rel_std=float(values['converged_mass_rel_std']),
+        consistency_gate=float(values['consistency_gate']),
+        correlation_window=int(values['correlation_window']),
+        correlation_batch=int(values['correlation_batch']),
+        leader_sensor_range=tuple(float(v) for v in values['leader_sensor_range']),
+        follower_sensor_range=tuple(float(v) for v in values['follower_sensor_range']),
+        outlier_gate=float(values['outlier_gate']))
 
 
 def estimator_from_parameters(values) -> LoadEstimator:

@@ -42,9 +42,12 @@ from dualarm_control.estimation import (  # noqa: E402
     RecursiveEstimator,
     batch_estimate,
     centroid_to_leader,
+    clip_to_consistent,
     combined_wrench,
     is_physically_consistent,
+    project_to_consistent,
     regressor,
+    serial_correlation_factor,
 )
 
 RNG = np.random.default_rng(19)
@@ -144,3 +147,103 @@ def test_eqs_7_8_and_22_signs():
     assert_allclose(wrench, [0, 0, 10.0, 0, -5.0, 0])
     assert_allclose(centroid_to_leader(np.array([1.0, 0, 0]), np.array([0.4, 0.1, 0])),
                     [0.6, -0.1, 0])
+
+
+def second_moment(inertia):
+    """Sigma_c = tr(I_c)/2 E - I_c."""
+    return 0.5 * np.trace(inertia) * np.eye(3) - inertia
+
+
+def inconsistent_body():
+    """A 2 kg body whose Sigma_c has one eigenvalue -0.002 kg m^2 (Izz > Ixx + Iyy)."""
+    rotation = pin.utils.rotate('y', 0.4) @ pin.utils.rotate('z', -0.7)
+    sigma = rotation @ np.diag([0.02, 0.05, -0.002]) @ rotation.T
+    return parameter_vector(2.0, np.array([0.1, -0.2, 0.05]), np.trace(sigma) * np.eye(3) - sigma)
+
+
+def mahalanobis(move, covariance):
+    return float(np.sqrt(move @ np.linalg.solve(covariance, move)))
+
+
+def test_clip_keeps_mass_and_com_and_clips_the_second_moment():
+    parameters = inconsistent_body()
+    assert not is_physically_consistent(parameters)
+    clipped = clip_to_consistent(parameters, floor=1e-6)
+    assert is_physically_consistent(clipped)
+    mass, com, inertia = split_parameter_vector(clipped)
+    assert mass == pytest.approx(2.0)
+    assert_allclose(com, [0.1, -0.2, 0.05], atol=1e-12)
+    eigenvalues = np.linalg.eigvalsh(second_moment(inertia))
+    assert_allclose(eigenvalues, [0.05e-6, 0.02, 0.05], rtol=1e-9, atol=1e-12)
+    _, parameters_ok = random_body()
+    assert_allclose(clip_to_consistent(parameters_ok), parameters_ok, rtol=1e-12, atol=1e-14)
+    with pytest.raises(ValueError, match='mass'):
+        clip_to_consistent(-parameters_ok)
+
+
+def test_projection_in_the_frobenius_metric_of_sigma_c_is_the_eigen_clip():
+    # m and c known (tiny variance), the inertia entries weighted so that the distance is
+    # the Frobenius norm of Sigma_c's change: the nearest consistent point is then Sigma_c
+    # with its negative eigenvalue set to 0, and the distance that eigenvalue over 1e-3
+    parameters = inconsistent_body()
+    to_sigma = np.array([[-0.5, 0, 0, 0.5, 0, 0.5], [0, -1, 0, 0, 0, 0], [0, 0, -1, 0, 0, 0],
+                         [0.5, 0, 0, -0.5, 0, 0.5], [0, 0, 0, 0, -1, 0],
+                         [0.5, 0, 0, 0.5, 0, -0.5]])        # Sigma's upper entries from I's
+    frobenius = np.diag([1.0, 2.0, 2.0, 1.0, 2.0, 1.0])
+    covariance = np.zeros((10, 10))
+    covariance[:4, :4] = 1e-16 * np.eye(4)
+    covariance[4:, 4:] = 1e-6 * np.linalg.inv(to_sigma.T @ frobenius @ to_sigma)
+    projected, distance = project_to_consistent(parameters, covariance)
+    assert is_physically_consistent(projected)
+    assert distance == pytest.approx(0.002 / 1e-3, rel=1e-6)
+    assert_allclose(projected, clip_to_consistent(parameters, floor=0.0), rtol=0, atol=1e-9)
+
+
+def test_projection_is_the_nearest_consistent_point_in_the_covariance_metric():
+    rng = np.random.default_rng(5)
+    parameters = inconsistent_body()
+    factor = rng.normal(size=(10, 10))
+    covariance = 1e-6 * (factor @ factor.T + 0.1 * np.eye(10))
+    projected, distance = project_to_consistent(parameters, covariance)
+    assert is_physically_consistent(projected)
+    assert distance == pytest.approx(mahalanobis(projected - parameters, covariance), rel=1e-9)
+    # no better than the clip (which is consistent too) ...
+    assert distance < mahalanobis(clip_to_consistent(parameters) - parameters, covariance)
+    # ... nor than any consistent point near the result (the minimum is unique: convex)
+    steps = rng.normal(size=(4000, 10)) @ np.linalg.cholesky(covariance).T * 0.05
+    probes = [projected + step for step in steps]
+    nearer = [mahalanobis(probe - parameters, covariance) for probe in probes
+              if is_physically_consistent(probe)]
+    assert len(nearer) > 100 and min(nearer) >= distance - 1e-6
+    # a consistent L does not move; no mass, no rigid body near
+    _, body = random_body()
+    same, zero = project_to_consistent(body, covariance)
+    assert zero == 0.0 and np.array_equal(same, body)
+    with pytest.raises(ValueError, match='mass'):
+        project_to_consistent(-body, covariance)
+
+
+def ar1(rng, count, columns, rho):
+    """A unit-variance AR(1) series: x_k = rho x_{k-1} + sqrt(1 - rho^2) w_k."""
+    series = np.empty((count, columns))
+    series[0] = rng.normal(size=columns)
+    drive = rng.normal(size=(count, columns)) * np.sqrt(1.0 - rho * rho)
+    for k in range(1, count):
+        series[k] = rho * series[k - 1] + drive[k]
+    return series
+
+
+def test_serial_correlation_factor_by_batch_means():
+    rng = np.random.default_rng(11)
+    white = rng.normal(size=(2000, 6))
+    # white: each axis's tau ~ 1 +- sqrt(2 / 44); the largest of six stays below 1.6
+    assert 1.0 <= serial_correlation_factor(white) < 1.6
+    assert serial_correlation_factor(white, batch=1) == 1.0        # batch 1: white taken
+    # AR(1), rho 0.9, on one axis only: tau = (1 + rho) / (1 - rho) = 19, less the batch
+    # means' bias 2 rho / (B (1 - rho)^2) = 4 at B = 44, is the factor (the largest axis)
+    correlated = white.copy()
+    correlated[:, 3] = ar1(rng, 2000, 1, 0.9)[:, 0]
+    assert 11.0 < serial_correlation_factor(correlated) < 21.0
+    # too few batches, or nothing to measure: 1
+    assert serial_correlation_factor(correlated[:50]) == 1.0
+    assert serial_correlation_factor(np.zeros((2000, 6))) == 1.0

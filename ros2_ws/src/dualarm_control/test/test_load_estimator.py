@@ -1,21 +1,41 @@
 """The streaming load estimator: differentiation, kinematics, bias, status, and the plant."""
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.estimation import combined_wrench, parameter_vector, regressor, skew
+from dualarm_control.config import resolve
+from dualarm_control.estimation import (
+    combined_wrench,
+    is_physically_consistent,
+    parameter_vector,
+    regressor,
+    skew,
+)
 from dualarm_control.load_estimator import (
     CONVERGED,
     FROZEN,
     ILL_CONDITIONED,
+    INCONSISTENT,
     EstimatorSettings,
     LoadEstimator,
     Sample,
+    estimate_errors,
+    estimator_parameters,
     savitzky_golay_coefficients,
+    settings_from_parameters,
     wrench_noise_covariance,
+)
+from dualarm_control.trajectory import (
+    EXCITATION_AMPLITUDES,
+    EXCITATION_FREQUENCIES,
+    EXCITATION_PHASES,
+    PAPER_Q_I_DEG,
+    ExcitationTrajectory,
 )
 
 DT = 1e-3
@@ -168,3 +188,270 @@ def test_bad_settings_are_named():
         EstimatorSettings(forgetting=0.0)
     with pytest.raises(ValueError, match='leader_noise_sigma'):
         EstimatorSettings(leader_noise_sigma=(0.0,) * 6)
+    with pytest.raises(ValueError, match='outlier_gate'):
+        EstimatorSettings(outlier_gate=5.0)
+    with pytest.raises(ValueError, match='follower_sensor_range'):
+        EstimatorSettings(follower_sensor_range=(100.0,) * 5)
+    with pytest.raises(ValueError, match='consistency_gate'):
+        EstimatorSettings(consistency_gate=-1.0)
+
+
+def test_the_node_parameters_give_the_settings():
+    assert settings_from_parameters(resolve(estimator_parameters(), {})) == EstimatorSettings()
+    given = {'consistency_gate': 2.5, 'correlation_window': 500, 'correlation_batch': 20,
+             'leader_sensor_range': [300.0] * 3 + [30.0] * 3,
+             'follower_sensor_range': [200.0] * 3 + [20.0] * 3, 'outlier_gate': 80.0}
+    settings = settings_from_parameters(resolve(estimator_parameters(), given))
+    assert (settings.consistency_gate, settings.correlation_window,
+            settings.correlation_batch, settings.outlier_gate) == (2.5, 500, 20, 80.0)
+    assert settings.leader_sensor_range == (300.0,) * 3 + (30.0,) * 3
+    assert settings.follower_sensor_range == (200.0,) * 3 + (20.0,) * 3
+
+
+# --- longer runs: a sinusoidal motion with sensor noise, and the simulated cell ----------
+SIGMA = np.array([0.05] * 3 + [0.002] * 3)          # [N, N m], a real F/T sensor at 1 kHz
+FREQUENCIES = 2 * np.pi * np.array([0.3, 0.45, 0.6, 0.75, 0.9, 1.1])     # [rad/s]
+AMPLITUDES = np.array([0.3, 0.3, 0.4, 0.8, 0.8, 0.8])                    # [rad]
+
+
+@lru_cache(maxsize=4)
+def sine_motion(count, mass, com, inertia):
+    """The follower's samples (q, qd) and the exact combined wrench, a sine per joint.
+
+    The leader holds still (X changes with the follower). The wrench is Eq. 19's for the
+    analytic acceleration; the estimator's Savitzky-Golay error on these sines is below
+    1e-4 N, far under the noise.
+    """
+    leader, follower = arms()
+    parameters = parameter_vector(mass, np.array(com), np.array(inertia))
+    fq0 = np.deg2rad([90.0, -74.0, 210.0, 90.0, 90.0, 43.0])
+    lq = np.deg2rad([-90.0, -90.0, 0.0, 0.0, 90.0, 90.0])
+    leader_placement = leader.placement(lq, leader.sensor_frame)
+    rows = []
+    for k in range(count):
+        phase = FREQUENCIES * k * DT
+        fq = fq0 + AMPLITUDES * np.sin(phase)
+        fqd = AMPLITUDES * FREQUENCIES * np.cos(phase)
+        fqdd = -AMPLITUDES * FREQUENCIES ** 2 * np.sin(phase)
+        placement, twist, acceleration = follower.frame_motion(fq, fqd, fqdd,
+                                                               follower.sensor_frame)
+        y = regressor(acceleration[:3], twist[3:], acceleration[3:],
+                      placement.rotation.T @ follower.gravity) @ parameters
+        rows.append((k * 1_000_000, fq, fqd, y, placement.actInv(leader_placement)))
+    return lq, tuple(rows), parameters
+
+
+def noisy_samples(motion, noise):
+    """Return samples whose combined wrench is the motion's plus ``noise`` (n, 6).
+
+    The leader's sensor reads it all, the follower's 0.
+    """
+    lq, rows, _ = motion
+    samples = []
+    for (stamp, fq, fqd, y, followerMleader), error in zip(rows, noise, strict=True):
+        measured = y + error
+        rotation, r = followerMleader.rotation, followerMleader.translation
+        f1 = -rotation.T @ measured[:3]
+        n1 = rotation.T @ (-measured[3:] - skew(r) @ (rotation @ f1))
+        samples.append(Sample(stamp, lq, np.zeros(6), fq, fqd, np.concatenate([f1, n1]),
+                              np.zeros(6)))
+    return samples
+
+
+def estimate_of(samples, **settings):
+    """Run an estimator over ``samples``: combined wrench noise SIGMA in the follower's axes.
+
+    (S2 = SIGMA^2 and S1 about 0 in Sigma = S2 + A S1 A^T.)
+    """
+    estimator = LoadEstimator(*arms(), EstimatorSettings(
+        leader_noise_sigma=(1e-9,) * 6, follower_noise_sigma=tuple(SIGMA), **settings))
+    for sample in samples:
+        estimator.add(sample)
+    return estimator.estimate()
+
+
+def ar1(rng, count, rho):
+    """Return (count, 6) AR(1) noise of standard deviation SIGMA, correlation rho^lag."""
+    series = np.empty((count, 6))
+    series[0] = rng.normal(size=6)
+    drive = rng.normal(size=(count, 6)) * np.sqrt(1.0 - rho * rho)
+    for k in range(1, count):
+        series[k] = rho * series[k - 1] + drive[k]
+    return series * SIGMA
+
+
+def flat_panel():
+    """A 0.4 m x 0.3 m panel of 3 kg, tilted: Izz = Ixx + Iyy in its axes (Sigma_c singular)."""
+    rotation = pin.utils.rotate('z', 0.5) @ pin.utils.rotate('x', 0.3)
+    sigma = rotation @ np.diag([3.0 * 0.4 ** 2 / 12, 3.0 * 0.3 ** 2 / 12, 0.0]) @ rotation.T
+    return np.trace(sigma) * np.eye(3) - sigma
+
+
+def to_tuple(matrix):
+    return tuple(map(tuple, matrix))
+
+
+def test_a_flat_panel_is_projected_onto_the_consistent_set_and_converges():
+    motion = sine_motion(3000, MASS, tuple(COM), to_tuple(flat_panel()))
+    truth = motion[2]
+    assert is_physically_consistent(truth)                 # on the boundary, just inside
+    samples = noisy_samples(motion, np.random.default_rng(0).normal(size=(3000, 6)) * SIGMA)
+    estimate = estimate_of(samples)
+    # the least-squares L crosses the boundary (any noise can): no rigid body has it ...
+    assert not is_physically_consistent(estimate.raw_parameters)
+    # ... but the nearest one that has lies well within its covariance: reported, converged
+    assert estimate.status == CONVERGED and estimate.projected and estimate.consistent
+    assert is_physically_consistent(estimate.parameters)
+    assert 0.0 < estimate.projection_distance <= 3.0
+    assert 'projected' in estimate.message and f'{estimate.projection_distance:.3g}' in \
+        estimate.message
+    # projecting onto a convex set that holds the truth brings the estimate nearer to it
+    inverse = np.linalg.inv(estimate.covariance)
+    raw_error, error = estimate.raw_parameters - truth, estimate.parameters - truth
+    assert error @ inverse @ error < raw_error @ inverse @ raw_error
+    assert np.linalg.norm(estimate.inertia - flat_panel()) < 2e-5         # [kg m^2]
+    # with no move allowed, the same data are inconsistent as before
+    strict = estimate_of(samples, consistency_gate=0.0)
+    assert strict.status == INCONSISTENT and not strict.projected and not strict.consistent
+    assert_allclose(strict.parameters, estimate.raw_parameters, rtol=0, atol=0)
+
+
+def test_an_estimate_far_from_any_rigid_body_stays_inconsistent():
+    sigma = np.diag([0.04, 0.0225, -0.005])                 # a negative second moment
+    motion = sine_motion(1500, MASS, tuple(COM), to_tuple(np.trace(sigma) * np.eye(3) - sigma))
+    samples = noisy_samples(motion, np.random.default_rng(1).normal(size=(1500, 6)) * SIGMA)
+    estimate = estimate_of(samples)
+    assert estimate.status == INCONSISTENT and not estimate.consistent
+    assert not estimate.projected and estimate.projection_distance > 3.0
+    assert_allclose(estimate.parameters, estimate.raw_parameters, rtol=0, atol=0)
+    assert 'standard deviations away' in estimate.message
+
+
+def test_the_covariance_is_inflated_for_serially_correlated_residuals():
+    motion = sine_motion(3000, MASS, tuple(COM), to_tuple(INERTIA))
+    truth = motion[2]
+    white = estimate_of(noisy_samples(
+        motion, np.random.default_rng(0).normal(size=(3000, 6)) * SIGMA))
+    assert 1.0 <= white.covariance_inflation < 1.6     # the largest of 6 estimates of 1
+    assert white.rejected_outliers == 0                 # and no good sample is an outlier
+    correlated = [estimate_of(noisy_samples(motion, ar1(np.random.default_rng(seed), 3000,
+                                                        0.9)))
+                  for seed in (0, 1)]
+    reported, uninflated = [], []
+    for estimate in correlated:
+        # AR(1), rho 0.9: tau = 19 (less the batch means' bias)
+        assert 10.0 < estimate.covariance_inflation < 25.0
+        assert estimate.rejected_outliers == 0
+        z = (estimate.parameters - truth) / estimate.std
+        assert abs(z[0]) < 3.0                          # std(m) covers the mass's error
+        reported.extend(z)
+        uninflated.extend(z * np.sqrt(estimate.covariance_inflation))
+    # over the 10 parameters of both runs the errors are about one reported standard
+    # deviation; the white-noise covariance would have claimed them 4.4 times smaller
+    assert 0.5 < np.sqrt(np.mean(np.square(reported))) < 1.6
+    assert np.sqrt(np.mean(np.square(uninflated))) > 3.0
+
+
+def test_saturated_readings_are_skipped_and_counted():
+    samples, parameters = synthetic_samples(400)
+    broken = list(samples)
+    for k in (250, 260, 270):                            # a sensor at its range
+        s = broken[k]
+        broken[k] = Sample(s.stamp_ns, s.leader_q, s.leader_qd, s.follower_q, s.follower_qd,
+                           s.leader_wrench, np.array([0.0, 0.0, -1000.0, 0.0, 0.0, 0.0]))
+    s = broken[280]                                      # a reading lost: NaN
+    broken[280] = Sample(s.stamp_ns, s.leader_q, s.leader_qd, s.follower_q, s.follower_qd,
+                         np.full(6, np.nan), s.follower_wrench)
+    ranged = LoadEstimator(*arms(), EstimatorSettings(
+        estimate_bias=False, follower_sensor_range=(1000.0,) * 3 + (100.0,) * 3))
+    unranged = LoadEstimator(*arms(), EstimatorSettings(estimate_bias=False,
+                                                        outlier_gate=float('inf')))
+    for sample in broken:
+        ranged.add(sample)
+        unranged.add(sample)
+    estimate = ranged.estimate()
+    assert estimate.rejected_saturated == 4 and estimate.rejected_outliers == 0
+    assert estimate.samples == 400 - 4 - 4          # the window of 5, the 4 skipped
+    assert_allclose(estimate.parameters, parameters, rtol=1e-8, atol=1e-9)
+    assert '4 saturated readings' in estimate.message
+    # unranged, the NaN is still refused but the 1000 N readings wreck the exact fit
+    assert unranged.estimate().rejected_saturated == 1
+    assert np.linalg.norm(unranged.estimate().parameters - parameters) > 1e-2
+
+
+@lru_cache(maxsize=1)
+def cell_run():
+    """3 s of the default cell's excitation with real sensor noise: samples and truth."""
+    from dualarm_sim.closed_loop import run_closed_loop
+    from dualarm_sim.plant import DualArmPlant, PlantConfig
+    from dualarm_sim.sensors import SensorSpec
+
+    noise = tuple(SIGMA)
+    config = PlantConfig(leader_sensor=SensorSpec(noise_sigma=noise),
+                         follower_sensor=SensorSpec(noise_sigma=noise), seed=0)
+    trajectory = ExcitationTrajectory(np.deg2rad(PAPER_Q_I_DEG), EXCITATION_AMPLITUDES,
+                                      EXCITATION_FREQUENCIES, EXCITATION_PHASES, 3.0, 0.75)
+    samples = []
+
+    def take(state):
+        leader, follower = state.arms['leader'], state.arms['follower']
+        samples.append(Sample(int(round(state.time * 1e9)), leader.q, leader.qd, follower.q,
+                              follower.qd, leader.wrench, follower.wrench))
+
+    run_closed_loop(config, trajectory, 3.0, take)
+    return config, tuple(samples), DualArmPlant(config).true_load_parameters('follower')[:3]
+
+
+def cell_estimator(config, **settings):
+    return LoadEstimator(
+        load_arm(config.leader_arm, 'leader_', base_placement=config.leader_base,
+                 gravity=config.gravity),
+        load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
+                 gravity=config.gravity),
+        EstimatorSettings(dt=config.dt, wrench_delay_steps=1, leader_noise_sigma=tuple(SIGMA),
+                          follower_noise_sigma=tuple(SIGMA), **settings))
+
+
+def test_gross_outliers_are_gated_out_of_a_cell_run():
+    config, samples, truth = cell_run()
+    rng = np.random.default_rng(7)
+    spiked = list(samples)
+    hits = rng.choice(np.arange(100, len(samples) - 10), size=len(samples) // 100,
+                      replace=False)                     # 1 %, some before min_samples
+    for k in hits:
+        s = spiked[k]
+        readings = s.leader_wrench.copy(), s.follower_wrench.copy()
+        readings[rng.integers(2)][rng.integers(3)] += rng.choice([-200.0, 200.0])    # [N]
+        spiked[k] = Sample(s.stamp_ns, s.leader_q, s.leader_qd, s.follower_q, s.follower_qd,
+                           *readings)
+    runs = {}
+    for name, data, settings in (('clean', samples, {}), ('spiked', spiked, {}),
+                                 ('ungated', spiked, {'outlier_gate': float('inf')})):
+        estimator = cell_estimator(config, **settings)
+        for k, sample in enumerate(data):
+            estimator.add(sample)
+            if name == 'spiked' and k % 100 == 0:
+                estimator.estimate()             # publishing does not change the result
+        runs[name] = estimator.estimate()
+    errors = {name: estimate_errors(e.mass, e.com, e.inertia, *truth)
+              for name, e in runs.items()}
+    targets = {'mass_rel': 0.005, 'com_mm': 2.0, 'inertia_rel': 0.05}    # the bench's
+    for name in ('clean', 'spiked'):
+        assert runs[name].status == CONVERGED
+        assert all(errors[name][key] < limit for key, limit in targets.items()), errors
+    # every spike is counted (the clean run skips a few start-up samples as well)
+    assert runs['spiked'].rejected_outliers - runs['clean'].rejected_outliers == len(hits)
+    assert f'{runs["spiked"].rejected_outliers} outliers' in runs['spiked'].message
+    assert_allclose(runs['spiked'].parameters, runs['clean'].parameters,
+                    atol=float(np.max(3 * runs['clean'].std)))
+    # without the gate the same spikes drive the estimate out of the targets
+    assert runs['ungated'].rejected_outliers == 0
+    assert any(errors['ungated'][key] > limit for key, limit in targets.items()), errors
+    # the estimates in between changed nothing: live and offline stay identical
+    again = cell_estimator(config)
+    for sample in spiked:
+        again.add(sample)
+    repeated = again.estimate()
+    assert np.array_equal(repeated.parameters, runs['spiked'].parameters)
+    assert np.array_equal(repeated.covariance, runs['spiked'].covariance)
+    assert repeated.rejected_outliers == runs['spiked'].rejected_outliers
