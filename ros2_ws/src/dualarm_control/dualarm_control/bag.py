@@ -9,8 +9,15 @@ What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
   (YAML, as rosbag2 writes it);
 - each message with its log time (reception) and publish time (the header stamp when it
   has one) in nanoseconds;
-- small chunks (64 KiB by default) closed as they fill, so that a recorder killed mid-run
-  leaves a file readable up to its last closed chunk; a ``metadata.yaml`` beside it.
+- small chunks (64 KiB by default) closed as they fill, and closed anyway once the oldest
+  message not yet written out is ``flush_period`` old (0.5 s of wall time by default):
+  checked at each write and by :meth:`BagWriter.flush_if_due` or :meth:`BagWriter.flush`,
+  which the recorder calls from a timer so that it holds when traffic is low. Each closed
+  chunk goes straight to the operating system (no buffer in this process), and a timed
+  flush also fsyncs the file. So a recorder killed mid-run (SIGKILL included) leaves a file
+  readable up to its last closed chunk, losing at most the open one: the messages of the
+  last ``flush_period``. A finished file also has its summary and footer, and a
+  ``metadata.yaml`` beside it.
 
 The .msg texts come from the installed packages (``share/<pkg>/msg/<Name>.msg`` on
 AMENT_PREFIX_PATH), as the ROS 2 wheels and a system ROS install them.
@@ -23,6 +30,7 @@ import os
 from pathlib import Path
 import re
 import struct
+import time
 
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
@@ -97,14 +105,57 @@ def _ros2_type(type_name: str) -> str:
     return f'{package}/msg/{name}'
 
 
+class _DirectStream:
+    """A binary file whose every write goes to the operating system at once.
+
+    The mcap writer hands a whole record (a chunk, its message indexes) to ``write``; with
+    no buffer in this process, a record written is in the OS's page cache and survives a
+    SIGKILL of the process (mcap would wrap a raw file in a ``BufferedWriter``, which is why
+    this is not an ``io.RawIOBase``).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self._file = open(path, 'wb', buffering=0)
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        while view:
+            view = view[self._file.write(view):]
+        return len(data)
+
+    def tell(self) -> int:
+        return self._file.tell()
+
+    def flush(self) -> None:
+        """Do nothing: nothing is buffered here."""
+
+    def fsync(self) -> None:
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        self._file.close()
+
+
 class BagWriter:
     """Write one MCAP file in the ros2 profile (see the module doc)."""
 
-    def __init__(self, path: str | Path, chunk_size: int = 64 * 1024) -> None:
-        """Open ``path`` (its folder is made) and start the file."""
+    def __init__(self, path: str | Path, chunk_size: int = 64 * 1024,
+                 flush_period: float = 0.5, fsync: bool = True) -> None:
+        """Open ``path`` (its folder is made) and start the file.
+
+        :param chunk_size: close a chunk once it holds this much [bytes]
+        :param flush_period: close the open chunk once its oldest message not written out is
+            this old [s, wall time]; checked at each :meth:`write` and :meth:`flush_if_due`
+            (call that or :meth:`flush` from a timer, so that it holds when no message comes)
+        :param fsync: fsync the file at each :meth:`flush` and at :meth:`close`
+        """
+        if not flush_period > 0:
+            raise ValueError(f'flush_period must be > 0 s, got {flush_period!r}')
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._stream = open(self.path, 'wb')
+        self.flush_period = float(flush_period)
+        self._fsync = fsync
+        self._stream = _DirectStream(self.path)
         self._writer = Writer(self._stream, chunk_size=chunk_size,
                               compression=CompressionType.ZSTD)
         self._writer.start(profile='ros2', library='dualarm_control.bag')
@@ -113,6 +164,7 @@ class BagWriter:
         self.counts: dict[str, int] = {}
         self.first_ns: int | None = None
         self.last_ns = 0
+        self._open_since: float | None = None   # monotonic time of the oldest unflushed message
 
     def add_topic(self, topic: str, type_name: str, qos_yaml: str = DEFAULT_QOS) -> None:
         """Declare a topic and its type (once) before writing its messages."""
@@ -137,10 +189,36 @@ class BagWriter:
         self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns,
                                                                       log_time_ns)
         self.last_ns = max(self.last_ns, log_time_ns)
+        if self._open_since is None:
+            self._open_since = time.monotonic()
+        else:
+            self.flush_if_due()
+
+    def flush_if_due(self) -> bool:
+        """Flush when the oldest message not flushed is ``flush_period`` old; say if so."""
+        if (self._open_since is None
+                or time.monotonic() - self._open_since < self.flush_period):
+            return False
+        self.flush()
+        return True
+
+    def flush(self) -> None:
+        """Close the open chunk (if it holds a message), write it out and fsync the file.
+
+        What was written before is then on disk: a process killed after this loses none of it.
+        """
+        if self._open_since is None:
+            return
+        self._writer.flush()
+        if self._fsync:
+            self._stream.fsync()
+        self._open_since = None
 
     def close(self) -> None:
         """Finish the file (summary and footer) and write metadata.yaml beside it."""
         self._writer.finish()
+        if self._fsync:
+            self._stream.fsync()
         self._stream.close()
         write_metadata(self.path, {t: (ros2_type, self.counts[t])
                                    for t, (_, ros2_type) in self._channels.items()},

@@ -7,8 +7,13 @@ publishers are transient local is subscribed transient local, so latched values 
 Five times a second it publishes ``/recorder/status`` (std_msgs/String, JSON:
 ``{"messages": {topic: count}, "newest_stamp_ns": {topic: stamp}}``, the stamp being the
 newest header stamp written), so that whoever stops it can first wait for the last message of
-a run to be on disk; on SIGINT it finishes the file and writes metadata.yaml beside it. The
-bag format is in dualarm_control/bag.py.
+a run to be on disk; on SIGINT it finishes the file and writes metadata.yaml beside it.
+
+Killed (SIGKILL, a crash), it leaves a file that ``dualarm_control.bag.read_messages`` reads
+up to its last closed chunk: chunks close as they fill (64 KiB), and at the latest
+``flush_period`` (0.5 s) after the oldest message not yet written out, when a timer closes,
+writes out and fsyncs the open one even if no message comes. So a kill loses at most the last
+``flush_period`` of messages. The bag format is in dualarm_control/bag.py.
 """
 
 from __future__ import annotations
@@ -34,6 +39,9 @@ RECORDER_PARAMETERS = (
                   10.0),
     ParameterSpec('status_period', 0.2, 'how often to publish /recorder/status [s]', 0.01,
                   10.0),
+    ParameterSpec('flush_period', 0.5,
+                  'close, write out and fsync the open chunk at the latest this long after '
+                  'its first message: what a killed recorder loses at most [s]', 0.01, 10.0),
 )
 STAMPED_FIRST = ('std_msgs/Header', 'builtin_interfaces/Time')
 DEPTH = 1000
@@ -60,7 +68,7 @@ class BagRecorder(Node):
         super().__init__('bag_recorder', **kwargs)
         values = declare_all(self, RECORDER_PARAMETERS)
         self._wanted = {t for t in values['topics'] if t}
-        self._writer = BagWriter(values['path'])
+        self._writer = BagWriter(values['path'], flush_period=values['flush_period'])
         self._stamped: dict[str, bool] = {}
         self._subs = {}
         self._newest: dict[str, int] = {}
@@ -68,6 +76,7 @@ class BagRecorder(Node):
         self._discovery_timer = self.create_timer(values['discovery_period'],
                                                   self.discovery_callback)
         self._status_timer = self.create_timer(values['status_period'], self.status_callback)
+        self._flush_timer = self.create_timer(values['flush_period'], self.flush_callback)
         self.get_logger().info(f"recording {sorted(self._wanted) or 'every topic'} to "
                                f"{values['path']}")
 
@@ -110,6 +119,10 @@ class BagRecorder(Node):
         """Say how much was recorded, per topic, and the newest stamp written."""
         self._status_pub.publish(String(data=json.dumps(
             {'messages': self._writer.counts, 'newest_stamp_ns': self._newest})))
+
+    def flush_callback(self) -> None:
+        """Close, write out and fsync the open chunk (when traffic is low: none closed it)."""
+        self._writer.flush()
 
     def on_shutdown(self) -> None:
         """Finish the bag (summary, footer, metadata.yaml)."""
