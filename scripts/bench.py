@@ -8,11 +8,19 @@ absolute numbers, across machines). Figures so far:
   plant_steps_per_s   core plant steps per second at a 1 ms step (8 kg load, gravity,
                       holding torques, sensor noise on): target >= 20,000 (20x real time)
   estimator_update_us the recursive estimator's update per sample: one QR of
-                      [R; 6 whitened rows] and the solve for L (16 unknowns): target <= 50
+                      [R; 6 whitened rows], the residual ring, and the solve for L (16
+                      unknowns): target <= 50
   estimator_sample_us a whole sample of the load estimator (kinematics, Eqs. 7-8 and 19,
                       whitening, update)
   estimator_batch_1e6_s batch least squares (estimation.batch_estimate) over 10^6 samples
                       (6e6 x 10 rows): target <= 2 s
+  compensation_step_us the supervisor's step (supervisor.Supervisor.step) under Strategy 2
+                      (saturation, with the follower's capacity) and, as
+                      strategy1_step_us, under Strategy 1 (F0 along the plan, the split)
+  lockstep_inprocess_rtf every node's law in one loop (closed_loop.run_scenario, paper
+                      scenario, Strategy 1, estimator included): the ceiling of the graph
+  bag_write_msgs_per_s, bag_read_msgs_per_s  bag.py writing and reading JointState
+                      messages (CDR, 6 joints) in the rosbag2 MCAP profile
 """
 
 import argparse
@@ -55,8 +63,7 @@ def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
     q_l, q_f = rng.normal(size=6), rng.normal(size=6)
     data = [Sample(k * 1_000_000, q_l, rng.normal(size=6), q_f, rng.normal(size=6),
                    rng.normal(size=6), rng.normal(size=6)) for k in range(samples)]
-    rows, wrench = rng.normal(size=(6, 16)), rng.normal(size=6)
-    followerMleader = pin.SE3.Identity()
+    augmented = rng.normal(size=(6, 17))        # [W_i E | y_i], 16 unknowns
     updates, whole = [], []
     for _ in range(repeats):
         estimator.reset()
@@ -66,7 +73,7 @@ def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
         whole.append((time.perf_counter() - start) / samples * 1e6)
         start = time.perf_counter()
         for _ in range(samples):
-            estimator._accumulate(rows, wrench, followerMleader)  # noqa: SLF001 - the update alone
+            estimator._accumulate(augmented, augmented)  # noqa: SLF001 - the update alone
             estimator.latest_parameters()
         updates.append((time.perf_counter() - start) / samples * 1e6)
     return statistics.median(updates), statistics.median(whole)
@@ -89,6 +96,78 @@ def bench_batch(samples: int, repeats: int) -> float:
     return statistics.median(times)
 
 
+def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
+    """Return the median [us] of one supervisor step: Strategy 2, then Strategy 1."""
+    import numpy as np
+
+    from dualarm_control.arm_model import load_arm
+    from dualarm_control.load_distribution import KnownLoad
+    from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
+
+    plant = DualArmPlant()
+    plant.reset()
+    config = plant.config
+    leader = load_arm('puma560', 'leader_', base_placement=config.leader_base)
+    follower = load_arm('puma560', 'follower_', base_placement=config.follower_base)
+    q1, q2 = plant.state.arms['leader'].q, plant.state.arms['follower'].q
+    rng = np.random.default_rng(2)
+    qd1, qd2 = rng.normal(scale=0.1, size=6), rng.normal(scale=0.1, size=6)
+    tracking = TrackingInput(np.array([0.0, 0.0, -1e-3]), leader.torque_limits * 0.95,
+                             leader.torque_limits, np.zeros(6, bool))
+    results = []
+    for strategy in ('force_compensation', 'load_estimation'):
+        supervisor = Supervisor(leader, follower, SupervisorSettings(strategy=strategy))
+        supervisor.set_load(KnownLoad(8.0, np.array([0.0, 0.0, 0.25]), np.eye(3) * 0.1))
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            for k in range(steps):
+                supervisor.step(k * 1_000_000, q1, qd1, q1, qd1, tracking, q2, qd2, np.zeros(6))
+            times.append((time.perf_counter() - start) / steps * 1e6)
+        results.append(statistics.median(times))
+    return results[0], results[1]
+
+
+def bench_inprocess(duration: float) -> float:
+    """Return the real-time factor of the whole cell's laws in one loop (run_scenario)."""
+    from dualarm_control.arm_model import share_dir
+    from dualarm_sim.closed_loop import run_scenario, scenario_values
+
+    values = scenario_values(share_dir() / 'scenarios' / 'paper_section4.yaml')
+    start = time.perf_counter()
+    run_scenario(values, duration=duration, strategy='load_estimation')
+    return duration / (time.perf_counter() - start)
+
+
+def bench_bag(messages: int, repeats: int) -> tuple[float, float]:
+    """Return the median messages per second of writing and of reading a bag."""
+    import tempfile
+
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from dualarm_control.bag import BagWriter, read_messages
+
+    msg = JointState(name=[f'leader_joint_{j}' for j in range(1, 7)],
+                     position=[0.1] * 6, velocity=[0.2] * 6, effort=[0.3] * 6)
+    data = serialize_message(msg)
+    writes, reads = [], []
+    with tempfile.TemporaryDirectory() as folder:
+        for r in range(repeats):
+            path = Path(folder) / f'bench{r}.mcap'
+            start = time.perf_counter()
+            writer = BagWriter(path)
+            writer.add_topic('/leader/joint_states', 'sensor_msgs/msg/JointState')
+            for k in range(messages):
+                writer.write('/leader/joint_states', data, k * 1_000_000)
+            writer.close()
+            writes.append(messages / (time.perf_counter() - start))
+            start = time.perf_counter()
+            count = sum(1 for _ in read_messages(path))
+            reads.append(count / (time.perf_counter() - start))
+    return statistics.median(writes), statistics.median(reads)
+
+
 def main() -> None:
     """Run the benchmarks, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -103,9 +182,16 @@ def main() -> None:
     figures['estimator_update_us'] = update
     figures['estimator_sample_us'] = whole
     figures['estimator_batch_1e6_s'] = bench_batch(1_000_000, 1 if args.quick else 3)
+    strategy2, strategy1 = bench_supervisor(300 if args.quick else 1000, repeats)
+    figures['compensation_step_us'] = strategy2
+    figures['strategy1_step_us'] = strategy1
+    figures['lockstep_inprocess_rtf'] = bench_inprocess(1.0 if args.quick else 3.9)
+    write, read = bench_bag(20_000 if args.quick else 100_000, repeats)
+    figures['bag_write_msgs_per_s'] = write
+    figures['bag_read_msgs_per_s'] = read
     print(f'{"figure":<34}{"value":>14}')
     for name, value in figures.items():
-        print(f'{name:<34}{value:>14,.1f}')
+        print(f'{name:<34}{value:>14,.{3 if abs(value) < 10 else 1}f}')
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(figures, indent=2) + '\n')
     print(f'written: {args.json}')

@@ -40,4 +40,6 @@ fi
 # shellcheck disable=SC1091
 . "$_dualarm_root/ros2_ws/install/setup.bash"
 export DUALARM_ROOT="$_dualarm_root"
+# Fast DDS over UDP on the loopback, as the starter uses it (why: nodes/cell.py, DDS_TRANSPORTS)
+export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 unset _dualarm_root

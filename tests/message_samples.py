@@ -47,6 +47,13 @@ def sample_compensation_status() -> CompensationStatus:
     msg.b2 = -2.25
     msg.compensation_wrench = Wrench(force=Vector3(x=1.0, y=-2.0, z=3.0),
                                      torque=Vector3(x=-0.1, y=0.2, z=-0.3))
+    msg.load_known = True
+    msg.load_mass = 7.98
+    msg.handover = 0.5
+    msg.leader_feedforward_wrench = Wrench(force=Vector3(x=0.5, y=0.25, z=39.0),
+                                           torque=Vector3(x=0.1, y=-0.05, z=0.0))
+    msg.distribution_min_margin = -0.125
+    msg.distribution_feasible = False
     return msg
 
 

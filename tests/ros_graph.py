@@ -15,6 +15,8 @@ import time
 
 import pytest
 
+from dualarm_control.nodes.cell import DDS_TRANSPORTS
+
 # Fast DDS maps a domain id to UDP ports; ids up to 232 fit on Linux. Tests take 100-199 and
 # leave the low ids to people's own graphs.
 DOMAIN_RANGE = range(100, 200)
@@ -47,6 +49,7 @@ def graph_environment(domain_id: int) -> dict[str, str]:
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.pop('ROS_STATIC_PEERS', None)
     env['PYTHONUNBUFFERED'] = '1'
+    env.setdefault(*DDS_TRANSPORTS)         # what the starter uses (see nodes/cell.py)
     return env
 
 
@@ -114,8 +117,8 @@ class Listener:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID',
-                                               'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                               'FASTDDS_BUILTIN_TRANSPORTS')})
         self._rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context)

@@ -49,8 +49,8 @@ class Controllers:
     """Both arms' controllers in the test process: record states, answer with efforts."""
 
     def __init__(self, env, policy=None):
-        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID',
-                                               'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                               'FASTDDS_BUILTIN_TRANSPORTS')})
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('test_controllers', context=self.context)

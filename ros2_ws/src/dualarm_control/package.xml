@@ -15,6 +15,9 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>dualarm_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <!-- pinocchio, numpy and PyYAML come from the pinned Python environment (requirements/). -->
 
   <test_depend>python3-pytest</test_depend>

@@ -271,8 +271,15 @@ class SaturationCompensation:
         self._force = np.zeros(3)
 
     def update(self, jacobian: Matrix, error: Vector, torque_required: Vector,
-               limit: Vector) -> CompensationResult:
-        """Return the compensation for one step; ``error`` is x1d - x1 (3,) [m]."""
+               limit: Vector, capacity=None) -> CompensationResult:
+        """Return the compensation for one step; ``error`` is x1d - x1 (3,) [m].
+
+        :param capacity: None, or a function of the wrench (6,) that returns the largest
+            scale s in [0, 1] of it that the follower can exert within its limits
+            (:func:`follower_capacity`). The integrated state is scaled by s too
+            (back-calculation anti-windup): what the follower cannot give is not asked of
+            it and does not pile up while it cannot.
+        """
         n = jacobian.shape[1]
         if self._torque is None:
             self._torque = np.zeros(n)
@@ -285,6 +292,11 @@ class SaturationCompensation:
             self._force = self._force + self.error_gain * self.dt * error
         wrench = (follower_wrench_from_torque(jacobian, self._torque, self.damping)
                   + np.concatenate([self._force, np.zeros(3)]))
+        if capacity is not None:
+            scale = float(capacity(wrench))
+            if scale < 1.0:
+                self._torque, self._force = scale * self._torque, scale * self._force
+                wrench = scale * wrench
         torque = -jacobian.T @ wrench                 # what it does to the leader (Eq. 41)
         split = TorqueSplit(0.0, 0.0, None, None)
         return CompensationResult(active, float(np.linalg.norm(torque)), torque, split,
@@ -298,38 +310,28 @@ class SaturationCompensation:
                                          self.release_steps)
 
 
-STRATEGIES = ('none', 'force_compensation')
-DIRECTIONS = ('saturation', 'paper')
+def follower_capacity(bias: Vector, jacobian_t: Matrix, limit: Vector, margin: float):
+    """Return the capacity function of :meth:`SaturationCompensation.update` for a follower.
 
+    The follower's torque for a wrench w it adds is T(s) = bias + s (jacobian_t @ w), affine
+    in the scale s: the largest s in [0, 1] with |T_j(s)| <= margin limit_j for every joint
+    (0 when the bias alone is past it on a joint that w would push further).
 
-def supervisor_parameters():
-    """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
-    from dualarm_control.config import ParameterSpec, role_arm_parameters
-    from dualarm_control.position_control import DELTA_PAPER
+    :param bias: (n,) the follower's torque without w (its dynamics and its other wrench).
+    :param jacobian_t: (n, 6) maps w (the compensation's wrench, in its frame and point) to
+        the follower's joint torques.
+    """
+    bound = margin * np.asarray(limit, dtype=float)
+    bias = np.asarray(bias, dtype=float)
 
-    leader = role_arm_parameters('leader')
-    follower = role_arm_parameters('follower', (0.8, 0.0, 0.3),
-                                   exclude=('gravity', 'torque_limits'))
-    return leader + follower + (
-        ParameterSpec('strategy', 'force_compensation',
-                      "'none' (no compensation) or 'force_compensation' (Strategy 2)",
-                      choices=STRATEGIES, read_only=False),
-        ParameterSpec('direction', 'saturation',
-                      "'saturation' (the follower takes the leader's excess and missing "
-                      "force) or 'paper' (Eqs. 42-46 as printed)", choices=DIRECTIONS),
-        ParameterSpec('position_error_bound', DELTA_PAPER, 'delta of Eq. 24 [m]', 1e-9, 1.0),
-        ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
-        ParameterSpec('kp', ForceCompensation(1.0).kp, "paper: Eq. 25's gain [N/m]",
-                      0.0, 1e9),
-        ParameterSpec('damping', ForceCompensation(1.0).damping,
-                      "Eq. 26's damped inverse: lambda [m]", 0.0, 10.0),
-        ParameterSpec('margin', 0.9, 'saturation: fraction of the limit a joint may use [1]',
-                      1e-3, 1.0),
-        ParameterSpec('excess_rate', 50.0, 'saturation: integral rate of the excess [1/s]',
-                      0.0, 999.0),
-        ParameterSpec('error_gain', 5.0e5,
-                      'saturation: integral gain of the position error [N/(m s)]', 0.0, 1e9),
-        ParameterSpec('release_time', 1.0,
-                      'compensation stays on this long after the leader is calm [s]',
-                      0.0, 1e3),
-    )
+    def capacity(wrench: Vector) -> float:
+        step = jacobian_t @ wrench
+        scale = 1.0
+        for b, d, m in zip(bias, step, bound, strict=True):
+            if d > TINY:
+                scale = min(scale, max((m - b) / d, 0.0))
+            elif d < -TINY:
+                scale = min(scale, max((-m - b) / d, 0.0))
+        return scale
+
+    return capacity

@@ -103,6 +103,21 @@ class FollowerController:
                               wrench_target=target, wrench_error=error)
 
 
+def hold_torque(arm: ArmModel, q: Vector, qd: Vector, q_hold: Vector,
+                omega: float = 20.0) -> tuple[Vector, Vector]:
+    """Return (torque, required) that hold ``q_hold``: the safe state of a controller.
+
+    Computed torque on the arm's own model (gravity included) with a critically damped PD
+    of bandwidth ``omega`` [rad/s]: T = B(q, qd, omega^2 (q_hold - q) - 2 omega qd),
+    clamped at the arm's limits. A controller that lost an input it cannot do without
+    commands this until the input returns.
+    """
+    qdd = omega ** 2 * (np.asarray(q_hold) - q) - 2.0 * omega * np.asarray(qd)
+    required = arm.inverse_dynamics(q, qd, qdd)
+    limit = arm.torque_limits
+    return np.minimum(np.maximum(required, -limit), limit), required
+
+
 FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
     ParameterSpec('force_kp', FollowerGains().kp, 'proportional gain on the wrench error [1]',
                   0.0, 0.999),
@@ -112,6 +127,9 @@ FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
     ParameterSpec('wait_for_compensation', False,
                   'lockstep with a supervisor: answer state k only with the compensating '
                   'wrench of step k-1 in (deterministic runs) [bool]'),
+    ParameterSpec('wrench_timeout', 0.5,
+                  'a joint state without its wrist reading for this long (wall time): hold '
+                  'position with gravity torques until readings return [s]', 1e-3, 1e3),
     ParameterSpec('compensation_timeout', 0.5,
                   'a compensating wrench older than this (wall time) falls back to zero [s]',
                   1e-3, 1e3),

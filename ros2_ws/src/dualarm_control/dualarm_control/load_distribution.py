@@ -364,3 +364,235 @@ def _positive(array: Vector, name: str) -> Vector:
     if not np.all(array > 0):
         raise ValueError(f'{name} must be > 0, got {array}')
     return array
+
+
+# --- Strategy 1 in the loop: the known load's wrench along the planned motion, shared ----
+
+@dataclass(frozen=True)
+class KnownLoad:
+    """The load as the estimator knows it, in the follower's sensor frame (where L lives).
+
+    :ivar mass: [kg] > 0.
+    :ivar com: (3,) centre of mass r2 in the follower's sensor frame [m] (Eq. 11).
+    :ivar inertia: (3, 3) about the centre of mass, sensor-frame axes [kg m^2] (I_c, Eq. 16).
+    """
+
+    mass: float
+    com: Vector
+    inertia: Matrix
+
+    def __post_init__(self) -> None:
+        """Refuse what no rigid body is (the supervisor only takes converged estimates)."""
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f'load mass must be > 0 kg, got {self.mass!r}')
+        _array(self.com, (3,), 'com')
+        inertia = _array(self.inertia, (3, 3), 'inertia')
+        if not np.allclose(inertia, inertia.T, atol=1e-9):
+            raise ValueError(f'load inertia must be symmetric, got {inertia.tolist()}')
+
+
+@dataclass(frozen=True)
+class Share:
+    """One step of :class:`LoadSharing`.
+
+    ``leader_wrench`` and ``follower_wrench`` are F_1, F_2 of the distribution: what each
+    arm exerts on the load at its grasp point (its sensor origin), world axes [N, N m].
+    """
+
+    object_wrench: Vector        # F0 (6,), about the planned centre of mass, world axes
+    leader_wrench: Vector
+    follower_wrench: Vector
+    distribution: Distribution
+
+
+class LoadSharing:
+    """Strategy 1 for one step: the follower's share of the known load along the plan.
+
+    The object moves with the leader's sensor frame, whose planned motion follows from the
+    leader's reference (q_d, qd_d, qdd_d): the paper's leader tracks the object's path.
+    Through the grasp, measured now as X = T1^-1 T2 (Eq. 5, from both arms' joint states),
+    that gives the planned motion of the load's centre of mass, F0 by Eqs. 33-34
+    (:func:`object_wrench`) and the follower's planned joint accelerations; the arms'
+    present configurations give J_i and B_i, and :func:`distribute` the split.
+
+    The follower's planned acceleration: its sensor frame moves with the object, so its
+    classical acceleration [a2; dw] (sensor axes) is the leader frame's carried through X,
+    and qdd_2 = J2^-1 ([a2; dw] - c2(q2, qd2)) with c2 the classical acceleration at
+    qdd = 0 (least squares, so a near-singular follower degrades gracefully).
+    """
+
+    def __init__(self, leader: ArmModel, follower: ArmModel,
+                 weights: Sequence[ArrayLike] | None = None,
+                 internal_wrench: ArrayLike | None = None) -> None:
+        """Use both arms' models (limits included); gravity is the leader model's."""
+        self.leader, self.follower = leader, follower
+        self.weights = weights
+        self.internal_wrench = internal_wrench
+        self.gravity = leader.gravity
+
+    def step(self, load: KnownLoad, q1: Vector, qd1: Vector, reference, q2: Vector,
+             qd2: Vector) -> Share:
+        """Return F0 and its split for the arms at (q_i, qd_i), the leader's plan ``reference``.
+
+        :param reference: the leader's JointSample (q, qd, qdd) for this step.
+        """
+        leader, follower = self.leader, self.follower
+        sensor1, sensor2 = leader.sensor_frame, follower.sensor_frame
+        leaderMfollower = leader.placement(q1, sensor1).actInv(
+            follower.placement(q2, sensor2))
+        planned, twist, acceleration = leader.frame_motion(reference.q, reference.qd,
+                                                           reference.qdd, sensor1)
+        w = twist[3:]
+        a, dw = acceleration[:3], acceleration[3:]
+
+        def carried(r: Vector) -> Vector:   # classical acceleration of a point fixed at r
+            return a + cross(dw, r) + cross(w, cross(w, r))
+
+        com_leader = leaderMfollower.act(np.asarray(load.com, dtype=float))
+        rotation = planned.rotation
+        rotation_follower = rotation @ leaderMfollower.rotation
+        f0 = object_wrench(load.mass,
+                           rotation_follower @ load.inertia @ rotation_follower.T,
+                           rotation @ carried(com_leader), rotation @ w, rotation @ dw,
+                           self.gravity)
+        # the follower's planned joint accelerations (sensor axes of the follower)
+        target = np.concatenate([leaderMfollower.rotation.T @ carried(leaderMfollower.translation),
+                                 leaderMfollower.rotation.T @ dw])
+        _, _, drift = follower.frame_motion(q2, qd2, np.zeros(follower.nv), sensor2)
+        jacobian2 = follower.jacobian(q2, sensor2, 'local')
+        qdd2 = np.linalg.lstsq(jacobian2, target - drift, rcond=None)[0]
+        com_world = follower.placement(q2, sensor2).act(np.asarray(load.com, dtype=float))
+        split = distribute_for_motion(
+            [leader, follower], [q1, q2], [qd1, qd2], [reference.qdd, qdd2], com_world, f0,
+            weights=self.weights, internal_wrench=self.internal_wrench)
+        return Share(f0, split.wrenches[0].copy(), split.wrenches[1].copy(), split)
+
+
+def cross(a: Vector, b: Vector) -> Vector:
+    """Return a x b for two (3,) vectors (np.cross costs 10x this on 3-vectors)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+def about_origin(wrench: Vector, point: Vector) -> Vector:
+    """Return a wrench at ``point`` (world axes) as the same wrench about the world origin."""
+    return np.concatenate([wrench[:3], wrench[3:] + cross(point, wrench[:3])])
+
+
+def in_frame(wrench: Vector, worldMframe) -> Vector:
+    """Return a wrench about the world origin (world axes) at a frame's origin, in its axes.
+
+    ``worldMframe``: the frame's pinocchio SE3 (what ``worldMframe.actInv`` does to a
+    pin.Force).
+    """
+    rotation, origin = worldMframe.rotation, worldMframe.translation
+    return np.concatenate([rotation.T @ wrench[:3],
+                           rotation.T @ (wrench[3:] - cross(origin, wrench[:3]))])
+
+
+def follower_capacity_at(follower: ArmModel, q2: Vector, qd2: Vector, point: Vector,
+                         margin: float, share: Vector | None = None):
+    """Return :func:`compensation.follower_capacity` for a wrench the follower adds at ``point``.
+
+    The wrench (world axes, about ``point``, the leader's end effector for Strategy 2) is
+    exerted at the follower's grasp: T2 = B2(q2, qd2, 0) + J2^T (share + w moved there),
+    J2 world-aligned at the follower's sensor origin. ``share``: the follower's wrench
+    already asked for (Strategy 1's F2 at its grasp, world axes), None for none.
+    """
+    from dualarm_control.compensation import follower_capacity
+
+    p2 = follower.placement(q2, follower.sensor_frame).translation
+    jacobian = follower.jacobian(q2, follower.sensor_frame, 'world')
+    shift = np.eye(6)
+    shift[3:, :3] = skew(np.asarray(point, dtype=float) - p2)     # n2 = n + (p - p2) x f
+    bias = follower.inverse_dynamics(q2, qd2, np.zeros(follower.nv))
+    if share is not None:
+        bias = bias + jacobian.T @ share
+    return follower_capacity(bias, jacobian.T @ shift, follower.torque_limits, margin)
+
+
+@dataclass(frozen=True)
+class StrategyOneStep:
+    """What Strategy 1 sends the arms for one step; wrenches on the load, world, about 0."""
+
+    follower_wrench: Vector     # (6,) the follower's (its desired wrench is added to it)
+    leader_wrench: Vector       # (6,) the leader's feed-forward share F1
+    handover: float             # [0, 1]: the distribution's share in what is sent
+    share: Share | None         # None while the load is unknown
+    fallback: object            # the Strategy 2 step (CompensationResult), None without
+
+
+class KnownLoadStrategy:
+    """Strategy 1 in the loop, with Strategy 2 as the net before and under it.
+
+    Before the load is known (no converged estimate yet), the leader carries the load by
+    position control and :class:`~dualarm_control.compensation.SaturationCompensation`
+    (Strategy 2) has the follower take what the leader cannot. Once a load is set, its
+    distribution (:class:`LoadSharing`) is faded in over ``handover_steps``: the follower's
+    wrench goes linearly from Strategy 2's to F2 and the leader's feed-forward from zero
+    to F1. Then Strategy 2 starts afresh (nothing integrated) on top of the distribution:
+    with a good estimate the leader's error stays inside delta and it never acts; with a
+    wrong one it takes over what the leader still lacks, as it would without an estimate.
+    A newer estimate replaces the load at once (the estimate moves slowly once converged).
+    """
+
+    def __init__(self, sharing: LoadSharing, fallback, handover_steps: int) -> None:
+        """``fallback``: a SaturationCompensation or None; ``handover_steps`` >= 1."""
+        if handover_steps < 1:
+            raise ValueError(f'handover_steps must be >= 1, got {handover_steps}')
+        self.sharing, self.fallback = sharing, fallback
+        self.handover_steps = handover_steps
+        self.load: KnownLoad | None = None
+        self._since = 0           # steps since the load became known
+
+    def set_load(self, load: KnownLoad | None) -> None:
+        """Use ``load`` from the next step on; None forgets it (back to Strategy 2 alone)."""
+        if load is None or self.load is None:
+            self._since = 0
+        self.load = load
+
+    def _fraction(self) -> float:
+        return min(self._since / self.handover_steps, 1.0)
+
+    def restart(self) -> None:
+        """Fade the distribution in again (the strategy was switched to this one)."""
+        self._since = 0
+
+    def step(self, q1: Vector, qd1: Vector, reference, q2: Vector, qd2: Vector,
+             jacobian1: Matrix, error: Vector, torque_required: Vector,
+             torque_limit: Vector) -> StrategyOneStep:
+        """One step: the arms' state, the leader's plan and tracking (for Strategy 2).
+
+        :param jacobian1: the leader's world-aligned Jacobian at its end effector.
+        :param error: x1d - x1 (3,) [m]; :param torque_required: the leader's, before its
+            clamp [N m]; :param torque_limit: its limits [N m].
+        """
+        leader, follower = self.sharing.leader, self.sharing.follower
+        share = (None if self.load is None
+                 else self.sharing.step(self.load, q1, qd1, reference, q2, qd2))
+        fallback, fallback_wrench = None, np.zeros(6)
+        if self.fallback is not None:
+            point1 = leader.placement(q1).translation
+            capacity = follower_capacity_at(
+                follower, q2, qd2, point1, self.fallback.margin,
+                None if share is None else self._fraction() * share.follower_wrench)
+            fallback = self.fallback.update(jacobian1, error, torque_required, torque_limit,
+                                            capacity)
+            fallback_wrench = about_origin(fallback.follower_wrench, point1)
+        if share is None:
+            return StrategyOneStep(fallback_wrench, np.zeros(6), 0.0, None, fallback)
+        f1 = about_origin(share.leader_wrench,
+                          leader.placement(q1, leader.sensor_frame).translation)
+        f2 = about_origin(share.follower_wrench,
+                          follower.placement(q2, follower.sensor_frame).translation)
+        self._since += 1
+        s = self._fraction()
+        if self._since < self.handover_steps:
+            return StrategyOneStep(s * f2 + (1.0 - s) * fallback_wrench, s * f1, s, share,
+                                   fallback)
+        if self._since == self.handover_steps:
+            if self.fallback is not None:
+                self.fallback.reset()        # Strategy 2 starts afresh under the split
+            return StrategyOneStep(f2, f1, 1.0, share, fallback)
+        return StrategyOneStep(f2 + fallback_wrench, f1, 1.0, share, fallback)

@@ -6,6 +6,12 @@ The law is computed torque on the leader's own model plus PD feedback:
 
 clamped at the joints' torque limits. The load enters only through the wrist, as the
 disturbance J1^T F1 of Eq. 31, which the feedback rejects while no joint saturates.
+
+Strategy 1 (the load known): the supervisor hands the leader its share F1 of the load's
+wrench (the wrench the leader exerts on the load, at its sensor origin, sensor axes), and
+the law feeds it forward as Eq. 31 reads in this project's signs, T1 = B1 + J1^T F1, with
+J1 the sensor frame's LOCAL Jacobian: the feedback then only corrects what the estimate
+and the split miss.
 """
 
 from __future__ import annotations
@@ -68,10 +74,18 @@ class LeaderController:
         self._kd = 2.0 * self.gains.zeta * self.gains.omega
         self._limit = arm.torque_limits
 
-    def update(self, q: Vector, qd: Vector, desired: JointSample) -> LeaderOutput:
-        """Return the torques for the measured (q, qd) and the desired sample."""
+    def update(self, q: Vector, qd: Vector, desired: JointSample,
+               feedforward_wrench: Vector | None = None) -> LeaderOutput:
+        """Return the torques for the measured (q, qd) and the desired sample.
+
+        :param feedforward_wrench: (6,) F1, the leader's share of the load (on the load, at
+            the sensor origin, sensor axes) [N, N m]; None: no feed-forward.
+        """
         qdd_command = desired.qdd + self._kp * (desired.q - q) + self._kd * (desired.qd - qd)
         required = self.arm.inverse_dynamics(q, qd, qdd_command)
+        if feedforward_wrench is not None:
+            jacobian = self.arm.jacobian(q, self.arm.sensor_frame, 'local')
+            required = required + jacobian.T @ feedforward_wrench
         torque = np.minimum(np.maximum(required, -self._limit), self._limit)
         error = (self.arm.placement(q).translation
                  - self.arm.placement(desired.q).translation)
@@ -120,4 +134,11 @@ LEADER_PARAMETERS = arm_parameters() + (
                   'excitation: phase per joint [rad]'),
     ParameterSpec('excitation_duration', 10.0, 'excitation: how long [s]', 1e-3, 1e4),
     ParameterSpec('excitation_ramp', 1.0, 'excitation: fade in and out over [s]', 1e-3, 1e3),
+    ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+    ParameterSpec('wait_for_feedforward', False,
+                  "lockstep with a supervisor: answer state k only with the supervisor's "
+                  'feed-forward wrench of step k-1 in (deterministic runs) [bool]'),
+    ParameterSpec('feedforward_timeout', 0.5,
+                  'a feed-forward wrench older than this (wall time) falls back to zero [s]',
+                  1e-3, 1e3),
 )

@@ -1,5 +1,7 @@
 """Each equation of Section 3 against hand-worked cases (compensation.py)."""
 
+from pathlib import Path
+
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
@@ -9,6 +11,7 @@ from dualarm_control.compensation import (
     OverloadDetector,
     compensating_torque,
     damped_transpose_inverse,
+    follower_capacity,
     follower_wrench_from_torque,
     modified_dynamics,
     motion_direction,
@@ -17,8 +20,10 @@ from dualarm_control.compensation import (
     torque_correction_norm,
     torque_direction,
 )
+from dualarm_sim.closed_loop import run_scenario, scenario_values
 
 E = np.eye(6)
+SCENARIOS = Path(__file__).resolve().parents[1] / 'scenarios'
 
 
 def test_eq_23_24_overload_and_its_hysteresis():
@@ -111,3 +116,28 @@ def test_one_step_of_the_supervisor_law():
     assert_allclose(result.torque_correction, [0, -2.0, 0, 0, 0, 0])     # against b2
     # and the leader's torque off the motion shrinks by it: T1' = T1 + dT1 (Eq. 41)
     assert_allclose(b1 - jacobian.T @ result.follower_wrench, [3.0, 2.0, 0, 0, 0, 0])
+
+
+def test_follower_capacity_is_the_largest_scale_within_every_limit():
+    bias = np.array([1.0, -2.0, 0.0])
+    jacobian_t = np.array([[1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]])
+    capacity = follower_capacity(bias, jacobian_t, np.array([10.0, 10.0, 1.0]), 0.9)
+    assert capacity(np.array([4.0, 0, 0, 0, 0, 0])) == 1.0          # 5 of 9 N m
+    assert capacity(np.array([16.0, 0, 0, 0, 0, 0])) == 0.5         # 1 + 0.5 16 = 9
+    assert capacity(np.array([0, -14.0, 0, 0, 0, 0])) == 0.5        # -2 - 0.5 14 = -9
+    # a joint already past its bound allows no push further out, but a push back in
+    over = follower_capacity(np.array([12.0, 0.0, 0.0]), jacobian_t, np.full(3, 10.0), 0.9)
+    assert over(np.array([1.0, 0, 0, 0, 0, 0])) == 0.0
+    assert over(np.array([-1.0, 0, 0, 0, 0, 0])) == 1.0
+
+
+def test_strategy_two_with_gravity_asks_the_follower_only_what_it_can_give():
+    """The 8 kg bar with gravity: unloading the leader takes the bar's whole moment on the
+    follower's wrist. Without the capacity check the follower saturated, its force loop
+    lost the load and the loop diverged (leader 397x its limit, eps 1 m, measured); with
+    it the follower stays inside its limits and the leader's error stays millimetric."""
+    values = scenario_values(SCENARIOS / 'heavy_gravity.yaml')
+    summary = run_scenario(values, strategy='force_compensation')
+    assert summary['follower_torque_over_limit_max'] < 1.0
+    assert summary['leader_torque_over_limit_max'] < 1.3     # the start, when the load sags
+    assert summary['leader_position_error_max_m'] < 5e-3

@@ -38,3 +38,21 @@ float64 b2
 # about its origin [N, N m]. It changes the leader's torque by dT1 = -J1^T dF1 (Eq. 41); the
 # paper's Eq. 26 writes the same wrench as the leader feels it, (J1^T)^-1 dT1 = -dF1.
 geometry_msgs/Wrench compensation_wrench
+
+# Strategy 1 ('load_estimation'): the load is known once load_estimator reports it
+# converged; from then on the supervisor shares the known load's wrench F0 (Eqs. 33-34)
+# between the arms by the optimal load distribution (Eqs. 53-54, Zheng & Luh 1988).
+# True once a converged estimate is in use.
+bool load_known
+# The estimate in use: mass [kg] (0 when none).
+float64 load_mass
+# Share of the distribution in what the arms are sent: 0 before the load is known (Strategy
+# 2 holds the leader within its limits meanwhile), rising to 1 over the handover time [1].
+float64 handover
+# F1: the leader's feed-forward share, the wrench it exerts on the object, in
+# header.frame_id about its origin [N, N m] (zero without Strategy 1).
+geometry_msgs/Wrench leader_feedforward_wrench
+# The distribution's smallest torque margin over both arms, limit - |T| [N m] (a negative
+# value: no split meets every limit), and whether every joint is within its limit.
+float64 distribution_min_margin
+bool distribution_feasible

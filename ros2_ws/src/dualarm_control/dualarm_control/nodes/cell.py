@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from dualarm_control.compensation import STRATEGIES
+from dualarm_control.supervisor import STRATEGIES
 
 INSTALL = Path(os.environ.get('DUALARM_ROOT', Path(__file__).resolve().parents[5])) \
     / 'ros2_ws' / 'install'
@@ -52,10 +52,17 @@ CLOCK_MODES = ('lockstep', 'realtime')
 # step: lockstep only (in realtime nobody waits, the plant takes what has come)
 LOCKSTEP_WAITS = {
     'dualarm_control/follower_force_controller': ['wait_for_compensation:=true'],
+    'dualarm_control/leader_position_controller': ['wait_for_feedforward:=true'],
 }
 REALTIME_NO_WAITS = {
     'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
+    'dualarm_control/leader_position_controller': ['wait_for_feedforward:=false'],
 }
+# Fast DDS over UDP on the loopback only, unless the caller chose: its shared-memory transport
+# (the default) stalls every writer of a topic for seconds when a reader's process is
+# SIGKILLed, and a restarted reader then gets nothing (Fast-DDS issue 5053; measured in
+# tests/test_kill_matrix.py). UDP costs about a third of the lockstep rate here.
+DDS_TRANSPORTS = ('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
 STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
@@ -177,6 +184,7 @@ class Interruption:
 def _environment(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain_id)
+    env.setdefault(*DDS_TRANSPORTS)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env.get('ROS_AUTOMATIC_DISCOVERY_RANGE',
                                                    'LOCALHOST')
     env['PYTHONUNBUFFERED'] = '1'
@@ -356,7 +364,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     overrides = _overrides(options, duration)
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
-    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                           'FASTDDS_BUILTIN_TRANSPORTS')})
     args = None
     if options.composed:
         # one process: the params files and overrides go to every node of the context;

@@ -1,38 +1,47 @@
-"""compensation_supervisor: Strategy 2, the follower takes over what the leader cannot carry.
+"""compensation_supervisor: the strategy switch; the follower takes what the leader cannot carry.
 
 Answers step k once it has the leader's state, reference and tracking (Eqs. 23-24) and the
 follower's state and wrench, all stamped t_k; publishes, stamped t_k,
 ``/follower/compensation_wrench`` (WrenchStamped in ``world``, about the world origin: the
-wrench the follower adds on the object, Eq. 28) and ``/compensation/status``
-(dualarm_msgs/CompensationStatus). The follower applies it at step k+1.
+wrench the follower adds on the object, Eq. 28), ``/leader/feedforward_wrench`` (the same
+kind: the leader's share under Strategy 1, zero otherwise) and ``/compensation/status``
+(dualarm_msgs/CompensationStatus). The arms apply them at step k+1.
 
 ``strategy`` (settable at run time): ``none`` publishes zero, ``force_compensation`` runs
-Eqs. 23-46, with ``direction: saturation`` (default; what works in the closed loop) or
-``direction: paper`` (Eqs. 42-46 as printed). See dualarm_control/compensation.py.
+Eqs. 23-46 (Strategy 2), with ``direction: saturation`` (default; what works in the closed
+loop) or ``direction: paper`` (Eqs. 42-46 as printed). ``load_estimation`` is Strategy 1:
+``fallback`` (Strategy 2 or none) until ``/load_estimate`` (dualarm_msgs/LoadEstimate,
+latched, in the follower's sensor frame) reports a converged, physically consistent load;
+then the known load's wrench along the leader's plan is split by the optimal load
+distribution, the follower's share and the leader's feed-forward. A later converged
+estimate replaces the load; one that is not converged leaves the last converged one in use.
+The laws: dualarm_control/supervisor.py.
 """
 
 from __future__ import annotations
 
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-import pinocchio as pin
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.compensation import (
-    STRATEGIES,
-    ForceCompensation,
-    SaturationCompensation,
-    supervisor_parameters,
-)
 from dualarm_control.config import arm_from_parameters, role_arm_values
+from dualarm_control.load_distribution import KnownLoad
+from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LOOP_QOS
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
-from dualarm_control.trajectory import JointSample, end_effector_motion
-from dualarm_msgs.msg import CompensationStatus, LeaderTracking
+from dualarm_control.supervisor import (
+    STRATEGIES,
+    Supervisor,
+    TrackingInput,
+    supervisor_parameters,
+    supervisor_settings,
+)
+from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
 
 # the step's inputs: name -> (type, topic); a step is computed once all five share a stamp
 INPUTS = {
@@ -45,33 +54,35 @@ INPUTS = {
 
 
 class CompensationSupervisor(Node):
-    """ROS shell around the compensation laws of dualarm_control.compensation."""
+    """ROS shell around :class:`dualarm_control.supervisor.Supervisor`."""
 
     def __init__(self) -> None:
         """Declare parameters, load both arms' models, subscribe the step's inputs."""
         super().__init__('compensation_supervisor')
-        values = declare_all(self, supervisor_parameters())
+        values = declare_all(self, supervisor_parameters() + WATCHDOG_PARAMETERS)
         defaults = {'gravity': values['leader_gravity'], 'torque_limits': []}
         self._leader = arm_from_parameters(role_arm_values(values, 'leader', defaults),
                                            'leader_')
         self._follower = arm_from_parameters(role_arm_values(values, 'follower', defaults),
                                              'follower_')
-        self._strategy = values['strategy']
-        self._direction = values['direction']
-        self._bound = float(values['position_error_bound'])
-        self._dt = float(values['dt'])
-        release_steps = int(round(values['release_time'] / self._dt))
-        self._paper = ForceCompensation(self._bound, values['kp'], values['damping'],
-                                        release_steps=release_steps)
-        self._saturation = SaturationCompensation(
-            self._bound, self._dt, values['margin'], values['excess_rate'],
-            values['error_gain'], values['damping'], release_steps=release_steps)
-        self._gravity = np.asarray(values['leader_gravity'], dtype=float)
+        self._settings = supervisor_settings(values)
+        self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
-        self._previous_qd_reference: np.ndarray | None = None
-        self.rejected = 0
+        self.health = NodeHealth(self)
+        self.health.on_restart = self.restart
+        timeout = float(values['input_timeout'])
+        for _, topic in INPUTS.values():
+            self.health.watch(topic, timeout, 'no step computed: both arms fall back to zero '
+                              'compensation and feed-forward after their own timeouts')
+        self._watch_timer = self.create_timer(min(0.1, timeout / 2), self.watch_inputs)
+        self.health.extra = lambda: {
+            'strategy': self._supervisor.strategy,
+            'load_known': self._supervisor.load is not None,
+            'load_mass_kg': 0.0 if self._supervisor.load is None else self._supervisor.load.mass}
         self._wrench_pub = self.create_publisher(WrenchStamped, '/follower/compensation_wrench',
                                                  LOOP_QOS)
+        self._feedforward_pub = self.create_publisher(WrenchStamped,
+                                                      '/leader/feedforward_wrench', LOOP_QOS)
         self._status_pub = self.create_publisher(CompensationStatus, '/compensation/status',
                                                  LOOP_QOS)
         self._subs = [
@@ -79,9 +90,12 @@ class CompensationSupervisor(Node):
                                      lambda m, name=name: self.input_callback(name, m),
                                      LOOP_QOS)
             for name, (msg_type, topic) in INPUTS.items()]
+        self._estimate_sub = self.create_subscription(LoadEstimate, '/load_estimate',
+                                                      self.estimate_callback, LATCHED_QOS)
         self.add_on_set_parameters_callback(self.parameters_callback)
-        self.get_logger().info(f'strategy {self._strategy}, direction {self._direction}, '
-                               f'delta {self._bound * 1e3:.4f} mm')
+        self.get_logger().info(f"strategy {values['strategy']}, direction "
+                               f"{values['direction']}, delta "
+                               f"{values['position_error_bound'] * 1e3:.4f} mm")
 
     def parameters_callback(self, parameters) -> SetParametersResult:
         """Switch the strategy at run time; anything else here is read-only."""
@@ -91,90 +105,131 @@ class CompensationSupervisor(Node):
                     return SetParametersResult(
                         successful=False,
                         reason=f'strategy must be one of {list(STRATEGIES)}')
-                self._strategy = parameter.value
-                self._saturation.reset()
-                self.get_logger().info(f'strategy switched to {self._strategy}')
+                self._supervisor.set_strategy(parameter.value)
+                self.get_logger().info(f'strategy switched to {parameter.value}')
         return SetParametersResult(successful=True)
 
+    def estimate_callback(self, msg: LoadEstimate) -> None:
+        """Take a converged, physically consistent estimate as the known load."""
+        frame = self._follower.sensor_frame
+        if msg.header.frame_id != frame:
+            self.health.reject('/load_estimate', f'frame_id {msg.header.frame_id!r}, expected '
+                         f'{frame!r}')
+            return
+        if msg.status != CONVERGED or not msg.physically_consistent:
+            return                                   # the last converged load stays in use
+        try:
+            c = msg.center_of_mass
+            com = conversions.checked(np.array([c.x, c.y, c.z]), 'centre of mass')
+            inertia = conversions.checked(np.asarray(msg.inertia, dtype=float),
+                                          'inertia').reshape(3, 3)
+            mass = float(conversions.checked(np.array([msg.mass]), 'mass')[0])
+            load = KnownLoad(mass, com, inertia)
+        except ValueError as error:
+            self.health.reject('/load_estimate', str(error))
+            return
+        if self._supervisor.load is None:
+            self.get_logger().info(f'load known: {load.mass:.4f} kg (converged estimate of '
+                                   f'{msg.sample_count} samples)', once=True)
+        self._supervisor.offer_load(conversions.stamp_to_nanoseconds(msg.header.stamp), load)
+
+    def restart(self) -> None:
+        """Start afresh (time started again): nothing integrated, no known load."""
+        strategy = self._supervisor.strategy
+        self._supervisor = Supervisor(self._leader, self._follower, self._settings)
+        self._supervisor.set_strategy(strategy)
+        self._inputs = {}
+
+    def watch_inputs(self) -> None:
+        """Check every input's watchdog while any input comes (a paused cell stales none)."""
+        watchdogs = [self.health.watchdogs[topic] for _, topic in INPUTS.values()]
+        armed = any(w.age() <= w.timeout for w in watchdogs)
+        for watchdog in watchdogs:
+            self.health.check(watchdog.name, armed)
+
+    def _convert(self, name: str, msg):
+        """Return one input's checked values (MessageError when it is malformed)."""
+        if name == 'tracking':
+            return TrackingInput(*conversions.tracking_values(msg, self._leader.joint_names))
+        if name == 'follower_wrench':
+            frame = self._follower.sensor_frame
+            if msg.header.frame_id != frame:
+                raise conversions.MessageError(f'frame_id {msg.header.frame_id!r}, expected '
+                                               f'{frame!r}')
+            return conversions.wrench_to_array(msg.wrench)
+        names = (self._follower if name == 'follower_state' else self._leader).joint_names
+        return (conversions.joint_values(msg, 'position', names),
+                conversions.joint_values(msg, 'velocity', names))
+
     def input_callback(self, name: str, msg) -> None:
-        """Gather the inputs of each step by stamp; compute once a step has all of them.
+        """Check one input, gather the inputs of each step by stamp, compute once all are in.
 
         The plant may already send state k+1 before the leader's tracking of k comes in, so
         inputs of two steps can interleave.
         """
+        topic = INPUTS[name][1]
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        try:
+            value = self._convert(name, msg)
+        except conversions.MessageError as error:
+            self.health.reject(topic, str(error))
+            return
+        if not self.health.in_order(topic, stamp):
+            return
+        self.health.watchdogs[topic].feed()
         inputs = self._inputs.setdefault(stamp, {})
-        inputs[name] = msg
+        inputs[name] = value
         if len(inputs) < len(INPUTS):
+            if len(self._inputs) > 100:              # stamps that never complete
+                for old in sorted(self._inputs)[:-50]:
+                    del self._inputs[old]
             return
         for old in [s for s in self._inputs if s <= stamp]:
             del self._inputs[old]
         try:
-            self._step(msg.header.stamp, inputs)
-        except conversions.MessageError as error:
-            self.rejected += 1
-            self.get_logger().warning(f'step {stamp} skipped: {error}',
-                                      throttle_duration_sec=1.0)
+            self._step(msg.header.stamp, stamp, inputs)
+        except (ValueError, np.linalg.LinAlgError) as error:
+            self.health.reject('step', f'{stamp} ns: {error}')
 
-    def _step(self, stamp, inputs: dict[str, object]) -> None:
-        leader, follower = self._leader, self._follower
-        leader_state = inputs['leader_state']
-        reference = inputs['leader_reference']
-        tracking: LeaderTracking = inputs['tracking']
-        names = leader.joint_names
-        q = conversions.joint_values(leader_state, 'position', names)
-        qd = conversions.joint_values(leader_state, 'velocity', names)
-        q_ref = conversions.joint_values(reference, 'position', names)
-        qd_ref = conversions.joint_values(reference, 'velocity', names)
-        qf = conversions.joint_values(inputs['follower_state'], 'position',
-                                      follower.joint_names)
-        sensor_wrench = conversions.wrench_to_array(inputs['follower_wrench'].wrench)
-        # the reference's acceleration: a backward difference of its (smooth) velocity
-        qdd_ref = (np.zeros_like(qd_ref) if self._previous_qd_reference is None
-                   else (qd_ref - self._previous_qd_reference) / self._dt)
-        self._previous_qd_reference = qd_ref
-        jacobian = leader.jacobian(q)
-        point = leader.placement(q).translation
-        error = -np.array([tracking.position_error.x, tracking.position_error.y,
-                           tracking.position_error.z])          # x1d - x1
-        at_limit = np.array(tracking.joint_at_torque_limit, dtype=bool)
-        zero = np.zeros(6)
-        if self._strategy == 'none':
-            result = None
-        elif self._direction == 'saturation':
-            result = self._saturation.update(jacobian, error,
-                                             np.array(tracking.torque_required),
-                                             np.array(tracking.torque_limit))
-        else:
-            worldMsensor = follower.placement(qf, follower.sensor_frame)
-            on_object = worldMsensor.act(pin.Force(-sensor_wrench[:3], -sensor_wrench[3:]))
-            w2 = np.concatenate([on_object.linear,
-                                 on_object.angular - np.cross(point, on_object.linear)])
-            _, planned_velocity, planned_acceleration = end_effector_motion(
-                leader, JointSample(q_ref, qd_ref, qdd_ref))
-            result = self._paper.update(
-                jacobian, error, at_limit, leader.inverse_dynamics(q, qd, qdd_ref), w2,
-                planned_acceleration, planned_velocity, self._gravity)
-        at_point = result.follower_wrench if result is not None else zero
-        about_origin = np.concatenate([at_point[:3], at_point[3:] + np.cross(point,
-                                                                             at_point[:3])])
-        self._wrench_pub.publish(conversions.make_wrench_stamped(about_origin, stamp, 'world'))
+    def _step(self, header_stamp, stamp: int, inputs: dict[str, object]) -> None:
+        (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
+        q2, qd2 = inputs['follower_state']
+        tracking = inputs['tracking']
+        output = self._supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, tracking, q2, qd2,
+                                       inputs['follower_wrench'])
+        self._wrench_pub.publish(conversions.make_wrench_stamped(output.follower_wrench,
+                                                                 header_stamp, 'world'))
+        self._feedforward_pub.publish(conversions.make_wrench_stamped(output.leader_wrench,
+                                                                      header_stamp, 'world'))
+        self._status_pub.publish(self._status(header_stamp, output, tracking))
+
+    def _status(self, stamp, output, tracking: TrackingInput) -> CompensationStatus:
+        supervisor, result = self._supervisor, output.compensation
         status = CompensationStatus()
         status.header.stamp, status.header.frame_id = stamp, 'world'
-        status.strategy = self._strategy
+        status.strategy = supervisor.strategy
         status.compensation_active = bool(result is not None and result.active)
-        status.position_error = float(np.linalg.norm(error))
-        status.position_error_bound = self._bound
-        status.joint_names = list(names)
-        status.joint_at_torque_limit = [bool(v) for v in at_limit]
+        status.position_error = float(np.linalg.norm(output.error))
+        status.position_error_bound = supervisor.settings.bound
+        status.joint_names = list(self._leader.joint_names)
+        status.joint_at_torque_limit = [bool(v) for v in tracking.at_limit]
         if result is not None:
             status.torque_correction_norm = result.torque_correction_norm
             status.torque_correction = result.torque_correction.tolist()
             status.b1, status.b2 = result.split.b1, result.split.b2
         else:
-            status.torque_correction = [0.0] * leader.nv
-        conversions.array_to_wrench(about_origin, status.compensation_wrench)
-        self._status_pub.publish(status)
+            status.torque_correction = [0.0] * self._leader.nv
+        conversions.array_to_wrench(output.follower_wrench, status.compensation_wrench)
+        conversions.array_to_wrench(output.leader_wrench, status.leader_feedforward_wrench)
+        load = supervisor.load
+        status.load_known = supervisor.strategy == 'load_estimation' and load is not None
+        status.load_mass = float(load.mass) if status.load_known else 0.0
+        step = output.strategy1
+        if step is not None and step.share is not None:
+            status.handover = step.handover
+            status.distribution_min_margin = step.share.distribution.min_margin
+            status.distribution_feasible = step.share.distribution.feasible
+        return status
 
 
 def main(args=None):

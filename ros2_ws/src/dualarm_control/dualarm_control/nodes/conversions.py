@@ -15,10 +15,14 @@ from numpy.typing import NDArray
 from sensor_msgs.msg import JointState
 
 from dualarm_control.estimation import standard_deviations
+from dualarm_control.load_distribution import in_frame
 from dualarm_msgs.msg import LoadEstimate
 
 Vector = NDArray[np.float64]
 NANOSECONDS = 1_000_000_000
+# No joint value, wrench component or tracking figure of this cell comes near this in SI
+# units (rad, rad/s, N m, N, m); a larger one is a corrupt message, not a measurement.
+MAX_MAGNITUDE = 1e6
 
 
 class MessageError(ValueError):
@@ -54,10 +58,40 @@ def joint_values(msg: JointState, field: str, expected_names: Sequence[str]) -> 
     unknown = sorted(set(names) - set(expected_names))
     if unknown:
         raise MessageError(f'unknown joints {unknown}')
-    array = np.array([values[index[name]] for name in expected_names], dtype=float)
+    return checked(np.array([values[index[name]] for name in expected_names], dtype=float),
+                   field)
+
+
+def checked(array: Vector, what: str) -> Vector:
+    """Return ``array`` if every value is finite and plausible (|v| <= MAX_MAGNITUDE)."""
     if not np.all(np.isfinite(array)):
-        raise MessageError(f'{field} is not finite: {array.tolist()}')
+        raise MessageError(f'{what} is not finite: {array.tolist()}')
+    if np.any(np.abs(array) > MAX_MAGNITUDE):
+        raise MessageError(f'{what} is implausibly large (> {MAX_MAGNITUDE:g}): '
+                           f'{array.tolist()}')
     return array
+
+
+def tracking_values(msg, expected_names: Sequence[str]) -> tuple[Vector, Vector, Vector,
+                                                                  NDArray[np.bool_]]:
+    """Return a LeaderTracking's (position error, torque required, torque limit, at limit).
+
+    The joints must be ``expected_names`` in that order (the leader publishes its own
+    order), every array one value per joint, every number finite and plausible.
+    """
+    if list(msg.joint_names) != list(expected_names):
+        raise MessageError(f'tracking joints {list(msg.joint_names)}, expected '
+                           f'{list(expected_names)}')
+    n = len(expected_names)
+    for field in ('torque_required', 'torque_limit', 'joint_at_torque_limit'):
+        if len(getattr(msg, field)) != n:
+            raise MessageError(f'tracking {field} has {len(getattr(msg, field))} values for '
+                               f'{n} joints')
+    e = msg.position_error
+    return (checked(np.array([e.x, e.y, e.z]), 'tracking position_error'),
+            checked(np.array(msg.torque_required, dtype=float), 'tracking torque_required'),
+            checked(np.array(msg.torque_limit, dtype=float), 'tracking torque_limit'),
+            np.array(msg.joint_at_torque_limit, dtype=bool))
 
 
 def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None = None,
@@ -78,12 +112,9 @@ def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None 
 
 
 def wrench_to_array(wrench: Wrench) -> Vector:
-    """Return [fx, fy, fz, tx, ty, tz] [N, N m], checked finite."""
-    array = np.array([wrench.force.x, wrench.force.y, wrench.force.z,
-                      wrench.torque.x, wrench.torque.y, wrench.torque.z])
-    if not np.all(np.isfinite(array)):
-        raise MessageError(f'wrench is not finite: {array.tolist()}')
-    return array
+    """Return [fx, fy, fz, tx, ty, tz] [N, N m], checked finite and plausible."""
+    return checked(np.array([wrench.force.x, wrench.force.y, wrench.force.z,
+                             wrench.torque.x, wrench.torque.y, wrench.torque.z]), 'wrench')
 
 
 def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
@@ -101,6 +132,18 @@ def make_wrench_stamped(array: Vector, stamp: Time, frame_id: str) -> WrenchStam
     msg.header.frame_id = frame_id
     array_to_wrench(array, msg.wrench)
     return msg
+
+
+def wrench_in_frame(msg: WrenchStamped | None, worldMframe) -> Vector:
+    """Return a checked wrench (6,) at the origin and in the axes of a frame; zero for None.
+
+    ``msg`` is in that frame already, or in ``world`` about the world origin (any other
+    frame_id is the caller's to refuse); ``worldMframe`` is the frame's pinocchio SE3.
+    """
+    if msg is None:
+        return np.zeros(6)
+    wrench = wrench_to_array(msg.wrench)
+    return wrench if msg.header.frame_id != 'world' else in_frame(wrench, worldMframe)
 
 
 def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64],

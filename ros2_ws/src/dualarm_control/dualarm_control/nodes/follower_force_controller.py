@@ -10,22 +10,31 @@ follower's sensor frame (``follower_ft_sensor``) or in ``world`` (about the worl
 
 A state answered once is answered again with the same command if it is sent again (the
 lockstep plant resends unanswered states): the integral does not count it twice.
+
+Watchdog: a joint state whose wrist reading does not come within ``wrench_timeout`` (wall
+time) is answered by holding position with the model's gravity torques
+(force_control.hold_torque) until readings return; then force control restarts with its
+integral cleared. Each transition is logged and shown on ``/diagnostics``.
 """
 
 from __future__ import annotations
 
-import time
-
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-import pinocchio as pin
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters
-from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
+from dualarm_control.force_control import (
+    FOLLOWER_PARAMETERS,
+    FollowerController,
+    FollowerGains,
+    hold_torque,
+)
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.previous_step import PreviousStepWrench
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 
@@ -43,18 +52,25 @@ class FollowerForceController(Node):
         self._controller = FollowerController(
             self._arm, float(values['dt']), FollowerGains(values['force_kp'],
                                                           values['force_ki']))
-        self._compensation_timeout = float(values['compensation_timeout'])
-        self._wait_for_compensation = bool(values['wait_for_compensation'])
-        self._deferred_since: float | None = None
         # the newest state by stamp: (q, qd, its header stamp)
         self._states: dict[int, tuple[np.ndarray, np.ndarray, object]] = {}
         self._wrenches: dict[int, np.ndarray] = {}
         self._desired: WrenchStamped | None = None
-        # compensating wrenches by stamp, with their arrival (wall) time: state k uses the
-        # one of step k-1, as the design's lockstep says
-        self._compensations: dict[int, tuple[WrenchStamped, float]] = {}
+        self._step_ns = int(round(float(values['dt']) * conversions.NANOSECONDS))
+        # state k uses the compensating wrench of step k-1, as the design's lockstep says
+        self._compensations = PreviousStepWrench(
+            self._step_ns, float(values['compensation_timeout']),
+            bool(values['wait_for_compensation']), self.get_logger(),
+            '/follower/compensation_wrench')
         self._answered: tuple[int, JointState] | None = None
-        self.rejected = 0
+        self.health = NodeHealth(self)
+        self._wrench_watchdog = self.health.watch(
+            '/follower/wrench', float(values['wrench_timeout']),
+            'holding position with gravity torques, force control off')
+        self._hold_q: np.ndarray | None = None     # where the arm holds while it is stale
+        # states (resent ones too) arm the wrench's watchdog: a paused plant stales nothing
+        self._state_watchdog = self.health.watch(
+            '/follower/joint_states', float(values['wrench_timeout']), 'nothing to answer')
         self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
         self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', LOOP_QOS)
         self._subs = [
@@ -67,25 +83,26 @@ class FollowerForceController(Node):
             self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
                                      self.compensation_wrench_callback, LOOP_QOS),
         ]
-        self._step_ns = int(round(float(values['dt']) * conversions.NANOSECONDS))
-        if self._wait_for_compensation:
-            self._wait_timer = self.create_timer(0.05, self.wait_timer_callback)
+        self._wait_timer = self.create_timer(0.05, self.wait_timer_callback)
+        self.health.on_restart = self.restart
         self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
                                f"ki {values['force_ki']:g} 1/s")
 
-    # --- inputs ------------------------------------------------------------------------
-    def _reject(self, topic: str, reason: str) -> None:
-        self.rejected += 1
-        self.get_logger().warning(f'{topic} rejected: {reason}', throttle_duration_sec=1.0)
+    def restart(self) -> None:
+        """Drop what belongs to the old run (time started again)."""
+        self._controller.reset()
+        self._compensations.forget()
+        self._states, self._wrenches, self._answered, self._hold_q = {}, {}, None, None
 
+    # --- inputs ------------------------------------------------------------------------
     def _check_frame(self, msg: WrenchStamped, topic: str, allowed: tuple[str, ...]) -> bool:
         if msg.header.frame_id not in allowed:
-            self._reject(topic, f'frame_id {msg.header.frame_id!r} is not one of {allowed}')
+            self.health.reject(topic, f'frame_id {msg.header.frame_id!r} is not one of {allowed}')
             return False
         try:
             conversions.wrench_to_array(msg.wrench)
         except conversions.MessageError as error:
-            self._reject(topic, str(error))
+            self.health.reject(topic, str(error))
             return False
         return True
 
@@ -95,18 +112,30 @@ class FollowerForceController(Node):
             q = conversions.joint_values(msg, 'position', self._names)
             qd = conversions.joint_values(msg, 'velocity', self._names)
         except conversions.MessageError as error:
-            self._reject('/follower/joint_states', str(error))
+            self.health.reject('/follower/joint_states', str(error))
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        if not self.health.in_order('/follower/joint_states', stamp):
+            return
         self._states = {stamp: (q, qd, msg.header.stamp)}
+        self._state_watchdog.feed()
+        if self._wrench_watchdog.last is None:
+            self._wrench_watchdog.feed()          # the wrench's timeout starts with the loop
         self._answer(stamp, msg.header.stamp, resent=True)
+        self._hold_if_stale()
 
     def wrench_callback(self, msg: WrenchStamped) -> None:
         """Keep state k's sensor wrench; answer when its joints are in too."""
         if not self._check_frame(msg, '/follower/wrench', (self._sensor_frame,)):
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
+        if not self.health.in_order('/follower/wrench', stamp):
+            return
         self._wrenches = {stamp: conversions.wrench_to_array(msg.wrench)}
+        self._wrench_watchdog.feed()
+        if self._wrench_watchdog.stale and not self.health.check('/follower/wrench'):
+            self._hold_q = None                  # readings are back: force control again
+            self._controller.reset()
         self._answer(stamp, msg.header.stamp)
 
     def desired_wrench_callback(self, msg: WrenchStamped) -> None:
@@ -118,55 +147,32 @@ class FollowerForceController(Node):
         """Take the supervisor's compensating wrench dF1 (Eq. 28)."""
         if self._check_frame(msg, '/follower/compensation_wrench',
                              (self._sensor_frame, 'world')):
-            stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-            self._compensations[stamp] = (msg, time.monotonic())
-            for old in [s for s in self._compensations if s < stamp - 4 * self._step_ns]:
-                del self._compensations[old]
+            self._compensations.add(msg)
             for stamp, (_, _, header_stamp) in self._states.items():
                 self._answer(stamp, header_stamp)
 
     # --- the step ----------------------------------------------------------------------
-    def _in_sensor_frame(self, msg: WrenchStamped | None, q: np.ndarray) -> np.ndarray:
-        """Return a wrench (6,) in the sensor frame, at its origin; zero for None."""
-        if msg is None:
-            return np.zeros(6)
-        wrench = conversions.wrench_to_array(msg.wrench)
-        if msg.header.frame_id == self._sensor_frame:
-            return wrench
-        worldMsensor = self._arm.placement(q, self._sensor_frame)
-        return worldMsensor.actInv(pin.Force(wrench[:3], wrench[3:])).vector
-
-    def _compensation_for(self, stamp: int) -> tuple[WrenchStamped | None, bool]:
-        """Return the compensating wrench that state ``stamp`` uses, and whether to wait.
-
-        It is the one of the previous step. Without wait_for_compensation, the newest one
-        older than this step, if it came within compensation_timeout; with it, exactly the
-        previous step's, waited for up to compensation_timeout (then none, with a warning).
-        """
-        now = time.monotonic()
-        previous = stamp - self._step_ns
-        if self._wait_for_compensation and stamp > 0:
-            if previous in self._compensations:
-                self._deferred_since = None
-                return self._compensations[previous][0], False
-            if self._deferred_since is None:
-                self._deferred_since = now
-            if now - self._deferred_since < self._compensation_timeout:
-                return None, True
-            self.get_logger().warning('no compensating wrench for the previous step: '
-                                      'answering without it', throttle_duration_sec=1.0)
-            self._deferred_since = None
-            return None, False
-        older = [s for s in self._compensations if s < stamp]
-        if not older:
-            return None, False
-        msg, received = self._compensations[max(older)]
-        return (msg if now - received <= self._compensation_timeout else None), False
-
     def wait_timer_callback(self) -> None:
-        """Answer a deferred state once waiting for the compensation has timed out."""
+        """Answer a deferred state once waiting for its inputs has timed out."""
         for stamp, (_, _, header_stamp) in self._states.items():
             self._answer(stamp, header_stamp)
+        self._hold_if_stale()
+
+    def _hold_if_stale(self) -> None:
+        """Without wrist readings, answer the newest state by holding position (safe state)."""
+        armed = self._state_watchdog.age() <= self._state_watchdog.timeout
+        if not self._states or not self.health.check('/follower/wrench', armed):
+            return
+        stamp, (q, qd, header_stamp) = next(iter(self._states.items()))
+        if stamp in self._wrenches or (self._answered is not None
+                                       and self._answered[0] == stamp):
+            return
+        if self._hold_q is None:
+            self._hold_q = q.copy()
+        torque, _ = hold_torque(self._arm, q, qd, self._hold_q)
+        command = conversions.make_joint_state(self._names, header_stamp, effort=torque)
+        self._command_pub.publish(command)
+        self._answered = (stamp, command)
 
     def _answer(self, stamp: int, header_stamp, resent: bool = False) -> None:
         """Answer state ``stamp`` once its inputs are in; again only if it is resent."""
@@ -176,13 +182,14 @@ class FollowerForceController(Node):
             if resent:
                 self._command_pub.publish(self._answered[1])   # the plant sent it again
             return
-        compensation, wait = self._compensation_for(stamp)
+        compensation, wait = self._compensations.for_state(stamp)
         if wait:
             return
         q, qd, _ = self._states[stamp]
+        worldMsensor = self._arm.placement(q, self._sensor_frame)
         output = self._controller.update(q, qd, self._wrenches[stamp],
-                                         self._in_sensor_frame(self._desired, q),
-                                         self._in_sensor_frame(compensation, q))
+                                         conversions.wrench_in_frame(self._desired, worldMsensor),
+                                         conversions.wrench_in_frame(compensation, worldMsensor))
         command = conversions.make_joint_state(self._names, header_stamp,
                                                effort=output.torque)
         self._command_pub.publish(command)

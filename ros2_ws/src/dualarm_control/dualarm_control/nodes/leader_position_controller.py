@@ -7,19 +7,28 @@ Also publishes, stamped t_k, ``/leader/joint_reference`` (JointState: q_d [rad],
 joints at their limit of Eq. 23). The trajectory runs on the states' stamps (sim time in
 lockstep), from ``trajectory_start``.
 
+With Strategy 1 the supervisor sends the leader its share F1 of the known load on
+``/leader/feedforward_wrench`` (WrenchStamped in ``world`` about its origin, or in the
+leader's sensor frame; zero by default), fed forward as T1 = B1 + J1^T F1; state k uses the
+one of step k-1, waited for in lockstep when ``wait_for_feedforward`` is set (see
+nodes/previous_step.py).
+
 A joint state with missing or unknown joints, non-finite values or mismatched lengths is
 rejected (counted, warned about) and gets no answer: without commands the drives hold.
 """
 
 from __future__ import annotations
 
+from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import ConfigError, arm_from_parameters, resolve
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.nodes.previous_step import PreviousStepWrench
 from dualarm_control.nodes.qos import LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
@@ -46,13 +55,23 @@ class LeaderPositionController(Node):
         self._controller = LeaderController(self._arm, LeaderGains(values['omega'],
                                                                    values['zeta']))
         self._bound = float(values['position_error_bound'])
-        self.rejected = 0
+        self.health = NodeHealth(self)
         self._command_pub = self.create_publisher(JointState, '/leader/effort_command', LOOP_QOS)
         self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference',
                                                     LOOP_QOS)
         self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', LOOP_QOS)
         self._state_sub = self.create_subscription(JointState, '/leader/joint_states',
                                                    self.joint_state_callback, LOOP_QOS)
+        self._feedforward = PreviousStepWrench(
+            int(round(float(values['dt']) * conversions.NANOSECONDS)),
+            float(values['feedforward_timeout']), bool(values['wait_for_feedforward']),
+            self.get_logger(), '/leader/feedforward_wrench')
+        self._pending: tuple[JointState, object, object] | None = None   # waits for F1
+        self._feedforward_sub = self.create_subscription(
+            WrenchStamped, '/leader/feedforward_wrench', self.feedforward_callback, LOOP_QOS)
+        if self._feedforward.wait:
+            self._wait_timer = self.create_timer(0.05, self._answer_pending)
+        self.health.on_restart = self._feedforward.forget
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
             f"{values['arm']} leader, trajectory {values['trajectory']}, omega "
@@ -71,20 +90,50 @@ class LeaderPositionController(Node):
         self._bound = float(values['position_error_bound'])
         return SetParametersResult(successful=True)
 
+    def feedforward_callback(self, msg: WrenchStamped) -> None:
+        """Take the supervisor's feed-forward share F1; answer a state that waited for it."""
+        allowed = ('world', self._arm.sensor_frame)
+        if msg.header.frame_id not in allowed:
+            self.health.reject('/leader/feedforward_wrench',
+                         f'frame_id {msg.header.frame_id!r} is not one of {allowed}')
+            return
+        try:
+            conversions.wrench_to_array(msg.wrench)
+        except conversions.MessageError as error:
+            self.health.reject('/leader/feedforward_wrench', str(error))
+            return
+        self._feedforward.add(msg)
+        self._answer_pending()
+
     def joint_state_callback(self, msg: JointState) -> None:
         """Answer state k with the command, the reference and the tracking, stamped t_k."""
         try:
             q = conversions.joint_values(msg, 'position', self._names)
             qd = conversions.joint_values(msg, 'velocity', self._names)
         except conversions.MessageError as error:
-            self.rejected += 1
-            self.get_logger().warning(f'/leader/joint_states rejected: {error}',
-                                      throttle_duration_sec=1.0)
+            self.health.reject('/leader/joint_states', str(error))
             return
+        if not self.health.in_order('/leader/joint_states',
+                                    conversions.stamp_to_nanoseconds(msg.header.stamp)):
+            return
+        self._pending = (msg, q, qd)
+        self._answer_pending()
+
+    def _answer_pending(self) -> None:
+        """Answer the newest state once its feed-forward is in (or not waited for)."""
+        if self._pending is None:
+            return
+        msg, q, qd = self._pending
         stamp = msg.header.stamp
+        feedforward, wait = self._feedforward.for_state(conversions.stamp_to_nanoseconds(stamp))
+        if wait:
+            return
+        self._pending = None
         t = conversions.stamp_to_nanoseconds(stamp) * 1e-9 - self._start
         desired = self._trajectory.sample(t)
-        output = self._controller.update(q, qd, desired)
+        wrench = (None if feedforward is None else conversions.wrench_in_frame(
+            feedforward, self._arm.placement(q, self._arm.sensor_frame)))
+        output = self._controller.update(q, qd, desired, wrench)
         # reference and tracking first: the supervisor needs them for step k, and the plant
         # moves on to k+1 as soon as the command is in
         self._reference_pub.publish(conversions.make_joint_state(

@@ -25,6 +25,7 @@ from dualarm_control.load_estimator import (
     estimator_parameters,
 )
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
@@ -61,12 +62,17 @@ class LoadEstimatorNode(Node):
     def __init__(self, **kwargs) -> None:
         """Declare parameters, build both arms' models, subscribe, offer the services."""
         super().__init__('load_estimator', **kwargs)
-        values = declare_all(self, estimator_parameters())
+        values = declare_all(self, estimator_parameters() + WATCHDOG_PARAMETERS)
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
         self._stream = EstimationStream(self._estimator,
                                         int(round(values['publish_period'] * 1e9)))
-        self.rejected = 0
+        self.health = NodeHealth(self)
+        timeout = float(values['input_timeout'])
+        for _, topic in INPUTS.values():
+            self.health.watch(topic, timeout, 'no samples: the estimate is held')
+        self._watch_timer = self.create_timer(min(0.1, timeout / 2), self.watch_inputs)
+        self.health.on_restart = self._stream.reset
         self._estimate_pub = self.create_publisher(LoadEstimate, '/load_estimate', LATCHED_QOS)
         self._subs = [
             self.create_subscription(msg_type, topic,
@@ -85,16 +91,24 @@ class LoadEstimatorNode(Node):
             f'wrench delay {self._estimator.settings.wrench_delay_steps} steps')
 
     # --- inputs -------------------------------------------------------------------------
+    def watch_inputs(self) -> None:
+        """Check every input's watchdog while any input comes (a paused cell stales none)."""
+        watchdogs = [self.health.watchdogs[topic] for _, topic in INPUTS.values()]
+        armed = any(w.age() <= w.timeout for w in watchdogs)
+        for watchdog in watchdogs:
+            self.health.check(watchdog.name, armed)
+
     def input_callback(self, name: str, msg) -> None:
         """Convert and check one input; publish when the stream says an estimate is due."""
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
         try:
             value = estimator_input(self._estimator, name, msg)
         except conversions.MessageError as error:
-            self.rejected += 1
-            self.get_logger().warning(f'{INPUTS[name][1]} at {stamp} ns rejected: {error}',
-                                      throttle_duration_sec=1.0)
+            self.health.reject(INPUTS[name][1], f'at {stamp} ns: {error}')
             return
+        if not self.health.in_order(INPUTS[name][1], stamp):
+            return
+        self.health.watchdogs[INPUTS[name][1]].feed()
         estimate = self._stream.offer(stamp, name, value)
         if estimate is not None:
             self._publish(estimate)
@@ -113,8 +127,9 @@ class LoadEstimatorNode(Node):
                                    f'{estimate.message}; m = {estimate.mass:.4g} kg')
 
     def reset_callback(self, _request, response):
-        """Forget every sample."""
+        """Forget every sample (and the stamps seen: a restarted plant or a looped bag)."""
         self._stream.reset()
+        self.health.forget_order()
         self.publish()
         response.success, response.message = True, 'estimator reset'
         return response

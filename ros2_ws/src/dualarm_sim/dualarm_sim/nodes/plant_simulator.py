@@ -46,6 +46,7 @@ from std_srvs.srv import Trigger
 
 from dualarm_control.config import ConfigError
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
@@ -89,6 +90,11 @@ class PlantSimulator(Node):
         self._latest: dict[str, tuple[np.ndarray, int, float] | None] = {
             role: None for role in ARM_ROLES}
         self._q_hold: dict[str, np.ndarray | None] = {role: None for role in ARM_ROLES}
+        self.health = NodeHealth(self)
+        self.health.extra = lambda: {'step': self.step, **self.counters}
+        # shown on /diagnostics: stale while that arm's drives hold for want of a command
+        self._holding = {role: self.health.watch(f'/{role}/effort_command', math.inf,
+                                                 'drives hold') for role in ARM_ROLES}
         self.counters = {f'{role}_{kind}': 0 for role in ARM_ROLES
                          for kind in ('rejected', 'stale', 'late', 'missed')}
         self._started = False             # lockstep: the first pair of commands came
@@ -168,6 +174,7 @@ class PlantSimulator(Node):
             self._reject(role, f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
                                f'({now * 1e-9:.6f} s)')
             return
+        self._holding[role].feed()
         if self._params.clock_mode == 'realtime':
             self._latest[role] = (effort, stamp, time.monotonic())
             return
@@ -183,8 +190,7 @@ class PlantSimulator(Node):
 
     def _reject(self, role: str, reason: str) -> None:
         self.counters[f'{role}_rejected'] += 1
-        self.get_logger().warning(f'/{role}/effort_command rejected: {reason}',
-                                  throttle_duration_sec=1.0)
+        self.health.reject(f'/{role}/effort_command', reason)
 
     # --- stepping ----------------------------------------------------------------------
     def resend_callback(self) -> None:
@@ -237,11 +243,13 @@ class PlantSimulator(Node):
                 if self._q_hold[role] is None:
                     self._q_hold[role] = arm_state.q.copy()
                     self.get_logger().warning(f'{role} drives hold ({self._params.hold.mode})')
+                    self._holding[role].stale = True
                 command = hold_torque(self._plant.arms[role], self._params.hold, arm_state.q,
                                       arm_state.qd, self._q_hold[role])
             elif self._q_hold[role] is not None:
                 self._q_hold[role] = None
                 self.get_logger().info(f'{role} commands are back: drives follow them')
+                self._holding[role].stale = False
             efforts[role] = command
         self._plant.step(efforts['leader'], efforts['follower'])
         self._pending = {role: None for role in ARM_ROLES}

@@ -1,0 +1,182 @@
+"""What every node of the cell says about its inputs: rejections, stamp order, watchdogs.
+
+A node holds one :class:`NodeHealth`. Each subscriber checks its message (conversions.py
+raises MessageError for non-finite numbers, missing or unknown joints, wrong lengths; the
+node checks frame ids) and calls :meth:`NodeHealth.reject` when it fails: the message is
+counted by topic, warned about at most once a second per topic, and never reaches a
+command. :meth:`NodeHealth.in_order` refuses a stamp older than the newest accepted one on
+its topic (a resent state has the same stamp and passes), except when time started again
+(a restarted simulator): a stamp of 0 after later ones, or RESTART_AFTER messages in a row
+older than the newest and rising among themselves (the first ones of a new run may come
+before this node hears it). Then every topic's order is forgotten and the node's
+``on_restart`` runs (it drops what it kept of the old run).
+:meth:`NodeHealth.watch` gives
+an input a :class:`Watchdog`; its transitions (stale, back) are logged once each.
+
+Once a second (wall time) the node publishes ``/diagnostics`` (diagnostic_msgs/
+DiagnosticArray, the ROS convention that rqt_robot_monitor and Foxglove show): one
+DiagnosticStatus named after the node, level ERROR while an input is stale, WARN when
+messages were rejected since the last report, else OK, with the counts as key-values.
+"""
+
+from __future__ import annotations
+
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from dualarm_control.config import ParameterSpec
+
+DIAGNOSTICS_PERIOD = 1.0   # [s] wall time between /diagnostics messages
+RESTART_AFTER = 5          # rising stamps in a row behind the newest: a new run
+HARDWARE_ID = 'dualarm_cell'
+# the watchdog setting of a node whose inputs all come every step
+WATCHDOG_PARAMETERS = (
+    ParameterSpec('input_timeout', 0.5,
+                  'an input silent this long (wall time) while the others come is stale [s]',
+                  1e-3, 1e3),
+)
+
+
+class Watchdog:
+    """An input that must come at least every ``timeout`` seconds of wall time."""
+
+    def __init__(self, name: str, timeout: float, action: str) -> None:
+        """Watch input ``name``; ``action``: what the node does while it is stale (logged)."""
+        self.name, self.timeout, self.action = name, timeout, action
+        self.last: float | None = None        # wall time of the last message; None: never
+        self.stale = False
+        self.transitions = 0
+
+    def feed(self) -> None:
+        """Note that the input came now."""
+        self.last = time.monotonic()
+
+    def age(self) -> float:
+        """Seconds since the last message (inf before the first)."""
+        return float('inf') if self.last is None else time.monotonic() - self.last
+
+    def update(self, armed: bool = True) -> bool | None:
+        """Re-evaluate; return True when it just went stale, False when it just came back.
+
+        ``armed``: whether silence counts now (e.g. while the inputs it goes with come);
+        unarmed, nothing changes.
+        """
+        if not armed:
+            return None
+        stale = self.age() > self.timeout
+        if stale == self.stale:
+            return None
+        self.stale = stale
+        self.transitions += 1
+        return stale
+
+
+class NodeHealth:
+    """Counters, stamp order and watchdogs of one node, and its /diagnostics."""
+
+    def __init__(self, node, period: float = DIAGNOSTICS_PERIOD) -> None:
+        """Publish /diagnostics every ``period`` wall seconds from ``node``."""
+        self._node = node
+        self.rejected: dict[str, int] = {}
+        self.reasons: dict[str, str] = {}
+        self._reported = 0
+        self._newest: dict[str, int] = {}
+        self._behind: dict[str, list[int]] = {}     # rising stamps behind the newest
+        self.watchdogs: dict[str, Watchdog] = {}
+        self.extra = None          # a function returning more key-values (dict) for the node
+        self.on_restart = None     # called when time starts again at 0
+        self.restarts = 0
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._timer = node.create_timer(period, self.publish)
+
+    @property
+    def rejected_total(self) -> int:
+        """Messages rejected since the start, all topics."""
+        return sum(self.rejected.values())
+
+    def reject(self, topic: str, reason: str) -> None:
+        """Count a rejected message of ``topic`` and warn (throttled per topic)."""
+        self.rejected[topic] = self.rejected.get(topic, 0) + 1
+        self.reasons[topic] = reason
+        self._node.get_logger().warning(f'{topic} rejected: {reason}',
+                                        throttle_duration_sec=1.0)
+
+    def in_order(self, topic: str, stamp_ns: int) -> bool:
+        """Accept a stamp not older than the newest of ``topic``; reject (False) one that is."""
+        newest = self._newest.get(topic)
+        if newest is not None and stamp_ns < newest:
+            behind = self._behind.setdefault(topic, [])
+            behind[:] = behind if behind and stamp_ns > behind[-1] else []
+            behind.append(stamp_ns)
+            if stamp_ns != 0 and len(behind) < RESTART_AFTER:
+                self.reject(topic, f'stamp {stamp_ns * 1e-9:.9f} s is older than the newest '
+                            f'accepted, {newest * 1e-9:.9f} s')
+                return False
+            self.restarts += 1
+            self._node.get_logger().warning(
+                f'{topic}: time started again at {behind[0] * 1e-9:.3f} s after '
+                f'{newest * 1e-9:.3f} s (a restarted plant): a new run, what was kept of the '
+                'old one is dropped')
+            self._newest.clear()
+            self._behind.clear()
+            if self.on_restart is not None:
+                self.on_restart()
+        self._behind.pop(topic, None)
+        self._newest[topic] = stamp_ns
+        return True
+
+    def forget_order(self) -> None:
+        """Accept any stamp again (the plant was reset, a bag loops)."""
+        self._newest.clear()
+
+    def watch(self, name: str, timeout: float, action: str) -> Watchdog:
+        """Give input ``name`` a watchdog of ``timeout`` wall seconds."""
+        watchdog = self.watchdogs[name] = Watchdog(name, timeout, action)
+        return watchdog
+
+    def check(self, name: str, armed: bool = True) -> bool:
+        """Update one watchdog, log its transition; return whether it is stale now."""
+        watchdog = self.watchdogs[name]
+        change = watchdog.update(armed)
+        logger = self._node.get_logger()
+        if change is True:
+            logger.error(f'{name}: nothing for {watchdog.age():.2f} s (timeout '
+                         f'{watchdog.timeout:g} s): {watchdog.action}')
+        elif change is False:
+            logger.info(f'{name}: back after a stale period; normal operation')
+        return watchdog.stale
+
+    def status(self) -> DiagnosticStatus:
+        """Return this node's DiagnosticStatus now."""
+        stale = [w.name for w in self.watchdogs.values() if w.stale]
+        new = self.rejected_total - self._reported
+        status = DiagnosticStatus(name=self._node.get_name(), hardware_id=HARDWARE_ID)
+        if stale:
+            status.level = DiagnosticStatus.ERROR
+            status.message = 'stale input: ' + ', '.join(stale)
+        elif new:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'{new} messages rejected in the last period'
+        else:
+            status.level = DiagnosticStatus.OK
+            status.message = 'ok'
+        values = [KeyValue(key='rejected_total', value=str(self.rejected_total))]
+        values += [KeyValue(key=f'rejected {topic}', value=f'{count} ({self.reasons[topic]})')
+                   for topic, count in sorted(self.rejected.items())]
+        values += [KeyValue(key=f'watchdog {w.name}',
+                            value=f"{'stale' if w.stale else 'ok'}, age {w.age():.3f} s, "
+                                  f'timeout {w.timeout:g} s')
+                   for w in self.watchdogs.values()]
+        if self.extra is not None:
+            values += [KeyValue(key=str(k), value=str(v)) for k, v in self.extra().items()]
+        status.values = values
+        return status
+
+    def publish(self) -> None:
+        """Publish /diagnostics (the timer calls it)."""
+        msg = DiagnosticArray()
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        msg.status = [self.status()]
+        self._pub.publish(msg)
+        self._reported = self.rejected_total

@@ -1,0 +1,256 @@
+"""The compensation supervisor's step, without ROS: the strategy switch of the cell.
+
+One step takes what the node hears for step k (both arms' joints, the leader's reference
+and tracking, the follower's wrist reading) and returns what the arms are sent for step
+k+1: the wrench the follower adds on the object and the leader's feed-forward share, both
+in world axes about the world origin [N, N m]. The strategies:
+
+- ``none``: both zero;
+- ``force_compensation`` (Strategy 2, Section 3): :mod:`dualarm_control.compensation`,
+  ``direction`` 'saturation' (:class:`SaturationCompensation`) or 'paper' (Eqs. 42-46);
+- ``load_estimation`` (Strategy 1, Section 2): once :meth:`Supervisor.set_load` gave a
+  known load, its optimal distribution (:class:`KnownLoadStrategy`); before, the
+  ``fallback`` strategy ('force_compensation' or 'none').
+
+The reference's acceleration is a backward difference of its velocity (the reference is
+smooth; it belongs half a step back, which is the period's resolution anyway).
+
+When an estimate is used: an estimate stamped t_e (its newest sample) is offered with
+:meth:`Supervisor.offer_load` and taken at the first step stamped at or after
+t_e + ``estimate_latency``. In lockstep the estimator, which nothing waits for, is then
+heard well before it is used, so a run does not depend on scheduling (composed or in
+separate processes, the same to the bit); a real cell has such a latency anyway.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+import pinocchio as pin
+
+from dualarm_control.arm_model import ArmModel
+from dualarm_control.compensation import (
+    CompensationResult,
+    ForceCompensation,
+    SaturationCompensation,
+)
+from dualarm_control.config import ParameterSpec, role_arm_parameters
+from dualarm_control.load_distribution import (
+    KnownLoad,
+    KnownLoadStrategy,
+    LoadSharing,
+    StrategyOneStep,
+    about_origin,
+    cross,
+    follower_capacity_at,
+)
+from dualarm_control.position_control import DELTA_PAPER
+from dualarm_control.trajectory import JointSample, end_effector_motion
+
+Vector = NDArray[np.float64]
+STRATEGIES = ('none', 'force_compensation', 'load_estimation')
+DIRECTIONS = ('saturation', 'paper')
+FALLBACKS = ('force_compensation', 'none')
+
+
+@dataclass(frozen=True)
+class SupervisorSettings:
+    """The supervisor's settings (see ``supervisor_parameters`` for units and ranges)."""
+
+    strategy: str = 'force_compensation'
+    direction: str = 'saturation'
+    fallback: str = 'force_compensation'
+    bound: float = DELTA_PAPER
+    dt: float = 1e-3
+    kp: float = 2.0e4
+    damping: float = 0.05
+    margin: float = 0.9
+    excess_rate: float = 50.0
+    error_gain: float = 5.0e5
+    release_time: float = 1.0
+    handover_time: float = 0.2
+    estimate_latency: float = 0.05
+    internal_wrench: tuple[float, ...] = (0.0,) * 6
+
+    def __post_init__(self) -> None:
+        """Refuse names that are not strategies (numbers are checked where they are used)."""
+        for name, value, allowed in (('strategy', self.strategy, STRATEGIES),
+                                     ('direction', self.direction, DIRECTIONS),
+                                     ('fallback', self.fallback, FALLBACKS)):
+            if value not in allowed:
+                raise ValueError(f'{name} must be one of {list(allowed)}, got {value!r}')
+
+
+@dataclass(frozen=True)
+class TrackingInput:
+    """The leader's tracking of step k (dualarm_msgs/LeaderTracking)."""
+
+    position_error: Vector     # x1 - x1d (3,), world [m]
+    torque_required: Vector    # before the clamp [N m]
+    torque_limit: Vector       # [N m]
+    at_limit: NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class SupervisorOutput:
+    """What the arms are sent for one step, and what it came from."""
+
+    follower_wrench: Vector             # (6,) on the object, world, about the origin
+    leader_wrench: Vector               # (6,) the leader's feed-forward F1, same frame
+    error: Vector                       # x1d - x1 (3,) [m]
+    compensation: CompensationResult | None   # Strategy 2's step (also the fallback's)
+    strategy1: StrategyOneStep | None   # Strategy 1's step, under 'load_estimation'
+
+
+class Supervisor:
+    """The strategy switch and the laws behind it, for two arm models."""
+
+    def __init__(self, leader: ArmModel, follower: ArmModel,
+                 settings: SupervisorSettings) -> None:
+        """Use both arms' own models (limits, gravity of the leader's)."""
+        self.leader, self.follower = leader, follower
+        self.settings = settings
+        self.strategy = settings.strategy
+        release_steps = int(round(settings.release_time / settings.dt))
+        self._paper = ForceCompensation(settings.bound, settings.kp, settings.damping,
+                                        release_steps=release_steps)
+        self._saturation = SaturationCompensation(
+            settings.bound, settings.dt, settings.margin, settings.excess_rate,
+            settings.error_gain, settings.damping, release_steps=release_steps)
+        fallback = self._saturation if settings.fallback == 'force_compensation' else None
+        self._strategy1 = KnownLoadStrategy(
+            LoadSharing(leader, follower,
+                        internal_wrench=np.asarray(settings.internal_wrench, dtype=float)),
+            fallback, max(1, int(round(settings.handover_time / settings.dt))))
+        self._previous_qd_reference: Vector | None = None
+        self._offered: list[tuple[int, KnownLoad]] = []   # (stamp it applies at [ns], load)
+        self._latency_ns = int(round(settings.estimate_latency * 1e9))
+
+    @property
+    def load(self) -> KnownLoad | None:
+        """The known load in use (Strategy 1), None before one was set."""
+        return self._strategy1.load
+
+    def set_load(self, load: KnownLoad | None) -> None:
+        """Give Strategy 1 a (new) known load now, in the follower's sensor frame."""
+        self._strategy1.set_load(load)
+
+    def offer_load(self, stamp_ns: int, load: KnownLoad) -> None:
+        """Offer a load estimated from data up to ``stamp_ns``: used after the latency."""
+        self._offered.append((stamp_ns + self._latency_ns, load))
+
+    def set_strategy(self, strategy: str) -> None:
+        """Switch the strategy; what Strategy 2 integrated is dropped, Strategy 1 fades in."""
+        if strategy not in STRATEGIES:
+            raise ValueError(f'strategy must be one of {list(STRATEGIES)}, got {strategy!r}')
+        self.strategy = strategy
+        self._saturation.reset()
+        self._strategy1.restart()
+
+    def step(self, stamp_ns: int, q1: Vector, qd1: Vector, q1_ref: Vector, qd1_ref: Vector,
+             tracking: TrackingInput, q2: Vector, qd2: Vector,
+             follower_reading: Vector) -> SupervisorOutput:
+        """Return step ``stamp_ns``'s wrenches; ``follower_reading``: the follower's sensor."""
+        due = [entry for entry in self._offered if entry[0] <= stamp_ns]
+        if due:
+            self._offered = [entry for entry in self._offered if entry[0] > stamp_ns]
+            self._strategy1.set_load(due[-1][1])
+        leader = self.leader
+        qdd1_ref = (np.zeros_like(qd1_ref) if self._previous_qd_reference is None
+                    else (qd1_ref - self._previous_qd_reference) / self.settings.dt)
+        self._previous_qd_reference = np.array(qd1_ref, dtype=float)
+        jacobian = leader.jacobian(q1)
+        point = leader.placement(q1).translation
+        error = -np.asarray(tracking.position_error, dtype=float)          # x1d - x1
+        zero = np.zeros(6)
+        if self.strategy == 'none':
+            return SupervisorOutput(zero, zero, error, None, None)
+        if self.strategy == 'load_estimation':
+            step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
+                                        qd2, jacobian, error, tracking.torque_required,
+                                        tracking.torque_limit)
+            return SupervisorOutput(step.follower_wrench, step.leader_wrench, error,
+                                    step.fallback, step)
+        if self.settings.direction == 'saturation':
+            capacity = follower_capacity_at(self.follower, q2, qd2, point, self.settings.margin)
+            result = self._saturation.update(jacobian, error, tracking.torque_required,
+                                             tracking.torque_limit, capacity)
+        else:
+            result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, q2,
+                                      follower_reading, jacobian, error, point)
+        return SupervisorOutput(about_origin(result.follower_wrench, point), zero, error,
+                                result, None)
+
+    def _paper_step(self, q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, q2,
+                    follower_reading, jacobian, error, point) -> CompensationResult:
+        """Eqs. 23-46 as printed, with the follower's wrench on the object as F2."""
+        leader, follower = self.leader, self.follower
+        worldMsensor = follower.placement(q2, follower.sensor_frame)
+        reading = np.asarray(follower_reading, dtype=float)
+        on_object = worldMsensor.act(pin.Force(-reading[:3], -reading[3:]))
+        w2 = np.concatenate([on_object.linear,
+                             on_object.angular - cross(point, on_object.linear)])
+        _, planned_velocity, planned_acceleration = end_effector_motion(
+            leader, JointSample(q1_ref, qd1_ref, qdd1_ref))
+        return self._paper.update(
+            jacobian, error, tracking.at_limit, leader.inverse_dynamics(q1, qd1, qdd1_ref),
+            w2, planned_acceleration, planned_velocity, leader.gravity)
+
+
+def supervisor_parameters():
+    """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
+    d = SupervisorSettings()
+    leader = role_arm_parameters('leader')
+    follower = role_arm_parameters('follower', (0.8, 0.0, 0.3),
+                                   exclude=('gravity', 'torque_limits'))
+    return leader + follower + (
+        ParameterSpec('strategy', 'force_compensation',
+                      "'none' (no compensation), 'force_compensation' (Strategy 2) or "
+                      "'load_estimation' (Strategy 1: Strategy 2 until the load is estimated, "
+                      'then its optimal distribution)', choices=STRATEGIES, read_only=False),
+        ParameterSpec('fallback', 'force_compensation',
+                      "load_estimation: what runs until the load is known, 'force_compensation' "
+                      "or 'none'", choices=FALLBACKS),
+        ParameterSpec('handover_time', d.handover_time,
+                      'load_estimation: the distribution fades in over this time [s]',
+                      1e-3, 100.0),
+        ParameterSpec('estimate_latency', d.estimate_latency,
+                      'load_estimation: an estimate is used this long (sim time) after its '
+                      'newest sample [s]', 0.0, 100.0),
+        ParameterSpec('internal_wrench', [0.0] * 6,
+                      'load_estimation: internal wrench z the leader exerts on the load at its '
+                      'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),
+        ParameterSpec('direction', 'saturation',
+                      "'saturation' (the follower takes the leader's excess and missing "
+                      "force) or 'paper' (Eqs. 42-46 as printed)", choices=DIRECTIONS),
+        ParameterSpec('position_error_bound', DELTA_PAPER, 'delta of Eq. 24 [m]', 1e-9, 1.0),
+        ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+        ParameterSpec('kp', d.kp, "paper: Eq. 25's gain [N/m]",
+                      0.0, 1e9),
+        ParameterSpec('damping', d.damping,
+                      "Eq. 26's damped inverse: lambda [m]", 0.0, 10.0),
+        ParameterSpec('margin', d.margin,
+                      'saturation: fraction of the limit a joint may use [1]', 1e-3, 1.0),
+        ParameterSpec('excess_rate', d.excess_rate,
+                      'saturation: integral rate of the excess [1/s]', 0.0, 999.0),
+        ParameterSpec('error_gain', d.error_gain,
+                      'saturation: integral gain of the position error [N/(m s)]', 0.0, 1e9),
+        ParameterSpec('release_time', d.release_time,
+                      'compensation stays on this long after the leader is calm [s]',
+                      0.0, 1e3),
+    )
+
+
+def supervisor_settings(values) -> SupervisorSettings:
+    """Return the settings from the node's parameter values (names of supervisor_parameters)."""
+    return SupervisorSettings(
+        strategy=values['strategy'], direction=values['direction'],
+        fallback=values['fallback'], bound=float(values['position_error_bound']),
+        dt=float(values['dt']), kp=float(values['kp']), damping=float(values['damping']),
+        margin=float(values['margin']), excess_rate=float(values['excess_rate']),
+        error_gain=float(values['error_gain']), release_time=float(values['release_time']),
+        handover_time=float(values['handover_time']),
+        estimate_latency=float(values['estimate_latency']),
+        internal_wrench=tuple(float(v) for v in values['internal_wrench']))

@@ -1,0 +1,60 @@
+"""Strategy 1 end to end on the real graph: estimate the paper's load, then share it.
+
+Five processes over DDS in lockstep (scripts/run_cell.py --strategy load_estimation): the
+estimator's converged estimate reaches the supervisor, which splits the load's wrench
+between the follower (force control) and the leader (feed-forward). The same scenario run
+through every node's law in one Python loop (dualarm_sim.closed_loop.run_scenario) must
+give the graph's figures to the bit: the graph adds transport, not behaviour.
+"""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from dualarm_sim.closed_loop import run_scenario, scenario_values
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'paper_section4.yaml'
+DURATION = 1.5   # [s]: the estimate converges at 0.75 s, the handover ends 0.2 s later
+
+
+def test_the_graph_estimates_the_load_then_shares_it(tmp_path):
+    result = subprocess.run(
+        [sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--scenario', str(SCENARIO),
+         '--strategy', 'load_estimation', '--duration', str(DURATION), '--report',
+         str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['ok'] and report['strategy'] == 'load_estimation'
+
+    twin = run_scenario(scenario_values(SCENARIO), duration=DURATION,
+                        strategy='load_estimation')
+    none = run_scenario(scenario_values(SCENARIO), strategy='none')
+    assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
+    assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']
+    assert report['leader_torque_over_limit_max'] < 0.6
+    assert none['leader_torque_over_limit_max'] > 1.5       # without it joint 6 saturates
+
+    # the supervisor's status tells when the load became known and how it was shared
+    known, handover, leader_lift = None, [], []
+    with open(tmp_path / 'run.mcap', 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, _, _, status in reader.iter_decoded_messages(topics=['/compensation/status']):
+            t = status.header.stamp.sec + status.header.stamp.nanosec * 1e-9
+            if status.load_known and known is None:
+                known = t
+                assert abs(status.load_mass - 8.0) < 0.08
+            if status.load_known:
+                handover.append(status.handover)
+                leader_lift.append(status.leader_feedforward_wrench.force)
+                assert status.distribution_feasible
+                assert status.distribution_min_margin > 0
+    assert known is not None and abs(known - twin['load_known_at_s']) < 1e-9
+    assert handover[0] < 0.01 and handover[-1] == 1.0
+    # gravity is neglected here (the paper's case): the leader's share of the force is of
+    # the load's inertia, 8 kg times the path's ~0.1 m/s^2
+    assert max(abs(f.x) + abs(f.y) + abs(f.z) for f in leader_lift) > 0.3
