@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Any
 
@@ -42,18 +43,27 @@ class ParameterSpec:
     read_only: bool = True
 
     def check(self, value: Any) -> Any:
-        """Return ``value`` if this parameter accepts it, else raise ConfigError."""
+        """Return ``value`` if this parameter accepts it, else raise ConfigError.
+
+        A list parameter (its default is a list) takes a list or tuple only; a ranged one
+        takes a number or a list of numbers (not bool, not NaN), each within [low, high].
+        """
         if self.choices is not None and value not in self.choices:
             raise ConfigError(f'parameter {self.name!r} = {value!r}: expected one of '
                               f'{list(self.choices)}')
+        is_list = isinstance(self.default, (list, tuple))
+        if is_list and not isinstance(value, (list, tuple)):
+            raise ConfigError(f'parameter {self.name!r} = {value!r}: expected a list')
         if self.lengths is not None and len(value) not in self.lengths:
             raise ConfigError(f'parameter {self.name!r} needs '
                               f'{" or ".join(map(str, self.lengths))} values, got '
                               f'{len(value)}: {list(value)!r}')
         if self.low is not None or self.high is not None:
-            numbers = value if isinstance(value, (list, tuple)) else [value]
-            for number in numbers:
-                if ((self.low is not None and number < self.low)
+            for number in value if isinstance(value, (list, tuple)) else [value]:
+                if isinstance(number, bool) or not isinstance(number, (int, float)):
+                    raise ConfigError(f'parameter {self.name!r} = {value!r}: expected '
+                                      f'{"numbers" if is_list else "a number"}')
+                if (math.isnan(number) or (self.low is not None and number < self.low)
                         or (self.high is not None and number > self.high)):
                     raise ConfigError(f'parameter {self.name!r} = {value!r} is outside the '
                                       f'accepted range [{self.low}, {self.high}]')

@@ -272,7 +272,13 @@ def _solve_qp(hessian: Matrix, gradient: Vector, t0: Vector, tz: Matrix, d: Vect
     bounds = np.concatenate([-d * (limit + t0), d * (t0 - limit)])
     try:
         solution = quadprog.solve_qp(2.0 * hessian, -2.0 * gradient, constraints, bounds)
-        return solution[0], [int(k) - 1 for k in solution[5]], 'quadprog'
+        z = solution[0]
+        # With a Hessian that only the ridge keeps positive definite (an internal wrench
+        # that changes no torque), the dual method can stop on a point that breaks the
+        # limits (z ~ 1e15 N seen) instead of saying "inconsistent": check, as it promised.
+        if np.all(np.isfinite(z)) and np.all(
+                np.abs(t0 + tz @ z) <= limit * (1.0 + 1e-9) + 1e-12):
+            return z, [int(k) - 1 for k in solution[5]], 'quadprog'
     except ValueError as error:
         if 'inconsistent' not in str(error):
             raise

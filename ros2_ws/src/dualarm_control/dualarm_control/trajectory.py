@@ -79,7 +79,10 @@ class PaperTrajectory:
 
     def sample(self, t: float) -> JointSample:
         """Return the desired motion at time t [s] (t < 0: at rest at q_i)."""
-        t = max(float(t), 0.0)
+        t = float(t)
+        if t < 0.0:
+            zero = np.zeros_like(self.q_i)
+            return JointSample(self.q_i.copy(), zero, zero.copy())
         running = t < self._stop
         q = np.where(running, self.q_i + 0.5 * self.qdd * t * t, self.q_f)
         q = np.where(self.qdd == 0.0, self.q_i, q)
@@ -143,9 +146,12 @@ class ExcitationTrajectory:
     """Identification motion: one sine per joint about q0, faded in and out (beyond the paper).
 
     q_j(t) = q0_j + a_j w(t) sin(2 pi f_j t + phi_j) for 0 <= t <= T, at rest at q0 before
-    and after, with the window w(t) = sin^2(pi t / (2 T_r)) over the first and last T_r
-    seconds and 1 between, so that position, velocity and acceleration are continuous and
-    zero at both ends. Distinct, incommensurate f_j make the joints' motions independent, so
+    and after, with the window w = 10 s^3 - 15 s^4 + 6 s^5 of s = t / T_r over the first T_r
+    seconds (and mirrored over the last), 1 between: w, w' and w'' vanish at s = 0 and w',
+    w'' at s = 1, so that position, velocity and acceleration are continuous everywhere and
+    zero at both ends. (A sin^2 window, used before, left the acceleration jumping by
+    2 (pi / 2 T_r)^2 a_j sin(phi_j) at the ramps' ends: 1.4 rad/s^2 for the default motion.)
+    Distinct, incommensurate f_j make the joints' motions independent, so
     that the wrist rotates the load about changing axes and every inertial parameter shows
     in the wrenches (Swevers et al. 1997 use sums of such harmonics).
     """
@@ -185,9 +191,10 @@ class ExcitationTrajectory:
             t, sign = end - t, -1.0
         elif t >= ramp:
             return 1.0, 0.0, 0.0
-        k = np.pi / (2.0 * ramp)
-        return (float(np.sin(k * t) ** 2), sign * k * float(np.sin(2 * k * t)),
-                2.0 * k * k * float(np.cos(2 * k * t)))
+        x = t / ramp
+        return (x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x),
+                sign * 30.0 * x * x * (1.0 - x) ** 2 / ramp,
+                60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (ramp * ramp))
 
     def sample(self, t: float) -> JointSample:
         """Return the desired motion at time t [s]."""

@@ -95,33 +95,18 @@ def test_resolve_gives_defaults_and_refuses_unknown_names(specs, unknown):
             resolve(specs, dict.fromkeys(unknown, 1.0))
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason=(
-    "BUG in config.ParameterSpec.check: a value that is not a number for a ranged "
-    "parameter raises TypeError (\"'<' not supported between instances of 'str' and "
-    "'float'\"), which names no parameter, instead of ConfigError: e.g. "
-    "ParameterSpec('dt', 0.001, 's', 1e-5, 0.1).check('fast'), or None, or a dict; a "
-    'scenario YAML with "dt: fast" reaches it through resolve()'))
 @ONE_BUG
 @given(spec=ranged_specs(), value=NOT_NUMBERS)
 def test_a_value_that_is_not_a_number_is_refused_naming_the_parameter(spec, value):
     _refused(spec, value)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'BUG in config.ParameterSpec.check: NaN passes every range, since NaN < low and '
-    "NaN > high are both false: ParameterSpec('dt', 0.001, 's', 1e-5, 0.1).check(nan) "
-    'returns nan (and a list holding NaN passes too)'))
 @ONE_BUG
 @given(spec=ranged_specs(), in_list=st.booleans())
 def test_nan_is_outside_every_range(spec, in_list):
     _refused(spec, [spec.low, math.nan] if in_list else math.nan)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'BUG in config.ParameterSpec.check: a list parameter given a number or None raises '
-    "TypeError (\"object of type 'float' has no len()\"), naming no parameter; given a "
-    "string it takes the string's length: ParameterSpec('base_xyz', [0.0] * 3, 'm', "
-    "lengths=(3,)).check('abc') returns 'abc'"))
 @ONE_BUG
 @given(spec=list_specs(), value=FINITE | st.none() | st.text(min_size=0, max_size=12))
 def test_a_value_that_is_not_a_list_is_refused_naming_the_parameter(spec, value):

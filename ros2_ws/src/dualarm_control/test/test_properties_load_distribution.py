@@ -180,12 +180,6 @@ SINGULAR_INFEASIBLE = {
     'torque_limits': [np.ones(6), np.ones(6)]}
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'BUG in load_distribution.distribute: when some internal wrench changes no torque (the '
-    'cost needs its ridge) and no split meets every limit, quadprog does not say '
-    '"inconsistent" but returns z ~ 6e15 N that breaks the limits; the result says '
-    "solver='quadprog', feasible=True with min_margin = -1 N m, and W F misses F0 by "
-    '0.5 N m (SINGULAR_INFEASIBLE); the slack QP is never tried'))
 @settings(PROPERTY, max_examples=30)
 @example(problem=SINGULAR_INFEASIBLE)
 @given(problem=singular_problems())

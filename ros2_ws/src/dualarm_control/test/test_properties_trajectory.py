@@ -82,15 +82,6 @@ def test_excitation_position_and_velocity_are_continuous_at_the_ramps(trajectory
     assert_allclose(after.qd, before.qd, rtol=0, atol=1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'BUG in trajectory.ExcitationTrajectory (or its docstring): the window sin^2(pi t / '
-    "(2 T_r)) makes q and qd continuous but not qdd, against the docstring's \"position, "
-    'velocity and acceleration are continuous and zero at both ends": qdd jumps by '
-    "2 k^2 a_j sin(2 pi f_j t + phi_j), k = pi / (2 T_r), at t = 0, T_r, T - T_r and T. "
-    'ExcitationTrajectory([0], [1], [0], [pi / 2], duration=4, ramp=1): qdd is 0 just '
-    'before t = 0 and 4.93 rad/s^2 just after; the default identification motion '
-    '(EXCITATION_* about q_i, T = 10 s, T_r = 1 s) jumps by 1.42 rad/s^2 (joint 6) at '
-    't = 0 and 1.47 rad/s^2 (joint 4) at t = T_r'))
 @PROPERTY
 @example(trajectory=ExcitationTrajectory([0.0], [1.0], [0.0], [np.pi / 2], 4.0, 1.0), kink=0)
 @given(trajectory=excitations(), kink=st.integers(0, 3))
@@ -158,11 +149,6 @@ def test_paper_trajectory_stays_between_its_bounds_and_integrates_its_accelerati
     assert_allclose(sample.qdd, dqd, rtol=0, atol=DERIVATIVE_TOLERANCE)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'BUG in trajectory.PaperTrajectory.sample: before t = 0, documented "at rest at q_i", '
-    'it returns qd = 0 but qdd = the start acceleration of Eq. 48 (it clamps t to 0, where '
-    'the joints already accelerate): PaperTrajectory().sample(-1.0).qdd = [0.2, 0, 0.2, 0, '
-    '-0.2, -0.2]; ExcitationTrajectory and JointSpline give qdd = 0 before their start'))
 @PROPERTY
 @given(trajectory=paper_trajectories(), t=floats(-10.0, -1e-9))
 def test_paper_trajectory_is_at_rest_before_it_starts(trajectory, t):
