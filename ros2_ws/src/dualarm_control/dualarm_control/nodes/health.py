@@ -6,9 +6,9 @@ node checks frame ids) and calls :meth:`NodeHealth.reject` when it fails: the me
 counted by topic, warned about at most once a second per topic, and never reaches a
 command. :meth:`NodeHealth.in_order` refuses a stamp older than the newest accepted one on
 its topic (a resent state has the same stamp and passes), except when time started again
-(a restarted simulator): a stamp of 0 after later ones, or RESTART_AFTER messages in a row
-older than the newest and rising among themselves (the first ones of a new run may come
-before this node hears it). Then every topic's order is forgotten and the node's
+(a restarted simulator): RESTART_AFTER valid messages in a row older than the newest and
+not decreasing among themselves (a new run's states, or its state 0 resent until it
+starts). A stray old stamp, or a burst of random ones, never makes that many. Then every topic's order is forgotten and the node's
 ``on_restart`` runs (it drops what it kept of the old run).
 :meth:`NodeHealth.watch` gives
 an input a :class:`Watchdog`; its transitions (stale, back) are logged once each.
@@ -28,7 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from dualarm_control.config import ParameterSpec
 
 DIAGNOSTICS_PERIOD = 1.0   # [s] wall time between /diagnostics messages
-RESTART_AFTER = 5          # rising stamps in a row behind the newest: a new run
+RESTART_AFTER = 10         # non-decreasing stamps in a row behind the newest: a new run
 HARDWARE_ID = 'dualarm_cell'
 # the watchdog setting of a node whose inputs all come every step
 WATCHDOG_PARAMETERS = (
@@ -107,9 +107,9 @@ class NodeHealth:
         newest = self._newest.get(topic)
         if newest is not None and stamp_ns < newest:
             behind = self._behind.setdefault(topic, [])
-            behind[:] = behind if behind and stamp_ns > behind[-1] else []
+            behind[:] = behind if behind and stamp_ns >= behind[-1] else []
             behind.append(stamp_ns)
-            if stamp_ns != 0 and len(behind) < RESTART_AFTER:
+            if len(behind) < RESTART_AFTER:
                 self.reject(topic, f'stamp {stamp_ns * 1e-9:.9f} s is older than the newest '
                             f'accepted, {newest * 1e-9:.9f} s')
                 return False
