@@ -79,7 +79,8 @@ class LoadEstimatorNode(Node):
                                      lambda m, name=name: self.input_callback(name, m),
                                      LOOP_QOS)
             for name, (msg_type, topic) in INPUTS.items()]
-        self._services = [
+        # (not self._services: that is rclpy's own list, parameter services included)
+        self._trigger_services = [
             self.create_service(Trigger, '~/reset', self.reset_callback),
             self.create_service(Trigger, '~/freeze', self.freeze_callback),
             self.create_service(Trigger, '~/resume', self.resume_callback),
