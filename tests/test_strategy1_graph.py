@@ -58,3 +58,32 @@ def test_the_graph_estimates_the_load_then_shares_it(tmp_path):
     # gravity is neglected here (the paper's case): the leader's share of the force is of
     # the load's inertia, 8 kg times the path's ~0.1 m/s^2
     assert max(abs(f.x) + abs(f.y) + abs(f.z) for f in leader_lift) > 0.3
+
+
+LIFT = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'lift_and_carry.yaml'
+
+
+def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(tmp_path):
+    """The issue's case: 8 kg with gravity along the transport, no leader joint at a limit.
+
+    The full 3.9 s path runs in-process for all three strategies; the graph runs its first
+    2 s (the estimate converges at 0.95 s) and must match the in-process twin to the bit.
+    """
+    values = scenario_values(LIFT)
+    alone = run_scenario(values, strategy='none')
+    shared = run_scenario(values, strategy='load_estimation')
+    assert alone['leader_torque_over_limit_max'] > 1.0          # joint 5 past 19 N m
+    assert shared['leader_torque_over_limit_max'] < 0.9
+    assert shared['load_known_at_s'] is not None and shared['load_known_at_s'] < 1.5
+    assert abs(shared['final_estimate'].mass - 8.0) < 0.04
+    result = subprocess.run(
+        [sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--scenario', str(LIFT),
+         '--strategy', 'load_estimation', '--duration', '2.0', '--no-record', '--report',
+         str(tmp_path)],
+        capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['strategy'] == 'load_estimation'
+    twin = run_scenario(values, duration=2.0)
+    assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
+    assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']

@@ -136,6 +136,7 @@ class EstimatorSettings:
     follower_noise_sigma: tuple[float, ...] = (1.0,) * 6  # [N, N m] per axis
     forgetting: float = 1.0                # lambda: old samples weigh lambda^age [1]
     min_samples: int = 200                 # before any status but collecting
+    start_time: float = 0.0                # samples stamped before this are not used [s]
     max_condition: float = 1e4             # above: ill-conditioned [1]
     converged_mass_rel_std: float = 0.005  # std(m) / m below: converged [1]
     block: int = 256                       # samples per update of the residual sums and
@@ -359,9 +360,10 @@ class LoadEstimator:
         """Take one sample; return whether it added a regression row.
 
         No row while the differentiation window fills (after a reset or a gap), when
-        frozen, or for a row whose reading is saturated or an outlier (both counted).
+        frozen, before ``start_time`` (e.g. while a fixture still carries the load), or for a
+        row whose reading is saturated or an outlier (both counted).
         """
-        if self.frozen:
+        if self.frozen or sample.stamp_ns < self.settings.start_time * 1e9:
             return False
         if self._last_stamp is not None and sample.stamp_ns - self._last_stamp != self._dt_ns:
             self.gaps += 1
@@ -739,6 +741,9 @@ def estimator_parameters():
                       'lambda: a sample weighs lambda^age; 1 keeps all [1]', 1e-6, 1.0),
         ParameterSpec('min_samples', default.min_samples,
                       'samples before the estimate can be more than collecting [1]', 1, 10**9),
+        ParameterSpec('start_time', default.start_time,
+                      'samples stamped before this are not used (the load still on its '
+                      'fixture) [s]', 0.0, 1e6),
         ParameterSpec('max_condition', default.max_condition,
                       'above this condition number the data are ill-conditioned [1]',
                       1.0 + 1e-9, 1e12),
@@ -787,6 +792,7 @@ def _settings(values) -> EstimatorSettings:
         leader_noise_sigma=tuple(float(v) for v in values['leader_noise_sigma']),
         follower_noise_sigma=tuple(float(v) for v in values['follower_noise_sigma']),
         forgetting=float(values['forgetting']), min_samples=int(values['min_samples']),
+        start_time=float(values['start_time']),
         max_condition=float(values['max_condition']),
         converged_mass_rel_std=float(values['converged_mass_rel_std']),
         consistency_gate=float(values['consistency_gate']),

@@ -80,6 +80,9 @@ def _specs() -> tuple[ParameterSpec, ...]:
         ParameterSpec('gravity', list(plant.gravity), 'gravity in world [m/s^2]; zeros: off',
                       lengths=(3,)),
         ParameterSpec('friction', plant.friction, 'joint friction from the drive data [bool]'),
+        ParameterSpec('load_lift_time', plant.load_lift_time,
+                      'the load starts on a fixture carrying its weight; the arms take it '
+                      'over within this time (0: from t = 0, a step) [s]', 0.0, 1e3),
         ParameterSpec('baumgarte_omega', plant.baumgarte_omega,
                       'closure drift correction bandwidth [rad/s]', 0.0, 1e5),
         ParameterSpec('leader_initial_q', np.deg2rad(PAPER_Q_I_DEG).tolist(),
@@ -138,7 +141,7 @@ def simulator_settings(values: Mapping[str, Any]) -> SimulatorSettings:
             baumgarte_omega=float(p['baumgarte_omega']),
             leader_torque_limits=floats(p['leader_torque_limits']) or None,
             follower_torque_limits=floats(p['follower_torque_limits']) or None,
-            friction=bool(p['friction']),
+            friction=bool(p['friction']), load_lift_time=float(p['load_lift_time']),
             follower_q_guess=floats(p['follower_initial_q_guess']) or None,
             leader_sensor=SensorSpec(floats(p['leader_sensor_noise_sigma']),
                                      floats(p['leader_sensor_bias']),

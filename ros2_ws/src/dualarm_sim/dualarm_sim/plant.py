@@ -87,6 +87,9 @@ class PlantConfig:
         Kd = 2 omega. Keep omega * dt below about 0.5.
     :ivar friction: joint friction from the drive data (viscous and Coulomb, motor side
         mapped to the joint side), for arms that have drive data.
+    :ivar load_lift_time: [s] the load starts on a fixture that carries its weight, and
+        the arms take it over within this time (the fixture's upward force falls as
+        1 - smoothstep(t / T), C2); 0: the arms hold it from t = 0 (a step of m g).
     """
 
     leader_arm: str = 'puma560'
@@ -107,6 +110,7 @@ class PlantConfig:
     leader_torque_limits: tuple[float, ...] | None = None
     follower_torque_limits: tuple[float, ...] | None = None
     friction: bool = False
+    load_lift_time: float = 0.0
     leader_sensor: SensorSpec = field(default_factory=SensorSpec)
     follower_sensor: SensorSpec = field(default_factory=SensorSpec)
     seed: int = 0
@@ -283,6 +287,9 @@ class DualArmPlant:
         tau[:applied.shape[0]] = applied
         if self._friction is not None:
             tau = tau - self._friction_torque(self.v)
+        lift = self.config.load_lift_time
+        if lift > 0:
+            tau[self._load_v:self._load_v + 3] = self._fixture_force(self.state.time, lift)
         acceleration = pin.constraintDynamics(self.model, self.data, self.q, self.v, tau,
                                               self._constraints, self._constraint_datas,
                                               self._prox).copy()
@@ -297,6 +304,19 @@ class DualArmPlant:
         return self.state
 
     # --- helpers -----------------------------------------------------------------------
+    def _fixture_force(self, t: float, lift: float) -> Vector:
+        """Return the fixture's force on the load at time t, in the load's axes [N].
+
+        The free-flyer's generalized force is the body wrench at the load frame (its centre
+        of mass) in its own axes: the fixture pushes up there with (1 - w) of the weight.
+        """
+        x = min(max(t / lift, 0.0), 1.0)
+        share = 1.0 - x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x)
+        weight = self.config.load.mass * np.asarray(self.config.gravity, dtype=float)
+        rotation = pin.XYZQUATToSE3(self.q[self._load_q:self._load_q + 7]).rotation
+        return rotation.T @ (-share * weight)
+
+
     def constraint_jacobian(self, q: Vector) -> NDArray[np.float64]:
         """Return the (12, nv) Jacobian of the two grasp constraints at ``q``."""
         pin.computeJointJacobians(self.model, self.data, q)

@@ -8,9 +8,9 @@ command. :meth:`NodeHealth.in_order` refuses a stamp older than the newest accep
 its topic (a resent state has the same stamp and passes), except when time started again
 (a restarted simulator): RESTART_AFTER valid messages in a row older than the newest and
 not decreasing among themselves (a new run's states, or its state 0 resent until it
-starts). A stray old stamp, or a burst of random ones, never makes that many. Then every topic's order is forgotten and the node's
-``on_restart`` runs (it drops what it kept of the old run).
-:meth:`NodeHealth.watch` gives
+starts). A stray old stamp, or a burst of random ones, never makes that many. Then
+every topic's order is forgotten and the node's ``on_restart`` runs (it drops what it kept
+of the old run). :meth:`NodeHealth.watch` gives
 an input a :class:`Watchdog`; its transitions (stale, back) are logged once each.
 
 Once a second (wall time) the node publishes ``/diagnostics`` (diagnostic_msgs/

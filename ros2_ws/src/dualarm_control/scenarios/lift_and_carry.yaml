@@ -1,0 +1,32 @@
+# Strategy 1 with gravity: two PUMA 560s lift an 8 kg bar off a fixture and carry it along
+# the paper's trajectory (Eqs. 47-50, 3.9 s), identifying it as they go. The fixture holds
+# the bar's weight at first and hands it over within 0.5 s (no step of m g at t = 0); the
+# estimator starts at 0.6 s, once the arms alone hold the bar. The leader's joint 5 is
+# limited to 19 N m (the PUMA's 20.1 N m less 5 %), as the paper limits joint 6 in its
+# Section 4: carried by the leader alone (strategy none) the bar takes it to 1.045 of that
+# limit at the end of the path; shared by Strategy 1 it stays below.
+plant_simulator:
+  ros__parameters:
+    duration: 3.9                     # [s]
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    load_mass: 8.0                    # [kg]
+    load_lift_time: 0.5               # [s] the fixture lets go within this
+    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]   # [N m]
+leader_position_controller:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2] its own model's (no load in it)
+    torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]          # [N m]
+    trajectory: paper
+follower_force_controller:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+compensation_supervisor:
+  ros__parameters:
+    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
+    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]   # [N m]
+    strategy: load_estimation         # none | force_compensation | load_estimation
+load_estimator:
+  ros__parameters:
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    wrench_delay_steps: 1             # the simulator's reading at t_k belongs to t_{k-1}
+    start_time: 0.6                   # [s] after the fixture let go
