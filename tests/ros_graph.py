@@ -207,3 +207,22 @@ def run_lockstep_graph(env: dict[str, str], nodes: list[tuple[str, str, list, li
         stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in received]
         assert stamps == [k * 1_000_000 for k in range(steps)], topic   # all, in order
     return messages
+
+
+def lockstep_cell(scenario: Path, *plant_overrides: str) -> dict[str, tuple[str, list, list]]:
+    """Return the five nodes of a lockstep cell as (package, params files, overrides) by name.
+
+    As the starter runs them (nodes/cell.py): the plant waits for /sim/start and runs long
+    (a test stops it), both arms wait for the supervisor's wrenches of the step before.
+    """
+    from dualarm_control.nodes.cell import LOCKSTEP_WAITS
+
+    plant_defaults = share('dualarm_sim', 'config', 'plant_simulator.yaml')
+    nodes = {'plant_simulator': ('dualarm_sim', [plant_defaults, scenario],
+                                 ['autostart:=false', 'duration:=600.0', *plant_overrides])}
+    for name in ('leader_position_controller', 'follower_force_controller',
+                 'compensation_supervisor', 'load_estimator'):
+        nodes[name] = ('dualarm_control', [scenario],
+                       list(LOCKSTEP_WAITS.get(f'dualarm_control/{name}', [])))
+    return nodes
+

@@ -17,7 +17,15 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
-from ros_graph import Listener, graph_environment, private_domain, share, start_node, stop
+from ros_graph import (
+    Listener,
+    graph_environment,
+    lockstep_cell,
+    private_domain,
+    share,
+    start_node,
+    stop,
+)
 from sensor_msgs.msg import JointState
 
 from dualarm_control.arm_model import load_arm
@@ -25,17 +33,7 @@ from dualarm_control.nodes import conversions
 from dualarm_msgs.msg import LeaderTracking, LoadEstimate
 
 SCENARIO = share('dualarm_control', 'scenarios', 'paper_section4.yaml')
-PLANT_DEFAULTS = share('dualarm_sim', 'config', 'plant_simulator.yaml')
-NODES = {
-    'plant_simulator': ('dualarm_sim', [PLANT_DEFAULTS, SCENARIO],
-                        ['autostart:=false', 'duration:=600.0']),
-    'leader_position_controller': ('dualarm_control', [SCENARIO],
-                                   ['wait_for_feedforward:=true']),
-    'follower_force_controller': ('dualarm_control', [SCENARIO],
-                                  ['wait_for_compensation:=true']),
-    'compensation_supervisor': ('dualarm_control', [SCENARIO], []),
-    'load_estimator': ('dualarm_control', [SCENARIO], []),
-}
+NODES = lockstep_cell(SCENARIO)   # name -> (package, files, overrides)
 LEADER = [f'leader_joint_{j}' for j in range(1, 7)]
 FOLLOWER = [f'follower_joint_{j}' for j in range(1, 7)]
 # topic -> (type, the nodes that subscribe it)

@@ -22,24 +22,22 @@ import time
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
-from ros_graph import Listener, graph_environment, private_domain, share, start_node, stop
+from ros_graph import (
+    Listener,
+    graph_environment,
+    lockstep_cell,
+    private_domain,
+    share,
+    start_node,
+    stop,
+)
 from sensor_msgs.msg import JointState
 
 from dualarm_control.arm_model import load_arm
 from dualarm_msgs.msg import CompensationStatus, LoadEstimate
 
 SCENARIO = share('dualarm_control', 'scenarios', 'heavy_gravity.yaml')
-PLANT_DEFAULTS = share('dualarm_sim', 'config', 'plant_simulator.yaml')
-NODES = {   # name -> (package, params files, overrides)
-    'plant_simulator': ('dualarm_sim', [PLANT_DEFAULTS, SCENARIO],
-                        ['autostart:=false', 'duration:=600.0', 'lockstep_timeout:=1.0']),
-    'leader_position_controller': ('dualarm_control', [SCENARIO],
-                                   ['wait_for_feedforward:=true']),
-    'follower_force_controller': ('dualarm_control', [SCENARIO],
-                                  ['wait_for_compensation:=true']),
-    'compensation_supervisor': ('dualarm_control', [SCENARIO], []),
-    'load_estimator': ('dualarm_control', [SCENARIO], []),
-}
+NODES = lockstep_cell(SCENARIO, 'lockstep_timeout:=1.0')   # name -> (package, files, overrides)
 TOPICS = {'/leader/joint_states': JointState, '/follower/joint_states': JointState,
           '/leader/wrench': WrenchStamped, '/follower/wrench': WrenchStamped,
           '/leader/effort_command': JointState, '/follower/effort_command': JointState,
