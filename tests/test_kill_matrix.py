@@ -38,6 +38,9 @@ from dualarm_msgs.msg import CompensationStatus, LoadEstimate
 
 SCENARIO = share('dualarm_control', 'scenarios', 'heavy_gravity.yaml')
 NODES = lockstep_cell(SCENARIO, 'lockstep_timeout:=1.0')   # name -> (package, files, overrides)
+# the fault detectors' own timeouts (the starter lengthens them against a loaded machine)
+NODES['follower_force_controller'][2].append('compensation_timeout:=0.5')
+NODES['leader_position_controller'][2].append('feedforward_timeout:=0.5')
 TOPICS = {'/leader/joint_states': JointState, '/follower/joint_states': JointState,
           '/leader/wrench': WrenchStamped, '/follower/wrench': WrenchStamped,
           '/leader/effort_command': JointState, '/follower/effort_command': JointState,
@@ -116,7 +119,9 @@ def test_each_node_killed_and_restarted_mid_run(env):
     assert during['load_estimator'] > 100             # nobody waits for it
     assert during['plant_simulator'] == 0 or during['plant_simulator'] < 5
     for name in ('follower_force_controller', 'leader_position_controller'):
-        assert 1 <= during[name] <= 10                # drives hold, once a lockstep_timeout
+        # its drives hold, the plant steps once a lockstep_timeout (1 s): a few steps where
+        # the graph makes hundreds (9-10 measured, once 44 on a loaded machine)
+        assert 1 <= during[name] < 0.2 * during['load_estimator'], during
     assert during['compensation_supervisor'] > 20     # waited for once, then not
     # both arms said they stopped waiting for the dead supervisor, then that it was back
     for name in ('follower_force_controller', 'leader_position_controller'):

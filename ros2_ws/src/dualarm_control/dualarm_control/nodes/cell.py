@@ -50,9 +50,16 @@ NODES = (  # (package, executable): the order they start in
 CLOCK_MODES = ('lockstep', 'realtime')
 # parameters by node that make a controller wait for another node's output of the previous
 # step: lockstep only (in realtime nobody waits, the plant takes what has come)
+# The wall-clock timeouts are fault detectors; in lockstep a loaded machine can stall a
+# process for more than their 0.5 s default, and a timeout that fires there changes the
+# run (measured: a default run on a machine running two more graphs answered without the
+# supervisor 11 times). 5 s keeps a lockstep run a function of its inputs.
 LOCKSTEP_WAITS = {
-    'dualarm_control/follower_force_controller': ['wait_for_compensation:=true'],
-    'dualarm_control/leader_position_controller': ['wait_for_feedforward:=true'],
+    'dualarm_control/follower_force_controller': ['wait_for_compensation:=true',
+                                                  'compensation_timeout:=5.0',
+                                                  'wrench_timeout:=5.0'],
+    'dualarm_control/leader_position_controller': ['wait_for_feedforward:=true',
+                                                   'feedforward_timeout:=5.0'],
 }
 REALTIME_NO_WAITS = {
     'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
