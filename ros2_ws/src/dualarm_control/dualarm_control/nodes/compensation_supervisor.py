@@ -70,11 +70,10 @@ class CompensationSupervisor(Node):
         self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
         self.health = NodeHealth(self)
         self.health.on_restart = self.restart
-        timeout = float(values['input_timeout'])
-        for _, topic in INPUTS.values():
-            self.health.watch(topic, timeout, 'no step computed: both arms fall back to zero '
-                              'compensation and feed-forward after their own timeouts')
-        self._watch_timer = self.create_timer(min(0.1, timeout / 2), self.watch_inputs)
+        self.health.watch_together(
+            [topic for _, topic in INPUTS.values()], float(values['input_timeout']),
+            'no step computed: both arms fall back to zero compensation and feed-forward '
+            'after their own timeouts')
         self.health.extra = lambda: {
             'strategy': self._supervisor.strategy,
             'load_known': self._supervisor.load is not None,
@@ -139,13 +138,6 @@ class CompensationSupervisor(Node):
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._supervisor.set_strategy(strategy)
         self._inputs = {}
-
-    def watch_inputs(self) -> None:
-        """Check every input's watchdog while any input comes (a paused cell stales none)."""
-        watchdogs = [self.health.watchdogs[topic] for _, topic in INPUTS.values()]
-        armed = any(w.age() <= w.timeout for w in watchdogs)
-        for watchdog in watchdogs:
-            self.health.check(watchdog.name, armed)
 
     def _convert(self, name: str, msg):
         """Return one input's checked values (MessageError when it is malformed)."""

@@ -87,6 +87,7 @@ class NodeHealth:
         self.extra = None          # a function returning more key-values (dict) for the node
         self.on_restart = None     # called when time starts again at 0
         self.restarts = 0
+        self._group_timers = []    # of watch_together
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._timer = node.create_timer(period, self.publish)
 
@@ -134,6 +135,20 @@ class NodeHealth:
         """Give input ``name`` a watchdog of ``timeout`` wall seconds."""
         watchdog = self.watchdogs[name] = Watchdog(name, timeout, action)
         return watchdog
+
+    def watch_together(self, names, timeout: float, action: str) -> None:
+        """Watch inputs that all come every step: checked on a timer, armed while any comes.
+
+        A paused cell (none comes) stales none of them; one silent among the others does.
+        """
+        group = [self.watch(name, timeout, action) for name in names]
+
+        def check_group() -> None:
+            armed = any(w.age() <= w.timeout for w in group)
+            for watchdog in group:
+                self.check(watchdog.name, armed)
+
+        self._group_timers.append(self._node.create_timer(min(0.1, timeout / 2), check_group))
 
     def check(self, name: str, armed: bool = True) -> bool:
         """Update one watchdog, log its transition; return whether it is stale now."""

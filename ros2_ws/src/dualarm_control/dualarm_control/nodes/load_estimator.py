@@ -68,10 +68,9 @@ class LoadEstimatorNode(Node):
         self._stream = EstimationStream(self._estimator,
                                         int(round(values['publish_period'] * 1e9)))
         self.health = NodeHealth(self)
-        timeout = float(values['input_timeout'])
-        for _, topic in INPUTS.values():
-            self.health.watch(topic, timeout, 'no samples: the estimate is held')
-        self._watch_timer = self.create_timer(min(0.1, timeout / 2), self.watch_inputs)
+        self.health.watch_together([topic for _, topic in INPUTS.values()],
+                                   float(values['input_timeout']),
+                                   'no samples: the estimate is held')
         self.health.on_restart = self._stream.reset
         self._estimate_pub = self.create_publisher(LoadEstimate, '/load_estimate', LATCHED_QOS)
         self._subs = [
@@ -92,13 +91,6 @@ class LoadEstimatorNode(Node):
             f'wrench delay {self._estimator.settings.wrench_delay_steps} steps')
 
     # --- inputs -------------------------------------------------------------------------
-    def watch_inputs(self) -> None:
-        """Check every input's watchdog while any input comes (a paused cell stales none)."""
-        watchdogs = [self.health.watchdogs[topic] for _, topic in INPUTS.values()]
-        armed = any(w.age() <= w.timeout for w in watchdogs)
-        for watchdog in watchdogs:
-            self.health.check(watchdog.name, armed)
-
     def input_callback(self, name: str, msg) -> None:
         """Convert and check one input; publish when the stream says an estimate is due."""
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
