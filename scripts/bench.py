@@ -1,10 +1,29 @@
 #!/usr/bin/env python3
 """Print the project's speed figures and write them as JSON.
 
-    python scripts/bench.py [--quick] [--json out/bench.json]
+    python scripts/bench.py [--quick] [--json out/bench.json] [--only core,graph]
+                            [--graph-duration S] [--repeats N] [--env KEY=VALUE ...]
 
 Each figure is the median of repeats, measured in this one run (compare ratios, not
-absolute numbers, across machines). Figures so far:
+absolute numbers, across machines; on a shared machine compare runs made back to back).
+--quick takes under 2 minutes. Figures:
+
+The whole graph (scripts/run_cell.py, paper scenario, Strategy 2, --no-record, a private
+ROS domain; the run's own figures, start-up excluded):
+  lockstep_composed_rtf    lockstep at a 1 ms control period, every node in one process on
+                           one executor (--composed): simulated over wall time; target >= 1
+  lockstep_processes_rtf   the same with the five nodes as separate processes
+  lockstep_*_steps_per_s   the same as control steps per wall second
+  realtime_rate_hz         --realtime at 1 kHz: the steps the plant achieved per second
+  realtime_period_p50_ms, realtime_period_p99_ms  its wall-clock step period
+  realtime_jitter_p50_ms, realtime_jitter_p99_ms  the period's deviation from 1 ms, |T - dt|
+  realtime_late_fraction   steps that used a late command (one answering an older state) or
+                           none (the drives held), the worse arm; realtime_late_by_arm each
+  realtime_composed_*      the same with every node in one process (--composed --realtime)
+  node_rss_mb              each node process's peak resident memory (VmHWM, read by the
+                           starter just before it stopped the node) in the processes run;
+                           target <= 150 each; composed_rss_mb the composed run's one process
+The core, in this process:
   plant_steps_per_s   core plant steps per second at a 1 ms step (8 kg load, gravity,
                       holding torques, sensor noise on): target >= 20,000 (20x real time)
   estimator_update_us the recursive estimator's update per sample: one QR of
@@ -13,7 +32,9 @@ absolute numbers, across machines). Figures so far:
   estimator_sample_us a whole sample of the load estimator (kinematics, Eqs. 7-8 and 19,
                       whitening, update)
   estimator_batch_1e6_s batch least squares (estimation.batch_estimate) over 10^6 samples
-                      (6e6 x 10 rows): target <= 2 s
+                      (6e6 x 10 rows): target <= 2 s; estimator_batch_1e6_one_blas_thread_s
+                      the same with OPENBLAS_NUM_THREADS=1 (on 2 busy cores OpenBLAS's
+                      second thread made it several times slower, not faster)
   compensation_step_us the supervisor's step (supervisor.Supervisor.step) under Strategy 2
                       (saturation, with the follower's capacity) and, as
                       strategy1_step_us, under Strategy 1 (F0 along the plan, the split)
@@ -21,16 +42,30 @@ absolute numbers, across machines). Figures so far:
                       scenario, Strategy 1, estimator included): the ceiling of the graph
   bag_write_msgs_per_s, bag_read_msgs_per_s  bag.py writing and reading JointState
                       messages (CDR, 6 joints) in the rosbag2 MCAP profile
+
+--env KEY=VALUE goes to the graph's processes, e.g. DUALARM_EXECUTOR=single (rclpy's
+SingleThreadedExecutor instead of the EventsExecutor, see nodes/runner.py) or
+ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, the
+starter's default, rmw_fastrtps sets up shared memory and UDP itself, whatever
+FASTDDS_BUILTIN_TRANSPORTS says; SUBNET lets FASTDDS_BUILTIN_TRANSPORTS=UDPv4 choose UDP).
 """
 
 import argparse
 import json
+import os
 from pathlib import Path
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 from dualarm_sim.sensors import SensorSpec
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN_CELL = ROOT / 'scripts' / 'run_cell.py'
+GROUPS = ('core', 'graph')
 
 
 def bench_plant(steps: int, repeats: int) -> float:
@@ -96,6 +131,17 @@ def bench_batch(samples: int, repeats: int) -> float:
     return statistics.median(times)
 
 
+def bench_batch_one_thread(samples: int, repeats: int) -> float:
+    """Return :func:`bench_batch` in a fresh process whose BLAS uses one thread."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS='1', OMP_NUM_THREADS='1',
+               MKL_NUM_THREADS='1')
+    code = (f'import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench; '
+            f'print(bench.bench_batch({samples}, {repeats}))')
+    result = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                            text=True, check=True, timeout=600)
+    return float(result.stdout.split()[-1])
+
+
 def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
     """Return the median [us] of one supervisor step: Strategy 2, then Strategy 1."""
     import numpy as np
@@ -141,8 +187,6 @@ def bench_inprocess(duration: float) -> float:
 
 def bench_bag(messages: int, repeats: int) -> tuple[float, float]:
     """Return the median messages per second of writing and of reading a bag."""
-    import tempfile
-
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
@@ -168,30 +212,174 @@ def bench_bag(messages: int, repeats: int) -> tuple[float, float]:
     return statistics.median(writes), statistics.median(reads)
 
 
+def run_cell(options: list[str], env: dict[str, str], timeout: float = 600.0) -> dict:
+    """Run scripts/run_cell.py with ``options`` (no bag); return its report.json."""
+    with tempfile.TemporaryDirectory() as folder:
+        result = subprocess.run(
+            [sys.executable, str(RUN_CELL), '--no-record', '--report', folder, *options],
+            env=env, capture_output=True, text=True, timeout=timeout)
+        report_path = Path(folder) / 'report.json'
+        if result.returncode != 0 or not report_path.is_file():
+            raise RuntimeError(f'run_cell.py {" ".join(options)} failed (exit '
+                               f'{result.returncode}):\n{result.stdout}\n{result.stderr}')
+        return json.loads(report_path.read_text())
+
+
+def _median(values: list) -> float | None:
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def bench_lockstep(composed: bool, duration: float, repeats: int,
+                   env: dict[str, str]) -> dict:
+    """Return the median real-time factor of lockstep runs, and each node's peak memory."""
+    reports = [run_cell(['--duration', str(duration)] + (['--composed'] if composed else []),
+                        env) for _ in range(repeats)]
+    dt = reports[0]['sim_time_s'] / reports[0]['steps']
+    rtf = _median([r['real_time_factor'] for r in reports])
+    memory: dict[str, list] = {}
+    for report in reports:
+        for name, value in (report.get('node_rss_mb') or {}).items():
+            memory.setdefault(name, []).append(value)
+    return {'rtf': rtf, 'steps_per_s': rtf / dt,
+            'rss_mb': {name: max(values) for name, values in memory.items()}}
+
+
+def bench_realtime(duration: float, repeats: int, env: dict[str, str],
+                   composed: bool = False) -> dict:
+    """Return the median figures of --realtime runs at the scenario's 1 kHz."""
+    runs = []
+    for _ in range(repeats):
+        realtime = run_cell(['--realtime', '--duration', str(duration)]
+                            + (['--composed'] if composed else []), env)['realtime']
+        period, steps = realtime['step_period_s'], realtime['steps']
+        late = {role: (realtime['late'][role] + realtime['missing'][role]) / steps
+                for role in realtime['late']}
+        runs.append({
+            'rate_hz': realtime['achieved_rate_hz'],
+            'period_mean_ms': period['mean'] * 1e3,
+            'period_std_ms': period['std'] * 1e3,
+            'period_max_ms': period['max'] * 1e3,
+            # p50 / p99 of the period and of |period - dt| (None from a plant without them)
+            'period_p50_ms': period['p50'] * 1e3 if 'p50' in period else None,
+            'period_p99_ms': period['p99'] * 1e3 if 'p99' in period else None,
+            'jitter_p50_ms': (period['deviation_p50'] * 1e3 if 'deviation_p50' in period
+                              else None),
+            'jitter_p99_ms': (period['deviation_p99'] * 1e3 if 'deviation_p99' in period
+                              else None),
+            'late_fraction': max(late.values()),
+            'late_by_arm': late,
+            'missing': realtime['missing'],
+        })
+    result = {key: _median([run[key] for run in runs]) for key in runs[0]
+              if key not in ('late_by_arm', 'missing')}
+    result['late_by_arm'] = {role: _median([run['late_by_arm'][role] for run in runs])
+                             for role in runs[0]['late_by_arm']}
+    result['missing'] = runs[len(runs) // 2]['missing']
+    return result
+
+
+def graph_figures(duration: float, repeats: int, env: dict[str, str]) -> dict:
+    """Return the whole graph's figures: lockstep composed and processes, realtime."""
+    composed = bench_lockstep(True, duration, repeats, env)
+    processes = bench_lockstep(False, duration, repeats, env)
+    realtime = bench_realtime(duration, repeats, env)
+    realtime_composed = bench_realtime(duration, repeats, env, composed=True)
+    figures = {
+        'lockstep_composed_rtf': composed['rtf'],
+        'lockstep_composed_steps_per_s': composed['steps_per_s'],
+        'lockstep_processes_rtf': processes['rtf'],
+        'lockstep_processes_steps_per_s': processes['steps_per_s'],
+        'realtime_rate_hz': realtime['rate_hz'],
+        'realtime_period_p50_ms': realtime['period_p50_ms'],
+        'realtime_period_p99_ms': realtime['period_p99_ms'],
+        'realtime_period_std_ms': realtime['period_std_ms'],
+        'realtime_period_max_ms': realtime['period_max_ms'],
+        'realtime_jitter_p50_ms': realtime['jitter_p50_ms'],
+        'realtime_jitter_p99_ms': realtime['jitter_p99_ms'],
+        'realtime_late_fraction': realtime['late_fraction'],
+        'realtime_late_by_arm': realtime['late_by_arm'],
+        'realtime_missing_steps': realtime['missing'],
+        'realtime_composed_rate_hz': realtime_composed['rate_hz'],
+        'realtime_composed_jitter_p99_ms': realtime_composed['jitter_p99_ms'],
+        'realtime_composed_late_fraction': realtime_composed['late_fraction'],
+        'node_rss_mb': processes['rss_mb'],
+        'composed_rss_mb': composed['rss_mb'].get('composed'),
+    }
+    return figures
+
+
+def core_figures(quick: bool, repeats: int) -> dict:
+    """Return the core's figures, measured in this process."""
+    steps = 2000 if quick else 10_000
+    figures = {'plant_steps_per_s': bench_plant(steps, repeats)}
+    figures['plant_real_time_factor_at_1ms'] = figures['plant_steps_per_s'] * 1e-3
+    update, whole = bench_estimator(500 if quick else 2000, repeats)
+    figures['estimator_update_us'] = update
+    figures['estimator_sample_us'] = whole
+    figures['estimator_batch_1e6_s'] = bench_batch(1_000_000, 1 if quick else 3)
+    figures['estimator_batch_1e6_one_blas_thread_s'] = bench_batch_one_thread(
+        1_000_000, 1 if quick else 3)
+    strategy2, strategy1 = bench_supervisor(300 if quick else 1000, repeats)
+    figures['compensation_step_us'] = strategy2
+    figures['strategy1_step_us'] = strategy1
+    figures['lockstep_inprocess_rtf'] = bench_inprocess(1.0 if quick else 3.9)
+    write, read = bench_bag(20_000 if quick else 100_000, repeats)
+    figures['bag_write_msgs_per_s'] = write
+    figures['bag_read_msgs_per_s'] = read
+    return figures
+
+
+def _format(value) -> str:
+    if value is None:
+        return f'{"-":>14}'
+    if isinstance(value, str):
+        return f'{value:>14}'
+    if isinstance(value, dict):
+        return '  ' + ', '.join(f'{k} {_format(v).strip()}' for k, v in value.items())
+    return f'{value:>14,.{3 if abs(value) < 10 else 1}f}'
+
+
 def main() -> None:
     """Run the benchmarks, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--quick', action='store_true', help='fewer repeats (under a minute)')
+    parser.add_argument('--quick', action='store_true', help='fewer, shorter repeats '
+                        '(under 2 minutes)')
     parser.add_argument('--json', type=Path, default=Path('out/bench.json'),
                         help='where to write the figures (default: out/bench.json)')
+    parser.add_argument('--only', default=','.join(GROUPS),
+                        help=f'comma-separated groups to run, of {GROUPS} (default: all)')
+    parser.add_argument('--repeats', type=int, default=None,
+                        help='repeats of each figure (default: 3 quick, else 7; the graph '
+                             'runs 1 quick, else 3)')
+    parser.add_argument('--graph-duration', type=float, default=None,
+                        help='simulated seconds of each graph run (default 1 quick, else 2)')
+    parser.add_argument('--env', action='append', default=[], metavar='KEY=VALUE',
+                        help="an environment variable for the graph's processes")
     args = parser.parse_args()
-    steps, repeats = (2000, 3) if args.quick else (10_000, 7)
-    figures = {'plant_steps_per_s': bench_plant(steps, repeats)}
-    figures['plant_real_time_factor_at_1ms'] = figures['plant_steps_per_s'] * 1e-3
-    update, whole = bench_estimator(500 if args.quick else 2000, repeats)
-    figures['estimator_update_us'] = update
-    figures['estimator_sample_us'] = whole
-    figures['estimator_batch_1e6_s'] = bench_batch(1_000_000, 1 if args.quick else 3)
-    strategy2, strategy1 = bench_supervisor(300 if args.quick else 1000, repeats)
-    figures['compensation_step_us'] = strategy2
-    figures['strategy1_step_us'] = strategy1
-    figures['lockstep_inprocess_rtf'] = bench_inprocess(1.0 if args.quick else 3.9)
-    write, read = bench_bag(20_000 if args.quick else 100_000, repeats)
-    figures['bag_write_msgs_per_s'] = write
-    figures['bag_read_msgs_per_s'] = read
+    groups = [g for g in args.only.split(',') if g]
+    unknown = sorted(set(groups) - set(GROUPS))
+    if unknown:
+        parser.error(f'unknown groups {unknown}; known: {GROUPS}')
+    env = dict(os.environ)
+    for item in args.env:
+        key, _, value = item.partition('=')
+        if not key or not _:
+            parser.error(f'--env takes KEY=VALUE, got {item!r}')
+        env[key] = value
+    figures: dict = {}
+    start = time.monotonic()
+    if 'core' in groups:
+        figures.update(core_figures(args.quick, args.repeats or (3 if args.quick else 7)))
+    if 'graph' in groups:
+        figures.update(graph_figures(args.graph_duration or (1.0 if args.quick else 2.0),
+                                     args.repeats or (1 if args.quick else 3), env))
+        figures['graph_environment'] = {item.partition('=')[0]: item.partition('=')[2]
+                                        for item in args.env}
+    figures['bench_wall_s'] = time.monotonic() - start
     print(f'{"figure":<34}{"value":>14}')
     for name, value in figures.items():
-        print(f'{name:<34}{value:>14,.{3 if abs(value) < 10 else 1}f}')
+        print(f'{name:<34}{_format(value)}')
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(figures, indent=2) + '\n')
     print(f'written: {args.json}')

@@ -25,9 +25,11 @@ import contextlib
 from dataclasses import dataclass, field
 import fcntl
 import json
+import math
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -73,6 +75,7 @@ DDS_TRANSPORTS = ('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
 STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
+CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
 
 
 def share(package: str, *parts: str) -> Path:
@@ -198,12 +201,20 @@ def _environment(domain_id: int) -> dict[str, str]:
     return env
 
 
+_CDR_STAMP = struct.Struct('<iI')    # builtin_interfaces/Time in little-endian CDR
+
+
 def _stamp(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 class Monitor:
-    """The run's observer: every message of the loop's topics, kept by stamp."""
+    """The run's observer: every message of the loop's topics, kept by stamp.
+
+    The loop's topics are taken raw (CDR bytes, the stamp read from the header) and
+    deserialized after the run (:meth:`decoded`): the monitor listens to every step of eight
+    topics and, over separate processes, shares the machine's cores with the graph.
+    """
 
     TOPICS = {
         '/leader/tracking': ('dualarm_msgs.msg', 'LeaderTracking'),
@@ -221,21 +232,25 @@ class Monitor:
         import importlib
 
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+        from dualarm_control.nodes.runner import make_executor
+
         self.node = rclpy.create_node('cell_monitor')
-        self.executor = SingleThreadedExecutor()
+        self.executor = make_executor()
         self.executor.add_node(self.node)
-        self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
+        self.messages: dict[str, dict[int, bytes]] = {t: {} for t in self.TOPICS}
         self.counts = {t: 0 for t in self.TOPICS}
+        self._types = {topic: getattr(importlib.import_module(module), name)
+                       for topic, (module, name) in self.TOPICS.items()}
+        self._decoded: dict[str, dict[int, object]] = {}
         self._recorder_status = '{}'
         from std_msgs.msg import String
 
         from dualarm_control.nodes.qos import LATCHED_QOS
         self.node.create_subscription(String, '/recorder/status', self._recorder_callback,
                                       LATCHED_QOS)
-        self._plant_status = '{}'
+        self._plant_status: dict = {}
         self.node.create_subscription(String, '/sim/status', self._plant_status_callback,
                                       LATCHED_QOS)
         from rclpy.qos import DurabilityPolicy
@@ -251,20 +266,20 @@ class Monitor:
         self.node.create_subscription(LoadEstimate, '/sim/load_parameters', self.truth.append,
                                       kept)
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
-        for topic, (module, name) in self.TOPICS.items():
-            msg_type = getattr(importlib.import_module(module), name)
+        for topic, msg_type in self._types.items():
             self.node.create_subscription(msg_type, topic,
-                                          lambda m, t=topic: self._keep(t, m), qos)
+                                          lambda data, t=topic: self._keep(t, data), qos,
+                                          raw=True)
 
     def _recorder_callback(self, msg) -> None:
         self._recorder_status = msg.data
 
     def _plant_status_callback(self, msg) -> None:
-        self._plant_status = msg.data
+        self._plant_status = json.loads(msg.data)
 
     def plant_status(self) -> dict:
         """Return the plant's last /sim/status (empty before the first)."""
-        return json.loads(self._plant_status)
+        return dict(self._plant_status or {})
 
     def recorder_status(self) -> dict:
         """Return the recorder's last word: messages and newest stamp written, per topic."""
@@ -272,9 +287,21 @@ class Monitor:
         return {'messages': status.get('messages', {}),
                 'newest_stamp_ns': status.get('newest_stamp_ns', {})}
 
-    def _keep(self, topic: str, msg) -> None:
+    def _keep(self, topic: str, data: bytes) -> None:
         self.counts[topic] += 1
-        self.messages[topic].setdefault(_stamp(msg), msg)
+        sec, nanosec = _CDR_STAMP.unpack_from(data, 4)       # the header's, after the CDR one
+        self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
+
+    def decoded(self, topic: str) -> dict[int, object]:
+        """Return the messages kept of ``topic`` by stamp, deserialized (once)."""
+        from rclpy.serialization import deserialize_message
+
+        kept = self._decoded.setdefault(topic, {})
+        msg_type = self._types[topic]
+        for stamp, data in self.messages[topic].items():
+            if stamp not in kept:
+                kept[stamp] = deserialize_message(data, msg_type)
+        return kept
 
     def spin_while_busy(self, quiet: float = 0.3, limit: float = 5.0) -> None:
         """Spin until no loop message came for ``quiet`` s (at most ``limit`` s)."""
@@ -288,14 +315,24 @@ class Monitor:
             self.executor.spin_once(timeout_sec=0.02)
 
     def spin_until(self, done, timeout: float, what: str, tick=None) -> None:
-        """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s."""
-        deadline = time.monotonic() + timeout
-        while not done():
-            if time.monotonic() > deadline:
+        """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s.
+
+        ``done()`` and ``tick()`` are called at most every CHECK_PERIOD: a spin runs one
+        callback, and a composed run has some 25 of them a step.
+        """
+        now = time.monotonic()
+        deadline, checked = now + timeout, -math.inf
+        while True:
+            if now - checked >= CHECK_PERIOD:
+                if done():
+                    return
+                if tick is not None:
+                    tick()
+                checked = now
+            if now > deadline:
                 raise TimeoutError(f'timed out after {timeout:g} s waiting for {what}')
             self.executor.spin_once(timeout_sec=0.05)
-            if tick is not None:
-                tick()
+            now = time.monotonic()
 
     def start_plant(self, timeout: float) -> None:
         """Call /sim/start and wait for its answer."""
@@ -390,6 +427,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     failure = None
     recorder = None
     sim_wall = 0.0
+    usage: dict[str, dict[str, float]] = {}    # each node process's peak RSS and CPU time
     try:
         if options.composed:
             in_process = _compose(monitor, options.bag)
@@ -484,7 +522,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
         grace_until = time.monotonic() + STOP_GRACE if interruption.received else None
         exits: dict[str, int] = {}
         try:
-            exits.update(_stop(processes, interruption, grace_until))
+            exits.update(_stop(processes, interruption, grace_until, usage))
             _drain(monitor, in_process)
             for node in in_process:                  # the recorder is the last of them
                 on_shutdown = getattr(node, 'on_shutdown', None)
@@ -497,7 +535,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
         finally:
             if recorder is not None:             # last, so it keeps the final messages
                 exits.update(_stop([('bag_recorder', recorder)], interruption,
-                                   grace_until))
+                                   grace_until, usage))
             monitor.node.destroy_node()
             rclpy.try_shutdown()
     bad_exits = {name: code for name, code in exits.items() if code != 0}
@@ -510,9 +548,11 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
         recorded = {}
         for topic, *_ in read_messages(options.bag):
             recorded[topic] = recorded.get(topic, 0) + 1
+    if options.composed:
+        usage['composed'] = _process_usage('self')
     report = _report(options, scenario, monitor, steps, dt, sim_wall,
                      time.monotonic() - wall_start, exits, failure, recorded,
-                     interruption.received)
+                     interruption.received, usage)
     _plots(monitor, options.report, steps)
     return report
 
@@ -558,14 +598,33 @@ def _drain(monitor: Monitor, nodes: list, quiet: float = 0.2, limit: float = 2.0
         monitor.executor.spin_once(timeout_sec=0.02)
 
 
+def _process_usage(pid) -> dict[str, float]:
+    """Return a process's peak resident memory [MB] (VmHWM) and CPU time [s] so far.
+
+    ``pid``: a process id or 'self'. Empty when the process is gone.
+    """
+    try:
+        status = Path(f'/proc/{pid}/status').read_text()
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return {}
+    peak_kb = next((int(line.split()[1]) for line in status.splitlines()
+                    if line.startswith('VmHWM:')), 0)
+    ticks = os.sysconf('SC_CLK_TCK')
+    return {'rss_mb': peak_kb / 1024.0,
+            'cpu_s': (int(fields[11]) + int(fields[12])) / ticks}    # utime + stime
+
+
 def _stop(processes, interruption: Interruption | None = None,
-          grace_until: float | None = None) -> dict[str, int]:
+          grace_until: float | None = None,
+          usage: dict[str, dict[str, float]] | None = None) -> dict[str, int]:
     """SIGINT every process, as Ctrl-C would; SIGKILL what is still there after STOP_TIMEOUT.
 
     Until ``grace_until`` (monotonic time) the processes are first given the chance to end
     on their own: a terminal's Ctrl-C reached them already, and a second SIGINT would cut
     their own shutdown short (the recorder's closing of its bag). A stop signal noted by
-    ``interruption`` meanwhile (a second Ctrl-C) kills at once.
+    ``interruption`` meanwhile (a second Ctrl-C) kills at once. Just before its SIGINT,
+    each process's peak memory and CPU time go into ``usage`` (by name).
     """
     def hurry() -> bool:
         return interruption is not None and interruption.pending
@@ -579,8 +638,10 @@ def _stop(processes, interruption: Interruption | None = None,
 
     for _, process in processes:
         wait(process, grace_until or 0.0)
-    for _, process in processes:
+    for name, process in processes:
         if process.poll() is None:
+            if usage is not None:
+                usage[name] = _process_usage(process.pid)
             process.send_signal(signal.SIGINT)
     deadline = time.monotonic() + STOP_TIMEOUT
     exits = {}
@@ -593,12 +654,12 @@ def _stop(processes, interruption: Interruption | None = None,
 
 
 def _series(monitor: Monitor, topic: str, steps: int) -> list:
-    messages = monitor.messages[topic]
+    messages = monitor.decoded(topic)
     return [messages[s] for s in sorted(messages)][:steps]
 
 
 def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failure,
-            recorded, interrupted) -> dict:
+            recorded, interrupted, usage) -> dict:
     tracking = _series(monitor, '/leader/tracking', steps)
     status = _series(monitor, '/compensation/status', steps)
     ratio = max((float(np.max(np.abs(m.torque_required) / m.torque_limit))
@@ -628,6 +689,11 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
         'steps_received': {t: sum(1 for s in m if s < steps * round(dt * 1e9))
                            for t, m in monitor.messages.items()},
         'exit_codes': exits,
+        # each process's peak resident memory (VmHWM) [MB] and CPU time [s] (start-up
+        # included), read just before it was stopped: per node, or 'composed' for the one
+        # process of a composed run (the monitor with every node)
+        'node_rss_mb': {name: u['rss_mb'] for name, u in usage.items() if u},
+        'node_cpu_s': {name: u['cpu_s'] for name, u in usage.items() if u},
         # the plant's last word: its counters (rejected, stale, late, missed commands per
         # arm) and its wall-clock step period
         'plant_status': monitor.plant_status() or None,
@@ -659,7 +725,8 @@ def _realtime_report(status: dict, dt: float) -> dict | None:
         'target_rate_hz': 1.0 / dt,
         'achieved_rate_hz': steps / wall if wall > 0 else 0.0,
         'real_time_factor': steps * dt / wall if wall > 0 else 0.0,
-        'step_period_s': period,               # count, mean, std, min, max of the wall period
+        # count, mean, std, min, max, p50, p99 of the wall period, and p50, p99 of |T - dt|
+        'step_period_s': period,
         'period_jitter_s': period['std'],
         'late': late,
         'missing': missing,

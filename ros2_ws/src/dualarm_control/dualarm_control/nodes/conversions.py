@@ -45,8 +45,13 @@ def joint_values(msg: JointState, field: str, expected_names: Sequence[str]) -> 
     Joint names may come in any order; every expected joint must be present once, the field
     must have one value per name, and every value must be finite.
     """
-    names = list(msg.name)
+    names = msg.name
     values = getattr(msg, field)
+    if names == expected_names and len(values) == len(names):
+        # the usual case, names in the expected order (a list like expected_names): the
+        # same array as below without the look-ups
+        return checked(np.array(values, dtype=float), field)
+    names = list(names)
     if len(values) != len(names):
         raise MessageError(f'{field} has {len(values)} values for {len(names)} joint names')
     index = {name: i for i, name in enumerate(names)}
@@ -64,6 +69,10 @@ def joint_values(msg: JointState, field: str, expected_names: Sequence[str]) -> 
 
 def checked(array: Vector, what: str) -> Vector:
     """Return ``array`` if every value is finite and plausible (|v| <= MAX_MAGNITUDE)."""
+    # one pass in Python: a NaN fails both comparisons, an infinity one (about ten times
+    # faster than the numpy reductions below for the few values of a message)
+    if all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in array.ravel().tolist()):
+        return array
     if not np.all(np.isfinite(array)):
         raise MessageError(f'{what} is not finite: {array.tolist()}')
     if np.any(np.abs(array) > MAX_MAGNITUDE):
@@ -111,6 +120,31 @@ def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None 
     return msg
 
 
+def fill_joint_state(msg: JointState, stamp: Time, position: Vector | None = None,
+                     velocity: Vector | None = None, effort: Vector | None = None
+                     ) -> JointState:
+    """Refill a JointState kept for publishing (its names set once); return it.
+
+    The same message as :func:`make_joint_state` gives, without building one each step
+    (rclpy serializes a message when it is published, so it can be filled again after).
+    """
+    msg.header.stamp = stamp
+    if position is not None:
+        msg.position = np.asarray(position, dtype=float).tolist()
+    if velocity is not None:
+        msg.velocity = np.asarray(velocity, dtype=float).tolist()
+    if effort is not None:
+        msg.effort = np.asarray(effort, dtype=float).tolist()
+    return msg
+
+
+def fill_wrench_stamped(msg: WrenchStamped, array: Vector, stamp: Time) -> WrenchStamped:
+    """Refill a WrenchStamped kept for publishing (its frame set once); return it."""
+    msg.header.stamp = stamp
+    array_to_wrench(array, msg.wrench)
+    return msg
+
+
 def wrench_to_array(wrench: Wrench) -> Vector:
     """Return [fx, fy, fz, tx, ty, tz] [N, N m], checked finite and plausible."""
     return checked(np.array([wrench.force.x, wrench.force.y, wrench.force.z,
@@ -120,8 +154,9 @@ def wrench_to_array(wrench: Wrench) -> Vector:
 def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
     """Fill (or make) a Wrench from [fx, fy, fz, tx, ty, tz] [N, N m]."""
     wrench = wrench if wrench is not None else Wrench()
-    (wrench.force.x, wrench.force.y, wrench.force.z,
-     wrench.torque.x, wrench.torque.y, wrench.torque.z) = (float(v) for v in array)
+    force, torque = wrench.force, wrench.torque
+    force.x, force.y, force.z, torque.x, torque.y, torque.z = np.asarray(
+        array, dtype=float).tolist()
     return wrench
 
 

@@ -72,6 +72,11 @@ class FollowerForceController(Node):
         self._state_watchdog = self.health.watch(
             '/follower/joint_states', float(values['wrench_timeout']), 'nothing to answer')
         self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
+        # the command, kept and refilled (``_answered`` always holds the newest one)
+        self._command_msg = conversions.make_joint_state(
+            self._names, conversions.nanoseconds_to_stamp(0))
+        self._error_msg = conversions.make_wrench_stamped(
+            np.zeros(6), conversions.nanoseconds_to_stamp(0), self._sensor_frame)
         self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', LOOP_QOS)
         self._subs = [
             self.create_subscription(JointState, '/follower/joint_states',
@@ -95,16 +100,17 @@ class FollowerForceController(Node):
         self._states, self._wrenches, self._answered, self._hold_q = {}, {}, None, None
 
     # --- inputs ------------------------------------------------------------------------
-    def _check_frame(self, msg: WrenchStamped, topic: str, allowed: tuple[str, ...]) -> bool:
+    def _check_frame(self, msg: WrenchStamped, topic: str,
+                     allowed: tuple[str, ...]) -> np.ndarray | None:
+        """Return the message's wrench (6,) if its frame is allowed and it is valid, else None."""
         if msg.header.frame_id not in allowed:
             self.health.reject(topic, f'frame_id {msg.header.frame_id!r} is not one of {allowed}')
-            return False
+            return None
         try:
-            conversions.wrench_to_array(msg.wrench)
+            return conversions.wrench_to_array(msg.wrench)
         except conversions.MessageError as error:
             self.health.reject(topic, str(error))
-            return False
-        return True
+            return None
 
     def joint_state_callback(self, msg: JointState) -> None:
         """Keep state k's joints; answer when its wrench is in too."""
@@ -126,12 +132,13 @@ class FollowerForceController(Node):
 
     def wrench_callback(self, msg: WrenchStamped) -> None:
         """Keep state k's sensor wrench; answer when its joints are in too."""
-        if not self._check_frame(msg, '/follower/wrench', (self._sensor_frame,)):
+        wrench = self._check_frame(msg, '/follower/wrench', (self._sensor_frame,))
+        if wrench is None:
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
         if not self.health.in_order('/follower/wrench', stamp):
             return
-        self._wrenches = {stamp: conversions.wrench_to_array(msg.wrench)}
+        self._wrenches = {stamp: wrench}
         self._wrench_watchdog.feed()
         if self._wrench_watchdog.stale and not self.health.check('/follower/wrench'):
             self._hold_q = None                  # readings are back: force control again
@@ -140,13 +147,14 @@ class FollowerForceController(Node):
 
     def desired_wrench_callback(self, msg: WrenchStamped) -> None:
         """Take a new desired wrench F_d (kept until the next one)."""
-        if self._check_frame(msg, '/follower/desired_wrench', (self._sensor_frame, 'world')):
+        if self._check_frame(msg, '/follower/desired_wrench',
+                             (self._sensor_frame, 'world')) is not None:
             self._desired = msg
 
     def compensation_wrench_callback(self, msg: WrenchStamped) -> None:
         """Take the supervisor's compensating wrench dF1 (Eq. 28)."""
         if self._check_frame(msg, '/follower/compensation_wrench',
-                             (self._sensor_frame, 'world')):
+                             (self._sensor_frame, 'world')) is not None:
             self._compensations.add(msg)
             for stamp, (_, _, header_stamp) in self._states.items():
                 self._answer(stamp, header_stamp)
@@ -170,7 +178,7 @@ class FollowerForceController(Node):
         if self._hold_q is None:
             self._hold_q = q.copy()
         torque, _ = hold_torque(self._arm, q, qd, self._hold_q)
-        command = conversions.make_joint_state(self._names, header_stamp, effort=torque)
+        command = conversions.fill_joint_state(self._command_msg, header_stamp, effort=torque)
         self._command_pub.publish(command)
         self._answered = (stamp, command)
 
@@ -190,12 +198,13 @@ class FollowerForceController(Node):
         output = self._controller.update(q, qd, self._wrenches[stamp],
                                          conversions.wrench_in_frame(self._desired, worldMsensor),
                                          conversions.wrench_in_frame(compensation, worldMsensor))
-        command = conversions.make_joint_state(self._names, header_stamp,
+        command = conversions.fill_joint_state(self._command_msg, header_stamp,
                                                effort=output.torque)
         self._command_pub.publish(command)
         self._answered = (stamp, command)
-        self._error_pub.publish(conversions.make_wrench_stamped(
-            output.wrench_error, header_stamp, self._sensor_frame))
+        if self._error_pub.get_subscription_count():       # nobody in the loop takes it
+            self._error_pub.publish(conversions.fill_wrench_stamped(
+                self._error_msg, output.wrench_error, header_stamp))
 
 
 def main(args=None):

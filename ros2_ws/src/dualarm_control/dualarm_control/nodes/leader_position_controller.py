@@ -55,8 +55,14 @@ class LeaderPositionController(Node):
         self._controller = LeaderController(self._arm, LeaderGains(values['omega'],
                                                                    values['zeta']))
         self._bound = float(values['position_error_bound'])
+        self._torque_limits = self._arm.torque_limits.tolist()
         self.health = NodeHealth(self)
         self._command_pub = self.create_publisher(JointState, '/leader/effort_command', LOOP_QOS)
+        # the outputs' messages, kept and refilled each step (names set once)
+        self._command_msg = conversions.make_joint_state(
+            self._names, conversions.nanoseconds_to_stamp(0))
+        self._reference_msg = conversions.make_joint_state(
+            self._names, conversions.nanoseconds_to_stamp(0))
         self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference',
                                                     LOOP_QOS)
         self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', LOOP_QOS)
@@ -136,8 +142,8 @@ class LeaderPositionController(Node):
         output = self._controller.update(q, qd, desired, wrench)
         # reference and tracking first: the supervisor needs them for step k, and the plant
         # moves on to k+1 as soon as the command is in
-        self._reference_pub.publish(conversions.make_joint_state(
-            self._names, stamp, position=desired.q, velocity=desired.qd))
+        self._reference_pub.publish(conversions.fill_joint_state(
+            self._reference_msg, stamp, position=desired.q, velocity=desired.qd))
         tracking = LeaderTracking()
         tracking.header.stamp = stamp
         tracking.header.frame_id = 'world'
@@ -149,11 +155,11 @@ class LeaderPositionController(Node):
         tracking.joint_names = list(self._names)
         tracking.joint_position_error = (desired.q - q).tolist()
         tracking.torque_required = output.torque_required.tolist()
-        tracking.torque_limit = self._arm.torque_limits.tolist()
-        tracking.joint_at_torque_limit = [bool(v) for v in output.at_limit]
+        tracking.torque_limit = list(self._torque_limits)
+        tracking.joint_at_torque_limit = output.at_limit.tolist()
         self._tracking_pub.publish(tracking)
-        self._command_pub.publish(conversions.make_joint_state(
-            self._names, stamp, effort=output.torque))
+        self._command_pub.publish(conversions.fill_joint_state(
+            self._command_msg, stamp, effort=output.torque))
 
 
 def main(args=None):

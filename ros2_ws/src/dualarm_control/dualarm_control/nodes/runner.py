@@ -1,16 +1,57 @@
-"""Start, spin and stop a node the same way in every executable of the cell."""
+"""Start, spin and stop a node the same way in every executable of the cell.
+
+Every process of the cell (each node's executable, and the starter with its monitor and,
+``--composed``, every node) spins on :func:`make_executor`: rclpy's EventsExecutor, which
+dispatches from C++ without rebuilding a wait set per callback (the SingleThreadedExecutor
+spent about half of each step's CPU doing that), or the SingleThreadedExecutor when
+``DUALARM_EXECUTOR=single`` is set (for comparison; see scripts/bench.py). The
+EventsExecutor's own ``spin()`` busy-loops at 100 % CPU and does not return on SIGINT,
+SIGTERM or ``rclpy.shutdown()`` in this rclpy; :func:`spin` therefore calls ``spin_once``
+with a timeout while the context is up, which stops within SPIN_TIMEOUT of any of them.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+import os
 import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
+
+EXECUTORS = ('events', 'single')
+EXECUTOR_VARIABLE = 'DUALARM_EXECUTOR'
+SPIN_TIMEOUT = 0.1     # [s] the longest one spin_once waits: how late a stop is noticed
+
+
+def executor_kind() -> str:
+    """Return the executor the cell uses: ``$DUALARM_EXECUTOR`` or ``events``."""
+    kind = os.environ.get(EXECUTOR_VARIABLE, '') or 'events'
+    if kind not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_VARIABLE} must be one of {EXECUTORS}, got {kind!r}')
+    return kind
+
+
+def make_executor(context=None):
+    """Return a new executor of :func:`executor_kind` on ``context`` (default: the global)."""
+    if executor_kind() == 'single':
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor(context=context)
+
+
+def spin(executor, context=None) -> None:
+    """Spin ``executor`` until its context shuts down (ExternalShutdownException, or return).
+
+    Never ``executor.spin()`` (see the module's docstring).
+    """
+    while rclpy.ok(context=context):
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT)
 
 
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
@@ -28,8 +69,10 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         rclpy.logging.get_logger(name).fatal(str(error))
         rclpy.try_shutdown()
         sys.exit(2)
+    executor = make_executor()
     try:
-        rclpy.spin(node)
+        executor.add_node(node)
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:                   # noqa: BLE001 - re-raised unless shutting down
@@ -42,5 +85,6 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         on_shutdown = getattr(node, 'on_shutdown', None)
         if on_shutdown is not None:
             on_shutdown()
+        executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()

@@ -25,8 +25,9 @@ match, or a stamp from the future is rejected, counted and never applied.
 ``/sim/status`` (std_msgs/String, JSON, latched) says at /sim/start and when the run reaches
 ``duration``: the clock mode, the step, whether it finished, the counters above per arm
 (rejected, stale, late, missed), and the wall-clock period between steps (count, mean, std,
-min, max [s]) with the wall time from the start to that step: what a run achieved in
-``realtime``.
+min, max, p50, p99, and p50 and p99 of its deviation from dt, ``deviation_p50`` and
+``deviation_p99`` [s]; the periods are kept in an array preallocated for the run) with
+the wall time from the start to that step: what a run achieved in ``realtime``.
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ from dualarm_sim.drives import hold_torque
 from dualarm_sim.plant import ARM_ROLES, DualArmPlant
 
 RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state
+PERIODS_KEPT = 1 << 20  # step periods kept for their percentiles without a duration (17 min)
 
 
 class PlantSimulator(Node):
@@ -103,6 +105,9 @@ class PlantSimulator(Node):
         self._last_step_wall = time.monotonic()
         self._start_wall = self._last_step_wall
         self._periods = [0, 0.0, 0.0, math.inf, 0.0]   # count, sum, sum of squares, min, max
+        # every step period [s] for its percentiles, preallocated (the newest PERIODS_KEPT
+        # when the run has no duration)
+        self._period_values = np.zeros(self._last_step or PERIODS_KEPT)
 
         self._joint_state_pubs = {role: self.create_publisher(
             JointState, f'/{role}/joint_states', LOOP_QOS) for role in ARM_ROLES}
@@ -115,6 +120,16 @@ class PlantSimulator(Node):
         self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
                                                 LATCHED_QOS)
         self._status_pub = self.create_publisher(String, '/sim/status', LATCHED_QOS)
+        # the state's messages, kept and refilled every step (names and frames set once)
+        self._joint_state_msgs = {role: conversions.make_joint_state(
+            self._names[role], conversions.nanoseconds_to_stamp(0)) for role in ARM_ROLES}
+        self._wrench_msgs = {role: conversions.make_wrench_stamped(
+            np.zeros(6), conversions.nanoseconds_to_stamp(0), self._sensor_frames[role])
+            for role in ARM_ROLES}
+        self._pose_msg = PoseStamped()
+        self._pose_msg.header.frame_id = 'world'
+        self._twist_msg = TwistStamped()
+        self._twist_msg.header.frame_id = 'world'
         self._command_subs = [
             self.create_subscription(JointState, f'/{role}/effort_command',
                                      lambda msg, role=role: self.command_callback(role, msg),
@@ -262,6 +277,8 @@ class PlantSimulator(Node):
             stats[2] += period * period
             stats[3] = min(stats[3], period)
             stats[4] = max(stats[4], period)
+            values = self._period_values
+            values[(stats[0] - 1) % len(values)] = period
         self._last_step_wall = now
         self._publish_state()
         if self._last_step is not None and self._plant.state.step >= self._last_step:
@@ -272,41 +289,56 @@ class PlantSimulator(Node):
 
     # --- outputs -----------------------------------------------------------------------
     def _publish_state(self) -> None:
+        """Publish state k: both arms' joints and wrenches, /clock, the load's truth.
+
+        The topics only the recorder or a viewer takes (/clock, /sim/load_*) are built and
+        sent only while someone subscribes (volatile: nobody could get them afterwards).
+        """
         state = self._plant.state
         stamp = conversions.nanoseconds_to_stamp(state.step * self._dt_ns)
         for role in ARM_ROLES:
             arm = state.arms[role]
-            self._joint_state_pubs[role].publish(conversions.make_joint_state(
-                self._names[role], stamp, arm.q, arm.qd, arm.effort))
-            self._wrench_pubs[role].publish(conversions.make_wrench_stamped(
-                arm.wrench, stamp, self._sensor_frames[role]))
-        self._clock_pub.publish(Clock(clock=stamp))
-        pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = stamp, 'world'
-        xyzquat = pin.SE3ToXYZQUAT(state.load_pose)
-        position, orientation = pose.pose.position, pose.pose.orientation
-        position.x, position.y, position.z = (float(v) for v in xyzquat[:3])
-        orientation.x, orientation.y, orientation.z, orientation.w = (
-            float(v) for v in xyzquat[3:])
-        self._load_pose_pub.publish(pose)
-        twist = TwistStamped()
-        twist.header.stamp, twist.header.frame_id = stamp, 'world'
-        linear, angular = twist.twist.linear, twist.twist.angular
-        linear.x, linear.y, linear.z = (float(v) for v in state.load_twist[:3])
-        angular.x, angular.y, angular.z = (float(v) for v in state.load_twist[3:])
-        self._load_twist_pub.publish(twist)
+            self._joint_state_pubs[role].publish(conversions.fill_joint_state(
+                self._joint_state_msgs[role], stamp, arm.q, arm.qd, arm.effort))
+            self._wrench_pubs[role].publish(conversions.fill_wrench_stamped(
+                self._wrench_msgs[role], arm.wrench, stamp))
+        if self._clock_pub.get_subscription_count():
+            self._clock_pub.publish(Clock(clock=stamp))
+        if self._load_pose_pub.get_subscription_count():
+            pose = self._pose_msg
+            pose.header.stamp = stamp
+            position, orientation = pose.pose.position, pose.pose.orientation
+            (position.x, position.y, position.z, orientation.x, orientation.y, orientation.z,
+             orientation.w) = pin.SE3ToXYZQUAT(state.load_pose).tolist()
+            self._load_pose_pub.publish(pose)
+        if self._load_twist_pub.get_subscription_count():
+            twist = self._twist_msg
+            twist.header.stamp = stamp
+            linear, angular = twist.twist.linear, twist.twist.angular
+            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = (
+                state.load_twist.tolist())
+            self._load_twist_pub.publish(twist)
 
     def _publish_status(self) -> None:
         count, total, squares, low, high = self._periods
         mean = total / count if count else 0.0
         period = {'count': count, 'mean': mean,
                   'std': math.sqrt(max(squares / count - mean * mean, 0.0)) if count else 0.0,
-                  'min': low if count else 0.0, 'max': high}
+                  'min': low if count else 0.0, 'max': high, **self._period_percentiles()}
         self._status_pub.publish(String(data=json.dumps({
             'clock_mode': self._params.clock_mode, 'dt': self._params.plant.dt,
             'step': self.step, 'finished': self._finished, 'counters': self.counters,
             'step_period_s': period, 'wall_time_s': self._last_step_wall - self._start_wall,
         })))
+
+    def _period_percentiles(self) -> dict[str, float]:
+        """Return p50 and p99 of the step period and of its deviation |period - dt| [s]."""
+        periods = self._period_values[:min(self._periods[0], len(self._period_values))]
+        if not len(periods):
+            return {'p50': 0.0, 'p99': 0.0, 'deviation_p50': 0.0, 'deviation_p99': 0.0}
+        p50, p99 = np.percentile(periods, (50, 99)).tolist()
+        d50, d99 = np.percentile(np.abs(periods - self._params.plant.dt), (50, 99)).tolist()
+        return {'p50': p50, 'p99': p99, 'deviation_p50': d50, 'deviation_p99': d99}
 
     def _publish_truth(self) -> None:
         mass, com, inertia, parameters = self._plant.true_load_parameters('follower')

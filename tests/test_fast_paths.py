@@ -1,0 +1,115 @@
+"""The hot paths made fast give what the plain ones gave, and the run reports its costs.
+
+Conversions take a fast path for the usual message (joint names in the expected order,
+every value plausible) and the general one otherwise; the nodes refill kept messages
+instead of building new ones; the monitor reads stamps from raw CDR. Each is checked
+against the plain way here. The last test runs the cell: every node's peak memory and the
+plant's step-period percentiles in report.json (their values are benchmarks, not tests:
+scripts/bench.py).
+"""
+
+import json
+import math
+from pathlib import Path
+import subprocess
+import sys
+
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+import pytest
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+
+from dualarm_control.nodes import conversions
+from dualarm_control.nodes.cell import _CDR_STAMP
+from dualarm_control.nodes.runner import EXECUTOR_VARIABLE, executor_kind
+
+ROOT = Path(__file__).resolve().parents[1]
+NAMES = [f'leader_joint_{j}' for j in range(1, 7)]
+
+
+def joint_state(names, position):
+    return JointState(name=list(names), position=[float(v) for v in position])
+
+
+def test_joint_values_in_order_equals_any_order_to_the_bit():
+    rng = np.random.default_rng(3)
+    position = rng.normal(size=6)
+    in_order = conversions.joint_values(joint_state(NAMES, position), 'position', NAMES)
+    order = rng.permutation(6)
+    shuffled = conversions.joint_values(
+        joint_state([NAMES[i] for i in order], position[order]), 'position', NAMES)
+    assert in_order.dtype == shuffled.dtype == np.float64
+    assert in_order.tobytes() == shuffled.tobytes() == position.tobytes()
+
+
+@pytest.mark.parametrize('bad, words', [
+    (math.nan, 'not finite'), (math.inf, 'not finite'), (-math.inf, 'not finite'),
+    (2e6, 'implausibly large'), (-2e6, 'implausibly large')])
+def test_a_bad_value_is_refused_in_the_same_words_either_way(bad, words):
+    position = [0.1, 0.2, bad, 0.4, 0.5, 0.6]
+    for names, values in ((NAMES, position), (NAMES[::-1], position[::-1])):
+        with pytest.raises(conversions.MessageError, match=words):
+            conversions.joint_values(joint_state(names, values), 'position', NAMES)
+    with pytest.raises(conversions.MessageError, match=words):
+        conversions.checked(np.array([[0.0, bad], [1.0, 2.0]]), 'a matrix')
+
+
+def test_plausible_values_pass_unchanged_at_the_bound():
+    array = np.array([1e6, -1e6, 0.0, 5e-324])
+    assert conversions.checked(array, 'x') is array
+    assert conversions.checked(np.zeros(0), 'empty').size == 0
+
+
+def test_a_refilled_message_serializes_as_a_new_one():
+    rng = np.random.default_rng(4)
+    kept = conversions.make_joint_state(NAMES, conversions.nanoseconds_to_stamp(0))
+    kept_wrench = conversions.make_wrench_stamped(np.zeros(6), conversions.nanoseconds_to_stamp(0),
+                                                  'leader_ft_sensor')
+    for k in range(3):
+        stamp = conversions.nanoseconds_to_stamp(k * 1_000_000 + 7)
+        q, qd, tau, wrench = (rng.normal(size=6) for _ in range(4))
+        assert serialize_message(conversions.fill_joint_state(kept, stamp, q, qd, tau)) == \
+            serialize_message(conversions.make_joint_state(NAMES, stamp, q, qd, tau))
+        assert serialize_message(conversions.fill_joint_state(kept, stamp, effort=tau)) == \
+            serialize_message(conversions.make_joint_state(NAMES, stamp, q, qd, tau))
+        assert serialize_message(conversions.fill_wrench_stamped(kept_wrench, wrench, stamp)) \
+            == serialize_message(conversions.make_wrench_stamped(wrench, stamp,
+                                                                 'leader_ft_sensor'))
+
+
+def test_the_monitor_reads_the_header_stamp_from_raw_cdr():
+    for sec, nanosec in ((0, 0), (3, 999_999_999), (2 ** 31 - 1, 1)):
+        msg = WrenchStamped()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        msg.header.frame_id = 'world'
+        assert _CDR_STAMP.unpack_from(serialize_message(msg), 4) == (sec, nanosec)
+
+
+def test_the_executor_is_chosen_by_the_environment(monkeypatch):
+    monkeypatch.delenv(EXECUTOR_VARIABLE, raising=False)
+    assert executor_kind() == 'events'
+    monkeypatch.setenv(EXECUTOR_VARIABLE, 'single')
+    assert executor_kind() == 'single'
+    monkeypatch.setenv(EXECUTOR_VARIABLE, 'threads')
+    with pytest.raises(ValueError, match=EXECUTOR_VARIABLE):
+        executor_kind()
+
+
+def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'run_cell.py'),
+                             '--realtime', '--duration', '0.3', '--no-record', '--report',
+                             str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    nodes = {'plant_simulator', 'leader_position_controller', 'follower_force_controller',
+             'compensation_supervisor', 'load_estimator'}
+    assert set(report['node_rss_mb']) == set(report['node_cpu_s']) == nodes
+    assert all(20 < mb < 2000 for mb in report['node_rss_mb'].values())
+    assert all(cpu > 0 for cpu in report['node_cpu_s'].values())
+    period = report['plant_status']['step_period_s']
+    assert period['count'] == report['realtime']['steps'] - 1
+    assert 0 < period['min'] <= period['p50'] <= period['p99'] <= period['max']
+    assert 0 <= period['deviation_p50'] <= period['deviation_p99']
+    # deviation = |T - dt|: its largest value is the period furthest from dt
+    assert period['deviation_p99'] <= max(period['max'] - 1e-3, 1e-3 - period['min'])
