@@ -1,11 +1,10 @@
 """The hot paths made fast give what the plain ones gave, and the run reports its costs.
 
 Conversions take a fast path for the usual message (joint names in the expected order,
-every value plausible) and the general one otherwise; the nodes refill kept messages
-instead of building new ones; the monitor reads stamps from raw CDR. Each is checked
-against the plain way here. The last test runs the cell: every node's peak memory and the
-plant's step-period percentiles in report.json (their values are benchmarks, not tests:
-scripts/bench.py).
+every value plausible) and the general one otherwise; the monitor reads stamps from raw
+CDR. Each is checked against the plain way here. The last test runs the cell: every node's
+peak memory and the plant's step-period percentiles in report.json (their values are
+benchmarks, not tests: scripts/bench.py).
 """
 
 import json
@@ -59,23 +58,6 @@ def test_plausible_values_pass_unchanged_at_the_bound():
     array = np.array([1e6, -1e6, 0.0, 5e-324])
     assert conversions.checked(array, 'x') is array
     assert conversions.checked(np.zeros(0), 'empty').size == 0
-
-
-def test_a_refilled_message_serializes_as_a_new_one():
-    rng = np.random.default_rng(4)
-    kept = conversions.make_joint_state(NAMES, conversions.nanoseconds_to_stamp(0))
-    kept_wrench = conversions.make_wrench_stamped(np.zeros(6), conversions.nanoseconds_to_stamp(0),
-                                                  'leader_ft_sensor')
-    for k in range(3):
-        stamp = conversions.nanoseconds_to_stamp(k * 1_000_000 + 7)
-        q, qd, tau, wrench = (rng.normal(size=6) for _ in range(4))
-        assert serialize_message(conversions.fill_joint_state(kept, stamp, q, qd, tau)) == \
-            serialize_message(conversions.make_joint_state(NAMES, stamp, q, qd, tau))
-        assert serialize_message(conversions.fill_joint_state(kept, stamp, effort=tau)) == \
-            serialize_message(conversions.make_joint_state(NAMES, stamp, q, qd, tau))
-        assert serialize_message(conversions.fill_wrench_stamped(kept_wrench, wrench, stamp)) \
-            == serialize_message(conversions.make_wrench_stamped(wrench, stamp,
-                                                                 'leader_ft_sensor'))
 
 
 def test_the_monitor_reads_the_header_stamp_from_raw_cdr():

@@ -76,6 +76,7 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
 STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
 CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
+DRAIN_BUDGET = 5e-3    # [s] composed: intra-process deliveries between two looks at DDS
 
 
 def share(package: str, *parts: str) -> Path:
@@ -211,9 +212,10 @@ def _stamp(msg) -> int:
 class Monitor:
     """The run's observer: every message of the loop's topics, kept by stamp.
 
-    The loop's topics are taken raw (CDR bytes, the stamp read from the header) and
-    deserialized after the run (:meth:`decoded`): the monitor listens to every step of eight
-    topics and, over separate processes, shares the machine's cores with the graph.
+    Over separate processes the loop's topics are taken raw (CDR bytes, the stamp read from
+    the header) and deserialized after the run (:meth:`decoded`): the monitor listens to
+    every step of eight topics and shares the machine's cores with the graph. Composed
+    (``raw=False``), the intra-process bus hands it the messages themselves.
     """
 
     TOPICS = {
@@ -227,7 +229,7 @@ class Monitor:
         '/follower/effort_command': ('sensor_msgs.msg', 'JointState'),
     }
 
-    def __init__(self, depth: int) -> None:
+    def __init__(self, depth: int, raw: bool = True) -> None:
         """Create the node and its subscriptions (rclpy already initialised)."""
         import importlib
 
@@ -238,8 +240,9 @@ class Monitor:
 
         self.node = rclpy.create_node('cell_monitor')
         self.executor = make_executor()
+        self.bus = None        # composed: the IntraProcessBus of the nodes (see _compose)
         self.executor.add_node(self.node)
-        self.messages: dict[str, dict[int, bytes]] = {t: {} for t in self.TOPICS}
+        self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
         self.counts = {t: 0 for t in self.TOPICS}
         self._types = {topic: getattr(importlib.import_module(module), name)
                        for topic, (module, name) in self.TOPICS.items()}
@@ -269,7 +272,7 @@ class Monitor:
         for topic, msg_type in self._types.items():
             self.node.create_subscription(msg_type, topic,
                                           lambda data, t=topic: self._keep(t, data), qos,
-                                          raw=True)
+                                          raw=raw)
 
     def _recorder_callback(self, msg) -> None:
         self._recorder_status = msg.data
@@ -287,10 +290,14 @@ class Monitor:
         return {'messages': status.get('messages', {}),
                 'newest_stamp_ns': status.get('newest_stamp_ns', {})}
 
-    def _keep(self, topic: str, data: bytes) -> None:
+    def _keep(self, topic: str, data) -> None:
+        """Keep a loop message (CDR bytes or the message) by its stamp, the first of each."""
         self.counts[topic] += 1
-        sec, nanosec = _CDR_STAMP.unpack_from(data, 4)       # the header's, after the CDR one
-        self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
+        if isinstance(data, bytes):
+            sec, nanosec = _CDR_STAMP.unpack_from(data, 4)   # the header's, after the CDR one
+            self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
+        else:
+            self.messages[topic].setdefault(_stamp(data), data)
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, deserialized (once)."""
@@ -300,7 +307,8 @@ class Monitor:
         msg_type = self._types[topic]
         for stamp, data in self.messages[topic].items():
             if stamp not in kept:
-                kept[stamp] = deserialize_message(data, msg_type)
+                kept[stamp] = (deserialize_message(data, msg_type)
+                               if isinstance(data, bytes) else data)
         return kept
 
     def spin_while_busy(self, quiet: float = 0.3, limit: float = 5.0) -> None:
@@ -312,13 +320,26 @@ class Monitor:
                 total, since = sum(self.counts.values()), time.monotonic()
             elif time.monotonic() - since > quiet:
                 return
-            self.executor.spin_once(timeout_sec=0.02)
+            self.spin_once(0.02)
+
+    def spin_once(self, timeout: float) -> None:
+        """Run what is due: queued intra-process messages (composed), else one DDS callback.
+
+        With messages queued on the bus, they are delivered for DRAIN_BUDGET, then whatever
+        DDS has ready is run without waiting (services, timers, latched topics); else the
+        executor waits up to ``timeout`` s for one callback.
+        """
+        if self.bus is not None and self.bus.pending:
+            self.bus.drain(DRAIN_BUDGET)
+            self.executor.spin_once(timeout_sec=0.0)
+        else:
+            self.executor.spin_once(timeout_sec=timeout)
 
     def spin_until(self, done, timeout: float, what: str, tick=None) -> None:
         """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s.
 
         ``done()`` and ``tick()`` are called at most every CHECK_PERIOD: a spin runs one
-        callback, and a composed run has some 25 of them a step.
+        callback, and a step has some 25 of them.
         """
         now = time.monotonic()
         deadline, checked = now + timeout, -math.inf
@@ -331,7 +352,7 @@ class Monitor:
                 checked = now
             if now > deadline:
                 raise TimeoutError(f'timed out after {timeout:g} s waiting for {what}')
-            self.executor.spin_once(timeout_sec=0.05)
+            self.spin_once(0.05)
             now = time.monotonic()
 
     def start_plant(self, timeout: float) -> None:
@@ -422,7 +443,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
     # for the clean-up
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    monitor = Monitor(depth=2 * steps + 100)
+    monitor = Monitor(depth=2 * steps + 100, raw=not options.composed)
     wall_start = time.monotonic()
     failure = None
     recorder = None
@@ -558,11 +579,15 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
 
 
 def _compose(monitor: Monitor, bag: Path | None) -> list:
-    """Create every node in this process, on the monitor's executor (recorder last)."""
+    """Create every node in this process, on the monitor's executor (recorder last).
+
+    The topics between them (and the monitor) go over an IntraProcessBus, not DDS.
+    """
     import rclpy
 
     from dualarm_control.nodes.compensation_supervisor import CompensationSupervisor
     from dualarm_control.nodes.follower_force_controller import FollowerForceController
+    from dualarm_control.nodes.intra_process import IntraProcessBus
     from dualarm_control.nodes.leader_position_controller import LeaderPositionController
     from dualarm_control.nodes.load_estimator import LoadEstimatorNode
     from dualarm_sim.nodes.plant_simulator import PlantSimulator
@@ -574,6 +599,8 @@ def _compose(monitor: Monitor, bag: Path | None) -> list:
 
         nodes.append(BagRecorder(parameter_overrides=[
             rclpy.parameter.Parameter('path', rclpy.Parameter.Type.STRING, str(bag))]))
+    monitor.bus = IntraProcessBus()
+    monitor.bus.take_over([monitor.node] + nodes)
     for node in nodes:
         monitor.executor.add_node(node)
     return nodes
@@ -595,7 +622,7 @@ def _drain(monitor: Monitor, nodes: list, quiet: float = 0.2, limit: float = 2.0
             last, since = total, time.monotonic()
         elif time.monotonic() - since > quiet:
             return
-        monitor.executor.spin_once(timeout_sec=0.02)
+        monitor.spin_once(0.02)
 
 
 def _process_usage(pid) -> dict[str, float]:

@@ -87,9 +87,6 @@ class CompensationSupervisor(Node):
                                                       '/leader/feedforward_wrench', LOOP_QOS)
         self._status_pub = self.create_publisher(CompensationStatus, '/compensation/status',
                                                  LOOP_QOS)
-        # both wrenches' messages, kept and refilled each step
-        self._wrench_msg, self._feedforward_msg = (conversions.make_wrench_stamped(
-            np.zeros(6), conversions.nanoseconds_to_stamp(0), 'world') for _ in range(2))
         self._subs = [
             self.create_subscription(msg_type, topic,
                                      lambda m, name=name: self.input_callback(name, m),
@@ -195,10 +192,10 @@ class CompensationSupervisor(Node):
         tracking = inputs['tracking']
         output = self._supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, tracking, q2, qd2,
                                        inputs['follower_wrench'])
-        self._wrench_pub.publish(conversions.fill_wrench_stamped(
-            self._wrench_msg, output.follower_wrench, header_stamp))
-        self._feedforward_pub.publish(conversions.fill_wrench_stamped(
-            self._feedforward_msg, output.leader_wrench, header_stamp))
+        self._wrench_pub.publish(conversions.make_wrench_stamped(
+            output.follower_wrench, header_stamp, 'world'))
+        self._feedforward_pub.publish(conversions.make_wrench_stamped(
+            output.leader_wrench, header_stamp, 'world'))
         self._status_pub.publish(self._status(header_stamp, output, tracking))
 
     def _status(self, stamp, output, tracking: TrackingInput) -> CompensationStatus:

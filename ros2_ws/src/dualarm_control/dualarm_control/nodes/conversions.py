@@ -120,31 +120,6 @@ def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None 
     return msg
 
 
-def fill_joint_state(msg: JointState, stamp: Time, position: Vector | None = None,
-                     velocity: Vector | None = None, effort: Vector | None = None
-                     ) -> JointState:
-    """Refill a JointState kept for publishing (its names set once); return it.
-
-    The same message as :func:`make_joint_state` gives, without building one each step
-    (rclpy serializes a message when it is published, so it can be filled again after).
-    """
-    msg.header.stamp = stamp
-    if position is not None:
-        msg.position = np.asarray(position, dtype=float).tolist()
-    if velocity is not None:
-        msg.velocity = np.asarray(velocity, dtype=float).tolist()
-    if effort is not None:
-        msg.effort = np.asarray(effort, dtype=float).tolist()
-    return msg
-
-
-def fill_wrench_stamped(msg: WrenchStamped, array: Vector, stamp: Time) -> WrenchStamped:
-    """Refill a WrenchStamped kept for publishing (its frame set once); return it."""
-    msg.header.stamp = stamp
-    array_to_wrench(array, msg.wrench)
-    return msg
-
-
 def wrench_to_array(wrench: Wrench) -> Vector:
     """Return [fx, fy, fz, tx, ty, tz] [N, N m], checked finite and plausible."""
     return checked(np.array([wrench.force.x, wrench.force.y, wrench.force.z,

@@ -72,11 +72,6 @@ class FollowerForceController(Node):
         self._state_watchdog = self.health.watch(
             '/follower/joint_states', float(values['wrench_timeout']), 'nothing to answer')
         self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
-        # the command, kept and refilled (``_answered`` always holds the newest one)
-        self._command_msg = conversions.make_joint_state(
-            self._names, conversions.nanoseconds_to_stamp(0))
-        self._error_msg = conversions.make_wrench_stamped(
-            np.zeros(6), conversions.nanoseconds_to_stamp(0), self._sensor_frame)
         self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', LOOP_QOS)
         self._subs = [
             self.create_subscription(JointState, '/follower/joint_states',
@@ -178,7 +173,7 @@ class FollowerForceController(Node):
         if self._hold_q is None:
             self._hold_q = q.copy()
         torque, _ = hold_torque(self._arm, q, qd, self._hold_q)
-        command = conversions.fill_joint_state(self._command_msg, header_stamp, effort=torque)
+        command = conversions.make_joint_state(self._names, header_stamp, effort=torque)
         self._command_pub.publish(command)
         self._answered = (stamp, command)
 
@@ -198,13 +193,13 @@ class FollowerForceController(Node):
         output = self._controller.update(q, qd, self._wrenches[stamp],
                                          conversions.wrench_in_frame(self._desired, worldMsensor),
                                          conversions.wrench_in_frame(compensation, worldMsensor))
-        command = conversions.fill_joint_state(self._command_msg, header_stamp,
+        command = conversions.make_joint_state(self._names, header_stamp,
                                                effort=output.torque)
         self._command_pub.publish(command)
         self._answered = (stamp, command)
         if self._error_pub.get_subscription_count():       # nobody in the loop takes it
-            self._error_pub.publish(conversions.fill_wrench_stamped(
-                self._error_msg, output.wrench_error, header_stamp))
+            self._error_pub.publish(conversions.make_wrench_stamped(
+                output.wrench_error, header_stamp, self._sensor_frame))
 
 
 def main(args=None):

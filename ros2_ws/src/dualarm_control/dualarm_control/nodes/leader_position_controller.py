@@ -58,11 +58,6 @@ class LeaderPositionController(Node):
         self._torque_limits = self._arm.torque_limits.tolist()
         self.health = NodeHealth(self)
         self._command_pub = self.create_publisher(JointState, '/leader/effort_command', LOOP_QOS)
-        # the outputs' messages, kept and refilled each step (names set once)
-        self._command_msg = conversions.make_joint_state(
-            self._names, conversions.nanoseconds_to_stamp(0))
-        self._reference_msg = conversions.make_joint_state(
-            self._names, conversions.nanoseconds_to_stamp(0))
         self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference',
                                                     LOOP_QOS)
         self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', LOOP_QOS)
@@ -142,8 +137,8 @@ class LeaderPositionController(Node):
         output = self._controller.update(q, qd, desired, wrench)
         # reference and tracking first: the supervisor needs them for step k, and the plant
         # moves on to k+1 as soon as the command is in
-        self._reference_pub.publish(conversions.fill_joint_state(
-            self._reference_msg, stamp, position=desired.q, velocity=desired.qd))
+        self._reference_pub.publish(conversions.make_joint_state(
+            self._names, stamp, position=desired.q, velocity=desired.qd))
         tracking = LeaderTracking()
         tracking.header.stamp = stamp
         tracking.header.frame_id = 'world'
@@ -158,8 +153,8 @@ class LeaderPositionController(Node):
         tracking.torque_limit = list(self._torque_limits)
         tracking.joint_at_torque_limit = output.at_limit.tolist()
         self._tracking_pub.publish(tracking)
-        self._command_pub.publish(conversions.fill_joint_state(
-            self._command_msg, stamp, effort=output.torque))
+        self._command_pub.publish(conversions.make_joint_state(
+            self._names, stamp, effort=output.torque))
 
 
 def main(args=None):

@@ -120,16 +120,6 @@ class PlantSimulator(Node):
         self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
                                                 LATCHED_QOS)
         self._status_pub = self.create_publisher(String, '/sim/status', LATCHED_QOS)
-        # the state's messages, kept and refilled every step (names and frames set once)
-        self._joint_state_msgs = {role: conversions.make_joint_state(
-            self._names[role], conversions.nanoseconds_to_stamp(0)) for role in ARM_ROLES}
-        self._wrench_msgs = {role: conversions.make_wrench_stamped(
-            np.zeros(6), conversions.nanoseconds_to_stamp(0), self._sensor_frames[role])
-            for role in ARM_ROLES}
-        self._pose_msg = PoseStamped()
-        self._pose_msg.header.frame_id = 'world'
-        self._twist_msg = TwistStamped()
-        self._twist_msg.header.frame_id = 'world'
         self._command_subs = [
             self.create_subscription(JointState, f'/{role}/effort_command',
                                      lambda msg, role=role: self.command_callback(role, msg),
@@ -293,27 +283,29 @@ class PlantSimulator(Node):
 
         The topics only the recorder or a viewer takes (/clock, /sim/load_*) are built and
         sent only while someone subscribes (volatile: nobody could get them afterwards).
+        Every message is a new one: a composed cell hands it to its subscribers as it is
+        (nodes/intra_process.py).
         """
         state = self._plant.state
         stamp = conversions.nanoseconds_to_stamp(state.step * self._dt_ns)
         for role in ARM_ROLES:
             arm = state.arms[role]
-            self._joint_state_pubs[role].publish(conversions.fill_joint_state(
-                self._joint_state_msgs[role], stamp, arm.q, arm.qd, arm.effort))
-            self._wrench_pubs[role].publish(conversions.fill_wrench_stamped(
-                self._wrench_msgs[role], arm.wrench, stamp))
+            self._joint_state_pubs[role].publish(conversions.make_joint_state(
+                self._names[role], stamp, arm.q, arm.qd, arm.effort))
+            self._wrench_pubs[role].publish(conversions.make_wrench_stamped(
+                arm.wrench, stamp, self._sensor_frames[role]))
         if self._clock_pub.get_subscription_count():
             self._clock_pub.publish(Clock(clock=stamp))
         if self._load_pose_pub.get_subscription_count():
-            pose = self._pose_msg
-            pose.header.stamp = stamp
+            pose = PoseStamped()
+            pose.header.stamp, pose.header.frame_id = stamp, 'world'
             position, orientation = pose.pose.position, pose.pose.orientation
             (position.x, position.y, position.z, orientation.x, orientation.y, orientation.z,
              orientation.w) = pin.SE3ToXYZQUAT(state.load_pose).tolist()
             self._load_pose_pub.publish(pose)
         if self._load_twist_pub.get_subscription_count():
-            twist = self._twist_msg
-            twist.header.stamp = stamp
+            twist = TwistStamped()
+            twist.header.stamp, twist.header.frame_id = stamp, 'world'
             linear, angular = twist.twist.linear, twist.twist.angular
             linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = (
                 state.load_twist.tolist())

@@ -1,0 +1,171 @@
+"""Intra-process delivery for a composed cell: messages between its nodes without DDS.
+
+rclpy, unlike rclcpp, has no intra-process communication. A message published to a
+subscription of the same process is converted to C, serialized, passed through Fast DDS,
+taken, deserialized and converted back to Python; and an executor's ``spin_once`` runs
+one callback for about 45 us of its own. In a composed lockstep cell (every node in one
+process, ``run_cell.py --composed``) that was most of a step's time.
+
+:class:`IntraProcessBus` takes over the topics that have a publisher and a subscription
+among the given nodes, as rclcpp's intra-process manager does:
+
+- each message published on such a topic is queued, as it is (by reference, no copy), for
+  every subscription of the process on it; :meth:`IntraProcessBus.drain`, called from the
+  process's spin loop, calls their callbacks in publishing order. So a node must not change
+  a message after publishing it: the cell's nodes build a new one each time;
+- a raw subscription (a recorder's) gets the message serialized, once per message;
+- each subscription keeps at most its QoS depth of messages not yet delivered (KEEP_LAST:
+  the oldest is dropped, as DDS would);
+- the publisher still publishes to DDS when a subscription outside these nodes matches it
+  (a recorder or a viewer in another process, or one created later in this one); its
+  ``get_subscription_count()`` counts both;
+- only topics whose every endpoint here is volatile are taken over: a latched topic stays
+  on DDS, so that a late subscriber still gets its last message;
+- the subscriptions taken over no longer listen to DDS: a publisher outside the process on
+  such a topic (a second plant or controller of the same arm) is not heard. The composed
+  cell is closed on its loop topics; :meth:`IntraProcessBus.outside_publishers` names the
+  topics where one appeared.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.subscription import Subscription
+
+CHECK_EVERY = 16    # deliveries between two looks at the clock in drain()
+
+
+@dataclass
+class _Sink:
+    """One subscription taken over: its callback and its undelivered messages."""
+
+    callback: Callable
+    raw: bool
+    queue: deque = field(default_factory=deque)    # (sequence number, message)
+
+
+@dataclass
+class _Topic:
+    """A topic taken over: its message type, its sinks and its publishers here."""
+
+    msg_type: type
+    sinks: list[_Sink] = field(default_factory=list)
+    publishers: int = 0
+
+
+class IntraProcessBus:
+    """Delivers the messages between nodes of one process (see the module's docstring)."""
+
+    def __init__(self) -> None:
+        self._queue: deque = deque()      # (sequence number, sink) in publishing order
+        self._sequence = 0
+        self.topics: dict[str, _Topic] = {}
+        self.delivered = 0
+        self.dropped = 0
+
+    @property
+    def pending(self) -> bool:
+        """Whether messages wait for delivery."""
+        return bool(self._queue)
+
+    def take_over(self, nodes: Iterable[Node]) -> list[str]:
+        """Take over every topic with a publisher and a subscription among ``nodes``.
+
+        Call once, after the nodes made their publishers and subscriptions and before any
+        message is published. Returns the topics taken over, sorted.
+        """
+        nodes = list(nodes)
+        publishers: dict[str, list] = {}
+        subscriptions: dict[str, list[tuple[Node, Subscription]]] = {}
+        for node in nodes:
+            for publisher in node.publishers:
+                publishers.setdefault(publisher.topic_name, []).append(publisher)
+            for subscription in node.subscriptions:
+                subscriptions.setdefault(subscription.topic_name, []).append(
+                    (node, subscription))
+        taken = []
+        for name in sorted(set(publishers) & set(subscriptions)):
+            endpoints = publishers[name] + [s for _, s in subscriptions[name]]
+            types = {endpoint.msg_type for endpoint in endpoints}
+            if (len(types) != 1 or name in self.topics or any(
+                    e.qos_profile.durability != DurabilityPolicy.VOLATILE for e in endpoints)
+                    or any(s._callback_type != Subscription.CallbackType.MessageOnly
+                           for _, s in subscriptions[name])):
+                continue                    # stays on DDS
+            topic = _Topic(types.pop())
+            for node, subscription in subscriptions[name]:
+                depth = subscription.qos_profile.depth or None
+                topic.sinks.append(_Sink(subscription.callback, bool(subscription.raw),
+                                         deque(maxlen=depth)))
+                node.destroy_subscription(subscription)
+            for publisher in publishers[name]:
+                self._wrap(publisher, topic)
+            self.topics[name] = topic
+            taken.append(name)
+        return taken
+
+    def _wrap(self, publisher, topic: _Topic) -> None:
+        """Make ``publisher`` deliver to the topic's sinks, and to DDS when heard there."""
+        publish, dds_count = publisher.publish, publisher.get_subscription_count
+        sinks, queue, msg_type = topic.sinks, self._queue, topic.msg_type
+        topic.publishers += 1
+
+        def local_publish(msg) -> None:
+            if isinstance(msg, bytes):
+                data, msg = msg, deserialize_message(msg, msg_type)
+            elif isinstance(msg, msg_type):
+                data = None
+            else:
+                raise TypeError(f'expected {msg_type}, got {type(msg)}')
+            for sink in sinks:
+                if sink.raw and data is None:
+                    data = serialize_message(msg)
+                self._sequence += 1
+                if sink.queue.maxlen is not None and len(sink.queue) == sink.queue.maxlen:
+                    self.dropped += 1
+                sink.queue.append((self._sequence, data if sink.raw else msg))
+                queue.append((self._sequence, sink))
+            if dds_count():
+                publish(data if data is not None else msg)
+
+        def subscription_count() -> int:
+            return len(sinks) + dds_count()
+
+        publisher.publish = local_publish
+        publisher.get_subscription_count = subscription_count
+
+    def drain(self, budget: float) -> int:
+        """Deliver queued messages for about ``budget`` s at most (and at least one).
+
+        Messages published by the callbacks meanwhile are delivered too, in order. Returns
+        how many were delivered. A callback's exception propagates, as from an executor.
+        """
+        queue = self._queue
+        deadline = time.monotonic() + budget
+        count = 0
+        while queue:
+            sequence, sink = queue.popleft()
+            if not sink.queue or sink.queue[0][0] != sequence:
+                continue                        # dropped: a newer message took its place
+            sink.callback(sink.queue.popleft()[1])
+            count += 1
+            if count % CHECK_EVERY == 0 and time.monotonic() > deadline:
+                break
+        self.delivered += count
+        return count
+
+    def outside_publishers(self, nodes: Iterable[Node]) -> dict[str, int]:
+        """Return the taken-over topics with publishers outside this process, and how many.
+
+        ``nodes``: any node of this process (for its view of the ROS graph).
+        """
+        node = next(iter(nodes))
+        return {name: count - topic.publishers for name, topic in self.topics.items()
+                if (count := node.count_publishers(name)) > topic.publishers}
