@@ -3,6 +3,7 @@
 
     python scripts/bench.py [--quick] [--json out/bench.json] [--only core,graph]
                             [--graph-duration S] [--repeats N] [--env KEY=VALUE ...]
+                            [--baseline GIT_REF]
 
 Each figure is the median of repeats, measured in this one run (compare ratios, not
 absolute numbers, across machines; on a shared machine compare runs made back to back).
@@ -23,6 +24,9 @@ ROS domain; the run's own figures, start-up excluded):
   node_rss_mb              each node process's peak resident memory (VmHWM, read by the
                            starter just before it stopped the node) in the processes run;
                            target <= 150 each; composed_rss_mb the composed run's one process
+  node_pss_mb              each node's proportional set size at that moment: RSS with the
+                           pages of shared libraries (pinocchio, rclpy, numpy: ~90 MB of
+                           each RSS) divided among the processes that map them
 The core, in this process:
   plant_steps_per_s   core plant steps per second at a 1 ms step (8 kg load, gravity,
                       holding torques, sensor noise on): target >= 20,000 (20x real time)
@@ -42,6 +46,13 @@ The core, in this process:
                       scenario, Strategy 1, estimator included): the ceiling of the graph
   bag_write_msgs_per_s, bag_read_msgs_per_s  bag.py writing and reading JointState
                       messages (CDR, 6 joints) in the rosbag2 MCAP profile
+
+--baseline GIT_REF measures the same figures of another commit (e.g. the one before a
+change) in the same run: it is checked out into out/bench-baseline/<commit> (a git worktree
+on this venv, built once by its scripts/setup.sh), its core figures are its own bench.py's,
+and its graph runs alternate with this checkout's (baseline, current, baseline, ...), so
+both see the same machine load. The JSON gets ``baseline`` (its figures) and ``speedup``
+(current over baseline for rates, baseline over current for times).
 
 --env KEY=VALUE goes to the graph's processes, e.g. DUALARM_EXECUTOR=single (rclpy's
 SingleThreadedExecutor instead of the EventsExecutor, see nodes/runner.py) or
@@ -212,11 +223,46 @@ def bench_bag(messages: int, repeats: int) -> tuple[float, float]:
     return statistics.median(writes), statistics.median(reads)
 
 
-def run_cell(options: list[str], env: dict[str, str], timeout: float = 600.0) -> dict:
+class Checkout:
+    """A checkout of the project whose scripts the bench runs: this one, or a baseline."""
+
+    def __init__(self, root: Path = ROOT, ref: str | None = None) -> None:
+        """``root``: the checkout; ``ref``: the git ref it was made from (None: this one)."""
+        self.root, self.ref = root, ref
+
+    @classmethod
+    def baseline(cls, ref: str) -> 'Checkout':
+        """Return a built worktree of ``ref`` under out/bench-baseline/ (made if missing)."""
+        commit = subprocess.run(['git', '-C', str(ROOT), 'rev-parse', '--verify',
+                                 f'{ref}^{{commit}}'], capture_output=True, text=True,
+                                check=True).stdout.strip()
+        root = ROOT / 'out' / 'bench-baseline' / commit[:12]
+        if not (root / 'scripts').is_dir():
+            root.parent.mkdir(parents=True, exist_ok=True)
+            subprocess.run(['git', '-C', str(ROOT), 'worktree', 'add', '--detach', '--force',
+                            str(root), commit], check=True, capture_output=True)
+        if not (root / '.venv').exists():
+            (root / '.venv').symlink_to(ROOT / '.venv')    # the same pinned packages
+        subprocess.run(['bash', str(root / 'scripts' / 'setup.sh')], check=True,
+                       capture_output=True)
+        return cls(root, f'{ref} ({commit[:12]})')
+
+    def command(self, script: str, *args: str) -> list[str]:
+        """Return the command line that runs ``scripts/<script>`` of this checkout."""
+        path = self.root / 'scripts' / script
+        if self.ref is None:
+            return [sys.executable, str(path), *args]
+        return ['bash', '-c', f'. {self.root}/scripts/env.sh && exec python "$@"', script,
+                str(path), *args]
+
+
+def run_cell(options: list[str], env: dict[str, str], timeout: float = 600.0,
+             checkout: Checkout | None = None) -> dict:
     """Run scripts/run_cell.py with ``options`` (no bag); return its report.json."""
+    checkout = checkout or Checkout()
     with tempfile.TemporaryDirectory() as folder:
         result = subprocess.run(
-            [sys.executable, str(RUN_CELL), '--no-record', '--report', folder, *options],
+            checkout.command('run_cell.py', '--no-record', '--report', folder, *options),
             env=env, capture_output=True, text=True, timeout=timeout)
         report_path = Path(folder) / 'report.json'
         if result.returncode != 0 or not report_path.is_file():
@@ -230,28 +276,35 @@ def _median(values: list) -> float | None:
     return statistics.median(values) if values else None
 
 
-def bench_lockstep(composed: bool, duration: float, repeats: int,
-                   env: dict[str, str]) -> dict:
+def alternate(options: list[str], repeats: int, env: dict[str, str],
+              checkouts: list[Checkout]) -> list[list[dict]]:
+    """Return each checkout's reports of ``repeats`` runs, the checkouts taking turns."""
+    reports: list[list[dict]] = [[] for _ in checkouts]
+    for _ in range(repeats):
+        for kept, checkout in zip(reports, checkouts, strict=True):
+            kept.append(run_cell(options, env, checkout=checkout))
+    return reports
+
+
+def lockstep_figures(reports: list[dict]) -> dict:
     """Return the median real-time factor of lockstep runs, and each node's peak memory."""
-    reports = [run_cell(['--duration', str(duration)] + (['--composed'] if composed else []),
-                        env) for _ in range(repeats)]
     dt = reports[0]['sim_time_s'] / reports[0]['steps']
     rtf = _median([r['real_time_factor'] for r in reports])
-    memory: dict[str, list] = {}
+    memory: dict[str, dict[str, list]] = {'rss_mb': {}, 'pss_mb': {}}
     for report in reports:
-        for name, value in (report.get('node_rss_mb') or {}).items():
-            memory.setdefault(name, []).append(value)
+        for kind, kept in memory.items():
+            for name, value in (report.get(f'node_{kind}') or {}).items():
+                kept.setdefault(name, []).append(value)
     return {'rtf': rtf, 'steps_per_s': rtf / dt,
-            'rss_mb': {name: max(values) for name, values in memory.items()}}
+            **{kind: {name: max(values) for name, values in kept.items()}
+               for kind, kept in memory.items()}}
 
 
-def bench_realtime(duration: float, repeats: int, env: dict[str, str],
-                   composed: bool = False) -> dict:
+def realtime_figures(reports: list[dict]) -> dict:
     """Return the median figures of --realtime runs at the scenario's 1 kHz."""
     runs = []
-    for _ in range(repeats):
-        realtime = run_cell(['--realtime', '--duration', str(duration)]
-                            + (['--composed'] if composed else []), env)['realtime']
+    for report in reports:
+        realtime = report['realtime']
         period, steps = realtime['step_period_s'], realtime['steps']
         late = {role: (realtime['late'][role] + realtime['missing'][role]) / steps
                 for role in realtime['late']}
@@ -279,12 +332,21 @@ def bench_realtime(duration: float, repeats: int, env: dict[str, str],
     return result
 
 
-def graph_figures(duration: float, repeats: int, env: dict[str, str]) -> dict:
-    """Return the whole graph's figures: lockstep composed and processes, realtime."""
-    composed = bench_lockstep(True, duration, repeats, env)
-    processes = bench_lockstep(False, duration, repeats, env)
-    realtime = bench_realtime(duration, repeats, env)
-    realtime_composed = bench_realtime(duration, repeats, env, composed=True)
+def graph_figures(duration: float, repeats: int, env: dict[str, str],
+                  checkouts: list[Checkout]) -> list[dict]:
+    """Return each checkout's graph figures: lockstep composed and processes, realtime."""
+    runs = {name: alternate(options, repeats, env, checkouts) for name, options in (
+        ('composed', ['--duration', str(duration), '--composed']),
+        ('processes', ['--duration', str(duration)]),
+        ('realtime', ['--realtime', '--duration', str(duration)]),
+        ('realtime_composed', ['--realtime', '--duration', str(duration), '--composed']))}
+    return [_graph_figures(*(runs[name][i] for name in runs)) for i in range(len(checkouts))]
+
+
+def _graph_figures(composed, processes, realtime, realtime_composed) -> dict:
+    composed, processes = lockstep_figures(composed), lockstep_figures(processes)
+    realtime = realtime_figures(realtime)
+    realtime_composed = realtime_figures(realtime_composed)
     figures = {
         'lockstep_composed_rtf': composed['rtf'],
         'lockstep_composed_steps_per_s': composed['steps_per_s'],
@@ -301,9 +363,12 @@ def graph_figures(duration: float, repeats: int, env: dict[str, str]) -> dict:
         'realtime_late_by_arm': realtime['late_by_arm'],
         'realtime_missing_steps': realtime['missing'],
         'realtime_composed_rate_hz': realtime_composed['rate_hz'],
+        'realtime_composed_period_p99_ms': realtime_composed['period_p99_ms'],
+        'realtime_composed_jitter_p50_ms': realtime_composed['jitter_p50_ms'],
         'realtime_composed_jitter_p99_ms': realtime_composed['jitter_p99_ms'],
         'realtime_composed_late_fraction': realtime_composed['late_fraction'],
         'node_rss_mb': processes['rss_mb'],
+        'node_pss_mb': processes['pss_mb'],
         'composed_rss_mb': composed['rss_mb'].get('composed'),
     }
     return figures
@@ -340,11 +405,43 @@ def _format(value) -> str:
     return f'{value:>14,.{3 if abs(value) < 10 else 1}f}'
 
 
+HIGHER_IS_FASTER = ('_rtf', '_steps_per_s', '_rate_hz', '_msgs_per_s')
+LOWER_IS_FASTER = ('_us', 'estimator_batch_1e6_s', 'estimator_batch_1e6_one_blas_thread_s')
+
+
+def speedups(current: dict, baseline: dict) -> dict:
+    """Return current over baseline for the rates, baseline over current for the times."""
+    result = {}
+    for key, value in current.items():
+        old = baseline.get(key)
+        if not isinstance(value, (int, float)) or not isinstance(old, (int, float)):
+            continue
+        if key.endswith(HIGHER_IS_FASTER) and old > 0:
+            result[key] = value / old
+        elif key.endswith(LOWER_IS_FASTER) and value > 0:
+            result[key] = old / value
+    return result
+
+
+def baseline_core(checkout: Checkout, quick: bool, repeats: int | None) -> dict:
+    """Return the core figures of the baseline, by its own bench.py."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / 'bench.json'
+        args = ['--only', 'core', '--json', str(path)] + (['--quick'] if quick else [])
+        if repeats:
+            args += ['--repeats', str(repeats)]
+        subprocess.run(checkout.command('bench.py', *args), check=True, capture_output=True,
+                       text=True, timeout=1800)
+        figures = json.loads(path.read_text())
+    figures.pop('bench_wall_s', None)
+    return figures
+
+
 def main() -> None:
     """Run the benchmarks, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer, shorter repeats '
-                        '(under 2 minutes)')
+                        '(under 2 minutes without --baseline)')
     parser.add_argument('--json', type=Path, default=Path('out/bench.json'),
                         help='where to write the figures (default: out/bench.json)')
     parser.add_argument('--only', default=','.join(GROUPS),
@@ -356,6 +453,9 @@ def main() -> None:
                         help='simulated seconds of each graph run (default 1 quick, else 2)')
     parser.add_argument('--env', action='append', default=[], metavar='KEY=VALUE',
                         help="an environment variable for the graph's processes")
+    parser.add_argument('--baseline', metavar='GIT_REF', default=None,
+                        help='also measure this commit, in the same run (e.g. the one before '
+                             'a change), and print the speed-ups')
     args = parser.parse_args()
     groups = [g for g in args.only.split(',') if g]
     unknown = sorted(set(groups) - set(GROUPS))
@@ -367,22 +467,55 @@ def main() -> None:
         if not key or not _:
             parser.error(f'--env takes KEY=VALUE, got {item!r}')
         env[key] = value
+    checkouts = [Checkout()]
+    if args.baseline is not None:
+        try:
+            checkouts.append(Checkout.baseline(args.baseline))
+        except subprocess.CalledProcessError as error:
+            parser.error(f'cannot check out and build --baseline {args.baseline}: '
+                         f'{error.stderr or error}')
     figures: dict = {}
+    old: dict = {}
     start = time.monotonic()
     if 'core' in groups:
         figures.update(core_figures(args.quick, args.repeats or (3 if args.quick else 7)))
+        if len(checkouts) > 1:
+            old.update(baseline_core(checkouts[1], args.quick, args.repeats))
     if 'graph' in groups:
-        figures.update(graph_figures(args.graph_duration or (1.0 if args.quick else 2.0),
-                                     args.repeats or (1 if args.quick else 3), env))
+        graph = graph_figures(args.graph_duration or (1.0 if args.quick else 2.0),
+                              args.repeats or (1 if args.quick else 3), env, checkouts)
+        figures.update(graph[0])
+        if len(checkouts) > 1:
+            old.update(graph[1])
         figures['graph_environment'] = {item.partition('=')[0]: item.partition('=')[2]
                                         for item in args.env}
+    if len(checkouts) > 1:
+        figures['baseline'] = {'ref': checkouts[1].ref, 'figures': old}
+        figures['speedup'] = speedups(figures, old)
     figures['bench_wall_s'] = time.monotonic() - start
-    print(f'{"figure":<34}{"value":>14}')
-    for name, value in figures.items():
-        print(f'{name:<34}{_format(value)}')
+    _print(figures, old, figures.get('speedup', {}))
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(figures, indent=2) + '\n')
     print(f'written: {args.json}')
+
+
+def _print(figures: dict, old: dict, speedup: dict) -> None:
+    header = f'{"figure":<34}{"value":>14}'
+    if old:
+        header += f'{"baseline":>14}{"speed-up":>10}'
+    print(header)
+    for name, value in figures.items():
+        if name in ('baseline', 'speedup'):
+            continue
+        line = f'{name:<34}{_format(value)}'
+        if old and not isinstance(value, dict):
+            line += _format(old.get(name))
+            line += f'{speedup[name]:>9.2f}x' if name in speedup else ''
+        print(line)
+        if old and isinstance(value, dict) and isinstance(old.get(name), dict):
+            print(f'{"  baseline":<34}{_format(old[name])}')
+    if old:
+        print(f'baseline: {figures["baseline"]["ref"]}')
 
 
 if __name__ == '__main__':
