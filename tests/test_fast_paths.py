@@ -86,8 +86,11 @@ def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_pat
     report = json.loads((tmp_path / 'report.json').read_text())
     nodes = {'plant_simulator', 'leader_position_controller', 'follower_force_controller',
              'compensation_supervisor', 'load_estimator'}
-    assert set(report['node_rss_mb']) == set(report['node_cpu_s']) == nodes
+    assert set(report['node_rss_mb']) == set(report['node_pss_mb']) == nodes
+    assert set(report['node_cpu_s']) == nodes
     assert all(20 < mb < 2000 for mb in report['node_rss_mb'].values())
+    # shared libraries are counted in full in each RSS, divided among processes in PSS
+    assert all(5 < report['node_pss_mb'][n] < report['node_rss_mb'][n] for n in nodes)
     assert all(cpu > 0 for cpu in report['node_cpu_s'].values())
     period = report['plant_status']['step_period_s']
     assert period['count'] == report['realtime']['steps'] - 1

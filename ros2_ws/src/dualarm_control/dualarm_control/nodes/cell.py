@@ -626,19 +626,27 @@ def _drain(monitor: Monitor, nodes: list, quiet: float = 0.2, limit: float = 2.0
 
 
 def _process_usage(pid) -> dict[str, float]:
-    """Return a process's peak resident memory [MB] (VmHWM) and CPU time [s] so far.
+    """Return a process's memory [MB] and CPU time [s] so far (empty when it is gone).
 
-    ``pid``: a process id or 'self'. Empty when the process is gone.
+    ``pid``: a process id or 'self'. ``rss_mb``: the peak resident set (VmHWM), which counts
+    in full the pages of shared libraries every node maps (pinocchio's, rclpy's, numpy's:
+    some 90 MB); ``pss_mb``: the proportional set now, those pages divided among the
+    processes that share them: what the node adds to the machine's memory.
     """
     try:
         status = Path(f'/proc/{pid}/status').read_text()
         fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+        rollup = Path(f'/proc/{pid}/smaps_rollup').read_text()
     except OSError:
         return {}
-    peak_kb = next((int(line.split()[1]) for line in status.splitlines()
-                    if line.startswith('VmHWM:')), 0)
+
+    def kilobytes(text: str, key: str) -> int:
+        return next((int(line.split()[1]) for line in text.splitlines()
+                     if line.startswith(key)), 0)
+
     ticks = os.sysconf('SC_CLK_TCK')
-    return {'rss_mb': peak_kb / 1024.0,
+    return {'rss_mb': kilobytes(status, 'VmHWM:') / 1024.0,
+            'pss_mb': kilobytes(rollup, 'Pss:') / 1024.0,
             'cpu_s': (int(fields[11]) + int(fields[12])) / ticks}    # utime + stime
 
 
@@ -716,10 +724,12 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
         'steps_received': {t: sum(1 for s in m if s < steps * round(dt * 1e9))
                            for t, m in monitor.messages.items()},
         'exit_codes': exits,
-        # each process's peak resident memory (VmHWM) [MB] and CPU time [s] (start-up
-        # included), read just before it was stopped: per node, or 'composed' for the one
-        # process of a composed run (the monitor with every node)
+        # each process's peak resident memory (VmHWM) [MB], proportional set size (shared
+        # pages divided among their processes) [MB] and CPU time [s] (start-up included),
+        # read just before it was stopped: per node, or 'composed' for the one process of
+        # a composed run (the monitor with every node)
         'node_rss_mb': {name: u['rss_mb'] for name, u in usage.items() if u},
+        'node_pss_mb': {name: u['pss_mb'] for name, u in usage.items() if u},
         'node_cpu_s': {name: u['cpu_s'] for name, u in usage.items() if u},
         # the plant's last word: its counters (rejected, stale, late, missed commands per
         # arm) and its wall-clock step period
