@@ -13,6 +13,7 @@ with a timeout while the context is up, which stops within SPIN_TIMEOUT of any o
 from __future__ import annotations
 
 from collections.abc import Callable
+import faulthandler
 import os
 import sys
 import time
@@ -26,6 +27,7 @@ from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
 EXECUTORS = ('events', 'single')
 EXECUTOR_VARIABLE = 'DUALARM_EXECUTOR'
 SPIN_TIMEOUT = 0.1     # [s] the longest one spin_once waits: how late a stop is noticed
+TEARDOWN_TIMEOUT = 5.0  # [s] after the spin ends: a node still tearing down is hung
 
 
 def executor_kind() -> str:
@@ -82,9 +84,14 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         if rclpy.ok():
             raise
     finally:
+        # a teardown hung in rclpy or DDS (seen once in ~200 stops: a node SIGKILLed by the
+        # starter 10 s after its SIGINT, nothing in its log) prints every thread's
+        # traceback to the log and exits 1 instead
+        faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT, exit=True)
         on_shutdown = getattr(node, 'on_shutdown', None)
         if on_shutdown is not None:
             on_shutdown()
         executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
