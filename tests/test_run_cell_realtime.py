@@ -36,7 +36,9 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     period = realtime['step_period_s']
     assert period['count'] == steps - 1            # between the steps after the first
     assert 0 < period['min'] <= period['mean'] <= period['max']
-    assert abs(period['mean'] * (steps - 1) - realtime['wall_time_s']) < period['max'] + 0.05
+    # the periods between the steps fit in the wall time from /sim/start to the last step
+    # (which adds the wait for the first step: 0.19 s once on a machine loaded 14 deep)
+    assert period['mean'] * (steps - 1) <= realtime['wall_time_s'] + 1e-6
     assert realtime['period_jitter_s'] == period['std'] >= 0
     for role in ('leader', 'follower'):
         late, missing = realtime['late'][role], realtime['missing'][role]
