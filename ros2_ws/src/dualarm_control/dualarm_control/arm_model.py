@@ -294,6 +294,10 @@ class ArmModel:
             q = pin.integrate(self.model, q, step)
         return q, error_norm
 
+    def kinematics(self, q: Vector) -> ArmKinematics:
+        """Return the arm's placements and Jacobians at ``q``, each computed once on demand."""
+        return ArmKinematics(self, q)
+
     # --- dynamics (Eq. 30) -------------------------------------------------------------
     def inverse_dynamics(self, q: Vector, qd: Vector, qdd: Vector) -> Vector:
         """Return B = D(q) qdd + H(q, qd) qd + G(q) of Eq. 30, armature included [N m]."""
@@ -311,6 +315,51 @@ class ArmModel:
     def gravity_torques(self, q: Vector) -> Vector:
         """Return G(q), the torques that hold the arm still against gravity [N m]."""
         return pin.computeGeneralizedGravity(self.model, self.data, _array(q)).copy()
+
+
+class ArmKinematics:
+    """One arm's frame placements and Jacobians at one configuration, for one control step.
+
+    A step asks for the same placement or Jacobian in several places (Strategy 1: the grasp,
+    the load's frame, the split, the follower's capacity). Each is computed on first use by
+    the :class:`ArmModel` method of the same name, so the numbers are exactly those, and
+    kept: one forward-kinematics pass gives every frame's placement, one pass each Jacobian.
+    What it returns is shared, so the arrays are read-only and the placements must not be
+    changed in place. It holds a copy of ``q``: changing the caller's array does not change it.
+    """
+
+    __slots__ = ('arm', 'q', '_placements', '_jacobians')
+
+    def __init__(self, arm: ArmModel, q: Vector) -> None:
+        """Keep ``q`` (nq,) [rad]; nothing is computed yet."""
+        self.arm = arm
+        self.q = np.array(q, dtype=np.float64)
+        self._placements: dict[str | None, pin.SE3] | None = None
+        self._jacobians: dict[tuple[str | None, Reference], Matrix] = {}
+
+    def placement(self, frame: str | None = None) -> pin.SE3:
+        """Return worldMframe (default: the end effector), as ``ArmModel.placement``."""
+        if self._placements is None:
+            arm = self.arm
+            pin.framesForwardKinematics(arm.model, arm.data, self.q)
+            oMf = arm.data.oMf
+            self._placements = {None: pin.SE3(oMf[arm._ee_frame_id]),
+                                arm.sensor_frame: pin.SE3(oMf[arm._sensor_frame_id])}
+            self._placements[arm.ee_frame] = self._placements[None]
+        placement = self._placements.get(frame)
+        if placement is None:
+            placement = self._placements[frame] = self.arm.placement(self.q, frame)
+        return placement
+
+    def jacobian(self, frame: str | None = None, reference: Reference = 'world') -> Matrix:
+        """Return the (6, nv) frame Jacobian, as ``ArmModel.jacobian`` (read-only)."""
+        key = (frame, reference)
+        jacobian = self._jacobians.get(key)
+        if jacobian is None:
+            jacobian = self.arm.jacobian(self.q, frame, reference)
+            jacobian.flags.writeable = False
+            self._jacobians[key] = jacobian
+        return jacobian
 
 
 def _rename(model: pin.Model, prefix: str) -> None:

@@ -186,6 +186,28 @@ def test_rnea_equals_mass_matrix_times_acceleration_plus_nonlinear_effects(any_a
                         any_arm.gravity_torques(q), atol=1e-9)
 
 
+def test_kinematics_of_a_step_are_the_models_own_numbers_computed_once(any_arm):
+    """ArmKinematics: the same bits as ArmModel's methods, whatever the order of asking."""
+    for q in random_configurations(any_arm, 3):
+        at_q = any_arm.kinematics(q)
+        any_arm.inverse_dynamics(q + 1.0, q, q)        # other work on the same Data between
+        for frame in (any_arm.sensor_frame, None, any_arm.ee_frame):
+            for reference in ('local', 'world'):
+                jacobian = at_q.jacobian(frame, reference)
+                assert np.array_equal(jacobian, any_arm.jacobian(q, frame, reference))
+                assert at_q.jacobian(frame, reference) is jacobian      # kept
+                with pytest.raises(ValueError):
+                    jacobian[0, 0] = 1.0                                 # shared: read-only
+            assert np.array_equal(at_q.placement(frame).homogeneous,
+                                  any_arm.placement(q, frame).homogeneous)
+        other = any_arm.model.frames[2].name                 # neither the tool nor the sensor
+        assert np.array_equal(at_q.placement(other).homogeneous,
+                              any_arm.placement(q, other).homogeneous)
+        kept = q.copy()
+        q += 1.0                                             # the caller's array moves on
+        assert np.array_equal(at_q.q, kept)
+
+
 def test_example_robots_load_with_sane_shapes():
     ur5 = load_example_robot('ur5', 'follower_')
     assert (ur5.nq, ur5.nv) == (6, 6)
