@@ -57,7 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import quadprog
 
-from dualarm_control.arm_model import STANDARD_GRAVITY, ArmModel
+from dualarm_control.arm_model import STANDARD_GRAVITY, ArmKinematics, ArmModel
 from dualarm_control.estimation import parameter_vector, regressor, skew
 
 Vector = NDArray[np.float64]
@@ -71,6 +71,11 @@ VIOLATION_WEIGHT = 1e6
 _MAX_CONDITION = 1e12
 # Smallest eigenvalue of the cost's Hessian in z, relative to its largest.
 _RIDGE = 1e-10
+# Eq. 54's W with r1 = r2 = 0 (Eq. 53's [E6, E6]): :func:`_grasp_matrix` fills in S1, S2.
+_GRASP_IDENTITY = np.hstack([np.eye(6), np.eye(6)])
+_GRASP_IDENTITY.flags.writeable = False
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 
 class ActiveBound(NamedTuple):
@@ -127,11 +132,20 @@ def object_wrench(mass: float, inertia_com: ArrayLike, linear_acceleration: Arra
     mass = float(_array(mass, (), 'mass'))
     if mass <= 0:
         raise ValueError(f'mass must be > 0 kg, got {mass}')
-    return regressor(_array(linear_acceleration, (3,), 'linear_acceleration'),
-                     _array(angular_velocity, (3,), 'angular_velocity'),
-                     _array(angular_acceleration, (3,), 'angular_acceleration'),
-                     _array(gravity, (3,), 'gravity')) @ parameter_vector(
-        mass, np.zeros(3), _array(inertia_com, (3, 3), 'inertia_com'))
+    linear_acceleration = _array(linear_acceleration, (3,), 'linear_acceleration')
+    angular_velocity = _array(angular_velocity, (3,), 'angular_velocity')
+    angular_acceleration = _array(angular_acceleration, (3,), 'angular_acceleration')
+    gravity = _array(gravity, (3,), 'gravity')
+    return _object_wrench(mass, _array(inertia_com, (3, 3), 'inertia_com'),
+                          linear_acceleration, angular_velocity, angular_acceleration, gravity)
+
+
+def _object_wrench(mass: float, inertia_com: Matrix, linear_acceleration: Vector,
+                   angular_velocity: Vector, angular_acceleration: Vector,
+                   gravity: Vector) -> Vector:
+    """Return :func:`object_wrench` (Eqs. 33-34) of arguments already checked."""
+    return regressor(linear_acceleration, angular_velocity, angular_acceleration,
+                     gravity) @ parameter_vector(mass, _ZERO3, inertia_com)
 
 
 def grasp_matrix(r1: ArrayLike, r2: ArrayLike) -> Matrix:
@@ -143,9 +157,15 @@ def grasp_matrix(r1: ArrayLike, r2: ArrayLike) -> Matrix:
     same with r_i = 0: it takes wrenches already referred to the centre of mass (the F_i of
     Eq. 33). ``paper_section4.distribution_matrix`` is this with Eq. 55's S1, S2.
     """
-    eye, zero = np.eye(3), np.zeros((3, 3))
-    return np.block([[eye, zero, eye, zero],
-                     [skew(_array(r1, (3,), 'r1')), eye, skew(_array(r2, (3,), 'r2')), eye]])
+    return _grasp_matrix(_array(r1, (3,), 'r1'), _array(r2, (3,), 'r2'))
+
+
+def _grasp_matrix(r1: Vector, r2: Vector) -> Matrix:
+    """Return :func:`grasp_matrix` (Eq. 54) of (3,) arrays already checked."""
+    w = _GRASP_IDENTITY.copy()
+    w[3:, 0:3] = skew(r1)
+    w[3:, 6:9] = skew(r2)
+    return w
 
 
 def internal_wrench_basis(w: ArrayLike) -> Matrix:
@@ -185,25 +205,18 @@ def distribute(f0: ArrayLike, w: ArrayLike, jacobians: Sequence[ArrayLike],
     shapes = [(j.shape[1],) for j in jac]
     bias = [_array(b, s, f'biases[{i}]') for i, (b, s) in enumerate(zip(
         _pair(biases, 'biases'), shapes, strict=True))]
-    limits = [_positive(_array(v, s, f'torque_limits[{i}]'), f'torque_limits[{i}]')
-              for i, (v, s) in enumerate(zip(_pair(torque_limits, 'torque_limits'), shapes,
-                                             strict=True))]
-    if weights is None:
-        weight = [1.0 / v for v in limits]
-    else:
-        weight = [_positive(_array(v, s, f'weights[{i}]'), f'weights[{i}]')
-                  for i, (v, s) in enumerate(zip(_pair(weights, 'weights'), shapes,
-                                                 strict=True))]
-    if solver not in ('auto', 'quadprog'):
-        raise ValueError(f"solver must be 'auto' or 'quadprog', got {solver!r}")
-    if internal_wrench is not None and solver != 'auto':
-        raise ValueError('solver applies only when internal_wrench is None')
+    limits, weight, z = _checked_settings(torque_limits, weights, internal_wrench, solver,
+                                          shapes)
+    return _distribute(f0, w, _basis(w), jac, bias, limits, weight, z, solver)
 
-    basis = _basis(w)
+
+def _distribute(f0: Vector, w: Matrix, basis: Matrix, jac: list[Matrix], bias: list[Vector],
+                limits: list[Vector], weight: list[Vector], z: Vector | None,
+                solver: Solver) -> Distribution:
+    """Return :func:`distribute` of arguments already checked; ``basis``: N of ``w``."""
     particular = w.T @ np.linalg.solve(w @ w.T, f0)                      # W^+ F0
     active: list[int] | None = None
-    if internal_wrench is not None:
-        z = _array(internal_wrench, (6,), 'internal_wrench')
+    if z is not None:
         method = 'fixed'
     else:
         # T(z) = t0 + tz z, both arms stacked; the cost is ||d * T(z)||^2
@@ -244,18 +257,58 @@ def distribute_for_motion(arms: Sequence[ArmModel], q: Sequence[ArrayLike],
     frame_names = ([arm.sensor_frame for arm in arm_pair] if frames is None
                    else list(_pair(frames, 'frames')))
     com = _array(load_com, (3,), 'load_com')
-    jac, bias, grasp = [], [], []
+    kinematics, velocities, accelerations = [], [], []
     for i, arm in enumerate(arm_pair):
         shape = (arm.nv,)
-        qi = _array(_pair(q, 'q')[i], shape, f'q[{i}]')
-        qdi = _array(_pair(qd, 'qd')[i], shape, f'qd[{i}]')
-        qddi = _array(_pair(qdd, 'qdd')[i], shape, f'qdd[{i}]')
-        grasp.append(arm.placement(qi, frame_names[i]).translation - com)
-        jac.append(arm.jacobian(qi, frame_names[i], 'world'))
-        bias.append(arm.inverse_dynamics(qi, qdi, qddi))
-    return distribute(f0, grasp_matrix(*grasp), jac, bias,
-                      [arm.torque_limits for arm in arm_pair], weights, internal_wrench,
-                      solver=solver)
+        kinematics.append(arm.kinematics(_array(_pair(q, 'q')[i], shape, f'q[{i}]')))
+        velocities.append(_array(_pair(qd, 'qd')[i], shape, f'qd[{i}]'))
+        accelerations.append(_array(_pair(qdd, 'qdd')[i], shape, f'qdd[{i}]'))
+    f0 = _array(f0, (6,), 'f0')
+    limits, weight, z = _checked_settings([arm.torque_limits for arm in arm_pair], weights,
+                                          internal_wrench, solver,
+                                          [(arm.nv,) for arm in arm_pair])
+    return _split(arm_pair, kinematics, frame_names, velocities, accelerations, com, f0,
+                  limits, weight, z, solver)
+
+
+def _split(arms: Sequence[ArmModel], kinematics: Sequence[ArmKinematics],
+           frames: Sequence[str], qd: Sequence[Vector], qdd: Sequence[Vector], com: Vector,
+           f0: Vector, limits: list[Vector], weight: list[Vector], z: Vector | None,
+           solver: Solver) -> Distribution:
+    """Return :func:`distribute_for_motion` of arguments already checked.
+
+    ``kinematics``: each arm's at its q, which give the grasp points and J_i; B_i is Eq.
+    30's inverse dynamics at (q_i, qd_i, qdd_i).
+    """
+    jac, bias, grasp = [], [], []
+    for arm, at_q, frame, qdi, qddi in zip(arms, kinematics, frames, qd, qdd, strict=True):
+        grasp.append(at_q.placement(frame).translation - com)
+        jac.append(at_q.jacobian(frame, 'world'))
+        bias.append(arm.inverse_dynamics(at_q.q, qdi, qddi))
+    w = _grasp_matrix(*grasp)
+    return _distribute(f0, w, _basis(w, grasp[1]), jac, bias, limits, weight, z, solver)
+
+
+def _checked_settings(torque_limits: Sequence[ArrayLike], weights: Sequence[ArrayLike] | None,
+                      internal_wrench: ArrayLike | None, solver: Solver,
+                      shapes: Sequence[tuple[int]]
+                      ) -> tuple[list[Vector], list[Vector], Vector | None]:
+    """Return the checked limits, weights (default 1 / limits) and z of :func:`distribute`."""
+    limits = [_positive(_array(v, s, f'torque_limits[{i}]'), f'torque_limits[{i}]')
+              for i, (v, s) in enumerate(zip(_pair(torque_limits, 'torque_limits'), shapes,
+                                             strict=True))]
+    if weights is None:
+        weight = [1.0 / v for v in limits]
+    else:
+        weight = [_positive(_array(v, s, f'weights[{i}]'), f'weights[{i}]')
+                  for i, (v, s) in enumerate(zip(_pair(weights, 'weights'), shapes,
+                                                 strict=True))]
+    if solver not in ('auto', 'quadprog'):
+        raise ValueError(f"solver must be 'auto' or 'quadprog', got {solver!r}")
+    if internal_wrench is not None and solver != 'auto':
+        raise ValueError('solver applies only when internal_wrench is None')
+    z = None if internal_wrench is None else _array(internal_wrench, (6,), 'internal_wrench')
+    return limits, weight, z
 
 
 def _solve_qp(hessian: Matrix, gradient: Vector, t0: Vector, tz: Matrix, d: Vector,
@@ -318,9 +371,16 @@ def _result(wrench: Vector, z: Vector, jac: list[Matrix], bias: list[Vector],
         cost=float(sum(np.sum((weight[i] * torques[i]) ** 2) for i in (0, 1))))
 
 
-def _basis(w: Matrix) -> Matrix:
+def _basis(w: Matrix, r2: Vector | None = None) -> Matrix:
+    """Return N of :func:`internal_wrench_basis`; refuse a W_2 that is (nearly) singular.
+
+    ``r2``: W is Eq. 54's with this r_2. Then W_2 = [[E, 0], [S2, E]] and its inverse
+    [[E, 0], [-S2, E]] both have a 2-norm of at most 1 + |r2|, so cond(W_2) <= (1 + |r2|)^2:
+    below _MAX_CONDITION the check needs no singular value decomposition.
+    """
     left, right = w[:, :6], w[:, 6:]
-    if not np.linalg.cond(right) < _MAX_CONDITION:
+    known_good = r2 is not None and (1.0 + float(np.linalg.norm(r2))) ** 2 < _MAX_CONDITION
+    if not known_good and not np.linalg.cond(right) < _MAX_CONDITION:
         raise ValueError('w: its right 6x6 block (arm 2) must be invertible, got condition '
                          f'number {np.linalg.cond(right):.3g}')
     return np.vstack([np.eye(6), -np.linalg.solve(right, left)])
@@ -435,43 +495,87 @@ class LoadSharing:
         self.weights = weights
         self.internal_wrench = internal_wrench
         self.gravity = leader.gravity
+        self._settings: tuple[list[Vector], list[Vector], Vector | None] | None = None
+        self._follower_rest = np.zeros(follower.nv)
+        self._follower_rest.flags.writeable = False
 
     def step(self, load: KnownLoad, q1: Vector, qd1: Vector, reference, q2: Vector,
-             qd2: Vector) -> Share:
+             qd2: Vector, kinematics: tuple[ArmKinematics, ArmKinematics] | None = None
+             ) -> Share:
         """Return F0 and its split for the arms at (q_i, qd_i), the leader's plan ``reference``.
 
+        Every input is checked here, once; what this computes from them is not checked again.
+
         :param reference: the leader's JointSample (q, qd, qdd) for this step.
+        :param kinematics: both arms' :class:`ArmKinematics` at q1 and q2, to share them with
+            the rest of the caller's step (default: made here).
         """
         leader, follower = self.leader, self.follower
+        n1, n2 = (leader.nv,), (follower.nv,)
+        q1, qd1 = _array(q1, n1, 'q1'), _array(qd1, n1, 'qd1')
+        q_ref = _array(reference.q, n1, 'reference.q')
+        qd_ref = _array(reference.qd, n1, 'reference.qd')
+        qdd_ref = _array(reference.qdd, n1, 'reference.qdd')
+        q2, qd2 = _array(q2, n2, 'q2'), _array(qd2, n2, 'qd2')
+        if self._settings is None:        # the arms' limits and the weights do not change
+            self._settings = _checked_settings(
+                [leader.torque_limits, follower.torque_limits], self.weights,
+                self.internal_wrench, 'auto', [n1, n2])
+        at_q1, at_q2 = _step_kinematics(leader, follower, q1, q2, kinematics)
         sensor1, sensor2 = leader.sensor_frame, follower.sensor_frame
-        leaderMfollower = leader.placement(q1, sensor1).actInv(
-            follower.placement(q2, sensor2))
-        planned, twist, acceleration = leader.frame_motion(reference.q, reference.qd,
-                                                           reference.qdd, sensor1)
+        worldMsensor2 = at_q2.placement(sensor2)
+        leaderMfollower = at_q1.placement(sensor1).actInv(worldMsensor2)
+        planned, twist, acceleration = leader.frame_motion(q_ref, qd_ref, qdd_ref, sensor1)
         w = twist[3:]
         a, dw = acceleration[:3], acceleration[3:]
 
         def carried(r: Vector) -> Vector:   # classical acceleration of a point fixed at r
             return a + cross(dw, r) + cross(w, cross(w, r))
 
-        com_leader = leaderMfollower.act(np.asarray(load.com, dtype=float))
+        com = np.asarray(load.com, dtype=float)
+        com_leader = leaderMfollower.act(com)
         rotation = planned.rotation
         rotation_follower = rotation @ leaderMfollower.rotation
-        f0 = object_wrench(load.mass,
-                           rotation_follower @ load.inertia @ rotation_follower.T,
-                           rotation @ carried(com_leader), rotation @ w, rotation @ dw,
-                           self.gravity)
+        inertia = np.asarray(load.inertia, dtype=float)
+        f0 = _object_wrench(float(load.mass),
+                            rotation_follower @ inertia @ rotation_follower.T,
+                            rotation @ carried(com_leader), rotation @ w, rotation @ dw,
+                            self.gravity)
         # the follower's planned joint accelerations (sensor axes of the follower)
         target = np.concatenate([leaderMfollower.rotation.T @ carried(leaderMfollower.translation),
                                  leaderMfollower.rotation.T @ dw])
-        _, _, drift = follower.frame_motion(q2, qd2, np.zeros(follower.nv), sensor2)
-        jacobian2 = follower.jacobian(q2, sensor2, 'local')
+        _, _, drift = follower.frame_motion(q2, qd2, self._follower_rest, sensor2)
+        jacobian2 = at_q2.jacobian(sensor2, 'local')
         qdd2 = np.linalg.lstsq(jacobian2, target - drift, rcond=None)[0]
-        com_world = follower.placement(q2, sensor2).act(np.asarray(load.com, dtype=float))
-        split = distribute_for_motion(
-            [leader, follower], [q1, q2], [qd1, qd2], [reference.qdd, qdd2], com_world, f0,
-            weights=self.weights, internal_wrench=self.internal_wrench)
+        limits, weight, z = self._settings
+        split = _split((leader, follower), (at_q1, at_q2), (sensor1, sensor2), (qd1, qd2),
+                       (qdd_ref, qdd2), worldMsensor2.act(com), f0, limits, weight, z,
+                       'auto')
         return Share(f0, split.wrenches[0].copy(), split.wrenches[1].copy(), split)
+
+
+def _kinematics_at(arm: ArmModel, q: Vector, kinematics: ArmKinematics | None
+                   ) -> ArmKinematics:
+    """Return ``kinematics`` after checking it is ``arm``'s at ``q``, or make it."""
+    if kinematics is None:
+        return arm.kinematics(q)
+    if kinematics.arm is not arm:
+        raise ValueError(f'kinematics: of another arm than {arm.model.name!r}')
+    at = kinematics.q
+    q = np.asarray(q, dtype=float)
+    if not (at.tobytes() == q.tobytes() or np.array_equal(at, q)):  # bytes: fast, NaN too
+        raise ValueError(f'kinematics: at q = {at.tolist()}, not at q = {q.tolist()}')
+    return kinematics
+
+
+def _step_kinematics(leader: ArmModel, follower: ArmModel, q1: Vector, q2: Vector,
+                     kinematics: tuple[ArmKinematics, ArmKinematics] | None
+                     ) -> tuple[ArmKinematics, ArmKinematics]:
+    """Return both arms' kinematics of this step: the caller's (checked) or new ones."""
+    if kinematics is None:
+        return leader.kinematics(q1), follower.kinematics(q2)
+    at_q1, at_q2 = _pair(kinematics, 'kinematics')
+    return _kinematics_at(leader, q1, at_q1), _kinematics_at(follower, q2, at_q2)
 
 
 def cross(a: Vector, b: Vector) -> Vector:
@@ -498,18 +602,21 @@ def in_frame(wrench: Vector, worldMframe) -> Vector:
 
 
 def follower_capacity_at(follower: ArmModel, q2: Vector, qd2: Vector, point: Vector,
-                         margin: float, share: Vector | None = None):
+                         margin: float, share: Vector | None = None,
+                         kinematics: ArmKinematics | None = None):
     """Return :func:`compensation.follower_capacity` for a wrench the follower adds at ``point``.
 
     The wrench (world axes, about ``point``, the leader's end effector for Strategy 2) is
     exerted at the follower's grasp: T2 = B2(q2, qd2, 0) + J2^T (share + w moved there),
     J2 world-aligned at the follower's sensor origin. ``share``: the follower's wrench
     already asked for (Strategy 1's F2 at its grasp, world axes), None for none.
+    ``kinematics``: the follower's :class:`ArmKinematics` at q2, if the caller has it.
     """
     from dualarm_control.compensation import follower_capacity
 
-    p2 = follower.placement(q2, follower.sensor_frame).translation
-    jacobian = follower.jacobian(q2, follower.sensor_frame, 'world')
+    at_q2 = _kinematics_at(follower, q2, kinematics)
+    p2 = at_q2.placement(follower.sensor_frame).translation
+    jacobian = at_q2.jacobian(follower.sensor_frame, 'world')
     shift = np.eye(6)
     shift[3:, :3] = skew(np.asarray(point, dtype=float) - p2)     # n2 = n + (p - p2) x f
     bias = follower.inverse_dynamics(q2, qd2, np.zeros(follower.nv))
@@ -567,31 +674,36 @@ class KnownLoadStrategy:
 
     def step(self, q1: Vector, qd1: Vector, reference, q2: Vector, qd2: Vector,
              jacobian1: Matrix, error: Vector, torque_required: Vector,
-             torque_limit: Vector) -> StrategyOneStep:
+             torque_limit: Vector,
+             kinematics: tuple[ArmKinematics, ArmKinematics] | None = None
+             ) -> StrategyOneStep:
         """One step: the arms' state, the leader's plan and tracking (for Strategy 2).
 
         :param jacobian1: the leader's world-aligned Jacobian at its end effector.
         :param error: x1d - x1 (3,) [m]; :param torque_required: the leader's, before its
             clamp [N m]; :param torque_limit: its limits [N m].
+        :param kinematics: both arms' :class:`ArmKinematics` at q1 and q2, if the caller
+            has them (default: made here); every part of the step shares them.
         """
         leader, follower = self.sharing.leader, self.sharing.follower
+        kinematics = _step_kinematics(leader, follower, q1, q2, kinematics)
+        at_q1, at_q2 = kinematics
         share = (None if self.load is None
-                 else self.sharing.step(self.load, q1, qd1, reference, q2, qd2))
+                 else self.sharing.step(self.load, q1, qd1, reference, q2, qd2, kinematics))
         fallback, fallback_wrench = None, np.zeros(6)
         if self.fallback is not None:
-            point1 = leader.placement(q1).translation
+            point1 = at_q1.placement().translation
             capacity = follower_capacity_at(
                 follower, q2, qd2, point1, self.fallback.margin,
-                None if share is None else self._fraction() * share.follower_wrench)
+                None if share is None else self._fraction() * share.follower_wrench, at_q2)
             fallback = self.fallback.update(jacobian1, error, torque_required, torque_limit,
                                             capacity)
             fallback_wrench = about_origin(fallback.follower_wrench, point1)
         if share is None:
             return StrategyOneStep(fallback_wrench, np.zeros(6), 0.0, None, fallback)
-        f1 = about_origin(share.leader_wrench,
-                          leader.placement(q1, leader.sensor_frame).translation)
+        f1 = about_origin(share.leader_wrench, at_q1.placement(leader.sensor_frame).translation)
         f2 = about_origin(share.follower_wrench,
-                          follower.placement(q2, follower.sensor_frame).translation)
+                          at_q2.placement(follower.sensor_frame).translation)
         self._since += 1
         s = self._fraction()
         if self._since < self.handover_steps:

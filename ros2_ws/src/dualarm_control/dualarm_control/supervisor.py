@@ -161,8 +161,10 @@ class Supervisor:
         qdd1_ref = (np.zeros_like(qd1_ref) if self._previous_qd_reference is None
                     else (qd1_ref - self._previous_qd_reference) / self.settings.dt)
         self._previous_qd_reference = np.array(qd1_ref, dtype=float)
-        jacobian = leader.jacobian(q1)
-        point = leader.placement(q1).translation
+        # each arm's placements and Jacobians once for the whole step, shared by its parts
+        kinematics = (leader.kinematics(q1), self.follower.kinematics(q2))
+        jacobian = kinematics[0].jacobian()
+        point = kinematics[0].placement().translation
         error = -np.asarray(tracking.position_error, dtype=float)          # x1d - x1
         zero = np.zeros(6)
         if self.strategy == 'none':
@@ -170,24 +172,25 @@ class Supervisor:
         if self.strategy == 'load_estimation':
             step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
                                         qd2, jacobian, error, tracking.torque_required,
-                                        tracking.torque_limit)
+                                        tracking.torque_limit, kinematics)
             return SupervisorOutput(step.follower_wrench, step.leader_wrench, error,
                                     step.fallback, step)
         if self.settings.direction == 'saturation':
-            capacity = follower_capacity_at(self.follower, q2, qd2, point, self.settings.margin)
+            capacity = follower_capacity_at(self.follower, q2, qd2, point, self.settings.margin,
+                                            kinematics=kinematics[1])
             result = self._saturation.update(jacobian, error, tracking.torque_required,
                                              tracking.torque_limit, capacity)
         else:
-            result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, q2,
-                                      follower_reading, jacobian, error, point)
+            result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking,
+                                      kinematics[1], follower_reading, jacobian, error, point)
         return SupervisorOutput(about_origin(result.follower_wrench, point), zero, error,
                                 result, None)
 
-    def _paper_step(self, q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, q2,
+    def _paper_step(self, q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, follower_at_q2,
                     follower_reading, jacobian, error, point) -> CompensationResult:
         """Eqs. 23-46 as printed, with the follower's wrench on the object as F2."""
         leader, follower = self.leader, self.follower
-        worldMsensor = follower.placement(q2, follower.sensor_frame)
+        worldMsensor = follower_at_q2.placement(follower.sensor_frame)
         reading = np.asarray(follower_reading, dtype=float)
         on_object = worldMsensor.act(pin.Force(-reading[:3], -reading[3:]))
         w2 = np.concatenate([on_object.linear,

@@ -120,6 +120,33 @@ def test_handover_fades_the_share_in_then_strategy_two_starts_afresh(cell):
     assert_allclose(steps[5].follower_wrench - f2, expected, atol=1e-9)
 
 
+def test_a_step_shares_its_kinematics_and_refuses_another_steps(cell):
+    plant, load, (leader, follower) = cell
+    state = plant.state
+    q1, q2 = state.arms['leader'].q, state.arms['follower'].q
+    rng = np.random.default_rng(8)
+    qd1, qd2 = rng.normal(scale=0.1, size=6), rng.normal(scale=0.1, size=6)
+    reference = JointSample(q1 + 1e-3, qd1, rng.normal(size=6))
+    sharing = LoadSharing(leader, follower)
+    alone = sharing.step(load, q1, qd1, reference, q2, qd2)
+    shared = sharing.step(load, q1, qd1, reference, q2, qd2,
+                          (leader.kinematics(q1), follower.kinematics(q2)))
+    for a, b in ((alone.object_wrench, shared.object_wrench),
+                 (alone.follower_wrench, shared.follower_wrench),
+                 (alone.distribution.torques[1], shared.distribution.torques[1])):
+        assert np.array_equal(a, b)
+    with pytest.raises(ValueError, match='kinematics'):
+        sharing.step(load, q1, qd1, reference, q2, qd2,
+                     (leader.kinematics(q1), follower.kinematics(q2 + 1e-9)))
+    with pytest.raises(ValueError, match='kinematics'):
+        sharing.step(load, q1, qd1, reference, q2, qd2,
+                     (follower.kinematics(q1), follower.kinematics(q2)))
+    with pytest.raises(ValueError, match='qd2'):
+        sharing.step(load, q1, qd1, reference, q2, np.full(6, np.nan))
+    with pytest.raises(ValueError, match='reference.qdd'):
+        sharing.step(load, q1, qd1, JointSample(q1, qd1, np.zeros(5)), q2, qd2)
+
+
 def test_supervisor_uses_an_estimate_only_after_its_latency(cell):
     plant, load, (leader, follower) = cell
     state = plant.state
