@@ -215,7 +215,9 @@ class ArmModel:
         return self.model.getFrameId(name)
 
     def _frame(self, frame: str | None) -> int:
-        return self._ee_frame_id if frame is None else self.frame_id(frame)
+        if frame is None or frame == self.ee_frame:
+            return self._ee_frame_id
+        return self._sensor_frame_id if frame == self.sensor_frame else self.frame_id(frame)
 
     # --- kinematics --------------------------------------------------------------------
     def placement(self, q: Vector, frame: str | None = None) -> pin.SE3:

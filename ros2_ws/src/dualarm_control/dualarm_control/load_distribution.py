@@ -414,14 +414,14 @@ def _array(value: ArrayLike, shape: tuple[int | None, ...], name: str) -> Vector
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f'{name} must be numeric, got {value!r}') from error
-    if array.ndim != len(shape) or any(
+    if array.shape != shape and (array.ndim != len(shape) or any(   # != : the common case
             want is not None and have != want for have, want in zip(array.shape, shape,
-                                                                    strict=True)):
+                                                                    strict=True))):
         want = tuple('n' if s is None else s for s in shape)
         raise ValueError(f'{name} must have shape {want}, got {array.shape}')
     if array.size == 0 and None in shape:
         raise ValueError(f'{name} must not be empty')
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f'{name} must be finite, got {array}')
     return array
 
