@@ -40,6 +40,17 @@ fi
 # shellcheck disable=SC1091
 . "$_dualarm_root/ros2_ws/install/setup.bash"
 export DUALARM_ROOT="$_dualarm_root"
-# Fast DDS over UDP on the loopback, as the starter uses it (why: nodes/cell.py, DDS_TRANSPORTS)
-export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
-unset _dualarm_root
+# The graph's DDS as the starter sets it (nodes/cell.py, dds_environment): Fast DDS over UDP
+# on 127.0.0.1 only, no shared memory, by the profile config/fastdds_localhost.xml under
+# ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT (LOCALHOST would add shared memory). A shell
+# that chose its own profile file or another range (SUBNET, across machines) keeps it.
+case "${FASTRTPS_DEFAULT_PROFILES_FILE:-}|${ROS_LOCALHOST_ONLY:-}|${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" in
+  '|1|'*|'|'*'|'|'|'*'|LOCALHOST') _dualarm_localhost=1 ;;
+  *) _dualarm_localhost=0 ;;
+esac
+if [ "$_dualarm_localhost" = 1 ]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_dualarm_root/ros2_ws/install/dualarm_control/share/dualarm_control/config/fastdds_localhost.xml"
+  unset ROS_STATIC_PEERS ROS_LOCALHOST_ONLY RMW_FASTRTPS_USE_QOS_FROM_XML
+fi
+unset _dualarm_root _dualarm_localhost

@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from dualarm_control.nodes.cell import DDS_TRANSPORTS
+from dualarm_control.nodes.cell import localhost_environment, use_dds_environment
 
 # Fast DDS maps a domain id to UDP ports; ids up to 232 fit on Linux. Tests take 100-199 and
 # leave the low ids to people's own graphs.
@@ -43,13 +43,14 @@ def private_domain():
 
 
 def graph_environment(domain_id: int) -> dict[str, str]:
-    """Return os.environ for a process of a private graph: its domain, localhost only."""
-    env = dict(os.environ)
+    """Return os.environ for a process of a private graph: its domain, localhost only.
+
+    The starter's DDS set-up (nodes/cell.py, localhost_environment): UDP on 127.0.0.1, no
+    shared memory, whatever the shell chose.
+    """
+    env = localhost_environment(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.pop('ROS_STATIC_PEERS', None)
     env['PYTHONUNBUFFERED'] = '1'
-    env.setdefault(*DDS_TRANSPORTS)         # what the starter uses (see nodes/cell.py)
     return env
 
 
@@ -117,8 +118,7 @@ class Listener:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
-                                               'FASTDDS_BUILTIN_TRANSPORTS')})
+        use_dds_environment(env)
         self._rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context)

@@ -8,6 +8,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from ros_graph import graph_environment, private_domain, spin_until, start_python, stop
 
+from dualarm_control.nodes.cell import DDS_VARIABLES
 from dualarm_msgs.msg import CompensationStatus, LoadEstimate
 
 
@@ -19,8 +20,11 @@ def domain_id():
 
 def test_messages_cross_between_processes(domain_id, monkeypatch):
     env = graph_environment(domain_id)
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
-        monkeypatch.setenv(key, env[key])
+    for key in DDS_VARIABLES:     # this process's own participant: the graph's set-up
+        if key in env:
+            monkeypatch.setenv(key, env[key])
+        else:
+            monkeypatch.delenv(key, raising=False)
     publisher = start_python(Path(message_samples.__file__), env=env)
     context = rclpy.Context()
     rclpy.init(context=context)

@@ -3,7 +3,6 @@
 The test process plays both controllers: it answers every state with effort commands.
 """
 
-import os
 import subprocess
 import time
 
@@ -26,6 +25,7 @@ from ros_graph import (
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.cell import use_dds_environment
 from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 
@@ -49,8 +49,7 @@ class Controllers:
     """Both arms' controllers in the test process: record states, answer with efforts."""
 
     def __init__(self, env, policy=None):
-        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
-                                               'FASTDDS_BUILTIN_TRANSPORTS')})
+        use_dds_environment(env)
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('test_controllers', context=self.context)

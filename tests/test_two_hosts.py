@@ -7,8 +7,8 @@ with the delay and loss it is told. This kernel has no sch_netem, so ``tc qdisc 
 is not available: the cable does netem's work in userspace. DDS finds the other host by
 multicast over the cable (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET; the namespaces reach
 nothing but each other) on a private ROS_DOMAIN_ID, with FASTDDS_BUILTIN_TRANSPORTS=UDPv4
-as the starter sets it. Every message between the hosts crosses the cable: the cable's
-counters show it, and so does the step rate under delay.
+(no shared memory, as on one machine). Every message between the hosts crosses the cable:
+the cable's counters show it, and so does the step rate under delay.
 
 The paper's scenario (scenarios/paper_section4.yaml), in lockstep as the starter runs it,
 goes through five phases:
@@ -401,6 +401,9 @@ def env():
         env = graph_environment(domain_id)
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'     # the other host, by multicast
         env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
+        # under SUBNET rmw_fastrtps leaves the transports to Fast DDS: UDP only, no shared
+        # memory between the nodes of one host either (README, "DDS transport")
+        env['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
         yield env
 
 

@@ -1,10 +1,11 @@
 """Start the whole cell as separate processes, run one scenario, report on it.
 
 Used by scripts/run_cell.py. Each node is started from its installed executable exactly as
-`ros2 run <pkg> <node> --ros-args --params-file ...` would, on a private ROS_DOMAIN_ID with
-discovery limited to localhost. A monitor node in this process listens to the loop's
-topics; once it has heard every one (every data path is up) it calls /sim/start, follows
-the run to its last step, then stops every node with SIGINT and checks their exit codes.
+`ros2 run <pkg> <node> --ros-args --params-file ...` would, on a private ROS_DOMAIN_ID,
+over UDP on 127.0.0.1 only, without shared memory (dds_environment). A monitor node in
+this process listens to the loop's topics; once it has heard every one (every data path
+is up) it calls /sim/start, follows the run to its last step, then stops every node with
+SIGINT and checks their exit codes.
 
 In lockstep (the default) the run ends when every loop topic has delivered the last step.
 With ``realtime`` the plant steps on its wall-clock timer with whatever commands came, the
@@ -21,6 +22,7 @@ process is left behind.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 import contextlib
 from dataclasses import dataclass, field
 import fcntl
@@ -65,11 +67,20 @@ REALTIME_NO_WAITS = {
     'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
     'dualarm_control/leader_position_controller': ['wait_for_feedforward:=false'],
 }
-# Fast DDS over UDP on the loopback only, unless the caller chose: its shared-memory transport
-# (the default) stalls every writer of a topic for seconds when a reader's process is
-# SIGKILLed, and a restarted reader then gets nothing (Fast-DDS issue 5053; measured in
-# tests/test_kill_matrix.py). UDP costs about a third of the lockstep rate here.
-DDS_TRANSPORTS = ('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
+# The graph's DDS: Fast DDS over UDP on the loopback only, no shared memory (dds_environment).
+# Fast DDS's shared-memory transport stalls every writer of a topic for seconds when a
+# reader's process is SIGKILLed, and a restarted reader then gets nothing (Fast-DDS issue
+# 5053; measured in tests/test_kill_matrix.py). ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# cannot avoid it: rmw_fastrtps then adds its own shared-memory and UDP transports to
+# whatever is configured (FASTDDS_BUILTIN_TRANSPORTS and XML profiles alike). Under
+# SYSTEM_DEFAULT it leaves the participant to the XML profile, which confines it to
+# 127.0.0.1 (config/fastdds_localhost.xml says how; README "DDS transport": measured).
+DDS_PROFILE = ('dualarm_control', 'config', 'fastdds_localhost.xml')
+PROFILE_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'     # Fast DDS 2.14 (Jazzy) reads this one
+# what decides a process's DDS set-up (rcl, rmw_fastrtps, Fast DDS)
+DDS_VARIABLES = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS',
+                 'ROS_LOCALHOST_ONLY', PROFILE_VARIABLE, 'FASTDDS_BUILTIN_TRANSPORTS',
+                 'RMW_FASTRTPS_USE_QOS_FROM_XML')
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
 STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
@@ -188,12 +199,57 @@ class Interruption:
             raise KeyboardInterrupt(self.received)
 
 
+def localhost_environment(env: Mapping[str, str]) -> dict[str, str]:
+    """Return ``env`` set for a graph confined to this machine, over UDP on the loopback.
+
+    ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT and the profile file DDS_PROFILE: no shared
+    memory, every socket on 127.0.0.1, discovery by unicast to this domain's ports there.
+    """
+    profile = share(*DDS_PROFILE)
+    if not profile.is_file():
+        # without it SYSTEM_DEFAULT is Fast DDS's default: shared memory, and the whole LAN
+        raise FileNotFoundError(f'the Fast DDS profile {profile} is missing: '
+                                'run scripts/setup.sh')
+    env = dict(env)
+    for key in ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'RMW_FASTRTPS_USE_QOS_FROM_XML'):
+        env.pop(key, None)   # peers and LOCALHOST_ONLY are ignored; QoS from XML shares memory
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
+    env[PROFILE_VARIABLE] = str(profile)
+    return env
+
+
+def dds_environment(env: Mapping[str, str]) -> dict[str, str]:
+    """Return ``env`` with the cell's DDS set-up (localhost_environment) unless it chose its own.
+
+    A caller chose its own with a Fast DDS profile file, or with a discovery range other than
+    LOCALHOST (SUBNET across machines, say): that is kept as it is. Unset, LOCALHOST or
+    ROS_LOCALHOST_ONLY=1 ask for this machine only, which the profile gives without shared
+    memory.
+    """
+    env = dict(env)
+    scope = env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '')
+    if env.get('ROS_LOCALHOST_ONLY') == '1':
+        scope = 'LOCALHOST'      # rcl: it overrides the range
+    if env.get(PROFILE_VARIABLE) or scope not in ('', 'LOCALHOST'):
+        return env
+    return localhost_environment(env)
+
+
+def use_dds_environment(env: Mapping[str, str]) -> None:
+    """Give this process the DDS set-up of ``env`` (before its first rclpy context).
+
+    Fast DDS reads the profile file once, at the first participant of a process.
+    """
+    for key in DDS_VARIABLES:
+        if key in env:
+            os.environ[key] = env[key]
+        else:
+            os.environ.pop(key, None)
+
+
 def _environment(domain_id: int) -> dict[str, str]:
-    env = dict(os.environ)
+    env = dds_environment(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain_id)
-    env.setdefault(*DDS_TRANSPORTS)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env.get('ROS_AUTOMATIC_DISCOVERY_RANGE',
-                                                   'LOCALHOST')
     env['PYTHONUNBUFFERED'] = '1'
     return env
 
@@ -371,8 +427,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     overrides = _overrides(options, duration)
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
-    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
-                                           'FASTDDS_BUILTIN_TRANSPORTS')})
+    use_dds_environment(env)
     args = None
     if options.composed:
         # one process: the params files and overrides go to every node of the context;
