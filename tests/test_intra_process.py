@@ -8,7 +8,6 @@ processes give, to the bit: tests/test_run_cell.py.
 """
 
 import contextlib
-import os
 import time
 
 import pytest
@@ -18,6 +17,7 @@ from rclpy.serialization import serialize_message
 from ros_graph import graph_environment, private_domain
 from std_msgs.msg import Float64, String
 
+from dualarm_control.nodes.cell import use_dds_environment
 from dualarm_control.nodes.intra_process import IntraProcessBus
 from dualarm_control.nodes.runner import make_executor
 
@@ -28,22 +28,15 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 
 @pytest.fixture
 def context():
-    """An rclpy context on a private, localhost-only domain."""
+    """An rclpy context on a private domain, with the starter's DDS set-up (loopback UDP)."""
     with private_domain() as domain_id:
-        env = graph_environment(domain_id)
-        saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-        os.environ.update({k: env[k] for k in saved})
+        use_dds_environment(graph_environment(domain_id))
         context = rclpy.Context()
         rclpy.init(context=context)
         try:
             yield context
         finally:
             rclpy.shutdown(context=context)
-            for key, value in saved.items():
-                if value is None:
-                    os.environ.pop(key, None)
-                else:
-                    os.environ[key] = value
 
 
 def spin_until(executor, bus, done, timeout=10.0):
