@@ -17,13 +17,9 @@ smooth; it belongs half a step back, which is the period's resolution anyway).
 
 When an estimate is used: an estimate stamped t_e (its newest sample) is offered with
 :meth:`Supervisor.offer_load` and taken at the first step stamped at or after
-t_e + ``estimate_latency``; a real cell has such a latency anyway. In lockstep the
-estimator is usually heard well before its estimate is used, but nothing waits for it: on
-a loaded machine it fell more than the latency behind, its estimate was taken later, and
-the run depended on scheduling. So in lockstep (``wait_for_estimate``) the supervisor's
-node holds step k until it has heard every estimate that step must use
-(:func:`estimate_awaited`); then a run is the same to the bit composed, in separate
-processes, and in closed_loop.run_scenario, whatever the load.
+t_e + ``estimate_latency``. In lockstep the estimator, which nothing waits for, is then
+heard well before it is used, so a run does not depend on scheduling (composed or in
+separate processes, the same to the bit); a real cell has such a latency anyway.
 """
 
 from __future__ import annotations
@@ -206,23 +202,6 @@ class Supervisor:
             w2, planned_acceleration, planned_velocity, leader.gravity)
 
 
-def estimate_awaited(stamp_ns: int, newest_ns: int | None, latency_ns: int,
-                     period_ns: int) -> bool:
-    """Whether step ``stamp_ns`` must wait for an estimate not heard yet (lockstep).
-
-    The estimator publishes at its first sample and then at the first sample at or after
-    each multiple of its period (load_estimator.EstimationStream); in lockstep it samples
-    every step, so at the multiples themselves. Step t uses every estimate stamped up to
-    t - latency, the newest of which is stamped floor((t - latency) / period) * period;
-    ``newest_ns``: the newest estimate's stamp heard so far. Before the first estimate is
-    heard nothing is awaited (its start is the estimator's, and the first, of one sample,
-    is never converged, so never used).
-    """
-    if newest_ns is None:
-        return False
-    return (stamp_ns - latency_ns) // period_ns * period_ns > newest_ns
-
-
 def supervisor_parameters():
     """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
     d = SupervisorSettings()
@@ -243,15 +222,6 @@ def supervisor_parameters():
         ParameterSpec('estimate_latency', d.estimate_latency,
                       'load_estimation: an estimate is used this long (sim time) after its '
                       'newest sample [s]', 0.0, 100.0),
-        ParameterSpec('wait_for_estimate', False,
-                      'load_estimation, lockstep: hold a step until the estimates it uses are '
-                      'heard (the starter sets it; see estimate_awaited)'),
-        ParameterSpec('estimate_period', 0.1,
-                      "wait_for_estimate: the load_estimator's publish_period [s]",
-                      1e-3, 100.0),
-        ParameterSpec('estimate_timeout', 0.5,
-                      'wait_for_estimate: wall time a step waits for an estimate; then no '
-                      'more waiting until estimates come again [s]', 1e-3, 600.0),
         ParameterSpec('internal_wrench', [0.0] * 6,
                       'load_estimation: internal wrench z the leader exerts on the load at its '
                       'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),

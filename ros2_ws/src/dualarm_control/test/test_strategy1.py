@@ -185,20 +185,3 @@ def test_paper_load_is_carried_within_the_limits_once_known():
     # with its share fed forward the leader tracks within delta
     assert known['leader_position_error_max_m_load_known'] < DELTA_PAPER
     assert abs(known['final_estimate'].mass - 8.0) < 0.08
-
-
-def test_a_lockstep_step_awaits_the_newest_estimate_it_uses():
-    from dualarm_control.supervisor import estimate_awaited
-
-    ms = 1_000_000
-    latency, period = 50 * ms, 100 * ms
-    # nothing heard yet: nothing awaited (the estimator's first estimate is never used)
-    assert not estimate_awaited(5_000 * ms, None, latency, period)
-    # heard the one stamped 600 ms: step 749 ms uses up to 699 ms -> 600 ms, heard
-    assert not estimate_awaited(749 * ms, 600 * ms, latency, period)
-    # step 750 ms uses up to 700 ms: the 700 ms estimate is awaited until heard
-    assert estimate_awaited(750 * ms, 600 * ms, latency, period)
-    assert not estimate_awaited(750 * ms, 700 * ms, latency, period)
-    # a first estimate off the grid (start 650 ms) covers the steps before the next multiple
-    assert not estimate_awaited(749 * ms, 650 * ms, latency, period)
-    assert estimate_awaited(750 * ms, 650 * ms, latency, period)

@@ -64,14 +64,10 @@ LOCKSTEP_WAITS = {
                                                   'wrench_timeout:=5.0'],
     'dualarm_control/leader_position_controller': ['wait_for_feedforward:=true',
                                                    'feedforward_timeout:=5.0'],
-    # and estimate_period:= the scenario's load_estimator publish_period (see _overrides)
-    'dualarm_control/compensation_supervisor': ['wait_for_estimate:=true',
-                                                'estimate_timeout:=5.0'],
 }
 REALTIME_NO_WAITS = {
     'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
     'dualarm_control/leader_position_controller': ['wait_for_feedforward:=false'],
-    'dualarm_control/compensation_supervisor': ['wait_for_estimate:=false'],
 }
 # The graph's DDS: Fast DDS over UDP on the loopback only, no shared memory (dds_environment).
 # Fast DDS's shared-memory transport stalls every writer of a topic for seconds when a
@@ -466,16 +462,9 @@ def run(options: RunOptions) -> dict:
         interruption.restore()
 
 
-def _overrides(options: RunOptions, duration: float, scenario: Path
-               ) -> dict[str, list[str]]:
+def _overrides(options: RunOptions, duration: float) -> dict[str, list[str]]:
     """Return the parameters the starter sets, by package/node, over the scenario's."""
-    from dualarm_control.config import load_parameters_file
-    from dualarm_control.load_estimator import estimator_parameters
-
     clock_mode = 'realtime' if options.realtime else 'lockstep'
-    period = load_parameters_file(scenario, 'load_estimator').get(
-        'publish_period', next(p.default for p in estimator_parameters()
-                               if p.name == 'publish_period'))
     overrides = {
         'dualarm_control/compensation_supervisor': [f'strategy:={options.strategy}'],
         'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}',
@@ -483,9 +472,6 @@ def _overrides(options: RunOptions, duration: float, scenario: Path
     }
     for node, values in (REALTIME_NO_WAITS if options.realtime else LOCKSTEP_WAITS).items():
         overrides.setdefault(node, []).extend(values)
-    if not options.realtime:
-        overrides['dualarm_control/compensation_supervisor'].append(
-            f'estimate_period:={float(period)}')
     return overrides
 
 
@@ -496,7 +482,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
 
     steps = int(round(duration / dt))
     env = _environment(domain_id)
-    overrides = _overrides(options, duration, scenario)
+    overrides = _overrides(options, duration)
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
     use_dds_environment(env)

@@ -20,8 +20,6 @@ The laws: dualarm_control/supervisor.py.
 
 from __future__ import annotations
 
-import time
-
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -34,13 +32,12 @@ from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_HISTORY_QOS, LOOP_QOS
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 from dualarm_control.supervisor import (
     STRATEGIES,
     Supervisor,
     TrackingInput,
-    estimate_awaited,
     supervisor_parameters,
     supervisor_settings,
 )
@@ -74,14 +71,6 @@ class CompensationSupervisor(Node):
         self._follower_names = self._follower.joint_names
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
-        # lockstep, Strategy 1: a step waits for the estimates it uses (estimate_awaited)
-        self._wait_for_estimate = bool(values['wait_for_estimate'])
-        self._estimate_period_ns = int(round(values['estimate_period'] * 1e9))
-        self._estimate_timeout = float(values['estimate_timeout'])
-        self._latency_ns = int(round(self._settings.estimate_latency * 1e9))
-        self._newest_estimate_ns: int | None = None
-        self._deferred: tuple | None = None    # (header stamp, stamp, inputs, since [s])
-        self._estimates_lost = False           # timed out: not waited for until one comes
         self.health = NodeHealth(self)
         self.health.on_restart = self.restart
         self.health.watch_together(
@@ -104,9 +93,7 @@ class CompensationSupervisor(Node):
                                      LOOP_QOS)
             for name, (msg_type, topic) in INPUTS.items()]
         self._estimate_sub = self.create_subscription(LoadEstimate, '/load_estimate',
-                                                      self.estimate_callback,
-                                                      LATCHED_HISTORY_QOS)
-        self._deferred_timer = self.create_timer(0.05, self._check_deferred)
+                                                      self.estimate_callback, LATCHED_QOS)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(f"strategy {values['strategy']}, direction "
                                f"{values['direction']}, delta "
@@ -125,24 +112,12 @@ class CompensationSupervisor(Node):
         return SetParametersResult(successful=True)
 
     def estimate_callback(self, msg: LoadEstimate) -> None:
-        """Take a converged, physically consistent estimate as the known load.
-
-        Any estimate in the right frame counts as heard for a step waiting for it.
-        """
+        """Take a converged, physically consistent estimate as the known load."""
         frame = self._follower.sensor_frame
         if msg.header.frame_id != frame:
             self.health.reject('/load_estimate', f'frame_id {msg.header.frame_id!r}, expected '
                          f'{frame!r}')
             return
-        stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        self._newest_estimate_ns = max(stamp, self._newest_estimate_ns or stamp)
-        if self._estimates_lost:
-            self._estimates_lost = False
-            self.get_logger().info('/load_estimate is back: steps wait for it again')
-        self._offer(msg, stamp)
-        self._resume()
-
-    def _offer(self, msg: LoadEstimate, stamp: int) -> None:
         if msg.status != CONVERGED or not msg.physically_consistent:
             return                                   # the last converged load stays in use
         try:
@@ -158,33 +133,7 @@ class CompensationSupervisor(Node):
         if self._supervisor.load is None:
             self.get_logger().info(f'load known: {load.mass:.4f} kg (converged estimate of '
                                    f'{msg.sample_count} samples)', once=True)
-        self._supervisor.offer_load(stamp, load)
-
-    def _awaits_estimate(self, stamp: int) -> bool:
-        return (self._wait_for_estimate and not self._estimates_lost
-                and self._supervisor.strategy == 'load_estimation'
-                and estimate_awaited(stamp, self._newest_estimate_ns, self._latency_ns,
-                                     self._estimate_period_ns))
-
-    def _resume(self) -> None:
-        """Compute the step held for an estimate once it is no longer waited for."""
-        if self._deferred is not None and not self._awaits_estimate(self._deferred[1]):
-            header_stamp, stamp, inputs, _ = self._deferred
-            self._deferred = None
-            self._run_step(header_stamp, stamp, inputs)
-
-    def _check_deferred(self) -> None:
-        """Timer: a step held longer than estimate_timeout goes on without the estimate."""
-        if self._deferred is None:
-            return
-        waited = time.monotonic() - self._deferred[3]
-        if waited >= self._estimate_timeout:
-            self._estimates_lost = True
-            self.get_logger().warning(
-                f'no /load_estimate for step {self._deferred[1]} ns within '
-                f'{self._estimate_timeout:g} s: going on without it, and not waiting for '
-                'estimates until one comes again')
-            self._resume()
+        self._supervisor.offer_load(conversions.stamp_to_nanoseconds(msg.header.stamp), load)
 
     def restart(self) -> None:
         """Start afresh (time started again): nothing integrated, no known load."""
@@ -192,7 +141,6 @@ class CompensationSupervisor(Node):
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._supervisor.set_strategy(strategy)
         self._inputs = {}
-        self._newest_estimate_ns, self._deferred = None, None
 
     def _convert(self, name: str, msg):
         """Return one input's checked values (MessageError when it is malformed)."""
@@ -233,18 +181,8 @@ class CompensationSupervisor(Node):
             return
         for old in [s for s in self._inputs if s <= stamp]:
             del self._inputs[old]
-        if self._deferred is not None:          # not in lockstep: the older step goes first
-            header_stamp, older, older_inputs, _ = self._deferred
-            self._deferred = None
-            self._run_step(header_stamp, older, older_inputs)
-        if self._awaits_estimate(stamp):
-            self._deferred = (msg.header.stamp, stamp, inputs, time.monotonic())
-            return
-        self._run_step(msg.header.stamp, stamp, inputs)
-
-    def _run_step(self, header_stamp, stamp: int, inputs: dict[str, object]) -> None:
         try:
-            self._step(header_stamp, stamp, inputs)
+            self._step(msg.header.stamp, stamp, inputs)
         except (ValueError, np.linalg.LinAlgError) as error:
             self.health.reject('step', f'{stamp} ns: {error}')
 

@@ -10,8 +10,6 @@
   steps (1 s) cost about 1 MB more per node (RSS 133-143 MB either way, measured).
 - LATCHED_QOS: values set once (the true load, a desired wrench): transient local, depth 1,
   so that a node that joins late still gets the last one.
-- LATCHED_HISTORY_QOS: a reader of a latched topic that must see each new value, not only
-  the newest (the supervisor's estimates: two can come in before it reads the first).
 """
 
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -19,5 +17,3 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 LOOP_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-LATCHED_HISTORY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
