@@ -424,11 +424,19 @@ def speedups(current: dict, baseline: dict) -> dict:
 
 
 def baseline_core(checkout: Checkout, quick: bool, repeats: int | None) -> dict:
-    """Return the core figures of the baseline, by its own bench.py."""
+    """Return the core figures of the baseline, by its own bench.py.
+
+    An older bench.py measures only the core and takes fewer options: only those its
+    --help names are passed.
+    """
+    known = subprocess.run(checkout.command('bench.py', '--help'), check=True,
+                           capture_output=True, text=True, timeout=300).stdout
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / 'bench.json'
-        args = ['--only', 'core', '--json', str(path)] + (['--quick'] if quick else [])
-        if repeats:
+        args = ['--json', str(path)] + (['--quick'] if quick else [])
+        if '--only' in known:
+            args += ['--only', 'core']
+        if repeats and '--repeats' in known:
             args += ['--repeats', str(repeats)]
         subprocess.run(checkout.command('bench.py', *args), check=True, capture_output=True,
                        text=True, timeout=1800)
