@@ -87,7 +87,7 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
 STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
 CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
-DRAIN_BUDGET = 5e-3    # [s] composed: intra-process deliveries between two looks at DDS
+DRAIN_BUDGET = 2e-2    # [s] composed: intra-process deliveries between two looks at DDS
 
 
 def share(package: str, *parts: str) -> Path:

@@ -18,7 +18,9 @@ among the given nodes, as rclcpp's intra-process manager does:
   the oldest is dropped, as DDS would);
 - the publisher still publishes to DDS when a subscription outside these nodes matches it
   (a recorder or a viewer in another process, or one created later in this one); its
-  ``get_subscription_count()`` counts both;
+  ``get_subscription_count()`` counts both. The DDS count is asked at most every
+  MATCH_CHECK_PERIOD (it cost ~3 us a publish, some 15 a step): a reader that appears is
+  served within that (volatile: it could not have the earlier messages anyway);
 - only topics whose every endpoint here is volatile are taken over: a latched topic stays
   on DDS, so that a late subscriber still gets its last message;
 - the subscriptions taken over no longer listen to DDS: a publisher outside the process on
@@ -32,6 +34,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+import math
 import time
 
 from rclpy.node import Node
@@ -40,6 +43,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
 
 CHECK_EVERY = 16    # deliveries between two looks at the clock in drain()
+MATCH_CHECK_PERIOD = 0.05   # [s] wall time between two looks at a publisher's DDS readers
 
 
 @dataclass
@@ -113,9 +117,16 @@ class IntraProcessBus:
 
     def _wrap(self, publisher, topic: _Topic) -> None:
         """Make ``publisher`` deliver to the topic's sinks, and to DDS when heard there."""
-        publish, dds_count = publisher.publish, publisher.get_subscription_count
+        publish, dds_matched = publisher.publish, publisher.get_subscription_count
         sinks, queue, msg_type = topic.sinks, self._queue, topic.msg_type
         topic.publishers += 1
+        matched = [-math.inf, 0]       # when DDS was last asked, and its count then
+
+        def dds_count() -> int:
+            now = time.monotonic()
+            if now - matched[0] >= MATCH_CHECK_PERIOD:
+                matched[0], matched[1] = now, dds_matched()
+            return matched[1]
 
         def local_publish(msg) -> None:
             if isinstance(msg, bytes):
