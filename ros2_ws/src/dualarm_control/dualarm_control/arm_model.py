@@ -165,6 +165,8 @@ class ArmModel:
         self.sensor_frame = sensor_frame or ee_frame
         self._ee_frame_id = self.frame_id(self.ee_frame)
         self._sensor_frame_id = self.frame_id(self.sensor_frame)
+        # read once: the nodes check every message's names against them
+        self._joint_names = tuple(model.names)[1:]
 
     # --- description -------------------------------------------------------------------
     @property
@@ -179,8 +181,8 @@ class ArmModel:
 
     @property
     def joint_names(self) -> list[str]:
-        """Return the (prefixed) names of the actuated joints, in model order."""
-        return list(self.model.names)[1:]
+        """Return the (prefixed) names of the actuated joints, in model order (a new list)."""
+        return list(self._joint_names)
 
     @property
     def torque_limits(self) -> Vector:

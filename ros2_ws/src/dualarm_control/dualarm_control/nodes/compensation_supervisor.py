@@ -66,9 +66,6 @@ class CompensationSupervisor(Node):
         self._follower = arm_from_parameters(role_arm_values(values, 'follower', defaults),
                                              'follower_')
         self._settings = supervisor_settings(values)
-        # the arms' joint names, read once (ArmModel.joint_names builds a new list each time)
-        self._leader_names = self._leader.joint_names
-        self._follower_names = self._follower.joint_names
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
         self.health = NodeHealth(self)
@@ -145,14 +142,14 @@ class CompensationSupervisor(Node):
     def _convert(self, name: str, msg):
         """Return one input's checked values (MessageError when it is malformed)."""
         if name == 'tracking':
-            return TrackingInput(*conversions.tracking_values(msg, self._leader_names))
+            return TrackingInput(*conversions.tracking_values(msg, self._leader.joint_names))
         if name == 'follower_wrench':
             frame = self._follower.sensor_frame
             if msg.header.frame_id != frame:
                 raise conversions.MessageError(f'frame_id {msg.header.frame_id!r}, expected '
                                                f'{frame!r}')
             return conversions.wrench_to_array(msg.wrench)
-        names = self._follower_names if name == 'follower_state' else self._leader_names
+        names = (self._follower if name == 'follower_state' else self._leader).joint_names
         return (conversions.joint_values(msg, 'position', names),
                 conversions.joint_values(msg, 'velocity', names))
 
@@ -206,7 +203,7 @@ class CompensationSupervisor(Node):
         status.compensation_active = bool(result is not None and result.active)
         status.position_error = float(np.linalg.norm(output.error))
         status.position_error_bound = supervisor.settings.bound
-        status.joint_names = list(self._leader_names)
+        status.joint_names = self._leader.joint_names
         status.joint_at_torque_limit = [bool(v) for v in tracking.at_limit]
         if result is not None:
             status.torque_correction_norm = result.torque_correction_norm

@@ -40,12 +40,10 @@ INPUTS = {
 }
 
 
-def estimator_input(estimator, name: str, msg, names: dict[str, list[str]] | None = None):
+def estimator_input(estimator, name: str, msg):
     """Return one checked input of EstimationStream from its message (MessageError if bad).
 
     A wrench must be in its arm's sensor frame; a state needs every joint, finite.
-    ``names``: the arms' joint names by input name, if the caller keeps them (see
-    :func:`input_joint_names`; else they are read from the estimator's arms).
     """
     if name.endswith('_wrench'):
         arm = estimator.leader if name == 'leader_wrench' else estimator.follower
@@ -53,18 +51,10 @@ def estimator_input(estimator, name: str, msg, names: dict[str, list[str]] | Non
             raise conversions.MessageError(f'frame {msg.header.frame_id!r}, expected '
                                            f'{arm.sensor_frame!r}')
         return conversions.wrench_to_array(msg.wrench)
-    if names is not None:
-        joints = names[name]
-    else:
-        joints = (estimator.leader if name == 'leader_state' else estimator.follower).joint_names
-    return (conversions.joint_values(msg, 'position', joints),
-            conversions.joint_values(msg, 'velocity', joints))
-
-
-def input_joint_names(estimator) -> dict[str, list[str]]:
-    """Return the joint names each state input of the estimator must carry."""
-    return {'leader_state': estimator.leader.joint_names,
-            'follower_state': estimator.follower.joint_names}
+    arm = estimator.leader if name == 'leader_state' else estimator.follower
+    names = arm.joint_names
+    return (conversions.joint_values(msg, 'position', names),
+            conversions.joint_values(msg, 'velocity', names))
 
 
 class LoadEstimatorNode(Node):
@@ -76,7 +66,6 @@ class LoadEstimatorNode(Node):
         values = declare_all(self, estimator_parameters() + WATCHDOG_PARAMETERS)
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
-        self._joint_names = input_joint_names(self._estimator)
         self._stream = EstimationStream(self._estimator,
                                         int(round(values['publish_period'] * 1e9)))
         self.health = NodeHealth(self)
@@ -107,7 +96,7 @@ class LoadEstimatorNode(Node):
         """Convert and check one input; publish when the stream says an estimate is due."""
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
         try:
-            value = estimator_input(self._estimator, name, msg, self._joint_names)
+            value = estimator_input(self._estimator, name, msg)
         except conversions.MessageError as error:
             self.health.reject(INPUTS[name][1], f'at {stamp} ns: {error}')
             return
