@@ -302,7 +302,6 @@ class Monitor:
         self.counts = {t: 0 for t in self.TOPICS}
         self._types = {topic: getattr(importlib.import_module(module), name)
                        for topic, (module, name) in self.TOPICS.items()}
-        self._decoded: dict[str, dict[int, object]] = {}
         self._recorder_status = '{}'
         from std_msgs.msg import String
 
@@ -338,7 +337,7 @@ class Monitor:
 
     def plant_status(self) -> dict:
         """Return the plant's last /sim/status (empty before the first)."""
-        return dict(self._plant_status or {})
+        return dict(self._plant_status)
 
     def recorder_status(self) -> dict:
         """Return the recorder's last word: messages and newest stamp written, per topic."""
@@ -356,15 +355,13 @@ class Monitor:
             self.messages[topic].setdefault(_stamp(data), data)
 
     def decoded(self, topic: str) -> dict[int, object]:
-        """Return the messages kept of ``topic`` by stamp, deserialized (once)."""
+        """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""
         from rclpy.serialization import deserialize_message
 
-        kept = self._decoded.setdefault(topic, {})
-        msg_type = self._types[topic]
-        for stamp, data in self.messages[topic].items():
-            if stamp not in kept:
-                kept[stamp] = (deserialize_message(data, msg_type)
-                               if isinstance(data, bytes) else data)
+        kept, msg_type = self.messages[topic], self._types[topic]
+        for stamp, data in kept.items():
+            if isinstance(data, bytes):
+                kept[stamp] = deserialize_message(data, msg_type)
         return kept
 
     def spin_while_busy(self, quiet: float = 0.3, limit: float = 5.0) -> None:

@@ -71,7 +71,6 @@ class IntraProcessBus:
         self._queue: deque = deque()      # (sequence number, sink) in publishing order
         self._sequence = 0
         self.topics: dict[str, _Topic] = {}
-        self.delivered = 0
         self.dropped = 0
 
     @property
@@ -169,7 +168,6 @@ class IntraProcessBus:
             count += 1
             if count % CHECK_EVERY == 0 and time.monotonic() > deadline:
                 break
-        self.delivered += count
         return count
 
     def outside_publishers(self, nodes: Iterable[Node]) -> dict[str, int]:
