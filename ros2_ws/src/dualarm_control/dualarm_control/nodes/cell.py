@@ -26,6 +26,7 @@ from collections.abc import Mapping
 import contextlib
 from dataclasses import dataclass, field
 import fcntl
+import gc
 import json
 import math
 import os
@@ -271,8 +272,14 @@ class Monitor:
     Over separate processes the loop's topics are taken raw (CDR bytes, the stamp read from
     the header) and deserialized after the run (:meth:`decoded`): the monitor listens to
     every step of eight topics and shares the machine's cores with the graph. Composed
-    (``raw=False``), the intra-process bus hands it the messages themselves.
+    (``raw=False``), the intra-process bus hands it the messages themselves; they stay to
+    the end of the run (some 10^5 objects a second), so every FREEZE_EVERY of them the
+    young generations are collected and what lives is frozen (runner.freeze_heap): else
+    Python's collector visited them all again in every older collection (measured: 0.7 ms
+    every 50 ms, and 20-40 ms full collections, in a composed --realtime run).
     """
+
+    FREEZE_EVERY = 512
 
     TOPICS = {
         '/leader/tracking': ('dualarm_msgs.msg', 'LeaderTracking'),
@@ -300,6 +307,7 @@ class Monitor:
         self.executor.add_node(self.node)
         self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
         self.counts = {t: 0 for t in self.TOPICS}
+        self._unfrozen = 0          # messages kept (not bytes) since the last gc.freeze
         self._types = {topic: getattr(importlib.import_module(module), name)
                        for topic, (module, name) in self.TOPICS.items()}
         self._recorder_status = '{}'
@@ -353,6 +361,11 @@ class Monitor:
             self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
         else:
             self.messages[topic].setdefault(_stamp(data), data)
+            self._unfrozen += 1
+            if self._unfrozen >= self.FREEZE_EVERY:
+                self._unfrozen = 0
+                gc.collect(1)
+                gc.freeze()
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""
@@ -477,6 +490,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    from dualarm_control.nodes.runner import freeze_heap
+
     steps = int(round(duration / dt))
     env = _environment(domain_id)
     overrides = _overrides(options, duration)
@@ -551,6 +566,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
         if died():
             raise RuntimeError(f'nodes died at start: {died()} (see their logs in '
                                f'{options.report})')
+        freeze_heap()
         monitor.start_plant(30.0)
         sim_start = time.monotonic()
         last = (steps - 1) * int(round(dt * 1e9))

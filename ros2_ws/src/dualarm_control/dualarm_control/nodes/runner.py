@@ -8,12 +8,18 @@ spent about half of each step's CPU doing that), or the SingleThreadedExecutor w
 EventsExecutor's own ``spin()`` busy-loops at 100 % CPU and does not return on SIGINT,
 SIGTERM or ``rclpy.shutdown()`` in this rclpy; :func:`spin` therefore calls ``spin_once``
 with a timeout while the context is up, which stops within SPIN_TIMEOUT of any of them.
+
+Before it spins, every process moves what it built at start (modules, pinocchio models,
+parameters: some 10^5 objects) out of reach of Python's cyclic garbage collector
+(:func:`freeze_heap`). A full collection traversed all of them again: measured in a
+composed --realtime run, 4 of 20-70 ms in 2 s, each one 20-70 steps of 1 ms missed.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 import faulthandler
+import gc
 import os
 import sys
 import time
@@ -47,6 +53,18 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def freeze_heap() -> None:
+    """Collect the garbage, then exempt every object alive now from later collections.
+
+    ``gc.freeze``: the objects stay alive and are freed as usual when their references go
+    (it is the cyclic collector that no longer visits them; a cycle among them is never
+    collected, so call this once the long-lived state is built, or on objects kept to the
+    end). O(1): it moves the generations' lists to the permanent one.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def spin(executor, context=None) -> None:
     """Spin ``executor`` until its context shuts down (ExternalShutdownException, or return).
 
@@ -74,6 +92,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     executor = make_executor()
     try:
         executor.add_node(node)
+        freeze_heap()
         spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
