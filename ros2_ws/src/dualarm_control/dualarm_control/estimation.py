@@ -14,6 +14,7 @@ I11 I12 I13 I22 I23 I33).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -197,44 +198,57 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     eigenvalues, eigenvectors = np.linalg.eigh(covariance / np.outer(scale, scale))
     if not eigenvalues[0] > 1e-12 * eigenvalues[-1]:
         raise ValueError('the covariance is not positive definite')
-    # z = (L - L^) / scale: d^2 = z^T metric z, J(z) = origin + sum_k z_k basis_k
+    # z = (L - L^) / scale: d^2 = z^T metric z, J(z) = origin + sum_k z_k basis_k. With J's
+    # Cholesky factor F and C_k = F^-1 basis_k F^-T (symmetric): the barrier's gradient term
+    # tr(J^-1 basis_k) = tr(C_k), its Hessian tr(J^-1 basis_i J^-1 basis_j) = <C_i, C_j>,
+    # and log det J = 2 sum log diag F, from the factor the line search made.
     metric = (eigenvectors / eigenvalues) @ eigenvectors.T
     basis = np.stack([pseudo_inertia(unit) for unit in np.eye(10)]) * scale[:, None, None]
     flat, origin = basis.reshape(10, 16), pseudo_inertia(estimate).reshape(16)
     z = (clip_to_consistent(estimate) - estimate) / scale
 
-    def pseudo(point: Vector) -> NDArray[np.float64]:
-        return (origin + point @ flat).reshape(4, 4)
-
-    def barrier(point: Vector, mu: float) -> float:
+    def factor(point: Vector) -> NDArray[np.float64] | None:
         try:
-            factor = np.linalg.cholesky(pseudo(point))
+            return np.linalg.cholesky((origin + point @ flat).reshape(4, 4))
         except np.linalg.LinAlgError:
-            return float('inf')
-        return 0.5 * point @ metric @ point - 2.0 * mu * float(np.sum(np.log(np.diag(factor))))
+            return None
 
-    if not np.isfinite(barrier(z, 1.0)):
+    def barrier(point: Vector, point_factor, mu: float) -> float:
+        # (a Cholesky factor's diagonal is > 0)
+        return (0.5 * float(point @ metric @ point)
+                - 2.0 * mu * math.fsum(map(math.log, point_factor.diagonal().tolist())))
+
+    current = factor(z)
+    if current is None or not np.isfinite(barrier(z, current, 1.0)):
         raise ValueError('no strictly consistent start (the clipped L rounds to singular)')
     mu = max(0.5 * float(z @ metric @ z), tolerance)
     while True:
+        value = barrier(z, current, mu)
         for _ in range(50):                                     # centring by Newton
-            inverse = np.linalg.inv(pseudo(z))
-            products = np.einsum('ab,kbc->kac', inverse, basis)     # J^-1 dJ/dz_k
-            gradient = metric @ z - mu * np.einsum('kaa->k', products)
-            hessian = metric + mu * np.einsum('iab,jba->ij', products, products)
+            inverse = np.linalg.inv(current)
+            scaled = inverse @ basis @ inverse.T                # C_k
+            rows = scaled.reshape(10, 16)
+            gradient = metric @ z - mu * np.trace(scaled, axis1=1, axis2=2)
+            hessian = metric + mu * (rows @ rows.T)
             step = -np.linalg.solve(hessian, gradient)
             decrement = -float(gradient @ step)
             if decrement < 1e-12:
                 break
-            value, t = barrier(z, mu), 1.0
-            while t > 1e-12 and barrier(z + t * step, mu) > value - 0.25 * t * decrement:
+            t = 1.0
+            while t > 1e-12:
+                trial = z + t * step
+                trial_factor = factor(trial)
+                if trial_factor is not None:
+                    trial_value = barrier(trial, trial_factor, mu)
+                    if trial_value <= value - 0.25 * t * decrement:
+                        break
                 t *= 0.5
             if t <= 1e-12:
                 break
-            z = z + t * step
+            z, current, value = trial, trial_factor, trial_value
         if 4.0 * mu < tolerance:
             break
-        margin = np.linalg.eigvalsh(pseudo(z))
+        margin = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
         if margin[0] < 1e-10 * margin[-1]:       # the next centring would come too close
             break
         mu *= 0.1

@@ -298,6 +298,15 @@ def _solution(r_ww: Matrix, r_wy: Vector) -> tuple[Vector, float]:
     return (vt[keep].T @ ((u[:, keep].T @ r_wy) / singular[keep])) / scale, condition
 
 
+def _gram(rows: Matrix) -> Matrix:
+    """Return sum_n rows[n, a]^T rows[n, a] for each axis a: (n, 6, k) -> (6, k, k).
+
+    As batched matrix products (an einsum over n was 11x slower: 250 us for 100 samples).
+    """
+    by_axis = rows.transpose(1, 2, 0)                                  # (6, k, n)
+    return by_axis @ by_axis.transpose(0, 2, 1)
+
+
 class LoadEstimator:
     """Streaming estimator: :meth:`add` samples in stamp order, :meth:`estimate` any time."""
 
@@ -326,7 +335,8 @@ class LoadEstimator:
         self._window: deque[Sample] = deque(
             maxlen=2 * settings.filter_half_window + 1 + settings.wrench_delay_steps)
         self._r = np.zeros((0, p + 1))
-        self._pending: list[Matrix] = []
+        self._pending = np.zeros((settings.block, 6, p + 1))   # unweighted [W y], unfolded
+        self._pending_count = 0
         self._gram = np.zeros((6, p + 1, p + 1))      # unweighted, per axis: residual RMS
         self._whitening_key: Vector | None = None
         self._unwhitening = np.eye(6)
@@ -426,11 +436,12 @@ class LoadEstimator:
         self._ring[slot] = whitened
         self._ring_raw[slot] = augmented
         self._ring_count += 1
-        self._pending.append(augmented)
+        self._pending[self._pending_count] = augmented
+        self._pending_count += 1
         self.samples += 1
         self._weight = lam * self._weight + 1.0
         self._cached = None
-        if len(self._pending) >= self.settings.block:
+        if self._pending_count >= self.settings.block:
             self._fold()
 
     def _unwhitening_factor(self, xform) -> Matrix:
@@ -447,10 +458,9 @@ class LoadEstimator:
 
     def _fold(self) -> None:
         """Add the pending samples to the per-axis Gram matrices (for the residual RMS)."""
-        if self._pending:
-            block = np.stack(self._pending)                          # (n, 6, p + 1)
-            self._gram += np.einsum('nai,naj->aij', block, block)
-            self._pending = []
+        if self._pending_count:
+            self._gram += _gram(self._pending[:self._pending_count])
+            self._pending_count = 0
 
     def _ring_residuals(self, solution: Vector) -> Matrix:
         """Return the ring's whitened residuals (n, 6) at ``solution``, oldest first."""
@@ -525,8 +535,8 @@ class LoadEstimator:
         weights = self.settings.forgetting ** (0.5 * np.arange(count - 1, -1, -1.0))
         self._r = np.linalg.qr((rows * weights[:, None, None]).reshape(-1, rows.shape[2]),
                                mode='r')
-        self._gram = np.einsum('nai,naj->aij', raw, raw)
-        self._pending = []
+        self._gram = _gram(raw)
+        self._pending_count = 0
         self._ring[:count], self._ring_raw[:count] = rows, raw
         self._ring_count = self.samples = count
         self._weight = float(np.sum(weights ** 2))
