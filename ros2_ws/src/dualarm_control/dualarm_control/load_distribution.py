@@ -71,6 +71,10 @@ VIOLATION_WEIGHT = 1e6
 _MAX_CONDITION = 1e12
 # Smallest eigenvalue of the cost's Hessian in z, relative to its largest.
 _RIDGE = 1e-10
+# A Hessian whose largest eigenvalue is below this moves no torque at all (Jacobians of
+# 1e-160 gave 1e-320, a subnormal whose ridge lost every digit: internal wrenches of 1e126
+# N that broke the balance of W F = F0); it is ridged as a zero one.
+_NEGLIGIBLE = 1e-100
 # Eq. 54's W with r1 = r2 = 0 (Eq. 53's [E6, E6]): :func:`_grasp_matrix` fills in S1, S2.
 _GRASP_IDENTITY = np.hstack([np.eye(6), np.eye(6)])
 _GRASP_IDENTITY.flags.writeable = False
@@ -395,7 +399,7 @@ def _positive_definite(hessian: Matrix) -> Matrix:
     """
     hessian = 0.5 * (hessian + hessian.T)
     eigenvalues = np.linalg.eigvalsh(hessian)
-    floor = _RIDGE * eigenvalues[-1] if eigenvalues[-1] > 0 else 1.0
+    floor = _RIDGE * eigenvalues[-1] if eigenvalues[-1] > _NEGLIGIBLE else 1.0
     if eigenvalues[0] >= floor:
         return hessian
     return hessian + (floor - eigenvalues[0]) * np.eye(6)

@@ -179,9 +179,19 @@ SINGULAR_INFEASIBLE = {
     'biases': [np.zeros(6), np.array([3.0, 0.0, 0.0, 0.0, 0.0, 0.0])],
     'torque_limits': [np.ones(6), np.ones(6)]}
 
+# Found after new constants in the package changed what the property drew: Jacobians of
+# 1e-160 (a Hessian of 1e-320, subnormal): internal wrenches of 1e126 N, or quadprog's
+# "G is not positive definite"
+TINY_JACOBIAN = {
+    'f0': np.zeros(6), 'w': grasp_matrix(np.zeros(3), np.ones(3)),
+    'jacobians': [np.full((6, 6), 5.9681368e-160), np.zeros((6, 6))],
+    'biases': [np.ones(6), np.zeros(6)], 'torque_limits': [np.ones(6), np.ones(6)]}
+
 
 @settings(PROPERTY, max_examples=30)
 @example(problem=SINGULAR_INFEASIBLE)
+@example(problem=TINY_JACOBIAN)
+@example(problem={**TINY_JACOBIAN, 'biases': [np.zeros(6), np.ones(6)]})
 @given(problem=singular_problems())
 def test_a_singular_pair_that_cannot_meet_its_limits_is_reported_infeasible(problem):
     result = distribute(**problem)
