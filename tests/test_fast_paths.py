@@ -1,22 +1,25 @@
 """The hot paths made fast give what the plain ones gave, and the run reports its costs.
 
 Conversions take a fast path for the usual message (joint names in the expected order,
-every value plausible) and the general one otherwise; the monitor reads stamps from raw
-CDR. Each is checked against the plain way here. The last test runs the cell: every node's
-peak memory and the plant's step-period percentiles in report.json (their values are
-benchmarks, not tests: scripts/bench.py).
+every value plausible) and the general one otherwise, and build the loop's messages by
+filling their slots (the constructors with ROS_PYTHON_CHECK_FIELDS=1); the monitor reads
+stamps from raw CDR. Each is checked against the plain way here. The last test runs the
+cell: every node's peak memory and the plant's step-period percentiles in report.json
+(their values are benchmarks, not tests: scripts/bench.py).
 """
 
 import json
 import math
+import os
 from pathlib import Path
 import subprocess
 import sys
 
-from geometry_msgs.msg import WrenchStamped
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Wrench, WrenchStamped
 import numpy as np
 import pytest
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
@@ -58,6 +61,42 @@ def test_plausible_values_pass_unchanged_at_the_bound():
     array = np.array([1e6, -1e6, 0.0, 5e-324])
     assert conversions.checked(array, 'x') is array
     assert conversions.checked(np.zeros(0), 'empty').size == 0
+
+
+def test_built_messages_equal_the_constructors_and_survive_cdr():
+    assert conversions._FAST            # this rosidl: the slots are filled directly
+    rng = np.random.default_rng(8)
+    for k in range(50):
+        ns = int(rng.integers(0, 2 ** 31 * 10 ** 9))       # Time.sec is an int32
+        stamp = conversions.nanoseconds_to_stamp(ns)
+        assert stamp == Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9)
+        q, qd, effort = rng.normal(size=(3, 6)) * 10.0 ** rng.integers(-300, 300, size=(3, 6))
+        fields = [q, qd, None if k % 3 else effort]
+        built = conversions.make_joint_state(NAMES, stamp, *fields, frame_id=f'f{k}')
+        plain = JointState(name=list(NAMES), position=q.tolist(), velocity=qd.tolist(),
+                           effort=[] if fields[2] is None else effort.tolist())
+        plain.header.stamp, plain.header.frame_id = stamp, f'f{k}'
+        wrench = rng.normal(size=6) * 100.0
+        built_wrench = conversions.make_wrench_stamped(wrench, stamp, 'world')
+        plain_wrench = WrenchStamped()
+        plain_wrench.header.stamp, plain_wrench.header.frame_id = stamp, 'world'
+        w = plain_wrench.wrench
+        w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z = wrench.tolist()
+        for msg, expected in ((built, plain), (built_wrench, plain_wrench),
+                              (conversions.array_to_wrench(wrench), w)):
+            assert msg == expected
+            assert deserialize_message(serialize_message(msg), type(msg)) == expected
+        assert isinstance(conversions.array_to_wrench(wrench, Wrench()), Wrench)
+
+
+def test_with_field_checks_the_messages_come_from_their_constructors():
+    code = ('from dualarm_control.nodes import conversions as c; import numpy as np; '
+            'm = c.make_joint_state(["a"], c.nanoseconds_to_stamp(5), np.ones(1)); '
+            'print(c._FAST, m._check_fields, list(m.position))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, env={**os.environ,
+                                          'ROS_PYTHON_CHECK_FIELDS': '1'}).stdout
+    assert out.split() == ['False', 'True', '[1.0]']
 
 
 def test_the_monitor_reads_the_header_stamp_from_raw_cdr():

@@ -6,13 +6,15 @@ input in the same words: :class:`MessageError` says what is wrong with a message
 
 from __future__ import annotations
 
+import array
 from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Wrench, WrenchStamped
+from geometry_msgs.msg import Vector3, Wrench, WrenchStamped
 import numpy as np
 from numpy.typing import NDArray
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from dualarm_control.estimation import standard_deviations
 from dualarm_control.load_distribution import in_frame
@@ -34,8 +36,72 @@ def stamp_to_nanoseconds(stamp: Time) -> int:
     return stamp.sec * NANOSECONDS + stamp.nanosec
 
 
+# --- building the loop's messages -----------------------------------------------------
+# A generated message's __init__ reads its keyword arguments, imports its field types and
+# sets each field through its property: 7 us a JointState, 10 us a WrenchStamped, some
+# 70 us of every 1 ms step of a composed cell. The builders below fill the fields' slots
+# (rosidl names them '_' + field, plus '_check_fields') with values of the exact types the
+# properties store (int, float, str, list of str, array('d'), the nested messages): 2.1 and
+# 1.4 us. With ROS_PYTHON_CHECK_FIELDS=1 (the properties then check every value), or if a
+# message built so differs from its constructor's (checked once, at import), they use the
+# constructors.
+_new = object.__new__
+
+
+def _bare(cls):
+    """Return a message of ``cls`` without its fields (each must be set)."""
+    msg = _new(cls)
+    msg._check_fields = False
+    return msg
+
+
+def _fast_stamp(nanoseconds: int) -> Time:
+    stamp = _bare(Time)
+    stamp._sec, stamp._nanosec = divmod(nanoseconds, NANOSECONDS)
+    return stamp
+
+
+def _fast_header(stamp: Time, frame_id: str) -> Header:
+    header = _bare(Header)
+    header._stamp, header._frame_id = stamp, frame_id
+    return header
+
+
+def _fast_joint_state(names, stamp, position, velocity, effort, frame_id) -> JointState:
+    msg = _bare(JointState)
+    msg._header = _fast_header(stamp, frame_id)
+    msg._name = list(names)
+    msg._position = _doubles(position)
+    msg._velocity = _doubles(velocity)
+    msg._effort = _doubles(effort)
+    return msg
+
+
+def _doubles(values) -> array.array:
+    if values is None:
+        return array.array('d')
+    return array.array('d', np.asarray(values, dtype=float).tobytes())   # native float64
+
+
+def _fast_wrench(values: Vector) -> Wrench:
+    wrench, force, torque = _bare(Wrench), _bare(Vector3), _bare(Vector3)
+    (force._x, force._y, force._z, torque._x, torque._y,
+     torque._z) = np.asarray(values, dtype=float).tolist()
+    wrench._force, wrench._torque = force, torque
+    return wrench
+
+
+def _fast_wrench_stamped(values: Vector, stamp: Time, frame_id: str) -> WrenchStamped:
+    msg = _bare(WrenchStamped)
+    msg._header = _fast_header(stamp, frame_id)
+    msg._wrench = _fast_wrench(values)
+    return msg
+
+
 def nanoseconds_to_stamp(nanoseconds: int) -> Time:
     """Return integer nanoseconds as a header stamp."""
+    if _FAST:
+        return _fast_stamp(int(nanoseconds))
     return Time(sec=nanoseconds // NANOSECONDS, nanosec=nanoseconds % NANOSECONDS)
 
 
@@ -107,6 +173,8 @@ def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None 
                      velocity: Vector | None = None, effort: Vector | None = None,
                      frame_id: str = '') -> JointState:
     """Return a JointState with the given fields (empty where None)."""
+    if _FAST:
+        return _fast_joint_state(names, stamp, position, velocity, effort, frame_id)
     msg = JointState()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -128,6 +196,8 @@ def wrench_to_array(wrench: Wrench) -> Vector:
 
 def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
     """Fill (or make) a Wrench from [fx, fy, fz, tx, ty, tz] [N, N m]."""
+    if wrench is None and _FAST:
+        return _fast_wrench(array)
     wrench = wrench if wrench is not None else Wrench()
     force, torque = wrench.force, wrench.torque
     force.x, force.y, force.z, torque.x, torque.y, torque.z = np.asarray(
@@ -137,6 +207,8 @@ def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
 
 def make_wrench_stamped(array: Vector, stamp: Time, frame_id: str) -> WrenchStamped:
     """Return a WrenchStamped of [fx, fy, fz, tx, ty, tz] in ``frame_id``."""
+    if _FAST:
+        return _fast_wrench_stamped(array, stamp, frame_id)
     msg = WrenchStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -209,3 +281,29 @@ def message_to_estimate_fields(msg: LoadEstimate) -> dict:
         'residual_rms': list(msg.residual_rms), 'wrench_offset': list(msg.wrench_offset),
         'physically_consistent': bool(msg.physically_consistent),
     }
+
+
+def _fast_builders_agree() -> bool:
+    """Whether the slot-filling builders give what the constructors give (see above)."""
+    if Time()._check_fields:
+        return False                        # ROS_PYTHON_CHECK_FIELDS=1: check every value
+    try:
+        values = np.array([0.5, -1.25, 3.0, 1e-3, -7.0, 2.0])
+        stamp = Time(sec=12, nanosec=345)
+        slow = JointState()
+        slow.header.stamp, slow.header.frame_id = stamp, 'f'
+        slow.name, slow.position, slow.velocity = ['a', 'b'], [1.0, 2.0], [3.0, 4.0]
+        slow_wrench = WrenchStamped()
+        slow_wrench.header.stamp, slow_wrench.header.frame_id = stamp, 'g'
+        slow_wrench.wrench.force.x, slow_wrench.wrench.torque.z = 0.5, 2.0
+        slow_wrench.wrench.force.y, slow_wrench.wrench.force.z = -1.25, 3.0
+        slow_wrench.wrench.torque.x, slow_wrench.wrench.torque.y = 1e-3, -7.0
+        return (_fast_stamp(12 * NANOSECONDS + 345) == stamp
+                and _fast_joint_state(['a', 'b'], stamp, [1.0, 2.0], [3.0, 4.0], None,
+                                      'f') == slow
+                and _fast_wrench_stamped(values, stamp, 'g') == slow_wrench)
+    except (AttributeError, TypeError):     # another rosidl's slots
+        return False
+
+
+_FAST = _fast_builders_agree()
