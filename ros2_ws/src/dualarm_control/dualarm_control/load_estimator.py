@@ -97,6 +97,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.ma  # noqa: F401 - np.median imports it on its first call: 17 ms mid-run
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
