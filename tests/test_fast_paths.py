@@ -3,9 +3,10 @@
 Conversions take a fast path for the usual message (joint names in the expected order,
 every value plausible) and the general one otherwise, and build the loop's messages by
 filling their slots (the constructors with ROS_PYTHON_CHECK_FIELDS=1); the monitor reads
-stamps from raw CDR. Each is checked against the plain way here. The last test runs the
-cell: every node's peak memory and the plant's step-period percentiles in report.json
-(their values are benchmarks, not tests: scripts/bench.py).
+stamps from raw CDR. Each is checked against the plain way here. The last tests run the
+cell: nothing is imported while it steps (a first import is a pause of milliseconds in a
+realtime loop), and every node's peak memory and the plant's step-period percentiles are in
+report.json (their values are benchmarks, not tests: scripts/bench.py).
 """
 
 import json
@@ -137,3 +138,35 @@ def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_pat
     assert 0 <= period['deviation_p50'] <= period['deviation_p99']
     # deviation = |T - dt|: its largest value is the period furthest from dt
     assert period['deviation_p99'] <= max(period['max'] - 1e-3, 1e-3 - period['min'])
+
+
+# Runs the composed cell (every node in this process) and prints the modules that were
+# imported between /sim/start and the plant's last step.
+IMPORTS_DURING_RUN = """
+import sys
+from dualarm_control.nodes import cell
+seen = {}
+start_plant, plant_status = cell.Monitor.start_plant, cell.Monitor.plant_status
+def started(self, *args):
+    result = start_plant(self, *args)
+    seen['start'] = set(sys.modules)
+    return result
+def status(self):
+    result = plant_status(self)
+    if result.get('finished') and 'end' not in seen:
+        seen['end'] = set(sys.modules)
+    return result
+cell.Monitor.start_plant, cell.Monitor.plant_status = started, status
+report = cell.run(cell.RunOptions(strategy=sys.argv[1], duration=1.0, composed=True,
+                                  progress=False, report=cell.Path(sys.argv[2])))
+assert report['ok'], report['failure']
+print('imported mid-run:', sorted(seen['end'] - seen['start']))
+"""
+
+
+@pytest.mark.parametrize('strategy', ['force_compensation', 'load_estimation'])
+def test_nothing_is_imported_while_the_cell_steps(strategy, tmp_path):
+    result = subprocess.run([sys.executable, '-c', IMPORTS_DURING_RUN, strategy,
+                             str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'imported mid-run: []' in result.stdout.splitlines(), result.stdout
