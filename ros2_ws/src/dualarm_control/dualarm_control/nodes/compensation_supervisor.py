@@ -197,31 +197,32 @@ class CompensationSupervisor(Node):
 
     def _status(self, stamp, output, tracking: TrackingInput) -> CompensationStatus:
         supervisor, result = self._supervisor, output.compensation
-        status = CompensationStatus()
-        status.header.stamp, status.header.frame_id = stamp, 'world'
-        status.strategy = supervisor.strategy
-        status.compensation_active = bool(result is not None and result.active)
-        status.position_error = float(np.linalg.norm(output.error))
-        status.position_error_bound = supervisor.settings.bound
-        status.joint_names = self._leader.joint_names
-        status.joint_at_torque_limit = [bool(v) for v in tracking.at_limit]
-        if result is not None:
-            status.torque_correction_norm = result.torque_correction_norm
-            status.torque_correction = result.torque_correction.tolist()
-            status.b1, status.b2 = result.split.b1, result.split.b2
-        else:
-            status.torque_correction = [0.0] * self._leader.nv
-        conversions.array_to_wrench(output.follower_wrench, status.compensation_wrench)
-        conversions.array_to_wrench(output.leader_wrench, status.leader_feedforward_wrench)
         load = supervisor.load
-        status.load_known = supervisor.strategy == 'load_estimation' and load is not None
-        status.load_mass = float(load.mass) if status.load_known else 0.0
+        load_known = supervisor.strategy == 'load_estimation' and load is not None
+        fields = {}
+        if result is not None:
+            fields.update(torque_correction_norm=result.torque_correction_norm,
+                          torque_correction=result.torque_correction,
+                          b1=result.split.b1, b2=result.split.b2)
+        else:
+            fields['torque_correction'] = [0.0] * self._leader.nv
         step = output.strategy1
         if step is not None and step.share is not None:
-            status.handover = step.handover
-            status.distribution_min_margin = step.share.distribution.min_margin
-            status.distribution_feasible = step.share.distribution.feasible
-        return status
+            fields.update(handover=step.handover,
+                          distribution_min_margin=step.share.distribution.min_margin,
+                          distribution_feasible=step.share.distribution.feasible)
+        return conversions.build_message(
+            CompensationStatus, header=conversions.make_header(stamp, 'world'),
+            strategy=supervisor.strategy,
+            compensation_active=bool(result is not None and result.active),
+            position_error=float(np.linalg.norm(output.error)),
+            position_error_bound=supervisor.settings.bound,
+            joint_names=self._leader.joint_names,
+            joint_at_torque_limit=[bool(v) for v in tracking.at_limit],
+            compensation_wrench=conversions.array_to_wrench(output.follower_wrench),
+            leader_feedforward_wrench=conversions.array_to_wrench(output.leader_wrench),
+            load_known=load_known, load_mass=float(load.mass) if load_known else 0.0,
+            **fields)
 
 
 def main(args=None):

@@ -98,6 +98,83 @@ def _fast_wrench_stamped(values: Vector, stamp: Time, frame_id: str) -> WrenchSt
     return msg
 
 
+class _Plan:
+    """How :func:`build_message` fills a class's slots, read from one default instance.
+
+    Per field, what its property stores with the checks off: an array.array of the field's
+    typecode (sequences of numbers), a numpy array of its dtype (fixed-size arrays), or the
+    value itself (numbers, strings, lists, nested messages); and the default of a field not
+    given (a fresh empty container, a new default nested message, the number or string).
+    """
+
+    def __init__(self, cls) -> None:
+        prototype = cls()
+        self.names = frozenset(cls.get_fields_and_field_types())
+        self.fields = []        # (name, slot, kind, detail)
+        for name in cls.get_fields_and_field_types():
+            value = getattr(prototype, name)
+            if isinstance(value, array.array):
+                kind, detail = 'array', value.typecode
+            elif isinstance(value, np.ndarray):
+                kind, detail = 'numpy', value
+            elif isinstance(value, (bool, int, float, str)):
+                kind, detail = 'value', value
+            elif isinstance(value, list):
+                kind, detail = 'list', None
+            else:
+                kind, detail = 'message', type(value)
+            self.fields.append((name, '_' + name, kind, detail))
+
+
+_PLANS: dict[type, _Plan] = {}
+
+
+def build_message(cls, **fields):
+    """Return ``cls(**fields)``, built by filling its slots (see above; 4-5x faster).
+
+    A field takes what its property would store: a sequence of numbers as an array.array
+    (from any sequence or ndarray), a fixed-size array as a numpy array of its dtype,
+    anything else as given (a list is not copied). An unknown field raises TypeError.
+    """
+    return _build(cls, fields) if _FAST else cls(**fields)
+
+
+def _build(cls, fields: dict):
+    plan = _PLANS.get(cls)
+    if plan is None:
+        plan = _PLANS[cls] = _Plan(cls)
+    if not plan.names.issuperset(fields):
+        raise TypeError(f'{cls.__name__} has no fields {sorted(set(fields) - plan.names)}')
+    msg = _bare(cls)
+    for name, slot, kind, detail in plan.fields:
+        if name in fields:
+            value = fields[name]
+            if kind == 'array':
+                value = array.array(detail, value.tolist() if isinstance(value, np.ndarray)
+                                    else value)
+            elif kind == 'numpy':
+                value = np.array(value, dtype=detail.dtype)
+        elif kind == 'value':
+            value = detail
+        elif kind == 'list':
+            value = []
+        elif kind == 'array':
+            value = array.array(detail)
+        elif kind == 'numpy':
+            value = detail.copy()
+        else:
+            value = _build(detail, {})
+        setattr(msg, slot, value)
+    return msg
+
+
+def make_header(stamp: Time, frame_id: str) -> Header:
+    """Return a Header of ``stamp`` in ``frame_id``."""
+    if _FAST:
+        return _fast_header(stamp, frame_id)
+    return Header(stamp=stamp, frame_id=frame_id)
+
+
 def nanoseconds_to_stamp(nanoseconds: int) -> Time:
     """Return integer nanoseconds as a header stamp."""
     if _FAST:
@@ -301,9 +378,27 @@ def _fast_builders_agree() -> bool:
         return (_fast_stamp(12 * NANOSECONDS + 345) == stamp
                 and _fast_joint_state(['a', 'b'], stamp, [1.0, 2.0], [3.0, 4.0], None,
                                       'f') == slow
-                and _fast_wrench_stamped(values, stamp, 'g') == slow_wrench)
+                and _fast_wrench_stamped(values, stamp, 'g') == slow_wrench
+                and _built_like_constructed(stamp))
     except (AttributeError, TypeError):     # another rosidl's slots
         return False
+
+
+def _built_like_constructed(stamp: Time) -> bool:
+    """Whether build_message gives the constructor's message, for the cell's own types."""
+    from dualarm_msgs.msg import CompensationStatus, LeaderTracking
+
+    cases = [
+        (LoadEstimate, {'inertia': np.arange(9.0), 'parameters': [1.0, 2.0]}),
+        (CompensationStatus, {'header': Header(stamp=stamp, frame_id='w'),
+                              'joint_names': ['a'], 'joint_at_torque_limit': [True],
+                              'torque_correction': np.array([0.5]), 'b1': 0.25,
+                              'strategy': 's', 'compensation_active': True}),
+        (LeaderTracking, {'position_error': Vector3(x=1.0), 'torque_limit': [2.0],
+                          'error_exceeds_bound': True}),
+    ]
+    return all(_build(cls, fields) == cls(**fields) and _build(cls, {}) == cls()
+               for cls, fields in cases)
 
 
 _FAST = _fast_builders_agree()

@@ -19,7 +19,7 @@ rejected (counted, warned about) and gets no answer: without commands the drives
 
 from __future__ import annotations
 
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3, WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -139,20 +139,15 @@ class LeaderPositionController(Node):
         # moves on to k+1 as soon as the command is in
         self._reference_pub.publish(conversions.make_joint_state(
             self._names, stamp, position=desired.q, velocity=desired.qd))
-        tracking = LeaderTracking()
-        tracking.header.stamp = stamp
-        tracking.header.frame_id = 'world'
-        error = tracking.position_error
-        error.x, error.y, error.z = (float(v) for v in output.position_error)
-        tracking.position_error_norm = output.error_norm
-        tracking.position_error_bound = self._bound
-        tracking.error_exceeds_bound = output.error_norm > self._bound
-        tracking.joint_names = list(self._names)
-        tracking.joint_position_error = (desired.q - q).tolist()
-        tracking.torque_required = output.torque_required.tolist()
-        tracking.torque_limit = list(self._torque_limits)
-        tracking.joint_at_torque_limit = output.at_limit.tolist()
-        self._tracking_pub.publish(tracking)
+        x, y, z = (float(v) for v in output.position_error)
+        self._tracking_pub.publish(conversions.build_message(
+            LeaderTracking, header=conversions.make_header(stamp, 'world'),
+            position_error=conversions.build_message(Vector3, x=x, y=y, z=z),
+            position_error_norm=output.error_norm, position_error_bound=self._bound,
+            error_exceeds_bound=output.error_norm > self._bound,
+            joint_names=list(self._names), joint_position_error=desired.q - q,
+            torque_required=output.torque_required, torque_limit=self._torque_limits,
+            joint_at_torque_limit=output.at_limit.tolist()))
         self._command_pub.publish(conversions.make_joint_state(
             self._names, stamp, effort=output.torque))
 
