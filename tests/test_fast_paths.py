@@ -176,8 +176,9 @@ def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_pat
     assert period['deviation_p99'] <= max(period['max'] - 1e-3, 1e-3 - period['min'])
 
 
-# Runs the composed cell (every node in this process) and prints the modules that were
-# imported between /sim/start and the plant's last step.
+# Runs the composed cell (every node in this process, recording) and prints the modules
+# that were imported between /sim/start and the plant's last step, and the tracking
+# messages the bag got.
 IMPORTS_DURING_RUN = """
 import sys
 from dualarm_control.nodes import cell
@@ -193,16 +194,22 @@ def status(self):
         seen['end'] = set(sys.modules)
     return result
 cell.Monitor.start_plant, cell.Monitor.plant_status = started, status
-report = cell.run(cell.RunOptions(strategy=sys.argv[1], duration=1.0, composed=True,
-                                  progress=False, report=cell.Path(sys.argv[2])))
+report = cell.run(cell.RunOptions(strategy=sys.argv[1], duration=1.2, composed=True,
+                                  progress=False, report=cell.Path(sys.argv[2]),
+                                  bag=cell.Path(sys.argv[2]) / 'run.mcap'))
 assert report['ok'], report['failure']
 print('imported mid-run:', sorted(seen['end'] - seen['start']))
+print('recorded:', report['messages_recorded']['/leader/tracking'])
 """
 
 
 @pytest.mark.parametrize('strategy', ['force_compensation', 'load_estimation'])
-def test_nothing_is_imported_while_the_cell_steps(strategy, tmp_path):
+def test_nothing_is_imported_while_the_cell_steps_and_its_bag_keeps_all(strategy, tmp_path):
     result = subprocess.run([sys.executable, '-c', IMPORTS_DURING_RUN, strategy,
                              str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'imported mid-run: []' in result.stdout.splitlines(), result.stdout
+    # and the in-process recorder kept every step past its queue depth of 1000 (it took
+    # the loop's topics over DDS, one message a spin, and lost 190 of 1200 steps)
+    recorded = int(result.stdout.split('recorded:')[1].split()[0])
+    assert recorded >= 1200, result.stdout

@@ -3,8 +3,9 @@
 What it must keep from DDS: every message, in order, to every subscription of the process
 (raw ones get the CDR bytes); KEEP_LAST depth; latched topics and subscriptions outside the
 given nodes still served over DDS; and what it changes: no DDS reception in the process,
-an outside publisher on a taken-over topic named. The whole cell composed gives the run the
-processes give, to the bit: tests/test_run_cell.py.
+an outside publisher on a taken-over topic named; what the nodes create later taken over
+as it is created. The whole cell composed gives the run the processes give, to the bit:
+tests/test_run_cell.py.
 """
 
 import contextlib
@@ -96,6 +97,30 @@ def test_callbacks_that_publish_are_served_in_order_and_drain_keeps_its_budget(c
         delivered = bus.drain(0.02)                        # an endless exchange: cut short
         assert time.monotonic() - start < 1.0 and bus.pending
         assert seen == [float(k) for k in range(delivered)]
+
+
+def test_what_the_nodes_create_later_joins_the_bus(context):
+    # a recorder subscribes to each topic it discovers: over DDS it fell behind and lost
+    with nodes(context, 'talker', 'listener', 'recorder') as (talker, listener, recorder):
+        got, recorded, late_topic = [], [], []
+        listener.create_subscription(Float64, '/x', got.append, RELIABLE)
+        publisher = talker.create_publisher(Float64, '/x', RELIABLE)
+        lonely = talker.create_publisher(Float64, '/only_published', RELIABLE)
+        bus = IntraProcessBus()
+        assert bus.take_over([talker, listener, recorder]) == ['/x']
+        recorder.create_subscription(Float64, '/x', recorded.append, RELIABLE, raw=True)
+        recorder.create_subscription(Float64, '/only_published', late_topic.append, RELIABLE)
+        second = talker.create_publisher(Float64, '/x', RELIABLE)
+        assert sorted(bus.topics) == ['/only_published', '/x']
+        assert list(recorder.subscriptions) == []          # no DDS reader left
+        assert publisher.get_subscription_count() == 2 and lonely.get_subscription_count() == 1
+        sent = [Float64(data=float(k)) for k in range(10)]
+        for k, msg in enumerate(sent):
+            (publisher if k % 2 else second).publish(msg)
+            lonely.publish(msg)
+        assert bus.drain(1.0) == 30
+        assert [m.data for m in got] == [m.data for m in late_topic] == list(range(10))
+        assert recorded == [serialize_message(msg) for msg in sent]
 
 
 def test_a_slow_reader_keeps_its_depth_of_newest_messages(context):

@@ -16,8 +16,13 @@ among the given nodes, as rclcpp's intra-process manager does:
 - a raw subscription (a recorder's) gets the message serialized, once per message;
 - each subscription keeps at most its QoS depth of messages not yet delivered (KEEP_LAST:
   the oldest is dropped, as DDS would);
+- a subscription or publisher one of these nodes creates later (a recorder subscribes to
+  each topic it discovers) is taken over as it is created, on the same terms: over DDS, an
+  in-process recorder got one message per spin of the executor and, behind by more than its
+  depth after ~1000 steps, lost the oldest (measured: 190 of the first 200 steps of a 1.2 s
+  composed run missing from the bag);
 - the publisher still publishes to DDS when a subscription outside these nodes matches it
-  (a recorder or a viewer in another process, or one created later in this one); its
+  (a recorder or a viewer in another process, or in a node not given here); its
   ``get_subscription_count()`` counts both. The DDS count is asked at most every
   MATCH_CHECK_PERIOD (it cost ~3 us a publish, some 15 a step): a reader that appears is
   served within that (volatile: it could not have the earlier messages anyway);
@@ -64,6 +69,11 @@ class _Topic:
     publishers: int = 0
 
 
+def _eligible(endpoints) -> bool:
+    """Whether every endpoint is volatile (a latched topic stays on DDS)."""
+    return all(e.qos_profile.durability == DurabilityPolicy.VOLATILE for e in endpoints)
+
+
 class IntraProcessBus:
     """Delivers the messages between nodes of one process (see the module's docstring)."""
 
@@ -72,6 +82,7 @@ class IntraProcessBus:
         self._sequence = 0
         self.topics: dict[str, _Topic] = {}
         self.dropped = 0
+        self._nodes: list[Node] = []
 
     @property
     def pending(self) -> bool:
@@ -82,9 +93,10 @@ class IntraProcessBus:
         """Take over every topic with a publisher and a subscription among ``nodes``.
 
         Call once, after the nodes made their publishers and subscriptions and before any
-        message is published. Returns the topics taken over, sorted.
+        message is published; what they create later is taken over as it is created.
+        Returns the topics taken over now, sorted.
         """
-        nodes = list(nodes)
+        self._nodes = nodes = list(nodes)
         publishers: dict[str, list] = {}
         subscriptions: dict[str, list[tuple[Node, Subscription]]] = {}
         for node in nodes:
@@ -93,26 +105,61 @@ class IntraProcessBus:
             for subscription in node.subscriptions:
                 subscriptions.setdefault(subscription.topic_name, []).append(
                     (node, subscription))
-        taken = []
-        for name in sorted(set(publishers) & set(subscriptions)):
-            endpoints = publishers[name] + [s for _, s in subscriptions[name]]
-            types = {endpoint.msg_type for endpoint in endpoints}
-            if (len(types) != 1 or name in self.topics or any(
-                    e.qos_profile.durability != DurabilityPolicy.VOLATILE for e in endpoints)
-                    or any(s._callback_type != Subscription.CallbackType.MessageOnly
-                           for _, s in subscriptions[name])):
-                continue                    # stays on DDS
-            topic = _Topic(types.pop())
-            for node, subscription in subscriptions[name]:
-                depth = subscription.qos_profile.depth or None
-                topic.sinks.append(_Sink(subscription.callback, bool(subscription.raw),
-                                         deque(maxlen=depth)))
-                node.destroy_subscription(subscription)
-            for publisher in publishers[name]:
-                self._wrap(publisher, topic)
-            self.topics[name] = topic
-            taken.append(name)
+        taken = [name for name in sorted(set(publishers) & set(subscriptions))
+                 if self._take(name, publishers[name], subscriptions[name])]
+        for node in nodes:
+            self._adopt_later(node)
         return taken
+
+    def _take(self, name: str, publishers: list, subscriptions: list) -> bool:
+        """Take over topic ``name`` with these endpoints if every one may be; say if so."""
+        endpoints = publishers + [s for _, s in subscriptions]
+        types = {endpoint.msg_type for endpoint in endpoints}
+        if (len(types) != 1 or name in self.topics or not _eligible(endpoints)
+                or any(s._callback_type != Subscription.CallbackType.MessageOnly
+                       for _, s in subscriptions)):
+            return False                    # stays on DDS
+        topic = _Topic(types.pop())
+        self.topics[name] = topic
+        for node, subscription in subscriptions:
+            self._add_sink(topic, node, subscription)
+        for publisher in publishers:
+            self._wrap(publisher, topic)
+        return True
+
+    @staticmethod
+    def _add_sink(topic: _Topic, node: Node, subscription: Subscription) -> None:
+        depth = subscription.qos_profile.depth or None
+        topic.sinks.append(_Sink(subscription.callback, bool(subscription.raw),
+                                 deque(maxlen=depth)))
+        node.destroy_subscription(subscription)
+
+    def _adopt_later(self, node: Node) -> None:
+        """Make ``node``'s later subscriptions and publishers join the bus where they may."""
+        create_subscription, create_publisher = node.create_subscription, node.create_publisher
+
+        def subscription_made(*args, **kwargs):
+            subscription = create_subscription(*args, **kwargs)
+            name, topic = subscription.topic_name, self.topics.get(subscription.topic_name)
+            if topic is None:
+                publishers = [p for n in self._nodes for p in n.publishers
+                              if p.topic_name == name]
+                if publishers:
+                    self._take(name, publishers, [(node, subscription)])
+            elif (subscription.msg_type is topic.msg_type and _eligible([subscription])
+                  and subscription._callback_type == Subscription.CallbackType.MessageOnly):
+                self._add_sink(topic, node, subscription)
+            return subscription
+
+        def publisher_made(*args, **kwargs):
+            publisher = create_publisher(*args, **kwargs)
+            topic = self.topics.get(publisher.topic_name)
+            if (topic is not None and publisher.msg_type is topic.msg_type
+                    and _eligible([publisher])):
+                self._wrap(publisher, topic)
+            return publisher
+
+        node.create_subscription, node.create_publisher = subscription_made, publisher_made
 
     def _wrap(self, publisher, topic: _Topic) -> None:
         """Make ``publisher`` deliver to the topic's sinks, and to DDS when heard there."""
