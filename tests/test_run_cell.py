@@ -103,6 +103,13 @@ def test_composed_gives_the_same_run_in_one_process(tmp_path):
     assert all(count == 300 for count in composed['steps_received'].values())
     for key in ('leader_position_error_max_m', 'leader_torque_over_limit_max'):
         assert composed[key] == processes[key]
+    # every figure of the run the same, though the processes' monitor had only the tracking
+    # after the start and the rest from the bag (the composed one heard every topic)
+    varying = {'wall_time_s', 'real_time_factor', 'bag', 'messages_received',
+               'messages_recorded', 'node_rss_mb', 'node_pss_mb', 'node_cpu_s',
+               'plant_status', 'exit_codes', 'load_estimate', 'load_estimate_error'}
+    assert {k: v for k, v in composed.items() if k not in varying} == {
+        k: v for k, v in processes.items() if k not in varying}
     # the estimator took the same samples in both: the same estimates, to the bit (from the
     # bags: the report holds the last one heard, which may be the shutdown's or not)
     both = [estimates_in_bag(tmp_path / mode / 'run.mcap') for mode in ('processes',

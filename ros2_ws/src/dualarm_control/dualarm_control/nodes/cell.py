@@ -271,7 +271,12 @@ class Monitor:
 
     Over separate processes the loop's topics are taken raw (CDR bytes, the stamp read from
     the header) and deserialized after the run (:meth:`decoded`): the monitor listens to
-    every step of eight topics and shares the machine's cores with the graph. Composed
+    every step of eight topics and shares the machine's cores with the graph. A lockstep run
+    that records need not: once the plant is started the monitor keeps listening to the
+    tracking only (:meth:`narrow`; it has heard all eight at the start, the evidence that
+    every data path is up) and :meth:`take_from_bag` fills in the others after the run from
+    the recorder's bag (the recorder takes every message anyway; the monitor's own seven
+    receptions a step cost the five-process graph 15-20 % of its speed). Composed
     (``raw=False``), the intra-process bus hands it the messages themselves; they stay to
     the end of the run (some 10^5 objects a second), so every FREEZE_EVERY of them the
     young generations are collected and what lives is frozen (runner.freeze_heap): else
@@ -307,6 +312,8 @@ class Monitor:
         self.executor.add_node(self.node)
         self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
         self.counts = {t: 0 for t in self.TOPICS}
+        self.listened = tuple(self.TOPICS)           # the loop topics subscribed to
+        self._subscriptions = {}
         self._unfrozen = 0          # messages kept (not bytes) since the last gc.freeze
         self._types = {topic: getattr(importlib.import_module(module), name)
                        for topic, (module, name) in self.TOPICS.items()}
@@ -332,10 +339,10 @@ class Monitor:
         self.node.create_subscription(LoadEstimate, '/sim/load_parameters', self.truth.append,
                                       kept)
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
-        for topic, msg_type in self._types.items():
-            self.node.create_subscription(msg_type, topic,
-                                          lambda data, t=topic: self._keep(t, data), qos,
-                                          raw=raw)
+        for topic in self.listened:
+            self._subscriptions[topic] = self.node.create_subscription(
+                self._types[topic], topic, lambda data, t=topic: self._keep(t, data), qos,
+                raw=raw)
 
     def _recorder_callback(self, msg) -> None:
         self._recorder_status = msg.data
@@ -366,6 +373,22 @@ class Monitor:
                 self._unfrozen = 0
                 gc.collect(1)
                 gc.freeze()
+
+    def narrow(self, topics: tuple[str, ...]) -> None:
+        """Stop listening to the loop topics but ``topics`` (the rest: take_from_bag)."""
+        for topic in self.listened:
+            if topic not in topics:
+                self.node.destroy_subscription(self._subscriptions.pop(topic))
+        self.listened = tuple(topics)
+
+    def heard_all(self, condition) -> bool:
+        """Whether ``condition(kept)`` holds for the kept messages of every listened topic."""
+        return all(condition(self.messages[topic]) for topic in self.listened)
+
+    def take_from_bag(self, topic: str, data: bytes) -> None:
+        """Keep a message read from the run's bag, on a loop topic not listened to."""
+        if topic in self.messages and topic not in self.listened:
+            self._keep(topic, data)
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""
@@ -510,6 +533,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
     # for the clean-up
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    # a lockstep run that records in separate processes: once started the monitor hears the
+    # tracking (its progress, and the lockstep's last step), the rest comes from the bag
+    from_bag = options.bag is not None and not options.composed and not options.realtime
     monitor = Monitor(depth=2 * steps + 100, raw=not options.composed)
     wall_start = time.monotonic()
     failure = None
@@ -559,7 +585,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
             newest = monitor.recorder_status()['newest_stamp_ns']
             return all(newest.get(topic, -1) >= target[topic] for topic in target)
 
-        monitor.spin_until(lambda: all(monitor.messages.values()) and monitor.estimates
+        monitor.spin_until(lambda: monitor.heard_all(bool) and monitor.estimates
                            and recording_everything() or died(), 60.0,
                            'every node (a first message on each loop topic and an estimate, '
                            'recorded)')
@@ -568,6 +594,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
                                f'{options.report})')
         freeze_heap()
         monitor.start_plant(30.0)
+        if from_bag:
+            monitor.narrow(('/leader/tracking',))
         sim_start = time.monotonic()
         last = (steps - 1) * int(round(dt * 1e9))
         tracking = monitor.messages['/leader/tracking']
@@ -583,7 +611,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
                                options.timeout, f'the plant to reach {duration:g} s', tick)
             monitor.spin_while_busy()           # the answers to its last states
         else:
-            monitor.spin_until(lambda: all(last in m for m in monitor.messages.values())
+            monitor.spin_until(lambda: monitor.heard_all(lambda kept: last in kept)
                                or died(), options.timeout, f'{steps} steps', tick)
             # the plant takes its last step once it has the last commands: its final word
             monitor.spin_until(lambda: monitor.plant_status().get('finished') or died(),
@@ -635,8 +663,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
         from dualarm_control.bag import read_messages
 
         recorded = {}
-        for topic, *_ in read_messages(options.bag):
+        for topic, _, data, *_ in read_messages(options.bag):
             recorded[topic] = recorded.get(topic, 0) + 1
+            monitor.take_from_bag(topic, data)
     if options.composed:
         usage['composed'] = _process_usage('self')
     report = _report(options, scenario, monitor, steps, dt, sim_wall,
