@@ -97,6 +97,12 @@ def test_each_node_killed_and_restarted_mid_run(env):
             assert code == -signal.SIGKILL
             _spin_for(listener, DEAD)
             during = steps() - before
+            if name == 'plant_simulator':
+                # what it published before it died may still be on its way to this listener
+                # (55 states of a busy machine's backlog, seen once): once that is in, none
+                settled = steps()
+                _spin_for(listener, 1.0)
+                assert steps() == settled, 'states heard from a killed plant'
             topic, count = EVIDENCE[name]
             heard = len(listener.messages[topic])
             processes[name] = start(name, env)
@@ -117,7 +123,6 @@ def test_each_node_killed_and_restarted_mid_run(env):
     # what the others did while each one was dead (steps taken in DEAD seconds)
     during = {name: count for name, count, _ in timeline}
     assert during['load_estimator'] > 100             # nobody waits for it
-    assert during['plant_simulator'] == 0 or during['plant_simulator'] < 5
     for name in ('follower_force_controller', 'leader_position_controller'):
         # its drives hold, the plant steps once a lockstep_timeout (1 s): a few steps where
         # the graph makes hundreds (9-10 measured, once 44 on a loaded machine)
