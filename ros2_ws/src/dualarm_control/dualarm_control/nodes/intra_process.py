@@ -69,9 +69,20 @@ class _Topic:
     publishers: int = 0
 
 
-def _eligible(endpoints) -> bool:
-    """Whether every endpoint is volatile (a latched topic stays on DDS)."""
-    return all(e.qos_profile.durability == DurabilityPolicy.VOLATILE for e in endpoints)
+def _common_type(endpoints) -> type | None:
+    """Return the type of endpoints the bus may serve together, else None (DDS keeps them).
+
+    They must share one type and be volatile (a latched topic stays on DDS), and each
+    subscription must take the message alone.
+    """
+    types = {endpoint.msg_type for endpoint in endpoints}
+    if len(types) != 1 or any(
+            e.qos_profile.durability != DurabilityPolicy.VOLATILE
+            or isinstance(e, Subscription)
+            and e._callback_type != Subscription.CallbackType.MessageOnly
+            for e in endpoints):
+        return None
+    return types.pop()
 
 
 class IntraProcessBus:
@@ -113,13 +124,10 @@ class IntraProcessBus:
 
     def _take(self, name: str, publishers: list, subscriptions: list) -> bool:
         """Take over topic ``name`` with these endpoints if every one may be; say if so."""
-        endpoints = publishers + [s for _, s in subscriptions]
-        types = {endpoint.msg_type for endpoint in endpoints}
-        if (len(types) != 1 or name in self.topics or not _eligible(endpoints)
-                or any(s._callback_type != Subscription.CallbackType.MessageOnly
-                       for _, s in subscriptions)):
+        msg_type = _common_type(publishers + [s for _, s in subscriptions])
+        if msg_type is None or name in self.topics:
             return False                    # stays on DDS
-        topic = _Topic(types.pop())
+        topic = _Topic(msg_type)
         self.topics[name] = topic
         for node, subscription in subscriptions:
             self._add_sink(topic, node, subscription)
@@ -146,16 +154,14 @@ class IntraProcessBus:
                               if p.topic_name == name]
                 if publishers:
                     self._take(name, publishers, [(node, subscription)])
-            elif (subscription.msg_type is topic.msg_type and _eligible([subscription])
-                  and subscription._callback_type == Subscription.CallbackType.MessageOnly):
+            elif _common_type([subscription]) is topic.msg_type:
                 self._add_sink(topic, node, subscription)
             return subscription
 
         def publisher_made(*args, **kwargs):
             publisher = create_publisher(*args, **kwargs)
             topic = self.topics.get(publisher.topic_name)
-            if (topic is not None and publisher.msg_type is topic.msg_type
-                    and _eligible([publisher])):
+            if topic is not None and _common_type([publisher]) is topic.msg_type:
                 self._wrap(publisher, topic)
             return publisher
 
