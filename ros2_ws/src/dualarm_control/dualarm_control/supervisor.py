@@ -161,14 +161,14 @@ class Supervisor:
         qdd1_ref = (np.zeros_like(qd1_ref) if self._previous_qd_reference is None
                     else (qd1_ref - self._previous_qd_reference) / self.settings.dt)
         self._previous_qd_reference = np.array(qd1_ref, dtype=float)
-        # each arm's placements and Jacobians once for the whole step, shared by its parts
-        kinematics = (leader.kinematics(q1), self.follower.kinematics(q2))
-        jacobian = kinematics[0].jacobian()
-        point = kinematics[0].placement().translation
         error = -np.asarray(tracking.position_error, dtype=float)          # x1d - x1
         zero = np.zeros(6)
         if self.strategy == 'none':
             return SupervisorOutput(zero, zero, error, None, None)
+        # each arm's placements and Jacobians once for the whole step, shared by its parts
+        kinematics = (leader.kinematics(q1), self.follower.kinematics(q2))
+        jacobian = kinematics[0].jacobian()
+        point = kinematics[0].placement().translation
         if self.strategy == 'load_estimation':
             step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
                                         qd2, jacobian, error, tracking.torque_required,
