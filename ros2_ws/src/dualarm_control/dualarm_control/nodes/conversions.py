@@ -130,7 +130,10 @@ _PLANS: dict[type, _Plan] = {}
 
 
 def build_message(cls, **fields):
-    """Return ``cls(**fields)``, built by filling its slots (see above; 4-5x faster).
+    """Return ``cls(**fields)``, built by filling its slots (see above; 1.5-3x faster).
+
+    The loop's four commonest messages have builders of their own above, 1-3 us faster each
+    than this generic one (make_joint_state, make_wrench_stamped, make_header, stamps).
 
     A field takes what its property would store: a sequence of numbers as an array.array
     (from any sequence or ndarray), a fixed-size array as a numpy array of its dtype,
@@ -362,43 +365,33 @@ def message_to_estimate_fields(msg: LoadEstimate) -> dict:
 
 def _fast_builders_agree() -> bool:
     """Whether the slot-filling builders give what the constructors give (see above)."""
-    if Time()._check_fields:
-        return False                        # ROS_PYTHON_CHECK_FIELDS=1: check every value
-    try:
-        values = np.array([0.5, -1.25, 3.0, 1e-3, -7.0, 2.0])
-        stamp = Time(sec=12, nanosec=345)
-        slow = JointState()
-        slow.header.stamp, slow.header.frame_id = stamp, 'f'
-        slow.name, slow.position, slow.velocity = ['a', 'b'], [1.0, 2.0], [3.0, 4.0]
-        slow_wrench = WrenchStamped()
-        slow_wrench.header.stamp, slow_wrench.header.frame_id = stamp, 'g'
-        slow_wrench.wrench.force.x, slow_wrench.wrench.torque.z = 0.5, 2.0
-        slow_wrench.wrench.force.y, slow_wrench.wrench.force.z = -1.25, 3.0
-        slow_wrench.wrench.torque.x, slow_wrench.wrench.torque.y = 1e-3, -7.0
-        return (_fast_stamp(12 * NANOSECONDS + 345) == stamp
-                and _fast_joint_state(['a', 'b'], stamp, [1.0, 2.0], [3.0, 4.0], None,
-                                      'f') == slow
-                and _fast_wrench_stamped(values, stamp, 'g') == slow_wrench
-                and _built_like_constructed(stamp))
-    except (AttributeError, TypeError):     # another rosidl's slots
-        return False
-
-
-def _built_like_constructed(stamp: Time) -> bool:
-    """Whether build_message gives the constructor's message, for the cell's own types."""
     from dualarm_msgs.msg import CompensationStatus, LeaderTracking
 
-    cases = [
-        (LoadEstimate, {'inertia': np.arange(9.0), 'parameters': [1.0, 2.0]}),
-        (CompensationStatus, {'header': Header(stamp=stamp, frame_id='w'),
-                              'joint_names': ['a'], 'joint_at_torque_limit': [True],
-                              'torque_correction': np.array([0.5]), 'b1': 0.25,
-                              'strategy': 's', 'compensation_active': True}),
-        (LeaderTracking, {'position_error': Vector3(x=1.0), 'torque_limit': [2.0],
-                          'error_exceeds_bound': True}),
-    ]
-    return all(_build(cls, fields) == cls(**fields) and _build(cls, {}) == cls()
-               for cls, fields in cases)
+    if Time()._check_fields:
+        return False                        # ROS_PYTHON_CHECK_FIELDS=1: check every value
+    stamp = Time(sec=12, nanosec=345)
+    header = Header(stamp=stamp, frame_id='f')
+    values = [0.5, -1.25, 3.0, 1e-3, -7.0, 2.0]
+    wrench = Wrench(force=Vector3(x=0.5, y=-1.25, z=3.0), torque=Vector3(x=1e-3, y=-7.0, z=2.0))
+    built = {
+        CompensationStatus: {'header': header, 'joint_names': ['a'],
+                             'joint_at_torque_limit': [True], 'torque_correction': [0.5],
+                             'b1': 0.25, 'strategy': 's', 'compensation_active': True},
+        LeaderTracking: {'position_error': Vector3(x=1.0), 'torque_limit': [2.0],
+                         'error_exceeds_bound': True},
+        LoadEstimate: {'inertia': np.arange(9.0), 'parameters': [1.0, 2.0]},
+    }
+    try:
+        return (_fast_stamp(12 * NANOSECONDS + 345) == stamp
+                and _fast_joint_state(['a', 'b'], stamp, [1.0, 2.0], [3.0, 4.0], None, 'f')
+                == JointState(header=header, name=['a', 'b'], position=[1.0, 2.0],
+                              velocity=[3.0, 4.0])
+                and _fast_wrench_stamped(np.array(values), stamp, 'f')
+                == WrenchStamped(header=header, wrench=wrench)
+                and all(_build(cls, fields) == cls(**fields) and _build(cls, {}) == cls()
+                        for cls, fields in built.items()))
+    except (AttributeError, TypeError):     # another rosidl's slots
+        return False
 
 
 _FAST = _fast_builders_agree()
