@@ -145,6 +145,11 @@ def pseudo_inertia(parameters: Vector) -> NDArray[np.float64]:
     return matrix
 
 
+# J of each unit vector of L: J(L) = sum_k L_k J(e_k) (linear)
+_UNIT_PSEUDO_INERTIAS = np.stack([pseudo_inertia(unit) for unit in np.eye(10)])
+BOUNDARY_MARGIN = 1e-11    # a projection's least eigenvalue of J, relative to its largest
+
+
 def is_physically_consistent(parameters: Vector, tolerance: float = 0.0) -> bool:
     """Return whether L describes a rigid body (pseudo-inertia positive definite)."""
     return bool(np.linalg.eigvalsh(pseudo_inertia(np.asarray(parameters, float)))[0]
@@ -170,7 +175,8 @@ def clip_to_consistent(parameters: Vector, floor: float = 1e-6) -> Vector:
 
 
 def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
-                          tolerance: float = 1e-9) -> tuple[Vector, float]:
+                          tolerance: float = 1e-9,
+                          guess: Vector | None = None) -> tuple[Vector, float]:
     """Return the consistent L nearest to ``parameters`` in ``covariance``'s metric, and d.
 
     Minimises d^2 = (L - L^)^T C^-1 (L - L^), the squared Mahalanobis distance of the move,
@@ -178,7 +184,9 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     is a convex cone and the minimum is unique: it is found by a log-barrier interior-point
     method, Newton's method with backtracking on d^2 / 2 - mu log det J(L) from
     :func:`clip_to_consistent`'s start, mu divided by 10 after each centring until 4 mu
-    (the barrier's bound on the excess of d^2 / 2) is below ``tolerance``, or once J's
+    (the barrier's bound on the excess of d^2 / 2) is below ``tolerance`` times the start's
+    d^2 / 2 (relative: an absolute bound let a move of 1e-5 standard deviations stop at the
+    first centring, 10 % farther than the clip; found by the property test), or once J's
     smallest eigenvalue is below 1e-10 of its largest (the next centring would bring it
     towards the round-off of :func:`is_physically_consistent`). Each new centring starts
     from the central path's tangent (dz/dmu = H^-1 tr(J^-1 dJ/dz), halved until J stays
@@ -187,7 +195,13 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     invariant, so the entries' different units and scales do not matter; the result is
     strictly consistent. A consistent L is returned unchanged with d = 0.
 
+    With a ``guess`` (the projection of a nearby estimate: the previous one of a stream),
+    the optimality conditions on the boundary are solved from it instead
+    (:func:`_boundary_projection`, a few Newton steps: ~0.2 against ~2 ms); if they do not
+    converge to a certified optimum, the barrier method runs as without a guess.
+
     :param covariance: (10, 10) positive definite, of ``parameters``.
+    :param guess: a consistent L (10,) near the answer, or None.
     :return: the projected L (10,) and the Mahalanobis distance d of the move [1].
     :raises ValueError: for m <= 0 or a covariance that is not positive definite.
     """
@@ -206,8 +220,13 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     # tr(J^-1 basis_k) = tr(C_k), its Hessian tr(J^-1 basis_i J^-1 basis_j) = <C_i, C_j>,
     # and log det J = 2 sum log diag F, from the factor the line search made.
     metric = (eigenvectors / eigenvalues) @ eigenvectors.T
-    basis = np.stack([pseudo_inertia(unit) for unit in np.eye(10)]) * scale[:, None, None]
+    basis = _UNIT_PSEUDO_INERTIAS * scale[:, None, None]
     flat, origin = basis.reshape(10, 16), pseudo_inertia(estimate).reshape(16)
+    if guess is not None and np.all(np.isfinite(guess)):
+        z = _boundary_projection(metric, basis, origin,
+                                 (np.asarray(guess, dtype=float) - estimate) / scale)
+        if z is not None and is_physically_consistent(estimate + scale * z):
+            return estimate + scale * z, float(np.sqrt(z @ metric @ z))
     z = (clip_to_consistent(estimate) - estimate) / scale
 
     def factor(point: Vector) -> NDArray[np.float64] | None:
@@ -224,7 +243,9 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     current = factor(z)
     if current is None or not np.isfinite(barrier(z, current, 1.0)):
         raise ValueError('no strictly consistent start (the clipped L rounds to singular)')
-    mu = max(0.5 * float(z @ metric @ z), tolerance)
+    start = 0.5 * float(z @ metric @ z)
+    threshold = tolerance * start
+    mu = max(start, threshold)
     while True:
         value = barrier(z, current, mu)
         for _ in range(50):                                     # centring by Newton
@@ -250,7 +271,7 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
             if t <= 1e-12:
                 break
             z, current, value = trial, trial_factor, trial_value
-        if 4.0 * mu < tolerance:
+        if 4.0 * mu < threshold:
             break
         margin = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
         if margin[0] < 1e-10 * margin[-1]:       # the next centring would come too close
@@ -266,6 +287,73 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
             t *= 0.5
         mu *= 0.1
     return estimate + scale * z, float(np.sqrt(z @ metric @ z))
+
+
+def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64],
+                         origin: Vector, z: Vector, iterations: int = 12) -> Vector | None:
+    """Return the projection's z from a nearby ``z`` by its optimality conditions, or None.
+
+    In project_to_consistent's coordinates (J(z) = origin + sum_k z_k basis_k, the estimate
+    at z = 0, outside): the minimum of z^T metric z / 2 over J(z) >= 0 lies on the boundary.
+    When J loses one rank there, with null vector v, the conditions are (Lagrange
+    multiplier lambda v v^T of the constraint, KKT)
+
+        metric z = lambda g(v),  g_k(v) = v^T basis_k v;   J(z) v = 0;   v^T v = 1,
+
+    15 equations in (z, v, lambda), solved by Newton's method from ``z`` (v: J's eigenvector
+    of its least eigenvalue there; lambda: least squares). They certify the global
+    minimum of this convex problem when lambda > 0 and J's other three eigenvalues are
+    positive; anything else (no convergence, a rank-2 boundary, lambda <= 0) gives None.
+    The root lies on the boundary; it is returned moved inwards along z (the direction in
+    which J's least eigenvalue grows fastest per unit of distance, lambda g) until that
+    eigenvalue is 1e-10 of the largest, as the barrier method stops (the distance grows by
+    about 1e-10 relative).
+    """
+    flat = basis.reshape(10, 16)
+    z = np.array(z, dtype=float)
+    eigenvalues, eigenvectors = np.linalg.eigh((origin + z @ flat).reshape(4, 4))
+    v = eigenvectors[:, 0]
+    g = (basis @ v) @ v
+    lam = float(g @ (metric @ z)) / float(g @ g)
+    jacobian = np.zeros((15, 15))
+    jacobian[:10, :10] = metric
+    residual = np.empty(15)
+    for _ in range(iterations):
+        matrix = (origin + z @ flat).reshape(4, 4)
+        columns = basis @ v                                   # (10, 4): basis_k v
+        g = columns @ v
+        residual[:10] = metric @ z - lam * g
+        residual[10:14] = matrix @ v
+        residual[14] = 0.5 * (v @ v - 1.0)
+        size = max(float(np.abs(metric @ z).max()), 1e-300)
+        if (np.abs(residual[:10]).max() <= 1e-13 * size
+                and np.abs(residual[10:14]).max() <= 1e-13 * np.abs(matrix).max()
+                and abs(residual[14]) <= 1e-14):
+            break
+        jacobian[:10, 10:14] = -2.0 * lam * columns
+        jacobian[:10, 14] = -g
+        jacobian[10:14, :10] = columns.T
+        jacobian[10:14, 10:14] = matrix
+        jacobian[14, 10:14] = v
+        try:
+            step = np.linalg.solve(jacobian, residual)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(step)):
+            return None
+        z -= step[:10]
+        v -= step[10:14]
+        lam -= step[14]
+    else:
+        return None
+    eigenvalues = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
+    if not (lam > 0.0 and eigenvalues[1] > 1e-8 * eigenvalues[-1]):
+        return None
+    # d(least eigenvalue)/dt along z (1 + t) is v^T J(z) v' = g . z = z^T metric z / lambda
+    growth = float(z @ metric @ z) / lam
+    if not growth > 0.0:
+        return None
+    return z * (1.0 + (BOUNDARY_MARGIN * eigenvalues[-1] - eigenvalues[0]) / growth)
 
 
 def standard_deviations(covariance: NDArray[np.float64]) -> Vector:
@@ -296,12 +384,15 @@ def serial_correlation_factor(residuals: NDArray[np.float64], batch: int = 0,
     if count < min_batches:
         return 1.0
     series = residuals[n - count * size:]
-    power = np.mean(series * series, axis=0)
-    means = series.reshape(count, size, -1).mean(axis=1)
+    # sums by einsum and reduceat (np.mean over axes: 90 against 35 us for 2000 x 6)
+    power = np.einsum('ij,ij->j', series, series)                  # n mean(e^2)
+    sums = np.add.reduceat(series, np.arange(0, count * size, size), axis=0)  # size ebar_b
     seen = power > 0
     if not np.any(seen):
         return 1.0
-    tau = size * np.mean(means * means, axis=0)[seen] / power[seen]
+    # size mean_b(ebar_b^2) / mean(e^2) = (sum_b sums_b^2 / (count size)) / (power / n)
+    tau = np.einsum('ij,ij->j', sums, sums)[seen] / power[seen] * (
+        series.shape[0] / (count * size))
     return max(1.0, float(np.max(tau)))
 
 

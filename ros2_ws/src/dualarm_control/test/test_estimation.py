@@ -39,13 +39,16 @@ def test_split_refuses_a_massless_vector():
 
 
 from dualarm_control.estimation import (  # noqa: E402
+    _UNIT_PSEUDO_INERTIAS,
     RecursiveEstimator,
+    _boundary_projection,
     batch_estimate,
     centroid_to_leader,
     clip_to_consistent,
     combined_wrench,
     is_physically_consistent,
     project_to_consistent,
+    pseudo_inertia,
     regressor,
     serial_correlation_factor,
 )
@@ -221,6 +224,51 @@ def test_projection_is_the_nearest_consistent_point_in_the_covariance_metric():
     assert zero == 0.0 and np.array_equal(same, body)
     with pytest.raises(ValueError, match='mass'):
         project_to_consistent(-body, covariance)
+
+
+def test_projection_from_the_previous_one_is_the_same_point_by_a_certified_shortcut():
+    # a stream of estimates: each projection starts from the one before (the estimator's
+    # use). The boundary's optimality conditions then hold at the result (certified
+    # optimal: lambda > 0, J's other eigenvalues > 0), and it is the barrier's point.
+    rng = np.random.default_rng(11)
+    factor = rng.normal(size=(10, 10))
+    covariance = 1e-6 * (factor @ factor.T + 0.1 * np.eye(10))
+    base = inconsistent_body()
+    guess = None
+    for k in range(6):
+        parameters = base + 1e-4 * k * rng.normal(size=10)
+        cold, cold_distance = project_to_consistent(parameters, covariance)
+        warm, warm_distance = project_to_consistent(parameters, covariance, guess=guess)
+        assert is_physically_consistent(warm)
+        # the same point; no farther (the barrier stops near, not on, the boundary)
+        assert mahalanobis(warm - cold, covariance) < 1e-6
+        assert cold_distance * (1 - 1e-6) <= warm_distance <= cold_distance * (1 + 1e-9)
+        assert warm_distance == pytest.approx(mahalanobis(warm - parameters, covariance),
+                                              rel=1e-9)
+        if guess is not None:                # the shortcut itself converged and certified
+            scale = np.sqrt(np.diag(covariance))
+            eigenvalues, vectors = np.linalg.eigh(covariance / np.outer(scale, scale))
+            metric = (vectors / eigenvalues) @ vectors.T
+            z = _boundary_projection(metric, _UNIT_PSEUDO_INERTIAS * scale[:, None, None],
+                                     pseudo_inertia(parameters).reshape(16),
+                                     (guess - parameters) / scale)
+            assert z is not None
+            assert_allclose(parameters + scale * z, warm, rtol=0, atol=1e-12)
+        guess = warm
+
+
+def test_projection_from_a_bad_guess_falls_back_to_the_barrier():
+    rng = np.random.default_rng(12)
+    factor = rng.normal(size=(10, 10))
+    covariance = 1e-6 * (factor @ factor.T + 0.1 * np.eye(10))
+    parameters = inconsistent_body()
+    cold, cold_distance = project_to_consistent(parameters, covariance)
+    _, body = random_body()
+    for guess in (body, -body, np.full(10, np.nan), parameters, 1e6 * body):
+        warm, distance = project_to_consistent(parameters, covariance, guess=guess)
+        assert is_physically_consistent(warm)
+        assert mahalanobis(warm - cold, covariance) < 1e-6
+        assert cold_distance * (1 - 1e-6) <= distance <= cold_distance * (1 + 1e-9)
 
 
 def ar1(rng, count, columns, rho):

@@ -5,7 +5,7 @@ mass with np.cross, pinocchio's Force.act for the transport of a wrench, the pri
 moments a body was built from for its physical consistency.
 """
 
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 import numpy as np
@@ -236,6 +236,10 @@ def test_clip_and_projection_leave_a_rigid_body_as_it_is(body):
 @settings(PROPERTY, max_examples=20)
 @given(body=bodies(), push=vectors(6, 2.0),
        factor=arrays(np.float64, (10, 10), elements=floats(1.0)))
+# a move of 1e-5 standard deviations: an absolute stop on d^2 / 2 (1e-9) ended the barrier
+# at its first centring, 10 % farther than the clip
+@example(body=(0.015625, np.zeros(3), 3.125e-06 * np.eye(3)), push=np.ones(6),
+         factor=np.zeros((10, 10)))
 def test_projection_is_consistent_and_no_farther_than_the_clip(body, push, factor):
     parameters = parameter_vector(*body)
     parameters[4:] += push * np.abs(parameters[4:]).max()      # the inertia spoilt
