@@ -58,7 +58,8 @@ def run(bag: Path, values: dict):
     from dualarm_msgs.msg import LoadEstimate
 
     estimator = estimator_from_parameters(values)
-    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)))
+    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)),
+                              spread=bool(values['spread_estimate']))
     types = {'leader_state': JointState, 'follower_state': JointState,
              'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
     estimates, live, rejected = [], [], 0
@@ -79,6 +80,7 @@ def run(bag: Path, values: dict):
                                 value)
         if estimate is not None:
             estimates.append(estimate)
+    estimates += stream.flush()              # the live node's once its inputs stop
     final = estimator.estimate()
     if not estimates or estimates[-1].samples != final.samples:
         estimates.append(final)

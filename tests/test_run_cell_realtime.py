@@ -11,6 +11,7 @@ import sys
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'paper_section4.yaml'
 
 
 def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
@@ -52,3 +53,16 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert 'achieved rate' in result.stdout and 'late commands' in result.stdout
     # the recorder kept up with what the monitor heard
     assert report['messages_recorded']['/leader/joint_states'] >= steps
+    # the estimator spread each estimate's work over three samples (spread_estimate):
+    # what it published is what its code gives offline over the recorded inputs, to the
+    # bit, up to the estimate due at the last state (1 s: of the kinematics at 0.997 s),
+    # in flight when the plant stopped and published once the inputs paused
+    offline = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
+                              str(tmp_path / 'run.mcap'), '--params-file', str(SCENARIO),
+                              '-p', 'spread_estimate:=true',
+                              '--json', str(tmp_path / 'offline.json')],
+                             capture_output=True, text=True, timeout=120)
+    assert offline.returncode == 0, offline.stdout + offline.stderr
+    live = json.loads((tmp_path / 'offline.json').read_text())['live']
+    assert live['offline_at_same_stamp'] and live['max_parameter_difference'] == 0.0
+    assert live['stamp_ns'] == 997_000_000

@@ -230,6 +230,26 @@ class Estimate:
         return standard_deviations(self.covariance)
 
 
+@dataclass(frozen=True)
+class Statistics:
+    """Least squares over the samples taken, before consistency and status.
+
+    The first half of an estimate (:meth:`LoadEstimator.statistics`).
+    """
+
+    stamp_ns: int
+    samples: int
+    frozen: bool
+    rejections: str                # the message's note of the samples skipped
+    counts: dict                   # rejected_outliers, rejected_saturated
+    solution: Vector               # (p,) least-squares [L; b]
+    covariance: Matrix             # (p, p), inflated
+    condition: float
+    inflation: float
+    vt: Matrix                     # right singular vectors of the column-scaled W
+    residual_rms: Vector
+
+
 def savitzky_golay_coefficients(half_window: int, dt: float) -> Matrix:
     """Return the (2, 2h+1) rows giving value and first derivative at the window centre.
 
@@ -565,17 +585,25 @@ class LoadEstimator:
         """Return the least-squares estimate over every sample taken (Eqs. 20-22)."""
         if self._cached is not None:
             return self._cached
+        return self._store(self.finish(self.statistics()))
+
+    def statistics(self) -> Statistics | Estimate:
+        """Return the first half of :meth:`estimate`: least squares and its statistics.
+
+        Or the estimate itself when there is nothing more to it (too few samples yet).
+        :meth:`finish` makes the estimate from it; samples taken in between do not change
+        it (EstimationStream spreads the two over consecutive samples).
+        """
         self._fold()
         p = self.unknowns
         stamp = self._newest_used if self._newest_used is not None else -1
         counts = {'rejected_outliers': self.rejected_outliers,
                   'rejected_saturated': self.rejected_saturated}
         if self.samples * 6 < p + 1 or self._r.shape[0] < p:
-            return self._store(Estimate(stamp, COLLECTING, f'{self.samples} samples'
-                                        + self._rejections(), np.zeros(10),
-                                        np.zeros((10, 10)), np.zeros(6), float('inf'),
-                                        np.zeros(6), self.samples, False,
-                                        raw_parameters=np.zeros(10), **counts))
+            return Estimate(stamp, COLLECTING, f'{self.samples} samples' + self._rejections(),
+                            np.zeros(10), np.zeros((10, 10)), np.zeros(6), float('inf'),
+                            np.zeros(6), self.samples, False, raw_parameters=np.zeros(10),
+                            **counts)
         r_ww, r_wy = self._r[:p, :p], self._r[:p, p]
         rss = float(np.sum(self._r[p:, p] ** 2))
         u, singular, vt, scale, keep, condition = _column_scaled_svd(r_ww)
@@ -585,25 +613,34 @@ class LoadEstimator:
         inverse = (vt[keep].T / singular[keep] ** 2) @ vt[keep] / np.outer(scale, scale)
         inflation = serial_correlation_factor(self._ring_residuals(solution),
                                               self.settings.correlation_batch)
-        covariance = inflation * variance * inverse
         augmented = np.append(solution, -1.0)
         residual_rms = np.sqrt(np.maximum(
             np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / self.samples)
+        return Statistics(stamp, self.samples, self.frozen, self._rejections(), counts,
+                          solution, inflation * variance * inverse, condition, inflation,
+                          vt, residual_rms)
+
+    def finish(self, statistics: Statistics | Estimate) -> Estimate:
+        """Return the estimate of :meth:`statistics`' result: consistency, status, message."""
+        if isinstance(statistics, Estimate):
+            return statistics
+        solution, covariance = statistics.solution, statistics.covariance
+        condition, inflation = statistics.condition, statistics.inflation
         raw = solution[:10]
         bias = solution[10:] if self.settings.estimate_bias else np.zeros(6)
         parameters, distance, failure = self._consistent(raw, covariance[:10, :10], condition)
         consistent = parameters is not None
         projected = consistent and distance > 0.0
         parameters = raw if parameters is None else parameters
-        status, message = self._status(parameters, raw, covariance, condition, inflation, vt,
-                                       consistent, distance, failure)
+        status, message = self._status(statistics, parameters, raw, consistent, distance,
+                                       failure)
         mass, com, inertia = float('nan'), np.full(3, np.nan), np.full((3, 3), np.nan)
         if parameters[0] > 0:
             mass, com, inertia = split_parameter_vector(parameters)
-        return self._store(Estimate(stamp, status, message + self._rejections(), parameters,
-                                    covariance[:10, :10], bias, condition, residual_rms,
-                                    self.samples, consistent, mass, com, inertia, raw,
-                                    projected, distance, inflation, **counts))
+        return Estimate(statistics.stamp_ns, status, message + statistics.rejections,
+                        parameters, covariance[:10, :10], bias, condition,
+                        statistics.residual_rms, statistics.samples, consistent, mass, com,
+                        inertia, raw, projected, distance, inflation, **statistics.counts)
 
     def _consistent(self, raw: Vector, covariance: Matrix,
                     condition: float) -> tuple[Vector | None, float, str]:
@@ -641,15 +678,16 @@ class LoadEstimator:
             notes.append(f'{self.rejected_saturated} saturated readings')
         return f'; skipped {" and ".join(notes)}' if notes else ''
 
-    def _status(self, parameters: Vector, raw: Vector, covariance: Matrix, condition: float,
-                inflation: float, vt: Matrix, consistent: bool, distance: float,
-                failure: str) -> tuple[int, str]:
+    def _status(self, statistics: Statistics, parameters: Vector, raw: Vector,
+                consistent: bool, distance: float, failure: str) -> tuple[int, str]:
         settings = self.settings
         names = PARAMETER_NAMES + (BIAS_NAMES if settings.estimate_bias else ())
-        if self.frozen:
-            return FROZEN, f'frozen at {self.samples} samples'
-        if self.samples < settings.min_samples:
-            return COLLECTING, f'{self.samples} of {settings.min_samples} samples'
+        samples, covariance = statistics.samples, statistics.covariance
+        condition, inflation, vt = statistics.condition, statistics.inflation, statistics.vt
+        if statistics.frozen:
+            return FROZEN, f'frozen at {samples} samples'
+        if samples < settings.min_samples:
+            return COLLECTING, f'{samples} of {settings.min_samples} samples'
         if not condition < settings.max_condition:
             weakest = np.argsort(-np.abs(vt[-1]))[:3]
             return ILL_CONDITIONED, (
@@ -675,7 +713,7 @@ class LoadEstimator:
         if relative > settings.converged_mass_rel_std:
             return COLLECTING, (f'std(m)/m = {relative:.3g} > '
                                 f'{settings.converged_mass_rel_std:g}{notes}')
-        return CONVERGED, (f'{self.samples} samples, condition {condition:.3g}, std(m)/m '
+        return CONVERGED, (f'{samples} samples, condition {condition:.3g}, std(m)/m '
                            f'{relative:.2g}{notes}')
 
 
@@ -688,16 +726,28 @@ class EstimationStream:
     An estimate is due at the first sample and at every multiple of ``period_ns`` of data
     time after it. The node and scripts/estimate_from_bag.py both run this, so a bag
     replayed offline gives the live node's estimates.
+
+    With ``spread``, an estimate's work is spread over the sample it is due at and the two
+    after it, so that no one sample of a 1 kHz loop carries all of it: its statistics
+    (:meth:`LoadEstimator.statistics`: least squares, the ring's serial correlation), then
+    its consistency and status (:meth:`LoadEstimator.finish`: the projection), then it is
+    returned (the node's message and publication). It is the estimate of the samples up to
+    the one it was due at, whatever came after; one that needs no more work (too few
+    samples) is returned at once; :meth:`flush` finishes those in flight (the inputs
+    stopped). Measured in a composed --realtime run: the due sample's callback took
+    1.0-1.3 ms with everything at once, and that step's period about 2 ms (1 % of the
+    periods: the p99 of their deviation).
     """
 
     INPUTS = ('leader_state', 'follower_state', 'leader_wrench', 'follower_wrench')
 
-    def __init__(self, estimator: LoadEstimator, period_ns: int) -> None:
+    def __init__(self, estimator: LoadEstimator, period_ns: int, spread: bool = False) -> None:
         """Wrap ``estimator``; publish every ``period_ns`` of data time [ns]."""
         if period_ns <= 0:
             raise ValueError(f'the publish period must be > 0 ns, got {period_ns}')
         self.estimator = estimator
         self.period_ns = int(period_ns)
+        self.spread = bool(spread)
         self.duplicates = 0
         self.reset()
 
@@ -707,6 +757,8 @@ class EstimationStream:
         self._inputs: dict[int, dict[str, object]] = {}
         self._taken: int | None = None
         self._next: int | None = None
+        self._statistics: Statistics | None = None     # due, not finished
+        self._finished: deque[Estimate] = deque()      # finished, not returned yet
 
     def offer(self, stamp_ns: int, name: str, value) -> Estimate | None:
         """Take one input; return the estimate when one is due, else None.
@@ -729,10 +781,39 @@ class EstimationStream:
         (lq, lqd), (fq, fqd) = inputs['leader_state'], inputs['follower_state']
         self.estimator.add(Sample(stamp_ns, lq, lqd, fq, fqd, inputs['leader_wrench'],
                                   inputs['follower_wrench']))
+        if not self.spread:
+            if self._next is None or stamp_ns >= self._next:
+                self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
+                return self.estimator.estimate()
+            return None
+        ready = self._finished.popleft() if self._finished else None
+        if self._statistics is not None:
+            self._finished.append(self.estimator.finish(self._statistics))
+            self._statistics = None
         if self._next is None or stamp_ns >= self._next:
             self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
-            return self.estimator.estimate()
-        return None
+            statistics = self.estimator.statistics()
+            if not isinstance(statistics, Estimate):
+                self._statistics = statistics
+            elif ready is None and not self._finished:
+                return statistics                              # nothing more to it
+            else:
+                self._finished.append(statistics)
+        return ready
+
+    @property
+    def in_flight(self) -> bool:
+        """Whether an estimate is due but not returned yet (``spread``)."""
+        return self._statistics is not None or bool(self._finished)
+
+    def flush(self) -> list[Estimate]:
+        """Return the estimates in flight, finished, oldest first (none in flight after)."""
+        if self._statistics is not None:
+            self._finished.append(self.estimator.finish(self._statistics))
+            self._statistics = None
+        ready = list(self._finished)
+        self._finished.clear()
+        return ready
 
 
 def estimator_parameters():
@@ -791,6 +872,10 @@ def estimator_parameters():
                       10.0, 1e12),
         ParameterSpec('publish_period', 0.1,
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
+        ParameterSpec('spread_estimate', False,
+                      "spread each estimate's work over the sample it is due at and the two "
+                      'after it, published two samples late (for a 1 kHz loop in the same '
+                      'process: run_cell.py --realtime sets it) [bool]'),
     ))
 
 

@@ -21,6 +21,7 @@ from dualarm_control.load_estimator import (
     FROZEN,
     ILL_CONDITIONED,
     INCONSISTENT,
+    EstimationStream,
     EstimatorSettings,
     LoadEstimator,
     Sample,
@@ -314,6 +315,52 @@ def test_a_flat_panel_is_projected_onto_the_consistent_set_and_converges():
     strict = estimate_of(samples, consistency_gate=0.0)
     assert strict.status == INCONSISTENT and not strict.projected and not strict.consistent
     assert_allclose(strict.parameters, estimate.raw_parameters, rtol=0, atol=0)
+
+
+def stream_estimates(samples, spread, period_ns=100_000_000):
+    """Feed ``samples`` to an EstimationStream input by input: [(sample index, estimate)]."""
+    stream = EstimationStream(LoadEstimator(*arms(), EstimatorSettings(
+        leader_noise_sigma=(1e-9,) * 6, follower_noise_sigma=tuple(SIGMA))), period_ns,
+        spread=spread)
+    returned = []
+    for k, sample in enumerate(samples):
+        for name, value in (('leader_state', (sample.leader_q, sample.leader_qd)),
+                            ('follower_state', (sample.follower_q, sample.follower_qd)),
+                            ('leader_wrench', sample.leader_wrench),
+                            ('follower_wrench', sample.follower_wrench)):
+            estimate = stream.offer(sample.stamp_ns, name, value)
+            if estimate is not None:
+                returned.append((k, estimate))
+    return returned, stream
+
+
+def assert_same_estimate(a, b):
+    assert (a.stamp_ns, a.status, a.message, a.samples, a.projected) == \
+        (b.stamp_ns, b.status, b.message, b.samples, b.projected)
+    for name in ('parameters', 'covariance', 'raw_parameters', 'residual_rms', 'bias'):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+@pytest.mark.parametrize('period_ns', [100_000_000, 2_000_000, 1_000_000])
+def test_a_spread_stream_gives_the_same_estimates_two_samples_later(period_ns):
+    # a flat panel: most estimates are projected, the work the spread is for; the last
+    # sample (0.7 s) is one an estimate is due at, still in flight at the end
+    motion = sine_motion(701, MASS, tuple(COM), to_tuple(flat_panel()))
+    samples = noisy_samples(motion, np.random.default_rng(3).normal(size=(701, 6)) * SIGMA)
+    at_once, _ = stream_estimates(samples, spread=False, period_ns=period_ns)
+    spread, stream = stream_estimates(samples, spread=True, period_ns=period_ns)
+    assert stream.in_flight
+    tail = stream.flush()
+    assert tail and not stream.in_flight and stream.flush() == []
+    assert len(spread) + len(tail) == len(at_once) > 5
+    assert any(estimate.projected for _, estimate in at_once)
+    for (k, expected), (j, got) in zip(at_once, spread, strict=False):
+        assert_same_estimate(got, expected)
+        # one with nothing more to it (too few samples) at once, the others two samples
+        # later (later still when estimates fall due every sample and queue up)
+        assert j == k if expected.samples * 6 < 17 else j >= k + 2
+    for (_, expected), got in zip(at_once[len(spread):], tail, strict=True):
+        assert_same_estimate(got, expected)
 
 
 def test_an_estimate_far_from_any_rigid_body_stays_inconsistent():

@@ -66,9 +66,12 @@ LOCKSTEP_WAITS = {
     'dualarm_control/leader_position_controller': ['wait_for_feedforward:=true',
                                                    'feedforward_timeout:=5.0'],
 }
-REALTIME_NO_WAITS = {
+REALTIME_SETTINGS = {
     'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
     'dualarm_control/leader_position_controller': ['wait_for_feedforward:=false'],
+    # each estimate's work over three samples: no one 1 ms step carries it (composed, the
+    # one it was due at took 1.0-1.3 ms with all of it)
+    'dualarm_control/load_estimator': ['spread_estimate:=true'],
 }
 # The graph's DDS: Fast DDS over UDP on the loopback only, no shared memory (dds_environment).
 # Fast DDS's shared-memory transport stalls every writer of a topic for seconds when a
@@ -414,13 +417,17 @@ class Monitor:
     def spin_once(self, timeout: float) -> None:
         """Run what is due: queued intra-process messages (composed), else one DDS callback.
 
-        With messages queued on the bus, they are delivered for DRAIN_BUDGET, then whatever
-        DDS has ready is run without waiting (services, timers, latched topics); else the
-        executor waits up to ``timeout`` s for one callback.
+        With messages queued on the bus, they are delivered for DRAIN_BUDGET; if some are
+        still queued then (a lockstep chain never ends), whatever DDS has ready is run
+        without waiting (services, timers, latched topics), else the next call waits for
+        it. Without queued messages the executor waits up to ``timeout`` s for one
+        callback. (A spin_once that finds nothing costs ~90 us: once every 1 ms step of a
+        composed --realtime run, after the step's messages, it was a tenth of the step.)
         """
         if self.bus is not None and self.bus.pending:
             self.bus.drain(DRAIN_BUDGET)
-            self.executor.spin_once(timeout_sec=0.0)
+            if self.bus.pending:
+                self.executor.spin_once(timeout_sec=0.0)
         else:
             self.executor.spin_once(timeout_sec=timeout)
 
@@ -503,7 +510,7 @@ def _overrides(options: RunOptions, duration: float) -> dict[str, list[str]]:
         'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}',
                                         f'clock_mode:={clock_mode}'],
     }
-    for node, values in (REALTIME_NO_WAITS if options.realtime else LOCKSTEP_WAITS).items():
+    for node, values in (REALTIME_SETTINGS if options.realtime else LOCKSTEP_WAITS).items():
         overrides.setdefault(node, []).extend(values)
     return overrides
 

@@ -4,7 +4,8 @@ Subscribes ``/leader/joint_states``, ``/follower/joint_states``, ``/leader/wrenc
 ``/follower/wrench``; once all four of a stamp are in, they are one sample of the core
 estimator (dualarm_control/load_estimator.py: differentiation, Eqs. 7-8 and 19, recursive
 least squares in square-root form). At its first sample, and then at every multiple of
-``publish_period`` in data time (so that a replayed bag gives the same messages), it publishes
+``publish_period`` in data time (so that a replayed bag gives the same messages; with
+``spread_estimate`` two samples later, or once the inputs pause), it publishes
 ``/load_estimate`` (dualarm_msgs/LoadEstimate, latched: the newest estimate with its
 covariance, condition number and status, in the follower's sensor frame). Services
 (std_srvs/Trigger): ``~/reset`` forgets every sample, ``~/freeze`` holds the estimate,
@@ -12,6 +13,8 @@ covariance, condition number and status, in the follower's sensor frame). Servic
 """
 
 from __future__ import annotations
+
+import time
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
@@ -31,6 +34,8 @@ from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 from dualarm_msgs.msg import LoadEstimate
 
+FLUSH_AFTER = 0.05   # [s] spread_estimate: an estimate in flight is published after inputs
+                     # stopped this long (the end of a run, a paused bag)
 # one sample: name -> (type, topic); a sample is taken once all four share a stamp
 INPUTS = {
     'leader_state': (JointState, '/leader/joint_states'),
@@ -67,7 +72,11 @@ class LoadEstimatorNode(Node):
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
         self._stream = EstimationStream(self._estimator,
-                                        int(round(values['publish_period'] * 1e9)))
+                                        int(round(values['publish_period'] * 1e9)),
+                                        spread=bool(values['spread_estimate']))
+        self._last_input = time.monotonic()
+        if self._stream.spread:
+            self._flush_timer = self.create_timer(FLUSH_AFTER, self._flush_when_idle)
         self.health = NodeHealth(self)
         self.health.watch_together([topic for _, topic in INPUTS.values()],
                                    float(values['input_timeout']),
@@ -103,9 +112,16 @@ class LoadEstimatorNode(Node):
         if not self.health.in_order(INPUTS[name][1], stamp):
             return
         self.health.watchdogs[INPUTS[name][1]].feed()
+        self._last_input = time.monotonic()
         estimate = self._stream.offer(stamp, name, value)
         if estimate is not None:
             self._publish(estimate)
+
+    def _flush_when_idle(self) -> None:
+        """spread_estimate: publish what is in flight once no input came for FLUSH_AFTER."""
+        if self._stream.in_flight and time.monotonic() - self._last_input > FLUSH_AFTER:
+            for estimate in self._stream.flush():
+                self._publish(estimate)
 
     # --- output -------------------------------------------------------------------------
     def publish(self) -> None:
