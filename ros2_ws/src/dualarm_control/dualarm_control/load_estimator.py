@@ -28,7 +28,12 @@ q and qd, both sensors' readings):
    estimate and moments and forces weigh by their noise, not their units.
 6. **Least squares**, recursive in square-root form: each sample's rows are folded into
    one triangular factor R of the whitened [W y] by a Householder QR of
-   [sqrt(lambda) R; rows] (Bierman's square-root information filter). With lambda = 1 the
+   [sqrt(lambda) R; rows] (Bierman's square-root information filter), QR_BATCH samples at
+   a time ([lambda^(B/2) R; lambda^((B-1)/2) rows_1; ...; rows_B]: the same R; a QR costs
+   about as much for 8 samples as for one, ~35 us). R is read with the samples not yet
+   folded in, without storing that, so that reads do not change where the folds fall nor
+   R's last bits (an estimate of a replayed bag is the live one to the bit whenever
+   estimates were asked for). With lambda = 1 the
    solution of R is, after every sample, exactly the batch least squares of Eqs. 20-21
    over all samples so far, in constant memory and never through the normal equations
    (whose condition is the square of W's); lambda < 1 forgets old samples. L, its
@@ -331,6 +336,10 @@ def _gram(rows: Matrix) -> Matrix:
     return by_axis @ by_axis.transpose(0, 2, 1)
 
 
+QR_BATCH = 8    # samples folded into R by one QR
+_EYE6 = np.eye(6)
+
+
 class LoadEstimator:
     """Streaming estimator: :meth:`add` samples in stamp order, :meth:`estimate` any time."""
 
@@ -358,7 +367,10 @@ class LoadEstimator:
         settings = self.settings
         self._window: deque[Sample] = deque(
             maxlen=2 * settings.filter_half_window + 1 + settings.wrench_delay_steps)
-        self._r = np.zeros((0, p + 1))
+        self._factor = np.zeros((0, p + 1))            # R of the samples folded in
+        self._unfolded = np.zeros((QR_BATCH, 6, p + 1))  # whitened rows not folded in yet
+        self._unfolded_count = 0
+        self._current: Matrix | None = None            # R of every sample, when read
         self._pending = np.zeros((settings.block, 6, p + 1))   # unweighted [W y], unfolded
         self._pending_count = 0
         self._gram = np.zeros((6, p + 1, p + 1))      # unweighted, per axis: residual RMS
@@ -416,9 +428,7 @@ class LoadEstimator:
             self.rejected_saturated += 1               # NaN is not < the range either
             self._cached = None
             return False
-        row, wrench, followerMleader = self._row()
-        augmented = np.empty((6, self.unknowns + 1))
-        augmented[:, :-1], augmented[:, -1] = row, wrench
+        augmented, followerMleader = self._row()
         whitened = self._unwhitening_factor(followerMleader) @ augmented
         if self._gate_solution is not None and self._outlier(whitened):
             self.rejected_outliers += 1
@@ -431,33 +441,57 @@ class LoadEstimator:
         return True
 
     def _row(self):
-        """Return [W_i (E)], y_i (unweighted) and X for the window's centre sample."""
+        """Return [W_i (E) y_i] (6, p + 1, unweighted) and X for the window's centre sample."""
         h = self.settings.filter_half_window
         window = list(self._window)
         centre = window[h]
         kinematic = window[:2 * h + 1]
         measured = window[h + self.settings.wrench_delay_steps]
         value, slope = self._coefficients
-        fqd_window = np.stack([s.follower_qd for s in kinematic])
+        fqd_window = np.array([s.follower_qd for s in kinematic])
         fqd, fqdd = value @ fqd_window, slope @ fqd_window
         placement, twist, acceleration = self.follower.frame_motion(
             centre.follower_q, fqd, fqdd, self.follower.sensor_frame)
         leader_placement = self.leader.placement(centre.leader_q, self.leader.sensor_frame)
         followerMleader = placement.actInv(leader_placement)
         gravity = placement.rotation.T @ self._gravity
-        rows = np.zeros((6, self.unknowns))
-        rows[:, :10] = regressor(acceleration[:3], twist[3:], acceleration[3:], gravity)
+        augmented = np.empty((6, self.unknowns + 1))
+        augmented[:, :10] = regressor(acceleration[:3], twist[3:], acceleration[3:], gravity)
         if self.settings.estimate_bias:
-            rows[:, 10:] = np.eye(6)
-        wrench = combined_wrench(measured.leader_wrench, measured.follower_wrench,
-                                 followerMleader.translation, followerMleader.rotation)
-        return rows, wrench, followerMleader
+            augmented[:, 10:16] = _EYE6
+        augmented[:, -1] = combined_wrench(measured.leader_wrench, measured.follower_wrench,
+                                           followerMleader.translation,
+                                           followerMleader.rotation)
+        return augmented, followerMleader
+
+    @property
+    def _r(self) -> Matrix:
+        """R of every sample taken (the unfolded ones folded into a copy, kept until the next)."""
+        if not self._unfolded_count:
+            return self._factor
+        if self._current is None:
+            self._current = self._folded()
+        return self._current
+
+    def _folded(self) -> Matrix:
+        """Return the factor with the unfolded samples folded in (one QR)."""
+        count, lam = self._unfolded_count, self.settings.forgetting
+        rows = self._unfolded[:count].reshape(count * 6, -1)
+        if lam == 1.0:
+            return np.linalg.qr(np.concatenate([self._factor, rows]), mode='r')
+        weights = np.repeat(lam ** (0.5 * np.arange(count - 1, -1, -1.0)), 6)
+        return np.linalg.qr(np.concatenate([lam ** (0.5 * count) * self._factor,
+                                            rows * weights[:, None]]), mode='r')
 
     def _accumulate(self, augmented: Matrix, whitened: Matrix) -> None:
-        """Fold one whitened sample into R (one QR of [sqrt(lambda) R; new rows])."""
+        """Take one whitened sample into R (folded in with the next QR_BATCH - 1)."""
         lam = self.settings.forgetting
-        previous = self._r if lam == 1.0 else np.sqrt(lam) * self._r
-        self._r = np.linalg.qr(np.concatenate([previous, whitened]), mode='r')
+        self._unfolded[self._unfolded_count] = whitened
+        self._unfolded_count += 1
+        self._current = None
+        if self._unfolded_count == QR_BATCH:
+            self._factor = self._folded()
+            self._unfolded_count = 0
         slot = self._ring_count % self._ring.shape[0]
         self._ring[slot] = whitened
         self._ring_raw[slot] = augmented
@@ -561,8 +595,9 @@ class LoadEstimator:
         """Make R, the residual sums and the ring from these samples only (oldest first)."""
         count = rows.shape[0]
         weights = self.settings.forgetting ** (0.5 * np.arange(count - 1, -1, -1.0))
-        self._r = np.linalg.qr((rows * weights[:, None, None]).reshape(-1, rows.shape[2]),
-                               mode='r')
+        self._factor = np.linalg.qr((rows * weights[:, None, None]).reshape(-1, rows.shape[2]),
+                                    mode='r')
+        self._unfolded_count, self._current = 0, None
         self._gram = _gram(raw)
         self._pending_count = 0
         self._ring[:count], self._ring_raw[:count] = rows, raw

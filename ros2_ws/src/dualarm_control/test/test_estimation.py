@@ -51,6 +51,7 @@ from dualarm_control.estimation import (  # noqa: E402
     pseudo_inertia,
     regressor,
     serial_correlation_factor,
+    skew,
 )
 
 RNG = np.random.default_rng(19)
@@ -80,6 +81,27 @@ def test_eq_19_regressor_matches_pinocchio_newton_euler():
         spatial = pin.Motion(a - np.cross(w, v) - g, dw)
         expected = (body * spatial + velocity.cross(body * velocity)).vector
         assert_allclose(regressor(a, w, dw, g) @ parameters, expected, atol=1e-10)
+
+
+def regressor_by_products(a, w, dw, g):
+    """Eqs. 14 and 17 as matrix products: [f; N] = W L (the reference of the written-out W)."""
+    def inertia_operator(v):                  # I v = L(v) [Ixx, Ixy, Ixz, Iyy, Iyz, Izz]
+        x, y, z = v
+        return np.array([[x, y, z, 0, 0, 0], [0, x, 0, y, z, 0], [0, 0, x, 0, y, z]])
+
+    rows = np.zeros((6, 10))
+    rows[:3, 0] = a - g
+    rows[:3, 1:4] = skew(dw) + skew(w) @ skew(w)
+    rows[3:, 1:4] = skew(g - a)
+    rows[3:, 4:] = inertia_operator(dw) + skew(w) @ inertia_operator(w)
+    return rows
+
+
+def test_eq_19_regressor_is_the_products_of_eqs_14_and_17_entry_by_entry():
+    for _ in range(200):
+        a, w, dw, g = RNG.normal(size=(4, 3)) * 5
+        assert_allclose(regressor(a, w, dw, g), regressor_by_products(a, w, dw, g),
+                        rtol=0, atol=1e-12)
 
 
 def synthetic(parameters, count):
