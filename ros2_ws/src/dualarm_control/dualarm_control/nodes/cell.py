@@ -281,10 +281,13 @@ class Monitor:
     the recorder's bag (the recorder takes every message anyway; the monitor's own seven
     receptions a step cost the five-process graph 15-20 % of its speed). Composed
     (``raw=False``), the intra-process bus hands it the messages themselves; they stay to
-    the end of the run (some 10^5 objects a second), so every FREEZE_EVERY of them the
-    young generations are collected and what lives is frozen (runner.freeze_heap): else
-    Python's collector visited them all again in every older collection (measured: 0.7 ms
-    every 50 ms, and 20-40 ms full collections, in a composed --realtime run).
+    the end of the run (some 10^5 objects a second), so every FREEZE_EVERY of them what
+    lives is frozen (runner.freeze_heap): else Python's collector visited them all again in
+    every older collection (measured: 0.7 ms every 50 ms, and 20-40 ms full collections, in
+    a composed --realtime run). Without a collection first: a young one before each freeze
+    took 0.5-0.9 ms, every 64 steps of 1 ms, and the cell's steady state makes no cyclic
+    garbage for it to find (none in 200 steps under gc.DEBUG_SAVEALL), so nothing is
+    frozen that a collection would have freed.
     """
 
     FREEZE_EVERY = 512
@@ -374,7 +377,6 @@ class Monitor:
             self._unfrozen += 1
             if self._unfrozen >= self.FREEZE_EVERY:
                 self._unfrozen = 0
-                gc.collect(1)
                 gc.freeze()
 
     def narrow(self, topics: tuple[str, ...]) -> None:
