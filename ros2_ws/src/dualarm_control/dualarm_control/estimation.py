@@ -433,14 +433,20 @@ def batch_estimate(regressors: NDArray[np.float64], wrenches: NDArray[np.float64
     w = np.asarray(regressors, dtype=float).reshape(-1, 10)
     y = np.asarray(wrenches, dtype=float).reshape(-1)
     n = w.shape[0] // 6
-    scale = np.linalg.norm(w, axis=0)
+    # column norms by einsum: np.linalg.norm(w, axis=0) took 0.86 s of 6e6 x 10 (its
+    # temporaries), as long as all the QR blocks; this 0.04 s
+    scale = np.sqrt(np.einsum('ij,ij->j', w, w))
     scale[scale == 0.0] = 1.0
     factor = np.zeros((0, 11))
+    # one buffer [factor; block] filled in place (a new block and its concatenation per QR
+    # were a quarter of the time)
+    buffer = np.empty((min(_QR_BLOCK_ROWS, w.shape[0]) + 11, 11))
     for start in range(0, w.shape[0], _QR_BLOCK_ROWS):
-        block = np.empty((min(_QR_BLOCK_ROWS, w.shape[0] - start), 11))
-        block[:, :10] = w[start:start + block.shape[0]] / scale
-        block[:, 10] = y[start:start + block.shape[0]]
-        factor = np.linalg.qr(np.concatenate([factor, block]), mode='r')
+        rows, kept = min(_QR_BLOCK_ROWS, w.shape[0] - start), factor.shape[0]
+        buffer[:kept] = factor
+        np.divide(w[start:start + rows], scale, out=buffer[kept:kept + rows, :10])
+        buffer[kept:kept + rows, 10] = y[start:start + rows]
+        factor = np.linalg.qr(buffer[:kept + rows], mode='r')
     r_ww = np.zeros((10, 10))
     r_wy = np.zeros(10)
     rows = min(factor.shape[0], 10)
@@ -456,7 +462,8 @@ def batch_estimate(regressors: NDArray[np.float64], wrenches: NDArray[np.float64
     variance = float(residual @ residual) / dof
     inverse = (vt[keep].T / singular[keep] ** 2) @ vt[keep]
     covariance = variance * inverse / np.outer(scale, scale)
-    rms = np.sqrt(np.mean(residual.reshape(n, 6) ** 2, axis=0))
+    by_axis = residual.reshape(n, 6)
+    rms = np.sqrt(np.einsum('ij,ij->j', by_axis, by_axis) / n)
     return BatchEstimate(parameters, covariance, condition, rms, n,
                          identifiable=condition < max_condition,
                          consistent=is_physically_consistent(parameters))
