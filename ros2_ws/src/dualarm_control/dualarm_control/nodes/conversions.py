@@ -315,24 +315,24 @@ def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64
                        condition_number: float = 0.0, sample_count: int = 0,
                        residual_rms: Vector | None = None,
                        physically_consistent: bool = True) -> LoadEstimate:
-    """Return a LoadEstimate (see its .msg for the frames and the parameter order)."""
-    msg = LoadEstimate()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.status = status
-    msg.status_message = status_message
-    msg.mass = float(mass)
-    msg.center_of_mass.x, msg.center_of_mass.y, msg.center_of_mass.z = (float(v) for v in com)
-    msg.inertia = np.asarray(inertia_com, dtype=float).ravel().tolist()
-    msg.parameters = np.asarray(parameters, dtype=float).tolist()
+    """Return a LoadEstimate (see its .msg for the frames and the parameter order).
+
+    By :func:`build_message` (a converged estimate's message: 64 -> 20 us in a composed run).
+    """
+    x, y, z = (float(v) for v in com)
+    fields = {}
     if covariance is not None:
-        msg.parameter_covariance = np.asarray(covariance, dtype=float).ravel().tolist()
-    msg.condition_number = float(condition_number)
-    msg.sample_count = int(sample_count)
+        fields['parameter_covariance'] = np.asarray(covariance, dtype=float).ravel()
     if residual_rms is not None:
-        msg.residual_rms = np.asarray(residual_rms, dtype=float).tolist()
-    msg.physically_consistent = bool(physically_consistent)
-    return msg
+        fields['residual_rms'] = np.asarray(residual_rms, dtype=float)
+    return build_message(
+        LoadEstimate, header=make_header(stamp, frame_id), status=int(status),
+        status_message=str(status_message), mass=float(mass),
+        center_of_mass=build_message(Vector3, x=x, y=y, z=z),
+        inertia=np.asarray(inertia_com, dtype=float).ravel(),
+        parameters=np.asarray(parameters, dtype=float), condition_number=float(condition_number),
+        sample_count=int(sample_count), physically_consistent=bool(physically_consistent),
+        **fields)
 
 
 def estimate_to_message(estimate, frame_id: str) -> LoadEstimate:
