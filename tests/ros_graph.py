@@ -179,29 +179,57 @@ def by_stamp(messages) -> list:
 
 
 def run_lockstep_graph(env: dict[str, str], nodes: list[tuple[str, str, list, list]],
-                       topics: dict[str, type], steps: int, timeout: float = 180.0):
+                       topics: dict[str, type], steps: int, timeout: float = 180.0,
+                       stall: tuple[str, int, float] | None = None, raw: dict | None = None):
     """Run a lockstep graph for ``steps`` steps and return each topic's messages by stamp.
 
     ``nodes`` are (package, executable, params files, overrides); the plant_simulator among
-    them must have autostart:=false. Every node must exit 0 on SIGINT.
+    them must have autostart:=false. Every node must exit 0 on SIGINT. ``stall``: (node,
+    stamp [ns], seconds): once a listened topic reached the stamp, that node's process is
+    stopped (SIGSTOP) for the seconds, then continued (a machine stalling it). ``raw``: a
+    dict given to be filled with every message heard, by topic (resends included).
     """
-    listener = Listener(env, topics, depth=2 * steps)
+    listener = Listener(env, topics, depth=4 * steps)
     processes = [start_node(package, node, env, files, overrides)
                  for package, node, files, overrides in nodes]
+    stalled = {}                       # 'stopped' / 'continued': time.monotonic() of each
+    by_name = {node: process for (_, node, _, _), process in zip(nodes, processes,
+                                                                   strict=True)}
+
+    def stall_now() -> None:
+        if stall is None or 'continued' in stalled:
+            return
+        name, at, seconds = stall
+        if 'stopped' not in stalled and any(at in s for s in listener.stamps.values()):
+            by_name[name].send_signal(signal.SIGSTOP)
+            stalled['stopped'] = time.monotonic()
+        elif 'stopped' in stalled and time.monotonic() - stalled['stopped'] > seconds:
+            by_name[name].send_signal(signal.SIGCONT)
+            stalled['continued'] = time.monotonic()
+
     try:
         listener.wait_for_first_messages()
         listener.start_plant()
         last = (steps - 1) * 1_000_000
-        listener.wait(lambda: all(last in listener.stamps[t] for t in listener.stamps)
-                      or any(p.poll() is not None for p in processes), timeout,
-                      f'{steps} lockstep steps (got '
+
+        def done() -> bool:
+            stall_now()
+            return (all(last in listener.stamps[t] for t in listener.stamps)
+                    or any(p.poll() is not None for p in processes))
+
+        listener.wait(done, timeout, f'{steps} lockstep steps (got '
                       f'{ {t: len(s) for t, s in listener.stamps.items()} })')
         assert all(p.poll() is None for p in processes), [stop(p)[1] for p in processes]
+        assert stall is None or 'continued' in stalled, 'the stall did not happen'
     finally:
+        if 'stopped' in stalled and 'continued' not in stalled:
+            by_name[stall[0]].send_signal(signal.SIGCONT)
         listener.close()
         results = [stop(p) for p in processes]
     for code, output in results:
         assert code == 0, output
+    if raw is not None:
+        raw.update(listener.messages)
     messages = {topic: by_stamp(listener.messages[topic])[:steps] for topic in topics}
     for topic, received in messages.items():
         stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in received]

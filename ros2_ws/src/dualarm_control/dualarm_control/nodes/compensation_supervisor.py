@@ -16,6 +16,13 @@ then the known load's wrench along the leader's plan is split by the optimal loa
 distribution, the follower's share and the leader's feed-forward. A later converged
 estimate replaces the load; one that is not converged leaves the last converged one in use.
 The laws: dualarm_control/supervisor.py.
+
+Each stamp is stepped once. A state the plant sends again (lockstep: unanswered for its
+resend period) is not stepped again (the laws integrate: a second step of the same state
+changed what followed, and the run differed from its twin; tests/test_lockstep_resend.py);
+its arrival republishes the messages of the step before, which the arms answer it with,
+and of its own step if computed: one of them lost (a reader that matched late at the
+start, say) is sent again within the plant's resend period.
 """
 
 from __future__ import annotations
@@ -68,6 +75,9 @@ class CompensationSupervisor(Node):
         self._settings = supervisor_settings(values)
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
+        self._stepped: int | None = None                      # the newest stamp stepped
+        self._state_stamp: int | None = None                  # the newest state's stamp
+        self._sent: dict[int, tuple] = {}        # the messages of the last two steps, by stamp
         self.health = NodeHealth(self)
         self.health.on_restart = self.restart
         self.health.watch_together(
@@ -138,6 +148,9 @@ class CompensationSupervisor(Node):
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._supervisor.set_strategy(strategy)
         self._inputs = {}
+        self._stepped = None
+        self._state_stamp = None
+        self._sent = {}
 
     def _convert(self, name: str, msg):
         """Return one input's checked values (MessageError when it is malformed)."""
@@ -169,6 +182,12 @@ class CompensationSupervisor(Node):
         if not self.health.in_order(topic, stamp):
             return
         self.health.watchdogs[topic].feed()
+        if name == 'leader_state':
+            if stamp == self._state_stamp:     # the plant sent state ``stamp`` again
+                self._resend(stamp)
+            self._state_stamp = stamp
+        if self._stepped is not None and stamp <= self._stepped:
+            return                             # stepped once already
         inputs = self._inputs.setdefault(stamp, {})
         inputs[name] = value
         if len(inputs) < len(INPUTS):
@@ -187,13 +206,34 @@ class CompensationSupervisor(Node):
         (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
         q2, qd2 = inputs['follower_state']
         tracking = inputs['tracking']
+        self._stepped = stamp
         output = self._supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, tracking, q2, qd2,
                                        inputs['follower_wrench'])
-        self._wrench_pub.publish(conversions.make_wrench_stamped(
-            output.follower_wrench, header_stamp, 'world'))
-        self._feedforward_pub.publish(conversions.make_wrench_stamped(
-            output.leader_wrench, header_stamp, 'world'))
-        self._status_pub.publish(self._status(header_stamp, output, tracking))
+        sent = (conversions.make_wrench_stamped(output.follower_wrench, header_stamp, 'world'),
+                conversions.make_wrench_stamped(output.leader_wrench, header_stamp, 'world'),
+                self._status(header_stamp, output, tracking))
+        self._sent = {kept: messages for kept, messages in self._sent.items() if kept < stamp}
+        if len(self._sent) > 1:
+            del self._sent[min(self._sent)]
+        self._sent[stamp] = sent
+        self._publish(sent)
+
+    def _publish(self, sent: tuple) -> None:
+        wrench, feedforward, status = sent
+        self._wrench_pub.publish(wrench)
+        self._feedforward_pub.publish(feedforward)
+        self._status_pub.publish(status)
+
+    def _resend(self, stamp: int) -> None:
+        """Republish the last two steps' messages up to ``stamp`` (state ``stamp`` resent).
+
+        The arms answer state k with the messages of step k - 1: those go out again whether
+        or not step k was computed yet (it waits for the leader's answer, which may wait
+        for them).
+        """
+        for kept in sorted(self._sent):
+            if kept <= stamp:
+                self._publish(self._sent[kept])
 
     def _status(self, stamp, output, tracking: TrackingInput) -> CompensationStatus:
         supervisor, result = self._supervisor, output.compensation
