@@ -196,13 +196,17 @@ class Interruption:
 
     @contextlib.contextmanager
     def deferred(self):
-        """Hold signals inside the block; raise KeyboardInterrupt after it if one came."""
+        """Hold signals inside the block; raise KeyboardInterrupt after it if one came.
+
+        Nested in a held state (:meth:`hold`, or another block), it only keeps holding.
+        """
+        held = self.held
         self.held = True
         try:
             yield
         finally:
-            self.held = False
-        if self.pending:
+            self.held = held
+        if self.pending and not held:
             self.pending = False
             raise KeyboardInterrupt(self.received)
 
@@ -315,6 +319,7 @@ class Monitor:
         self.node = rclpy.create_node('cell_monitor')
         self.executor = make_executor()
         self.bus = None        # composed: the IntraProcessBus of the nodes (see _compose)
+        self.interruption: Interruption | None = None   # stop signals held while it spins
         self.executor.add_node(self.node)
         self.messages: dict[str, dict[int, object]] = {t: {} for t in self.TOPICS}
         self.counts = {t: 0 for t in self.TOPICS}
@@ -425,13 +430,17 @@ class Monitor:
         it. Without queued messages the executor waits up to ``timeout`` s for one
         callback. (A spin_once that finds nothing costs ~90 us: once every 1 ms step of a
         composed --realtime run, after the step's messages, it was a tenth of the step.)
+        A stop signal meanwhile is raised (KeyboardInterrupt) once it returns: raised inside
+        rclpy's C++ (a callback of the executor's into Python), it aborted the starter
+        (std::terminate, exit -6, seen once in a CI run of test_run_cell_interrupt).
         """
-        if self.bus is not None and self.bus.pending:
-            self.bus.drain(DRAIN_BUDGET)
-            if self.bus.pending:
-                self.executor.spin_once(timeout_sec=0.0)
-        else:
-            self.executor.spin_once(timeout_sec=timeout)
+        with self.interruption.deferred() if self.interruption else contextlib.nullcontext():
+            if self.bus is not None and self.bus.pending:
+                self.bus.drain(DRAIN_BUDGET)
+                if self.bus.pending:
+                    self.executor.spin_once(timeout_sec=0.0)
+            else:
+                self.executor.spin_once(timeout_sec=timeout)
 
     def spin_until(self, done, timeout: float, what: str, tick=None) -> None:
         """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s.
@@ -546,6 +555,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     # tracking (its progress, and the lockstep's last step), the rest comes from the bag
     from_bag = options.bag is not None and not options.composed and not options.realtime
     monitor = Monitor(depth=2 * steps + 100, raw=not options.composed)
+    monitor.interruption = interruption
     wall_start = time.monotonic()
     failure = None
     recorder = None
