@@ -28,13 +28,9 @@ TOPICS = {'/leader/tracking': LeaderTracking, '/compensation/status': Compensati
 @pytest.fixture(scope='module')
 def runs():
     cell = lockstep_cell(SCENARIO, f'duration:={STEPS * 1e-3}')
+    cell['compensation_supervisor'][2].append('strategy:=force_compensation')
     nodes = [(package, name, files, overrides)
-             for name, (package, files, overrides) in cell.items()
-             if name != 'load_estimator']
-    nodes = [(package, name, files,
-              overrides + (['strategy:=force_compensation']
-                           if name == 'compensation_supervisor' else []))
-             for package, name, files, overrides in nodes]
+             for name, (package, files, overrides) in cell.items() if name != 'load_estimator']
     results = {}
     with private_domain() as domain_id:
         env = graph_environment(domain_id)

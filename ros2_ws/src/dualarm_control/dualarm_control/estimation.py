@@ -228,8 +228,9 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     if guess is not None and np.all(np.isfinite(guess)):
         z = _boundary_projection(metric, basis, origin,
                                  (np.asarray(guess, dtype=float) - estimate) / scale)
-        if z is not None and is_physically_consistent(estimate + scale * z):
-            return estimate + scale * z, float(np.sqrt(z @ metric @ z))
+        nearest = None if z is None else estimate + scale * z
+        if nearest is not None and is_physically_consistent(nearest):
+            return nearest, float(np.sqrt(z @ metric @ z))
     z = (clip_to_consistent(estimate) - estimate) / scale
 
     def factor(point: Vector) -> NDArray[np.float64] | None:
@@ -309,13 +310,13 @@ def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64]
     positive; anything else (no convergence, a rank-2 boundary, lambda <= 0) gives None.
     The root lies on the boundary; it is returned moved inwards along z (the direction in
     which J's least eigenvalue grows fastest per unit of distance, lambda g) until that
-    eigenvalue is 1e-10 of the largest, as the barrier method stops (the distance grows by
-    about 1e-10 relative).
+    eigenvalue is BOUNDARY_MARGIN of the largest, 10^3 times J's round-off and about where
+    the barrier method stops (below 1e-10): on a default run's projections the distance
+    then agrees with the barrier's to 3e-8 standard deviations.
     """
     flat = basis.reshape(10, 16)
     z = np.array(z, dtype=float)
-    eigenvalues, eigenvectors = np.linalg.eigh((origin + z @ flat).reshape(4, 4))
-    v = eigenvectors[:, 0]
+    v = np.linalg.eigh((origin + z @ flat).reshape(4, 4))[1][:, 0]
     g = (basis @ v) @ v
     lam = float(g @ (metric @ z)) / float(g @ g)
     jacobian = np.zeros((15, 15))
@@ -325,10 +326,11 @@ def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64]
         matrix = (origin + z @ flat).reshape(4, 4)
         columns = basis @ v                                   # (10, 4): basis_k v
         g = columns @ v
-        residual[:10] = metric @ z - lam * g
+        moved = metric @ z
+        residual[:10] = moved - lam * g
         residual[10:14] = matrix @ v
         residual[14] = 0.5 * (v @ v - 1.0)
-        size = max(float(np.abs(metric @ z).max()), 1e-300)
+        size = max(float(np.abs(moved).max()), 1e-300)
         if (np.abs(residual[:10]).max() <= 1e-13 * size
                 and np.abs(residual[10:14]).max() <= 1e-13 * np.abs(matrix).max()
                 and abs(residual[14]) <= 1e-14):
@@ -393,9 +395,8 @@ def serial_correlation_factor(residuals: NDArray[np.float64], batch: int = 0,
     seen = power > 0
     if not np.any(seen):
         return 1.0
-    # size mean_b(ebar_b^2) / mean(e^2) = (sum_b sums_b^2 / (count size)) / (power / n)
-    tau = np.einsum('ij,ij->j', sums, sums)[seen] / power[seen] * (
-        series.shape[0] / (count * size))
+    # size mean_b(ebar_b^2) / mean(e^2) = sum_b sums_b^2 / power (the series has count size)
+    tau = np.einsum('ij,ij->j', sums, sums)[seen] / power[seen]
     return max(1.0, float(np.max(tau)))
 
 

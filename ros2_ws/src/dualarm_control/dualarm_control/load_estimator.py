@@ -477,8 +477,6 @@ class LoadEstimator:
         """Return the factor with the unfolded samples folded in (one QR)."""
         count, lam = self._unfolded_count, self.settings.forgetting
         rows = self._unfolded[:count].reshape(count * 6, -1)
-        if lam == 1.0:
-            return np.linalg.qr(np.concatenate([self._factor, rows]), mode='r')
         weights = np.repeat(lam ** (0.5 * np.arange(count - 1, -1, -1.0)), 6)
         return np.linalg.qr(np.concatenate([lam ** (0.5 * count) * self._factor,
                                             rows * weights[:, None]]), mode='r')
@@ -816,17 +814,16 @@ class EstimationStream:
         (lq, lqd), (fq, fqd) = inputs['leader_state'], inputs['follower_state']
         self.estimator.add(Sample(stamp_ns, lq, lqd, fq, fqd, inputs['leader_wrench'],
                                   inputs['follower_wrench']))
+        due = self._next is None or stamp_ns >= self._next
+        if due:
+            self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
         if not self.spread:
-            if self._next is None or stamp_ns >= self._next:
-                self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
-                return self.estimator.estimate()
-            return None
+            return self.estimator.estimate() if due else None
         ready = self._finished.popleft() if self._finished else None
         if self._statistics is not None:
             self._finished.append(self.estimator.finish(self._statistics))
             self._statistics = None
-        if self._next is None or stamp_ns >= self._next:
-            self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
+        if due:
             statistics = self.estimator.statistics()
             if not isinstance(statistics, Estimate):
                 self._statistics = statistics

@@ -27,6 +27,8 @@ start, say) is sent again within the plant's resend period.
 
 from __future__ import annotations
 
+from collections import deque
+
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -77,7 +79,7 @@ class CompensationSupervisor(Node):
         self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
         self._stepped: int | None = None                      # the newest stamp stepped
         self._state_stamp: int | None = None                  # the newest state's stamp
-        self._sent: dict[int, tuple] = {}        # the messages of the last two steps, by stamp
+        self._sent: deque[tuple] = deque(maxlen=2)   # the messages of the last two steps
         self.health = NodeHealth(self)
         self.health.on_restart = self.restart
         self.health.watch_together(
@@ -150,7 +152,7 @@ class CompensationSupervisor(Node):
         self._inputs = {}
         self._stepped = None
         self._state_stamp = None
-        self._sent = {}
+        self._sent.clear()
 
     def _convert(self, name: str, msg):
         """Return one input's checked values (MessageError when it is malformed)."""
@@ -184,7 +186,7 @@ class CompensationSupervisor(Node):
         self.health.watchdogs[topic].feed()
         if name == 'leader_state':
             if stamp == self._state_stamp:     # the plant sent state ``stamp`` again
-                self._resend(stamp)
+                self._resend()
             self._state_stamp = stamp
         if self._stepped is not None and stamp <= self._stepped:
             return                             # stepped once already
@@ -212,10 +214,7 @@ class CompensationSupervisor(Node):
         sent = (conversions.make_wrench_stamped(output.follower_wrench, header_stamp, 'world'),
                 conversions.make_wrench_stamped(output.leader_wrench, header_stamp, 'world'),
                 self._status(header_stamp, output, tracking))
-        self._sent = {kept: messages for kept, messages in self._sent.items() if kept < stamp}
-        if len(self._sent) > 1:
-            del self._sent[min(self._sent)]
-        self._sent[stamp] = sent
+        self._sent.append(sent)                # stamps stepped only increase
         self._publish(sent)
 
     def _publish(self, sent: tuple) -> None:
@@ -224,16 +223,15 @@ class CompensationSupervisor(Node):
         self._feedforward_pub.publish(feedforward)
         self._status_pub.publish(status)
 
-    def _resend(self, stamp: int) -> None:
-        """Republish the last two steps' messages up to ``stamp`` (state ``stamp`` resent).
+    def _resend(self) -> None:
+        """Republish the last two steps' messages, oldest first (the newest state resent).
 
         The arms answer state k with the messages of step k - 1: those go out again whether
         or not step k was computed yet (it waits for the leader's answer, which may wait
-        for them).
+        for them); no step newer than the newest state is ever computed.
         """
-        for kept in sorted(self._sent):
-            if kept <= stamp:
-                self._publish(self._sent[kept])
+        for sent in self._sent:
+            self._publish(sent)
 
     def _status(self, stamp, output, tracking: TrackingInput) -> CompensationStatus:
         supervisor, result = self._supervisor, output.compensation

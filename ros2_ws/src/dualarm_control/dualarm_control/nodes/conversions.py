@@ -317,7 +317,7 @@ def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64
                        physically_consistent: bool = True) -> LoadEstimate:
     """Return a LoadEstimate (see its .msg for the frames and the parameter order).
 
-    By :func:`build_message` (a converged estimate's message: 64 -> 20 us in a composed run).
+    By :func:`build_message` (an estimate's message with its covariance: 15 -> 7.7 us).
     """
     x, y, z = (float(v) for v in com)
     fields = {}
