@@ -402,12 +402,12 @@ class Monitor:
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""
-        from rclpy.serialization import deserialize_message
+        from dualarm_control.nodes import cdr
 
         kept, msg_type = self.messages[topic], self._types[topic]
         for stamp, data in kept.items():
             if isinstance(data, bytes):
-                kept[stamp] = deserialize_message(data, msg_type)
+                kept[stamp] = cdr.deserialize(data, msg_type)
         return kept
 
     def spin_while_busy(self, quiet: float = 0.3, limit: float = 5.0) -> None:
@@ -701,6 +701,7 @@ def _compose(monitor: Monitor, bag: Path | None) -> list:
     """
     import rclpy
 
+    from dualarm_control.nodes import cdr
     from dualarm_control.nodes.compensation_supervisor import CompensationSupervisor
     from dualarm_control.nodes.follower_force_controller import FollowerForceController
     from dualarm_control.nodes.intra_process import IntraProcessBus
@@ -715,6 +716,8 @@ def _compose(monitor: Monitor, bag: Path | None) -> list:
 
         nodes.append(BagRecorder(parameter_overrides=[
             rclpy.parameter.Parameter('path', rclpy.Parameter.Type.STRING, str(bag))]))
+    for node in nodes:
+        cdr.install(node)       # what stays on DDS (readers in other processes, latched)
     monitor.bus = IntraProcessBus()
     monitor.bus.take_over([monitor.node] + nodes)
     for node in nodes:

@@ -13,7 +13,9 @@ among the given nodes, as rclcpp's intra-process manager does:
   every subscription of the process on it; :meth:`IntraProcessBus.drain`, called from the
   process's spin loop, calls their callbacks in publishing order. So a node must not change
   a message after publishing it: the cell's nodes build a new one each time;
-- a raw subscription (a recorder's) gets the message serialized, once per message;
+- a raw subscription (a recorder's) gets the message serialized, once per message (by
+  :mod:`cdr` where it has a codec); one that :func:`cdr.install` made raw for DDS gets the
+  message itself, as its node's callback was written to;
 - each subscription keeps at most its QoS depth of messages not yet delivered (KEEP_LAST:
   the oldest is dropped, as DDS would);
 - a subscription or publisher one of these nodes creates later (a recorder subscribes to
@@ -44,8 +46,9 @@ import time
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
-from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
+
+from dualarm_control.nodes import cdr
 
 CHECK_EVERY = 16    # deliveries between two looks at the clock in drain()
 MATCH_CHECK_PERIOD = 0.05   # [s] wall time between two looks at a publisher's DDS readers
@@ -138,8 +141,10 @@ class IntraProcessBus:
     @staticmethod
     def _add_sink(topic: _Topic, node: Node, subscription: Subscription) -> None:
         depth = subscription.qos_profile.depth or None
-        topic.sinks.append(_Sink(subscription.callback, bool(subscription.raw),
-                                 deque(maxlen=depth)))
+        typed = cdr.typed_callback(subscription)      # made raw for DDS by cdr.install
+        topic.sinks.append(_Sink(typed, False, deque(maxlen=depth)) if typed is not None
+                           else _Sink(subscription.callback, bool(subscription.raw),
+                                      deque(maxlen=depth)))
         node.destroy_subscription(subscription)
 
     def _adopt_later(self, node: Node) -> None:
@@ -182,14 +187,14 @@ class IntraProcessBus:
 
         def local_publish(msg) -> None:
             if isinstance(msg, bytes):
-                data, msg = msg, deserialize_message(msg, msg_type)
+                data, msg = msg, cdr.deserialize(msg, msg_type)
             elif isinstance(msg, msg_type):
                 data = None
             else:
                 raise TypeError(f'expected {msg_type}, got {type(msg)}')
             for sink in sinks:
                 if sink.raw and data is None:
-                    data = serialize_message(msg)
+                    data = cdr.serialize(msg)
                 self._sequence += 1
                 if sink.queue.maxlen is not None and len(sink.queue) == sink.queue.maxlen:
                     self.dropped += 1

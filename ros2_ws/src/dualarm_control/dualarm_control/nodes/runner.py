@@ -28,6 +28,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from dualarm_control.nodes import cdr
 from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
 
 EXECUTORS = ('events', 'single')
@@ -89,6 +90,8 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         rclpy.logging.get_logger(name).fatal(str(error))
         rclpy.try_shutdown()
         sys.exit(2)
+    moved = cdr.install(node)
+    node.get_logger().debug(f"CDR in Python on {', '.join(moved) or 'no topic'}")
     executor = make_executor()
     try:
         executor.add_node(node)
