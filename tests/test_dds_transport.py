@@ -73,8 +73,19 @@ def test_the_set_up_is_chosen_unless_the_caller_chose_another(monkeypatch):
         assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT', asked
         assert env[PROFILE_VARIABLE] == profile, asked
         assert 'ROS_LOCALHOST_ONLY' not in env and 'ROS_STATIC_PEERS' not in env
+    # a shell that sourced scripts/env.sh (its profile and range), then asked for localhost
+    # (the ROS habit): rmw_fastrtps would add shared memory to the profile under LOCALHOST
+    for after_env_sh in ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'},
+                         {'ROS_LOCALHOST_ONLY': '1'},
+                         {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SYSTEM_DEFAULT'}):
+        env = dds_environment({PROFILE_VARIABLE: profile, **after_env_sh})
+        assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT', after_env_sh
+        assert env[PROFILE_VARIABLE] == profile and 'ROS_LOCALHOST_ONLY' not in env
     for chosen in ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'},
-                   {PROFILE_VARIABLE: '/elsewhere.xml'}):
+                   {PROFILE_VARIABLE: '/elsewhere.xml'},
+                   {PROFILE_VARIABLE: '/elsewhere.xml',
+                    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'},
+                   {PROFILE_VARIABLE: profile, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}):
         assert dds_environment(chosen) == chosen
     # the starter's nodes, and a shell that sourced scripts/env.sh, get the same
     for key in ('ROS_AUTOMATIC_DISCOVERY_RANGE', PROFILE_VARIABLE, 'ROS_LOCALHOST_ONLY'):

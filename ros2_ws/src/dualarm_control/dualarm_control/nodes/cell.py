@@ -236,13 +236,21 @@ def dds_environment(env: Mapping[str, str]) -> dict[str, str]:
     A caller chose its own with a Fast DDS profile file, or with a discovery range other than
     LOCALHOST (SUBNET across machines, say): that is kept as it is. Unset, LOCALHOST or
     ROS_LOCALHOST_ONLY=1 ask for this machine only, which the profile gives without shared
-    memory.
+    memory; so do the set-up's own profile and range (scripts/env.sh), whatever range
+    was exported after them in the localhost sense.
     """
     env = dict(env)
     scope = env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '')
     if env.get('ROS_LOCALHOST_ONLY') == '1':
         scope = 'LOCALHOST'      # rcl: it overrides the range
-    if env.get(PROFILE_VARIABLE) or scope not in ('', 'LOCALHOST'):
+    profile = env.get(PROFILE_VARIABLE, '')
+    if profile and profile == str(share(*DDS_PROFILE)):
+        # this profile is the set-up itself (a shell that sourced scripts/env.sh), not a
+        # choice of the caller's: with LOCALHOST exported after it, rmw_fastrtps would add
+        # its shared memory to it (measured: every node had a dds.shm receive thread)
+        profile = ''
+        scope = '' if scope == 'SYSTEM_DEFAULT' else scope
+    if profile or scope not in ('', 'LOCALHOST'):
         return env
     return localhost_environment(env)
 
