@@ -50,10 +50,10 @@ def _values(files: list[Path], overrides: list[str]) -> dict:
 def run(bag: Path, values: dict):
     """Return every estimate the node would have published, and the bag's live ones."""
     from geometry_msgs.msg import WrenchStamped
-    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
     from dualarm_control.nodes import conversions
+    from dualarm_control.nodes.cdr import deserialize as deserialize_message
     from dualarm_control.nodes.load_estimator import estimator_input
     from dualarm_msgs.msg import LoadEstimate
 

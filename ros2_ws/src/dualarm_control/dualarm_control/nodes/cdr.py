@@ -2,13 +2,13 @@
 
 A typed rclpy publication converts the Python message to its C struct and serializes it;
 a typed reception deserializes and builds the Python message through its class's
-constructor and properties. Between two processes that cost a JointState's publisher and
-reader about 60 of the 150-170 us of CPU each spends per message (measured in a ping-pong
-of two processes on the EventsExecutor: 3,100-3,600 round trips/s typed, 5,000 with the
-codecs here, 5,700-6,500 with prebuilt bytes). :func:`install` moves a node's publishers
-and subscriptions of the types :func:`codec_for` handles to raw CDR (``publish(bytes)``,
-``raw=True``) and encodes and decodes here: a JointState 1.7 us to encode, 3.0 us to
-decode, against 7.1 and 13.3 us for rclpy's serialize_message and deserialize_message.
+constructor and properties. In a ping-pong of two processes over the cell's DDS set-up
+(UDP on the loopback, EventsExecutor), each process spent 155-159 us of CPU a round trip
+(one publication and one reception of a JointState) typed, 115-135 us with the codecs here
+and 60-100 us with prebuilt bytes. :func:`install` moves a node's publishers and
+subscriptions of the types :func:`codec_for` handles to raw CDR (``publish(bytes)``,
+``raw=True``) and encodes and decodes here: a JointState 2.6 us to encode, 4.7 us to
+decode, against 8.5 and 21 us for rclpy's serialize_message and deserialize_message.
 The nodes' code does not change: their callbacks get the same message objects, their
 ``publish`` takes them.
 
