@@ -89,6 +89,8 @@ DDS_VARIABLES = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_P
                  'RMW_FASTRTPS_USE_QOS_FROM_XML')
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
+HANG_SIGNAL = signal.SIGUSR1   # runner.HANG_SIGNAL: a hung node writes its stacks to its log
+HANG_DUMP_WAIT = 0.5   # [s] given to that before the SIGKILL
 STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
 CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
 DRAIN_BUDGET = 2e-2    # [s] composed: intra-process deliveries between two looks at DDS
@@ -809,6 +811,11 @@ def _stop(processes, interruption: Interruption | None = None,
     exits = {}
     for name, process in processes:
         wait(process, deadline)
+        if process.poll() is None and not hurry():
+            # hung: its threads' stacks to its log first (runner.HANG_SIGNAL; seen about
+            # once in 200 stops, with nothing in the log to say where it hung)
+            process.send_signal(HANG_SIGNAL)
+            wait(process, time.monotonic() + HANG_DUMP_WAIT)
         if process.poll() is None:
             process.kill()
         exits[name] = process.wait()

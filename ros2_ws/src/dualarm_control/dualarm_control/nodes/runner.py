@@ -21,6 +21,7 @@ from collections.abc import Callable
 import faulthandler
 import gc
 import os
+import signal
 import sys
 import time
 
@@ -35,6 +36,7 @@ EXECUTORS = ('events', 'single')
 EXECUTOR_VARIABLE = 'DUALARM_EXECUTOR'
 SPIN_TIMEOUT = 0.1     # [s] the longest one spin_once waits: how late a stop is noticed
 TEARDOWN_TIMEOUT = 5.0  # [s] after the spin ends: a node still tearing down is hung
+HANG_SIGNAL = signal.SIGUSR1   # dumps every thread's traceback to stderr (the node's log)
 
 
 def executor_kind() -> str:
@@ -83,6 +85,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     the context goes down within 0.5 s of such an error, it was the shutdown, not a fault,
     and the exit stays clean; otherwise the error is raised.
     """
+    # a process the starter finds hung at its stop gets SIGUSR1 first: every thread's stack
+    # goes to the log, where the hang can be read (SIGUSR1's default would end the process)
+    faulthandler.register(HANG_SIGNAL, all_threads=True)
     rclpy.init(args=args)
     try:
         node = make_node()
