@@ -54,6 +54,34 @@ def graph_environment(domain_id: int) -> dict[str, str]:
     return env
 
 
+@contextlib.contextmanager
+def graph_context():
+    """Yield an rclpy context on a private domain, with the starter's DDS set-up."""
+    import rclpy
+
+    with private_domain() as domain_id:
+        use_dds_environment(graph_environment(domain_id))
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        try:
+            yield context
+        finally:
+            rclpy.shutdown(context=context)
+
+
+@contextlib.contextmanager
+def graph_nodes(context, *names: str):
+    """Yield plain rclpy nodes of these names on ``context``; destroy them after."""
+    import rclpy
+
+    made = [rclpy.create_node(name, context=context) for name in names]
+    try:
+        yield made
+    finally:
+        for node in made:
+            node.destroy_node()
+
+
 def start_python(script: Path, *args: str, env: dict[str, str]) -> subprocess.Popen:
     """Start a Python script of this environment as a process of the graph."""
     return subprocess.Popen([sys.executable, str(script), *args], env=env,

@@ -12,7 +12,6 @@ to the bit (tests/test_run_cell.py).
 """
 
 import array
-import contextlib
 import time
 
 from builtin_interfaces.msg import Time
@@ -23,10 +22,9 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterEvent
-import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-from ros_graph import graph_environment, private_domain
+from ros_graph import graph_context, graph_nodes
 from rosgraph_msgs.msg import Clock
 from rosidl_parser.definition import (
     AbstractNestedType,
@@ -39,7 +37,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from dualarm_control.nodes import cdr
-from dualarm_control.nodes.cell import use_dds_environment
 from dualarm_control.nodes.intra_process import IntraProcessBus
 from dualarm_control.nodes.runner import make_executor
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
@@ -167,24 +164,8 @@ def test_a_fixed_array_of_the_wrong_size_is_refused():
 @pytest.fixture
 def context():
     """An rclpy context on a private domain, with the starter's DDS set-up (loopback UDP)."""
-    with private_domain() as domain_id:
-        use_dds_environment(graph_environment(domain_id))
-        context = rclpy.Context()
-        rclpy.init(context=context)
-        try:
-            yield context
-        finally:
-            rclpy.shutdown(context=context)
-
-
-@contextlib.contextmanager
-def nodes(context, *names):
-    made = [rclpy.create_node(name, context=context) for name in names]
-    try:
-        yield made
-    finally:
-        for node in made:
-            node.destroy_node()
+    with graph_context() as context:
+        yield context
 
 
 def spin_until(executor, done, timeout=10.0):
@@ -201,7 +182,7 @@ def joint_states(count):
 
 def test_installed_and_plain_endpoints_talk_both_ways_over_dds(context, monkeypatch):
     monkeypatch.delenv(cdr.CDR_VARIABLE, raising=False)
-    with nodes(context, 'fast', 'plain') as (fast, plain):
+    with graph_nodes(context, 'fast', 'plain') as (fast, plain):
         got_fast, got_plain = [], []
         fast.create_subscription(JointState, '/to_fast', got_fast.append, RELIABLE)
         to_plain = fast.create_publisher(JointState, '/to_plain', RELIABLE)
@@ -226,7 +207,7 @@ def test_installed_and_plain_endpoints_talk_both_ways_over_dds(context, monkeypa
 
 
 def test_dualarm_cdr_rclpy_leaves_the_endpoints_to_rclpy(context, monkeypatch):
-    with nodes(context, 'plain') as (node,):
+    with graph_nodes(context, 'plain') as (node,):
         node.create_subscription(JointState, '/x', lambda m: None, RELIABLE)
         publisher = node.create_publisher(JointState, '/x', RELIABLE)
         publish = publisher.publish
@@ -240,7 +221,7 @@ def test_dualarm_cdr_rclpy_leaves_the_endpoints_to_rclpy(context, monkeypatch):
 
 def test_the_bus_gives_an_installed_subscription_the_message_itself(context, monkeypatch):
     monkeypatch.delenv(cdr.CDR_VARIABLE, raising=False)
-    with nodes(context, 'talker', 'listener') as (talker, listener):
+    with graph_nodes(context, 'talker', 'listener') as (talker, listener):
         got, recorded = [], []
         listener.create_subscription(JointState, '/x', got.append, RELIABLE)
         listener.create_subscription(JointState, '/x', recorded.append, RELIABLE, raw=True)

@@ -8,17 +8,14 @@ as it is created. The whole cell composed gives the run the processes give, to t
 tests/test_run_cell.py.
 """
 
-import contextlib
 import time
 
 import pytest
-import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
-from ros_graph import graph_environment, private_domain
+from rclpy.serialization import deserialize_message
+from ros_graph import graph_context, graph_nodes
 from std_msgs.msg import Float64, String
 
-from dualarm_control.nodes.cell import use_dds_environment
 from dualarm_control.nodes.intra_process import IntraProcessBus
 from dualarm_control.nodes.runner import make_executor
 
@@ -30,14 +27,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 @pytest.fixture
 def context():
     """An rclpy context on a private domain, with the starter's DDS set-up (loopback UDP)."""
-    with private_domain() as domain_id:
-        use_dds_environment(graph_environment(domain_id))
-        context = rclpy.Context()
-        rclpy.init(context=context)
-        try:
-            yield context
-        finally:
-            rclpy.shutdown(context=context)
+    with graph_context() as context:
+        yield context
 
 
 def spin_until(executor, bus, done, timeout=10.0):
@@ -49,18 +40,8 @@ def spin_until(executor, bus, done, timeout=10.0):
         executor.spin_once(timeout_sec=0.01)
 
 
-@contextlib.contextmanager
-def nodes(context, *names):
-    made = [rclpy.create_node(name, context=context) for name in names]
-    try:
-        yield made
-    finally:
-        for node in made:
-            node.destroy_node()
-
-
 def test_messages_go_in_order_by_reference_and_raw_as_bytes(context):
-    with nodes(context, 'talker', 'listener') as (talker, listener):
+    with graph_nodes(context, 'talker', 'listener') as (talker, listener):
         got, raw = [], []
         listener.create_subscription(Float64, '/x', got.append, RELIABLE)
         listener.create_subscription(Float64, '/x', raw.append, RELIABLE, raw=True)
@@ -74,12 +55,13 @@ def test_messages_go_in_order_by_reference_and_raw_as_bytes(context):
         assert bus.pending and got == []                   # delivered by drain, not publish
         assert bus.drain(1.0) == 40 and not bus.pending
         assert all(a is b for a, b in zip(got, sent, strict=True))
-        assert raw == [serialize_message(msg) for msg in sent]
+        assert all(type(data) is bytes for data in raw)     # the codec's CDR (nodes/cdr.py)
+        assert [deserialize_message(data, Float64) for data in raw] == sent
         assert publisher.get_subscription_count() == 2     # the two taken over, no DDS one
 
 
 def test_callbacks_that_publish_are_served_in_order_and_drain_keeps_its_budget(context):
-    with nodes(context, 'ping', 'pong') as (ping, pong):
+    with graph_nodes(context, 'ping', 'pong') as (ping, pong):
         to_pong = ping.create_publisher(Float64, '/ping', RELIABLE)
         to_ping = pong.create_publisher(Float64, '/pong', RELIABLE)
         seen = []
@@ -101,7 +83,7 @@ def test_callbacks_that_publish_are_served_in_order_and_drain_keeps_its_budget(c
 
 def test_what_the_nodes_create_later_joins_the_bus(context):
     # a recorder subscribes to each topic it discovers: over DDS it fell behind and lost
-    with nodes(context, 'talker', 'listener', 'recorder') as (talker, listener, recorder):
+    with graph_nodes(context, 'talker', 'listener', 'recorder') as (talker, listener, recorder):
         got, recorded, late_topic = [], [], []
         listener.create_subscription(Float64, '/x', got.append, RELIABLE)
         publisher = talker.create_publisher(Float64, '/x', RELIABLE)
@@ -120,11 +102,11 @@ def test_what_the_nodes_create_later_joins_the_bus(context):
             lonely.publish(msg)
         assert bus.drain(1.0) == 30
         assert [m.data for m in got] == [m.data for m in late_topic] == list(range(10))
-        assert recorded == [serialize_message(msg) for msg in sent]
+        assert [deserialize_message(data, Float64) for data in recorded] == sent
 
 
 def test_a_slow_reader_keeps_its_depth_of_newest_messages(context):
-    with nodes(context, 'talker', 'listener') as (talker, listener):
+    with graph_nodes(context, 'talker', 'listener') as (talker, listener):
         got = []
         listener.create_subscription(Float64, '/x', got.append, 5)
         publisher = talker.create_publisher(Float64, '/x', 5)
@@ -139,7 +121,7 @@ def test_a_slow_reader_keeps_its_depth_of_newest_messages(context):
 
 def test_latched_topics_and_readers_outside_stay_on_dds(context):
     executor = make_executor(context=context)
-    with nodes(context, 'talker', 'listener', 'outsider') as (talker, listener, outsider):
+    with graph_nodes(context, 'talker', 'listener', 'outsider') as (talker, listener, outsider):
         for node in (talker, listener, outsider):
             executor.add_node(node)
         latched_got, local, outside = [], [], []
@@ -167,7 +149,7 @@ def test_latched_topics_and_readers_outside_stay_on_dds(context):
 
 def test_a_publisher_outside_a_taken_over_topic_is_named(context):
     executor = make_executor(context=context)
-    with nodes(context, 'talker', 'listener', 'intruder') as (talker, listener, intruder):
+    with graph_nodes(context, 'talker', 'listener', 'intruder') as (talker, listener, intruder):
         executor.add_node(listener)
         got = []
         listener.create_subscription(Float64, '/x', got.append, RELIABLE)
