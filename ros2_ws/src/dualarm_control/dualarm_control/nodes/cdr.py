@@ -98,8 +98,8 @@ def codec_for(msg_type: type) -> Codec | None:
         if _supported_platform():
             try:
                 codec = Codec(msg_type)
-            except UnsupportedTypeError:
-                codec = None
+            except Exception:     # noqa: BLE001 - not covered (or a generated class of
+                codec = None      # another rosidl, without the slots it fills): rclpy's
             if codec is not None and not _agrees_with_rclpy(codec):
                 codec = None
         _CODECS[msg_type] = codec
