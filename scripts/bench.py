@@ -46,6 +46,10 @@ The core, in this process:
                       scenario, Strategy 1, estimator included): the ceiling of the graph
   bag_write_msgs_per_s, bag_read_msgs_per_s  bag.py writing and reading JointState
                       messages (CDR, 6 joints) in the rosbag2 MCAP profile
+  cdr_<type>_encode_us, cdr_<type>_decode_us  a loop message (joint_state: 6 joints;
+                      wrench_stamped) to and from CDR by nodes/cdr.py's codec, what every
+                      node's DDS endpoint does; rclpy_<type>_serialize_us and
+                      rclpy_<type>_deserialize_us the same by rclpy (its typed path)
 
 --baseline GIT_REF measures the same figures of another commit (e.g. the one before a
 change) in the same run: it is checked out into out/bench-baseline/<commit> (a git worktree
@@ -55,10 +59,10 @@ both see the same machine load. The JSON gets ``baseline`` (its figures) and ``s
 (current over baseline for rates, baseline over current for times).
 
 --env KEY=VALUE goes to the graph's processes, e.g. DUALARM_EXECUTOR=single (rclpy's
-SingleThreadedExecutor instead of the EventsExecutor, see nodes/runner.py) or
-ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, the
-starter's default, rmw_fastrtps sets up shared memory and UDP itself, whatever
-FASTDDS_BUILTIN_TRANSPORTS says; SUBNET lets FASTDDS_BUILTIN_TRANSPORTS=UDPv4 choose UDP).
+SingleThreadedExecutor instead of the EventsExecutor, see nodes/runner.py),
+DUALARM_CDR=rclpy (rclpy's message conversions on DDS instead of nodes/cdr.py's codecs) or
+ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (the starter's default is its Fast DDS profile, UDP
+on 127.0.0.1 under SYSTEM_DEFAULT; under LOCALHOST rmw_fastrtps would add shared memory).
 """
 
 import argparse
@@ -221,6 +225,37 @@ def bench_bag(messages: int, repeats: int) -> tuple[float, float]:
             count = sum(1 for _ in read_messages(path))
             reads.append(count / (time.perf_counter() - start))
     return statistics.median(writes), statistics.median(reads)
+
+
+def bench_cdr(calls: int, repeats: int) -> dict[str, float]:
+    """Return the median us per call of the codecs and of rclpy, both ways, per loop type."""
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    from dualarm_control.nodes import cdr
+
+    joints = [f'leader_joint_{j}' for j in range(1, 7)]
+    samples = {'joint_state': JointState(name=joints, position=[0.1] * 6, velocity=[0.2] * 6,
+                                         effort=[0.3] * 6),
+               'wrench_stamped': WrenchStamped()}
+    samples['wrench_stamped'].header.frame_id = 'leader_ft_sensor'
+    figures = {}
+    for name, msg in samples.items():
+        codec, data = cdr.codec_for(type(msg)), serialize_message(msg)
+        for key, call, argument in (
+                (f'cdr_{name}_encode_us', codec.encode, (msg,)),
+                (f'cdr_{name}_decode_us', codec.decode, (data,)),
+                (f'rclpy_{name}_serialize_us', serialize_message, (msg,)),
+                (f'rclpy_{name}_deserialize_us', deserialize_message, (data, type(msg)))):
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                for _ in range(calls):
+                    call(*argument)
+                times.append((time.perf_counter() - start) / calls * 1e6)
+            figures[key] = statistics.median(times)
+    return figures
 
 
 class Checkout:
@@ -392,6 +427,7 @@ def core_figures(quick: bool, repeats: int) -> dict:
     write, read = bench_bag(20_000 if quick else 100_000, repeats)
     figures['bag_write_msgs_per_s'] = write
     figures['bag_read_msgs_per_s'] = read
+    figures.update(bench_cdr(2000 if quick else 20_000, repeats))
     return figures
 
 
