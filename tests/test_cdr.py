@@ -206,6 +206,31 @@ def test_installed_and_plain_endpoints_talk_both_ways_over_dds(context, monkeypa
         executor.shutdown()
 
 
+def test_broken_bytes_are_dropped_with_an_error_and_the_node_goes_on(context, monkeypatch):
+    # a typed rclpy subscription drops them silently; the codec's fallback to rclpy raises,
+    # which from a callback would end the node's spin
+    monkeypatch.delenv(cdr.CDR_VARIABLE, raising=False)
+    with graph_nodes(context, 'fast', 'writer') as (fast, writer):
+        got = []
+        fast.create_subscription(JointState, '/x', got.append, RELIABLE)
+        publisher = writer.create_publisher(JointState, '/x', RELIABLE)
+        assert cdr.install(fast) == ['/x']
+        logged = []
+        monkeypatch.setattr(type(fast.get_logger()), 'error',
+                            lambda self, text, **kwargs: logged.append(text))
+        executor = make_executor(context=context)
+        for node in (fast, writer):
+            executor.add_node(node)
+        spin_until(executor, lambda: publisher.get_subscription_count() == 1)
+        publisher.publish(b'\x00\x01\x00\x00\xff\xff\xff\x7f')     # a huge string length
+        sent = joint_states(1)[0]
+        publisher.publish(sent)
+        spin_until(executor, lambda: len(got) == 1)
+        assert got == [sent]
+        assert len(logged) == 1 and '/x: dropped 8 bytes that are no JointState' in logged[0]
+        executor.shutdown()
+
+
 def test_dualarm_cdr_rclpy_leaves_the_endpoints_to_rclpy(context, monkeypatch):
     with graph_nodes(context, 'plain') as (node,):
         node.create_subscription(JointState, '/x', lambda m: None, RELIABLE)

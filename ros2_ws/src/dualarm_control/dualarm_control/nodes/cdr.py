@@ -439,10 +439,10 @@ def install(node) -> list[str]:
             Subscription.CallbackType.MessageOnly else codec_for(subscription.msg_type)
         if codec is None:
             continue
-        callback, decode = subscription.callback, codec.decode
+        callback = subscription.callback
         replacement = node.create_subscription(
             subscription.msg_type, subscription.topic_name,
-            lambda data, callback=callback, decode=decode: callback(decode(data)),
+            _decoding_callback(callback, codec, subscription.topic_name, node.get_logger()),
             subscription.qos_profile, callback_group=subscription.callback_group, raw=True)
         _TYPED[replacement] = callback
         node.destroy_subscription(subscription)
@@ -454,6 +454,26 @@ def install(node) -> list[str]:
         publisher.publish = _encoding_publish(publisher.publish, codec)
         moved.append(publisher.topic_name)
     return sorted(set(moved))
+
+
+def _decoding_callback(callback: Callable, codec: Codec, topic: str, logger) -> Callable:
+    """Return the raw callback that decodes for ``callback``.
+
+    Bytes that do not decode are dropped with an error (throttled), as a typed subscription
+    drops them (silently), so that a writer of broken bytes cannot stop the node.
+    """
+    decode, name = codec.decode, codec.msg_type.__name__
+
+    def decoding_callback(data: bytes) -> None:
+        try:
+            msg = decode(data)
+        except Exception as error:      # noqa: BLE001 - any broken message is dropped
+            logger.error(f'{topic}: dropped {len(data)} bytes that are no {name}: {error}',
+                         throttle_duration_sec=1.0)
+            return
+        callback(msg)
+
+    return decoding_callback
 
 
 def _encoding_publish(publish: Callable, codec: Codec) -> Callable:
