@@ -19,6 +19,7 @@ import math
 import signal
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
@@ -44,7 +45,8 @@ NODES['leader_position_controller'][2].append('feedforward_timeout:=0.5')
 TOPICS = {'/leader/joint_states': JointState, '/follower/joint_states': JointState,
           '/leader/wrench': WrenchStamped, '/follower/wrench': WrenchStamped,
           '/leader/effort_command': JointState, '/follower/effort_command': JointState,
-          '/compensation/status': CompensationStatus, '/load_estimate': LoadEstimate}
+          '/compensation/status': CompensationStatus, '/load_estimate': LoadEstimate,
+          '/diagnostics': DiagnosticArray}
 EVIDENCE = {   # name -> (a topic only it publishes, messages that show it is back)
     'plant_simulator': ('/leader/joint_states', 20),
     'leader_position_controller': ('/leader/effort_command', 20),
@@ -53,6 +55,20 @@ EVIDENCE = {   # name -> (a topic only it publishes, messages that show it is ba
     'load_estimator': ('/load_estimate', 2),
 }
 RESUMED = 150          # steps at the normal rate after a restart: the graph resumed
+SUPERVISOR_INPUTS = {'leader_position_controller': '/leader/feedforward_wrench lost',
+                     'follower_force_controller': '/follower/compensation_wrench lost'}
+
+
+def arms_took_the_supervisor_again(diagnostics) -> bool:
+    """Whether both arms' /diagnostics, among ``diagnostics``, said the input is not lost."""
+    back = set()
+    for msg in diagnostics:
+        for status in msg.status:
+            key = SUPERVISOR_INPUTS.get(status.name)
+            if key is not None and any(v.key == key and v.value == 'False'
+                                       for v in status.values):
+                back.add(status.name)
+    return back == set(SUPERVISOR_INPUTS)
 DEAD = 3.0             # [s] wall time a node stays dead
 
 
@@ -109,6 +125,13 @@ def test_each_node_killed_and_restarted_mid_run(env):
             if name == 'plant_simulator':
                 listener.wait(lambda heard=heard: len(states) > heard, 60.0, 'the restarted plant')
                 listener.start_plant()
+            if name == 'compensation_supervisor':
+                # the arms take its wrenches again, each once it has discovered the new
+                # writer (which can take longer than the listener's discovery of it)
+                since = len(listener.messages['/diagnostics'])
+                listener.wait(lambda since=since: arms_took_the_supervisor_again(
+                    listener.messages['/diagnostics'][since:]), 60.0,
+                    "both arms taking the restarted supervisor's wrenches")
             listener.wait(lambda t=topic, n=heard + count: len(listener.messages[t]) >= n, 60.0,
                           f'{name} back on {topic}')
             run_for(RESUMED, f'{RESUMED} steps after {name} came back')

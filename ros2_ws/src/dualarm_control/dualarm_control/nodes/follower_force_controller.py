@@ -85,6 +85,7 @@ class FollowerForceController(Node):
         ]
         self._wait_timer = self.create_timer(0.05, self.wait_timer_callback)
         self.health.on_restart = self.restart
+        self.health.extra = self._compensations.diagnostics
         self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
                                f"ki {values['force_ki']:g} 1/s")
 

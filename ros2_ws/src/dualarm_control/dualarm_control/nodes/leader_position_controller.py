@@ -73,6 +73,7 @@ class LeaderPositionController(Node):
         if self._feedforward.wait:
             self._wait_timer = self.create_timer(0.05, self._answer_pending)
         self.health.on_restart = self._feedforward.forget
+        self.health.extra = self._feedforward.diagnostics
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
             f"{values['arm']} leader, trajectory {values['trajectory']}, omega "

@@ -67,6 +67,10 @@ class PreviousStepWrench:
             return None, False
         return self.newest_before(stamp), False
 
+    def diagnostics(self) -> dict:
+        """Return this input's state for the node's /diagnostics: lost (answered without)."""
+        return {f'{self._topic} lost': self.lost, f'{self._topic} timeouts': self.timeouts}
+
     def forget(self) -> None:
         """Drop every wrench (time started again: a restarted plant)."""
         self._wrenches.clear()
