@@ -43,6 +43,7 @@ import numpy as np
 CDR_VARIABLE = 'DUALARM_CDR'
 _CDR_LE = b'\x00\x01\x00\x00'     # encapsulation: plain CDR, little endian, no options
 _NAMES_KEPT = 64      # string sequences an encoder remembers per field (names repeat)
+_NAMES_RECENT = 4     # and a decoder: one type serves the topics of both arms in a node
 
 # rosidl basic type: (struct code, size = alignment, array.array typecode, numpy dtype)
 _BASIC = {
@@ -74,9 +75,9 @@ class Codec:
         generator = _Generator()
         self.source = generator.module(msg_type)
         namespace = dict(generator.constants, _U32=_U32, _ZEROS=_ZEROS, _CDR_LE=_CDR_LE,
-                         _array=array.array, _np=np, _new=object.__new__,
-                         _deserialize=deserialize_message, _strings=_strings,
-                         _string_block=_string_block, _NAMES_KEPT=_NAMES_KEPT)
+                         _CDR_LE_ID=_CDR_LE[:2], _array=array.array, _np=np,
+                         _new=object.__new__, _deserialize=deserialize_message,
+                         _strings=_strings, _string_block=_string_block)
         exec(compile(self.source, f'<cdr codec of {msg_type.__name__}>', 'exec'), namespace)
         self.encode: Callable[[object], bytes] = namespace['encode']
         self.decode: Callable[[bytes], object] = namespace['decode']
@@ -172,15 +173,16 @@ def _agrees_with_rclpy(codec: Codec) -> bool:
     return True
 
 
-def _strings(data: bytes, o: int, last: list) -> tuple[list, int]:
+def _strings(data: bytes, o: int, recent: list) -> tuple[list, int]:
     """Read a sequence of strings at ``o`` (4-aligned); return it and the offset after.
 
-    ``last`` holds the bytes and strings of the field's previous sequence: the loop's joint
-    names are the same every message, and comparing their bytes is cheaper than decoding.
+    ``recent`` holds (bytes, strings) of the field's last few sequences, newest first: the
+    loop's joint names repeat (one arm's or the other's), and comparing their bytes is
+    cheaper than decoding them.
     """
-    block = last[0]
-    if block is not None and data.startswith(block, o):
-        return list(last[1]), o + len(block)
+    for block, strings in recent:
+        if data.startswith(block, o):
+            return list(strings), o + len(block)
     start = o
     count, = _U32.unpack_from(data, o)
     o += 4
@@ -190,7 +192,8 @@ def _strings(data: bytes, o: int, last: list) -> tuple[list, int]:
         n, = _U32.unpack_from(data, o)
         strings.append(data[o + 4:o + 3 + n].decode())
         o += 4 + n
-    last[:] = data[start:o], tuple(strings)
+    recent.insert(0, (data[start:o], tuple(strings)))
+    del recent[_NAMES_RECENT:]
     return strings, o
 
 
@@ -233,14 +236,15 @@ class _Generator:
     def module(self, msg_type: type) -> str:
         decode_root = self._message(msg_type, 'm')
         self._flush_run()
+        root = self._constant('T', msg_type)
         lines = ['def decode(data):',
-                 '    if data[:2] != _CDR_LE[:2]:',
-                 f'        return _deserialize(data, {self._constant("T", msg_type)})',
+                 '    if data[:2] != _CDR_LE_ID:',
+                 f'        return _deserialize(data, {root})',
                  '    try:',
                  '        o = 4']
         lines += ['        ' + line for line in self.decode_lines]
         lines += ['    except Exception:',
-                  f'        return _deserialize(data, {self._constant("T", msg_type)})',
+                  f'        return _deserialize(data, {root})',
                   f'    return {decode_root}',
                   '',
                   'def encode(m):',
@@ -261,13 +265,14 @@ class _Generator:
         )
 
         built = self._name('v')
+        prototype = msg_type()      # its nested messages' classes, its _check_fields
         fields = []
         for name, slot_type in zip(msg_type.get_fields_and_field_types(),
                                    msg_type.SLOT_TYPES, strict=True):
             slot = '_' + name
             source = f'{expression}.{slot}'
             if isinstance(slot_type, NamespacedType):
-                nested = type(getattr(msg_type(), name))
+                nested = type(getattr(prototype, name))
                 local = self._name('e')
                 self._flush_run()
                 self.encode_lines.append(f'{local} = {source}')
@@ -286,7 +291,7 @@ class _Generator:
                 raise UnsupportedTypeError(f'{msg_type.__name__}.{name}: {slot_type!r}')
         self._flush_run()
         cls = self._constant('C', msg_type)
-        check = self._constant('F', msg_type()._check_fields)
+        check = self._constant('F', prototype._check_fields)
         self.decode_lines.append(f'{built} = _new({cls}); {built}._check_fields = {check}')
         for slot, variable in fields:
             self.decode_lines.append(f'{built}.{slot} = {variable}')
@@ -351,7 +356,7 @@ class _Generator:
         fixed = isinstance(slot_type, Array)
         if isinstance(element, AbstractString) and not fixed \
                 and not type(element).__name__.endswith('WString'):
-            kept = self._constant('K', [None, None])
+            kept = self._constant('K', [])
             encoded = self._constant('K', {})
             self.decode_lines += ['o += -o & 3',
                                   f'{variable}, o = _strings(data, o, {kept})']
