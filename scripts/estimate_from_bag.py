@@ -53,7 +53,7 @@ def run(bag: Path, values: dict):
     from sensor_msgs.msg import JointState
 
     from dualarm_control.nodes import conversions
-    from dualarm_control.nodes.cdr import deserialize as deserialize_message
+    from dualarm_control.nodes.cdr import deserialize
     from dualarm_control.nodes.load_estimator import estimator_input
     from dualarm_msgs.msg import LoadEstimate
 
@@ -65,12 +65,12 @@ def run(bag: Path, values: dict):
     estimates, live, rejected = [], [], 0
     for topic, _type, data, _log, _publish in read_messages(bag):
         if topic == '/load_estimate':
-            live.append(deserialize_message(data, LoadEstimate))
+            live.append(deserialize(data, LoadEstimate))
             continue
         name = TOPICS.get(topic)
         if name is None:
             continue
-        msg = deserialize_message(data, types[name])
+        msg = deserialize(data, types[name])
         try:
             value = estimator_input(estimator, name, msg)
         except conversions.MessageError:

@@ -246,12 +246,13 @@ def dds_environment(env: Mapping[str, str]) -> dict[str, str]:
     if env.get('ROS_LOCALHOST_ONLY') == '1':
         scope = 'LOCALHOST'      # rcl: it overrides the range
     profile = env.get(PROFILE_VARIABLE, '')
-    if profile and profile == str(share(*DDS_PROFILE)):
-        # this profile is the set-up itself (a shell that sourced scripts/env.sh), not a
-        # choice of the caller's: with LOCALHOST exported after it, rmw_fastrtps would add
-        # its shared memory to it (measured: every node had a dds.shm receive thread)
+    if profile == str(share(*DDS_PROFILE)):
+        # the set-up's own profile (a shell that sourced scripts/env.sh) is no choice of the
+        # caller's, nor the range it set beside it: with LOCALHOST exported after it,
+        # rmw_fastrtps would add its shared memory (measured: a dds.shm thread in every node)
         profile = ''
-        scope = '' if scope == 'SYSTEM_DEFAULT' else scope
+        if scope == 'SYSTEM_DEFAULT':
+            scope = ''
     if profile or scope not in ('', 'LOCALHOST'):
         return env
     return localhost_environment(env)
