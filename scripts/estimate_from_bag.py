@@ -80,10 +80,7 @@ def run(bag: Path, values: dict):
                                 value)
         if estimate is not None:
             estimates.append(estimate)
-    estimates += stream.flush()              # the live node's once its inputs stop
-    final = estimator.estimate()
-    if not estimates or estimates[-1].samples != final.samples:
-        estimates.append(final)
+    estimates += stream.close()              # the live node's once its inputs stop
     return estimates, live, rejected
 
 

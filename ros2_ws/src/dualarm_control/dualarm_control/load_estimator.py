@@ -792,6 +792,7 @@ class EstimationStream:
         self._next: int | None = None
         self._statistics: Statistics | None = None     # due, not finished
         self._finished: deque[Estimate] = deque()      # finished, not returned yet
+        self._returned: int | None = None               # samples of the last one returned
 
     def offer(self, stamp_ns: int, name: str, value) -> Estimate | None:
         """Take one input; return the estimate when one is due, else None.
@@ -818,7 +819,11 @@ class EstimationStream:
         if due:
             self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
         if not self.spread:
-            return self.estimator.estimate() if due else None
+            if not due:
+                return None
+            ready = self.estimator.estimate()
+            self._returned = ready.samples
+            return ready
         ready = self._finished.popleft() if self._finished else None
         if self._statistics is not None:
             self._finished.append(self.estimator.finish(self._statistics))
@@ -828,9 +833,11 @@ class EstimationStream:
             if not isinstance(statistics, Estimate):
                 self._statistics = statistics
             elif ready is None and not self._finished:
-                return statistics                              # nothing more to it
+                ready = statistics                             # nothing more to it
             else:
                 self._finished.append(statistics)
+        if ready is not None:
+            self._returned = ready.samples
         return ready
 
     @property
@@ -845,6 +852,22 @@ class EstimationStream:
             self._statistics = None
         ready = list(self._finished)
         self._finished.clear()
+        if ready:
+            self._returned = ready[-1].samples
+        return ready
+
+    def close(self) -> list[Estimate]:
+        """The inputs ended: :meth:`flush`, then the estimate of every sample if it is new.
+
+        New: samples came after the last estimate returned (or none was), else that one
+        stands; estimating again would project again from a different guess, the same
+        point but not the same bits. The node publishes these at its shutdown and
+        scripts/estimate_from_bag.py appends them at the bag's end.
+        """
+        ready = self.flush()
+        if self._returned != self.estimator.samples:
+            ready.append(self.estimator.estimate())
+            self._returned = ready[-1].samples
         return ready
 
 

@@ -363,6 +363,25 @@ def test_a_spread_stream_gives_the_same_estimates_two_samples_later(period_ns):
         assert_same_estimate(got, expected)
 
 
+@pytest.mark.parametrize('spread', [False, True])
+def test_closing_a_stream_estimates_again_only_when_samples_came_after_the_last(spread):
+    motion = sine_motion(701, MASS, tuple(COM), to_tuple(flat_panel()))
+    samples = noisy_samples(motion, np.random.default_rng(3).normal(size=(701, 6)) * SIGMA)
+    # the last sample (0.7 s) is due: what close() gives is what was in flight, nothing more
+    # (estimating again would project again from another guess: other bits)
+    returned, stream = stream_estimates(samples, spread=spread)
+    tail = stream.close()
+    assert len(tail) == (1 if spread else 0) and stream.close() == []
+    last = (returned + [(None, e) for e in tail])[-1][1]
+    assert last.samples == stream.estimator.samples
+    # five samples after the due one: one more estimate, of all of them, once
+    returned, stream = stream_estimates(samples[:696], spread=spread)
+    tail = stream.close()
+    assert [e.samples for e in tail][-1] == stream.estimator.samples
+    assert tail[-1].samples > (returned + [(None, e) for e in tail[:-1]])[-1][1].samples
+    assert stream.close() == []
+
+
 def test_an_estimate_far_from_any_rigid_body_stays_inconsistent():
     sigma = np.diag([0.04, 0.0225, -0.005])                 # a negative second moment
     motion = sine_motion(1500, MASS, tuple(COM), to_tuple(np.trace(sigma) * np.eye(3) - sigma))

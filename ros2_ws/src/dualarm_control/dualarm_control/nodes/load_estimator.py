@@ -160,9 +160,10 @@ class LoadEstimatorNode(Node):
         return response
 
     def on_shutdown(self) -> None:
-        """Publish the final estimate before the node goes."""
+        """Publish what is in flight and the estimate of every sample, if new, and go."""
         try:
-            self.publish()
+            for estimate in self._stream.close():
+                self._publish(estimate)
         except Exception:           # noqa: BLE001 - the context may already be down
             pass
 
