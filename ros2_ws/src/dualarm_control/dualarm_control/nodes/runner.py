@@ -28,6 +28,7 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from dualarm_control.nodes import cdr
 from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
@@ -68,27 +69,59 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
-def spin(executor, context=None) -> None:
-    """Spin ``executor`` until its context shuts down (ExternalShutdownException, or return).
+def spin(executor, context=None, stopped: Callable[[], bool] = lambda: False) -> None:
+    """Spin ``executor`` until its context shuts down or ``stopped()`` (checked per spin).
 
     Never ``executor.spin()`` (see the module's docstring).
     """
-    while rclpy.ok(context=context):
+    while rclpy.ok(context=context) and not stopped():
         executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+
+
+class StopRequest:
+    """SIGINT and SIGTERM noted as a request to stop, never raised into a callback.
+
+    rclpy's own handlers shut the context down from the signal and let Python raise
+    KeyboardInterrupt wherever the main thread is: once inside the recorder's flush of its
+    bag (mcap's chunk half written), whose close then failed, the bag without its summary,
+    the recorder's exit 1. With these the spin ends after the callback running, within
+    SPIN_TIMEOUT, and the node shuts down in order.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        """Note no signal yet."""
+        self.received: int | None = None
+
+    def install(self) -> None:
+        """Take SIGINT and SIGTERM (call from the main thread, before rclpy.init)."""
+        for number in self.SIGNALS:
+            signal.signal(number, self._handler)
+
+    def _handler(self, number, frame) -> None:
+        del frame
+        self.received = self.received or number
+
+    def __call__(self) -> bool:
+        """Whether a stop was asked for."""
+        return self.received is not None
 
 
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     """Run ``make_node()`` until Ctrl-C / SIGTERM; exit 2 naming a bad parameter at start.
 
-    Ctrl-C racing the executor can raise from inside rclpy (an RCLError 'context is
-    invalid' from a callback still publishing, or a RuntimeError from take_message): when
-    the context goes down within 0.5 s of such an error, it was the shutdown, not a fault,
-    and the exit stays clean; otherwise the error is raised.
+    SIGINT and SIGTERM end the spin between callbacks (:class:`StopRequest`), then the node
+    shuts down (its ``on_shutdown`` first). An error raised from inside rclpy while the
+    context goes down (an external shutdown) is no fault when the context is down within
+    0.5 s of it, and the exit stays clean; otherwise the error is raised.
     """
     # a process the starter finds hung at its stop gets SIGUSR1 first: every thread's stack
     # goes to the log, where the hang can be read (SIGUSR1's default would end the process)
     faulthandler.register(HANG_SIGNAL, all_threads=True)
-    rclpy.init(args=args)
+    stop = StopRequest()
+    stop.install()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = make_node()
     except STARTUP_PARAMETER_ERRORS as error:
@@ -101,7 +134,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     try:
         executor.add_node(node)
         freeze_heap()
-        spin(executor)
+        spin(executor, stopped=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:                   # noqa: BLE001 - re-raised unless shutting down
