@@ -857,7 +857,7 @@ class EstimationStream:
         return ready
 
     def close(self) -> list[Estimate]:
-        """The inputs ended: :meth:`flush`, then the estimate of every sample if it is new.
+        """Return :meth:`flush`, then the estimate of every sample if new: the inputs ended.
 
         New: samples came after the last estimate returned (or none was), else that one
         stands; estimating again would project again from a different guess, the same
