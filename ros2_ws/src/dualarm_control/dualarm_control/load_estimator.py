@@ -102,6 +102,7 @@ differentiation window (and is counted), without losing what was accumulated.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Generator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -239,7 +240,7 @@ class Estimate:
 class Statistics:
     """Least squares over the samples taken, before consistency and status.
 
-    The first half of an estimate (:meth:`LoadEstimator.statistics`).
+    The first pieces of an estimate (:meth:`LoadEstimator.estimate_pieces`).
     """
 
     stamp_ns: int
@@ -309,6 +310,15 @@ def _column_scaled_svd(r_ww: Matrix) -> tuple[Matrix, Vector, Matrix, Vector, Ve
     u, singular, vt = np.linalg.svd(r_ww / scale)
     condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else float('inf')
     return u, singular, vt, scale, singular > singular[0] * 1e-12, condition
+
+
+def run_pieces(pieces: Generator[None, None, Estimate]) -> Estimate:
+    """Run a generator of pieces (:meth:`LoadEstimator.estimate_pieces`) to its result."""
+    while True:
+        try:
+            next(pieces)
+        except StopIteration as done:
+            return done.value
 
 
 def _robust_weights(squares: Matrix) -> Vector:
@@ -618,24 +628,28 @@ class LoadEstimator:
         """Return the least-squares estimate over every sample taken (Eqs. 20-22)."""
         if self._cached is not None:
             return self._cached
-        return self._store(self.finish(self.statistics()))
+        return self._store(run_pieces(self.estimate_pieces()))
 
-    def statistics(self) -> Statistics | Estimate:
-        """Return the first half of :meth:`estimate`: least squares and its statistics.
+    def estimate_pieces(self) -> Generator[None, None, Estimate]:
+        """Make :meth:`estimate` piece by piece: a generator that yields between the pieces.
 
-        Or the estimate itself when there is nothing more to it (too few samples yet).
-        :meth:`finish` makes the estimate from it; samples taken in between do not change
-        it (EstimationStream spreads the two over consecutive samples).
+        Its first piece (up to the first yield) reads every sample taken so far; what is
+        taken after it changes nothing. The pieces: least squares (the solution, its
+        covariance, the ring's residuals), their serial correlation, the projection onto
+        consistent parameters (only when the solution is not consistent), the status and
+        message; it returns the estimate (StopIteration.value, :func:`run_pieces`).
+        EstimationStream(spread=True) runs one piece per sample of a 1 kHz loop.
         """
         self._fold()
         p = self.unknowns
         stamp = self._newest_used if self._newest_used is not None else -1
         counts = {'rejected_outliers': self.rejected_outliers,
                   'rejected_saturated': self.rejected_saturated}
-        if self.samples * 6 < p + 1 or self._r.shape[0] < p:
-            return Estimate(stamp, COLLECTING, f'{self.samples} samples' + self._rejections(),
+        samples, frozen, rejections = self.samples, self.frozen, self._rejections()
+        if samples * 6 < p + 1 or self._r.shape[0] < p:
+            return Estimate(stamp, COLLECTING, f'{samples} samples' + rejections,
                             np.zeros(10), np.zeros((10, 10)), np.zeros(6), float('inf'),
-                            np.zeros(6), self.samples, False, raw_parameters=np.zeros(10),
+                            np.zeros(6), samples, False, raw_parameters=np.zeros(10),
                             **counts)
         r_ww, r_wy = self._r[:p, :p], self._r[:p, p]
         rss = float(np.sum(self._r[p:, p] ** 2))
@@ -644,24 +658,25 @@ class LoadEstimator:
         dof = max(6.0 * self._weight - p, 1.0)
         variance = (rss + float(np.sum((r_wy - r_ww @ solution) ** 2))) / dof
         inverse = (vt[keep].T / singular[keep] ** 2) @ vt[keep] / np.outer(scale, scale)
-        inflation = serial_correlation_factor(self._ring_residuals(solution),
-                                              self.settings.correlation_batch)
+        residuals = self._ring_residuals(solution)
         augmented = np.append(solution, -1.0)
         residual_rms = np.sqrt(np.maximum(
-            np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / self.samples)
-        return Statistics(stamp, self.samples, self.frozen, self._rejections(), counts,
-                          solution, inflation * variance * inverse, condition, inflation,
-                          vt, residual_rms)
-
-    def finish(self, statistics: Statistics | Estimate) -> Estimate:
-        """Return the estimate of :meth:`statistics`' result: consistency, status, message."""
-        if isinstance(statistics, Estimate):
-            return statistics
-        solution, covariance = statistics.solution, statistics.covariance
-        condition, inflation = statistics.condition, statistics.inflation
+            np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / samples)
+        yield
+        inflation = serial_correlation_factor(residuals, self.settings.correlation_batch)
+        statistics = Statistics(stamp, samples, frozen, rejections, counts, solution,
+                                inflation * variance * inverse, condition, inflation, vt,
+                                residual_rms)
+        covariance = statistics.covariance
         raw = solution[:10]
         bias = solution[10:] if self.settings.estimate_bias else np.zeros(6)
-        parameters, distance, failure = self._consistent(raw, covariance[:10, :10], condition)
+        if is_physically_consistent(raw):
+            parameters, distance, failure = raw, 0.0, ''
+        else:
+            yield
+            parameters, distance, failure = self._projected(raw, covariance[:10, :10],
+                                                            condition)
+        yield
         consistent = parameters is not None
         projected = consistent and distance > 0.0
         parameters = raw if parameters is None else parameters
@@ -670,21 +685,18 @@ class LoadEstimator:
         mass, com, inertia = float('nan'), np.full(3, np.nan), np.full((3, 3), np.nan)
         if parameters[0] > 0:
             mass, com, inertia = split_parameter_vector(parameters)
-        return Estimate(statistics.stamp_ns, status, message + statistics.rejections,
-                        parameters, covariance[:10, :10], bias, condition,
-                        statistics.residual_rms, statistics.samples, consistent, mass, com,
-                        inertia, raw, projected, distance, inflation, **statistics.counts)
+        return Estimate(stamp, status, message + rejections, parameters, covariance[:10, :10],
+                        bias, condition, residual_rms, samples, consistent, mass, com,
+                        inertia, raw, projected, distance, inflation, **counts)
 
-    def _consistent(self, raw: Vector, covariance: Matrix,
-                    condition: float) -> tuple[Vector | None, float, str]:
+    def _projected(self, raw: Vector, covariance: Matrix,
+                   condition: float) -> tuple[Vector | None, float, str]:
         """Return the consistent L to report (None: none), the move's distance, and why not.
 
-        ``raw`` itself when consistent (distance 0); else its projection when that moves it
-        by at most ``consistency_gate`` (a Mahalanobis distance); else None with the
-        distance (nan when no projection was found: the reason is given).
+        For an inconsistent ``raw``: its projection when that moves it by at most
+        ``consistency_gate`` (a Mahalanobis distance); else None with the distance (nan
+        when no projection was found: the reason is given).
         """
-        if is_physically_consistent(raw):
-            return raw, 0.0, ''
         if not condition < self.settings.max_condition:
             return None, float('nan'), 'not identified'
         try:
@@ -760,16 +772,18 @@ class EstimationStream:
     time after it. The node and scripts/estimate_from_bag.py both run this, so a bag
     replayed offline gives the live node's estimates.
 
-    With ``spread``, an estimate's work is spread over the sample it is due at and the two
-    after it, so that no one sample of a 1 kHz loop carries all of it: its statistics
-    (:meth:`LoadEstimator.statistics`: least squares, the ring's serial correlation), then
-    its consistency and status (:meth:`LoadEstimator.finish`: the projection), then it is
-    returned (the node's message and publication). It is the estimate of the samples up to
-    the one it was due at, whatever came after; one that needs no more work (too few
-    samples) is returned at once; :meth:`flush` finishes those in flight (the inputs
+    With ``spread``, an estimate's work is spread over the sample it is due at and the ones
+    after it, a piece a sample (:meth:`LoadEstimator.estimate_pieces`: least squares, their
+    serial correlation, the projection if one is needed, the status), so that no one sample
+    of a 1 kHz loop carries all of it, and it is returned at the sample after its last
+    piece (the node's message and publication): three or four samples late. It is the
+    estimate of the samples up to the one it was due at, whatever came after, the same to
+    the bit; one that needs no more work (too few samples) is returned at once; estimates
+    come out in the order they fell due; :meth:`flush` finishes those in flight (the inputs
     stopped). Measured in a composed --realtime run: the due sample's callback took
     1.0-1.3 ms with everything at once, and that step's period about 2 ms (1 % of the
-    periods: the p99 of their deviation).
+    periods: the p99 of their deviation); in two halves (least squares; projection and
+    status) 0.24-0.42 and 0.28-0.53 ms a piece.
     """
 
     INPUTS = ('leader_state', 'follower_state', 'leader_wrench', 'follower_wrench')
@@ -790,7 +804,8 @@ class EstimationStream:
         self._inputs: dict[int, dict[str, object]] = {}
         self._taken: int | None = None
         self._next: int | None = None
-        self._statistics: Statistics | None = None     # due, not finished
+        # due, not finished: [its pieces, its estimate once they ran], oldest first
+        self._pieces: deque[list] = deque()
         self._finished: deque[Estimate] = deque()      # finished, not returned yet
         self._returned: int | None = None               # samples of the last one returned
 
@@ -825,31 +840,44 @@ class EstimationStream:
             self._returned = ready.samples
             return ready
         ready = self._finished.popleft() if self._finished else None
-        if self._statistics is not None:
-            self._finished.append(self.estimator.finish(self._statistics))
-            self._statistics = None
+        for entry in self._pieces:                   # one more piece of each in flight
+            self._advance(entry)
         if due:
-            statistics = self.estimator.statistics()
-            if not isinstance(statistics, Estimate):
-                self._statistics = statistics
-            elif ready is None and not self._finished:
-                ready = statistics                             # nothing more to it
-            else:
-                self._finished.append(statistics)
+            entry = [self.estimator.estimate_pieces(), None]
+            self._pieces.append(entry)
+            self._advance(entry)                     # its first piece: the samples so far
+        self._retire()
+        if ready is None and self._finished and not self._pieces and due:
+            ready = self._finished.popleft()         # nothing more to it (too few samples)
         if ready is not None:
             self._returned = ready.samples
         return ready
 
+    @staticmethod
+    def _advance(entry: list) -> None:
+        """Run the next piece of an estimate in flight; keep its estimate when done."""
+        if entry[1] is None:
+            try:
+                next(entry[0])
+            except StopIteration as done:
+                entry[1] = done.value
+
+    def _retire(self) -> None:
+        """Move the finished estimates at the head of the ones in flight to the finished."""
+        while self._pieces and self._pieces[0][1] is not None:
+            self._finished.append(self._pieces.popleft()[1])
+
     @property
     def in_flight(self) -> bool:
         """Whether an estimate is due but not returned yet (``spread``)."""
-        return self._statistics is not None or bool(self._finished)
+        return bool(self._pieces) or bool(self._finished)
 
     def flush(self) -> list[Estimate]:
         """Return the estimates in flight, finished, oldest first (none in flight after)."""
-        if self._statistics is not None:
-            self._finished.append(self.estimator.finish(self._statistics))
-            self._statistics = None
+        for entry in self._pieces:
+            if entry[1] is None:
+                entry[1] = run_pieces(entry[0])
+        self._retire()
         ready = list(self._finished)
         self._finished.clear()
         if ready:
@@ -928,9 +956,10 @@ def estimator_parameters():
         ParameterSpec('publish_period', 0.1,
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
         ParameterSpec('spread_estimate', False,
-                      "spread each estimate's work over the sample it is due at and the two "
-                      'after it, published two samples late (for a 1 kHz loop in the same '
-                      'process: run_cell.py --realtime sets it) [bool]'),
+                      "spread each estimate's work over the sample it is due at and the "
+                      'next ones, a piece a sample, published three or four samples late '
+                      '(for a 1 kHz loop in the same process: run_cell.py --realtime sets '
+                      'it) [bool]'),
     ))
 
 

@@ -342,7 +342,7 @@ def assert_same_estimate(a, b):
 
 
 @pytest.mark.parametrize('period_ns', [100_000_000, 2_000_000, 1_000_000])
-def test_a_spread_stream_gives_the_same_estimates_two_samples_later(period_ns):
+def test_a_spread_stream_gives_the_same_estimates_a_piece_a_sample_later(period_ns):
     # a flat panel: most estimates are projected, the work the spread is for; the last
     # sample (0.7 s) is one an estimate is due at, still in flight at the end
     motion = sine_motion(701, MASS, tuple(COM), to_tuple(flat_panel()))
@@ -356,9 +356,14 @@ def test_a_spread_stream_gives_the_same_estimates_two_samples_later(period_ns):
     assert any(estimate.projected for _, estimate in at_once)
     for (k, expected), (j, got) in zip(at_once, spread, strict=False):
         assert_same_estimate(got, expected)
-        # one with nothing more to it (too few samples) at once, the others two samples
-        # later (later still when estimates fall due every sample and queue up)
-        assert j == k if expected.samples * 6 < 17 else j >= k + 2
+        # one with nothing more to it (too few samples) at once; the others at the sample
+        # after their last piece: least squares, serial correlation, [projection,] status
+        # (later when estimates fall due every sample or two and finish together)
+        if expected.samples * 6 < 17:
+            assert j == k
+        else:
+            lag = 3 + (not is_physically_consistent(expected.raw_parameters))
+            assert j - k == lag if period_ns == 100_000_000 else j - k >= lag
     for (_, expected), got in zip(at_once[len(spread):], tail, strict=True):
         assert_same_estimate(got, expected)
 
