@@ -4,11 +4,14 @@ rclpy's own handlers let Python raise KeyboardInterrupt wherever the main thread
 CI inside the recorder's flush of its bag (mcap's chunk half written), whose close then
 failed and the recorder exited 1. runner.run_node now notes the signal, lets the callback
 running finish, and shuts the node down in order. Here a node signals itself in the middle
-of a callback that goes on working after it.
+of a callback that goes on working after it; and a second signal (Ctrl-C twice) ends a
+callback that does not end.
 """
 
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from ros_graph import graph_environment, private_domain
@@ -51,3 +54,53 @@ def test_a_signal_inside_a_callback_lets_it_finish_then_stops(name):
     for line in ('callback finished 1999999000000', 'shut down in order', 'run_node returned'):
         assert line in output, output
     assert 'KeyboardInterrupt' not in output and 'Traceback' not in output, output
+
+
+STUCK = """
+import time
+from rclpy.node import Node
+from dualarm_control.nodes.runner import run_node
+
+class Stuck(Node):
+    def __init__(self):
+        super().__init__('stuck')
+        self.create_timer(0.05, self.stuck_callback)
+
+    def stuck_callback(self):
+        print('callback started', flush=True)
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end:    # a callback that does not end in time
+            pass
+        print('callback finished', flush=True)
+
+    def on_shutdown(self):
+        print('shut down in order', flush=True)
+
+run_node(Stuck, 'stuck')
+print('run_node returned', flush=True)
+"""
+
+
+def test_a_second_signal_ends_a_callback_that_does_not_end():
+    # the first SIGINT waits for the callback (as above); a second one, as Ctrl-C twice
+    # in a terminal, cuts it short and the node still shuts down in order
+    with private_domain() as domain_id:
+        node = subprocess.Popen([sys.executable, '-c', STUCK], env=graph_environment(domain_id),
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            assert node.stdout.readline().strip() == 'callback started'
+            node.send_signal(signal.SIGINT)
+            with pytest.raises(subprocess.TimeoutExpired):
+                node.wait(timeout=1.0)                   # the first only asks
+            started = time.monotonic()
+            node.send_signal(signal.SIGINT)
+            output = node.communicate(timeout=20)[0]
+            waited = time.monotonic() - started
+        finally:
+            node.kill()
+            node.wait()
+    assert node.returncode == 0, output
+    assert waited < 10.0, output
+    assert 'callback finished' not in output, output
+    for line in ('shut down in order', 'run_node returned'):
+        assert line in output, output

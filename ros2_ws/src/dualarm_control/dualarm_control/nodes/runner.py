@@ -85,7 +85,10 @@ class StopRequest:
     KeyboardInterrupt wherever the main thread is: once inside the recorder's flush of its
     bag (mcap's chunk half written), whose close then failed, the bag without its summary,
     the recorder's exit 1. With these the spin ends after the callback running, within
-    SPIN_TIMEOUT, and the node shuts down in order.
+    SPIN_TIMEOUT, and the node shuts down in order. A second signal while it still spins
+    (a callback that does not end: Ctrl-C twice) raises KeyboardInterrupt there, as rclpy's
+    would have at the first; once the spin is over (``spinning`` false: the node's
+    teardown, which has its own TEARDOWN_TIMEOUT) signals are only noted.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -93,6 +96,7 @@ class StopRequest:
     def __init__(self) -> None:
         """Note no signal yet."""
         self.received: int | None = None
+        self.spinning = False
 
     def install(self) -> None:
         """Take SIGINT and SIGTERM (call from the main thread, before rclpy.init)."""
@@ -101,6 +105,9 @@ class StopRequest:
 
     def _handler(self, number, frame) -> None:
         del frame
+        if self.received is not None and self.spinning:
+            self.spinning = False
+            raise KeyboardInterrupt(f'a second {signal.Signals(number).name}')
         self.received = self.received or number
 
     def __call__(self) -> bool:
@@ -134,6 +141,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
     try:
         executor.add_node(node)
         freeze_heap()
+        stop.spinning = True
         spin(executor, stopped=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -144,6 +152,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         if rclpy.ok():
             raise
     finally:
+        stop.spinning = False
         # a teardown hung in rclpy or DDS (seen once in ~200 stops: a node SIGKILLed by the
         # starter 10 s after its SIGINT, nothing in its log) prints every thread's
         # traceback to the log and exits 1 instead
