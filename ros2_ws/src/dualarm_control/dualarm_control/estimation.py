@@ -13,6 +13,7 @@ I11 I12 I13 I22 I23 I33).
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from dataclasses import dataclass
 import math
 
@@ -208,6 +209,28 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     :return: the projected L (10,) and the Mahalanobis distance d of the move [1].
     :raises ValueError: for m <= 0 or a covariance that is not positive definite.
     """
+    return run_pieces(projection_pieces(parameters, covariance, tolerance, guess))
+
+
+def run_pieces(pieces: Generator[None, None, object]):
+    """Run a generator of pieces of work to its end; return what it returns."""
+    while True:
+        try:
+            next(pieces)
+        except StopIteration as done:
+            return done.value
+
+
+def projection_pieces(parameters: Vector, covariance: NDArray[np.float64],
+                      tolerance: float = 1e-9, guess: Vector | None = None
+                      ) -> Generator[None, None, tuple[Vector, float]]:
+    """Make :func:`project_to_consistent` piece by piece: yield between Newton steps.
+
+    A generator that returns (L, d): the same operations in the same order, so the same
+    bits, with a yield after the set-up, after each Newton step of the boundary's
+    conditions and of the barrier, and after each centring, so that a loop can run one
+    piece at a time (EstimationStream(spread=True)); ValueError as project_to_consistent.
+    """
     estimate = np.asarray(parameters, dtype=float)
     if is_physically_consistent(estimate):
         return estimate.copy(), 0.0
@@ -225,9 +248,10 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     metric = (eigenvectors / eigenvalues) @ eigenvectors.T
     basis = _UNIT_PSEUDO_INERTIAS * scale[:, None, None]
     flat, origin = basis.reshape(10, 16), pseudo_inertia(estimate).reshape(16)
+    yield
     if guess is not None and np.all(np.isfinite(guess)):
-        z = _boundary_projection(metric, basis, origin,
-                                 (np.asarray(guess, dtype=float) - estimate) / scale)
+        z = yield from _boundary_pieces(metric, basis, origin,
+                                        (np.asarray(guess, dtype=float) - estimate) / scale)
         nearest = None if z is None else estimate + scale * z
         if nearest is not None and is_physically_consistent(nearest):
             return nearest, float(np.sqrt(z @ metric @ z))
@@ -275,6 +299,7 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
             if t <= 1e-12:
                 break
             z, current, value = trial, trial_factor, trial_value
+            yield
         if 4.0 * mu < threshold:
             break
         margin = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
@@ -290,12 +315,23 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
                 break
             t *= 0.5
         mu *= 0.1
+        yield
     return estimate + scale * z, float(np.sqrt(z @ metric @ z))
 
 
 def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64],
                          origin: Vector, z: Vector, iterations: int = 12) -> Vector | None:
     """Return the projection's z from a nearby ``z`` by its optimality conditions, or None.
+
+    :func:`_boundary_pieces` run through.
+    """
+    return run_pieces(_boundary_pieces(metric, basis, origin, z, iterations))
+
+
+def _boundary_pieces(metric: NDArray[np.float64], basis: NDArray[np.float64],
+                     origin: Vector, z: Vector,
+                     iterations: int = 12) -> Generator[None, None, Vector | None]:
+    """Make :func:`_boundary_projection`'s z or None, yielding after each Newton step.
 
     In project_to_consistent's coordinates (J(z) = origin + sum_k z_k basis_k, the estimate
     at z = 0, outside): the minimum of z^T metric z / 2 over J(z) >= 0 lies on the boundary.
@@ -349,6 +385,7 @@ def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64]
         z -= step[:10]
         v -= step[10:14]
         lam -= step[14]
+        yield
     else:
         return None
     eigenvalues = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))

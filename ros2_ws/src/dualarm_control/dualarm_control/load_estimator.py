@@ -113,8 +113,9 @@ from dualarm_control.arm_model import ArmModel
 from dualarm_control.estimation import (
     combined_wrench,
     is_physically_consistent,
-    project_to_consistent,
+    projection_pieces,
     regressor,
+    run_pieces,
     serial_correlation_factor,
     skew,
     split_parameter_vector,
@@ -310,15 +311,6 @@ def _column_scaled_svd(r_ww: Matrix) -> tuple[Matrix, Vector, Matrix, Vector, Ve
     u, singular, vt = np.linalg.svd(r_ww / scale)
     condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else float('inf')
     return u, singular, vt, scale, singular > singular[0] * 1e-12, condition
-
-
-def run_pieces(pieces: Generator[None, None, Estimate]) -> Estimate:
-    """Run a generator of pieces (:meth:`LoadEstimator.estimate_pieces`) to its result."""
-    while True:
-        try:
-            next(pieces)
-        except StopIteration as done:
-            return done.value
 
 
 def _robust_weights(squares: Matrix) -> Vector:
@@ -674,8 +666,8 @@ class LoadEstimator:
             parameters, distance, failure = raw, 0.0, ''
         else:
             yield
-            parameters, distance, failure = self._projected(raw, covariance[:10, :10],
-                                                            condition)
+            parameters, distance, failure = yield from self._projection_pieces(
+                raw, covariance[:10, :10], condition)
         yield
         consistent = parameters is not None
         projected = consistent and distance > 0.0
@@ -689,19 +681,20 @@ class LoadEstimator:
                         bias, condition, residual_rms, samples, consistent, mass, com,
                         inertia, raw, projected, distance, inflation, **counts)
 
-    def _projected(self, raw: Vector, covariance: Matrix,
-                   condition: float) -> tuple[Vector | None, float, str]:
-        """Return the consistent L to report (None: none), the move's distance, and why not.
+    def _projection_pieces(self, raw: Vector, covariance: Matrix, condition: float
+                           ) -> Generator[None, None, tuple[Vector | None, float, str]]:
+        """Make the consistent L to report (None: none), the move's distance, and why not.
 
-        For an inconsistent ``raw``: its projection when that moves it by at most
+        For an inconsistent ``raw``: its projection (from the previous one, piece by piece:
+        :func:`~dualarm_control.estimation.projection_pieces`) when that moves it by at most
         ``consistency_gate`` (a Mahalanobis distance); else None with the distance (nan
         when no projection was found: the reason is given).
         """
         if not condition < self.settings.max_condition:
             return None, float('nan'), 'not identified'
         try:
-            nearest, distance = project_to_consistent(raw, covariance,
-                                                      guess=self._projection_guess)
+            nearest, distance = yield from projection_pieces(
+                raw, covariance, guess=self._projection_guess)
         except ValueError as error:
             return None, float('nan'), str(error)
         self._projection_guess = nearest
@@ -774,16 +767,23 @@ class EstimationStream:
 
     With ``spread``, an estimate's work is spread over the sample it is due at and the ones
     after it, a piece a sample (:meth:`LoadEstimator.estimate_pieces`: least squares, their
-    serial correlation, the projection if one is needed, the status), so that no one sample
-    of a 1 kHz loop carries all of it, and it is returned at the sample after its last
-    piece (the node's message and publication): three or four samples late. It is the
-    estimate of the samples up to the one it was due at, whatever came after, the same to
-    the bit; one that needs no more work (too few samples) is returned at once; estimates
-    come out in the order they fell due; :meth:`flush` finishes those in flight (the inputs
-    stopped). Measured in a composed --realtime run: the due sample's callback took
-    1.0-1.3 ms with everything at once, and that step's period about 2 ms (1 % of the
-    periods: the p99 of their deviation); in two halves (least squares; projection and
-    status) 0.24-0.42 and 0.28-0.53 ms a piece.
+    serial correlation, each Newton step of the projection if one is needed, the status),
+    so that no one sample of a 1 kHz loop carries all of it, and it is returned at the
+    sample after its last piece (the node's message and publication): three samples late
+    without a projection, some six with one from the previous projection, some hundred
+    with the first (the barrier method). Its first piece runs at the sample it is due at
+    (it reads the samples); then each sample runs as many pieces as estimates are in
+    flight, the oldest's first. It is the estimate of the samples up to the one it was due
+    at, whatever came after, the same to the bit; one that needs no more work (too few
+    samples) is returned at once; estimates come out in the order they fell due;
+    :meth:`flush` finishes those in flight (the inputs stopped). Measured in a composed
+    --realtime run: the due sample's callback took 1.0-1.3 ms with everything at once, and
+    that step's period about 2 ms (1 % of the periods: the p99 of their deviation); in two
+    halves (least squares; projection and status) 0.24-0.42 and 0.28-0.53 ms a piece
+    offline, 0.65-1.2 ms in the loop; a piece a sample, the estimator's longest callback
+    there is the due sample's (least squares and the ring's residuals: 0.6-1.2 ms in a slow
+    hour), where the projection's 3-6 Newton steps had taken 0.4-0.5 ms in one sample and
+    the first one's barrier 2.5-4.8 ms.
     """
 
     INPUTS = ('leader_state', 'follower_state', 'leader_wrench', 'follower_wrench')
@@ -840,8 +840,14 @@ class EstimationStream:
             self._returned = ready.samples
             return ready
         ready = self._finished.popleft() if self._finished else None
-        for entry in self._pieces:                   # one more piece of each in flight
-            self._advance(entry)
+        # as many pieces as estimates in flight, the oldest first: projections run in the
+        # order the estimates fell due (each starts from the one before), and estimates
+        # due every sample cannot pile up
+        budget = len(self._pieces)
+        for entry in self._pieces:
+            while budget and entry[1] is None:
+                self._advance(entry)
+                budget -= 1
         if due:
             entry = [self.estimator.estimate_pieces(), None]
             self._pieces.append(entry)

@@ -357,13 +357,19 @@ def test_a_spread_stream_gives_the_same_estimates_a_piece_a_sample_later(period_
     for (k, expected), (j, got) in zip(at_once, spread, strict=False):
         assert_same_estimate(got, expected)
         # one with nothing more to it (too few samples) at once; the others at the sample
-        # after their last piece: least squares, serial correlation, [projection,] status
-        # (later when estimates fall due every sample or two and finish together)
+        # after their last piece: least squares, serial correlation, [the projection's
+        # steps,] status (later when estimates fall due every sample or two and queue;
+        # and with many in flight, as many pieces a sample as are in flight, oldest first)
         if expected.samples * 6 < 17:
             assert j == k
+        elif period_ns != 100_000_000:
+            assert j >= k + 2
+        elif is_physically_consistent(expected.raw_parameters):
+            assert j - k == 3
         else:
-            lag = 3 + (not is_physically_consistent(expected.raw_parameters))
-            assert j - k == lag if period_ns == 100_000_000 else j - k >= lag
+            assert j - k >= 4              # (3 more pieces, or more: its Newton steps)
+    # spread out, estimates due every sample still come out about one a sample
+    assert spread[-1][0] - at_once[len(spread) - 1][0] < 150
     for (_, expected), got in zip(at_once[len(spread):], tail, strict=True):
         assert_same_estimate(got, expected)
 
