@@ -28,11 +28,7 @@ class Busy(Node):
 
     def work_callback(self):
         print('callback started', flush=True)
-        os.kill(os.getpid(), signal.SIG{name})
-        total = 0
-        for k in range(2_000_000):       # Python bytecode the signal could land in
-            total += k
-        print('callback finished', total, flush=True)
+{body}
 
     def on_shutdown(self):
         print('shut down in order', flush=True)
@@ -40,14 +36,27 @@ class Busy(Node):
 run_node(Busy, 'busy')
 print('run_node returned', flush=True)
 """
+# the callback signals itself, then runs Python bytecode the signal could land in
+SIGNALLED = """
+        os.kill(os.getpid(), signal.SIG{name})
+        total = 0
+        for k in range(2_000_000):
+            total += k
+        print('callback finished', total, flush=True)"""
+# a callback that does not end in time
+STUCK = """
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end:
+            pass
+        print('callback finished', flush=True)"""
 
 
 @pytest.mark.parametrize('name', ['INT', 'TERM'])
 def test_a_signal_inside_a_callback_lets_it_finish_then_stops(name):
     with private_domain() as domain_id:
-        run = subprocess.run([sys.executable, '-c', NODE.format(name=name)],
-                             env=graph_environment(domain_id), capture_output=True,
-                             text=True, timeout=60)
+        node = NODE.format(body=SIGNALLED.format(name=name))
+        run = subprocess.run([sys.executable, '-c', node], env=graph_environment(domain_id),
+                             capture_output=True, text=True, timeout=60)
     output = run.stdout + run.stderr
     assert run.returncode == 0, output
     assert output.count('callback started') == 1, output      # no callback after the stop
@@ -56,37 +65,13 @@ def test_a_signal_inside_a_callback_lets_it_finish_then_stops(name):
     assert 'KeyboardInterrupt' not in output and 'Traceback' not in output, output
 
 
-STUCK = """
-import time
-from rclpy.node import Node
-from dualarm_control.nodes.runner import run_node
-
-class Stuck(Node):
-    def __init__(self):
-        super().__init__('stuck')
-        self.create_timer(0.05, self.stuck_callback)
-
-    def stuck_callback(self):
-        print('callback started', flush=True)
-        end = time.monotonic() + 30.0
-        while time.monotonic() < end:    # a callback that does not end in time
-            pass
-        print('callback finished', flush=True)
-
-    def on_shutdown(self):
-        print('shut down in order', flush=True)
-
-run_node(Stuck, 'stuck')
-print('run_node returned', flush=True)
-"""
-
-
 def test_a_second_signal_ends_a_callback_that_does_not_end():
     # the first SIGINT waits for the callback (as above); a second one, as Ctrl-C twice
     # in a terminal, cuts it short and the node still shuts down in order
     with private_domain() as domain_id:
-        node = subprocess.Popen([sys.executable, '-c', STUCK], env=graph_environment(domain_id),
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        node = subprocess.Popen([sys.executable, '-c', NODE.format(body=STUCK)],
+                                env=graph_environment(domain_id), stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
         try:
             assert node.stdout.readline().strip() == 'callback started'
             node.send_signal(signal.SIGINT)
