@@ -770,7 +770,7 @@ class EstimationStream:
     serial correlation, each Newton step of the projection if one is needed, the status),
     so that no one sample of a 1 kHz loop carries all of it, and it is returned at the
     sample after its last piece (the node's message and publication): three samples late
-    without a projection, some six with one from the previous projection, some hundred
+    without a projection, 7-9 with one from the previous projection, about 70
     with the first (the barrier method). Its first piece runs at the sample it is due at
     (it reads the samples); then each sample runs as many pieces as estimates are in
     flight, the oldest's first. It is the estimate of the samples up to the one it was due
@@ -963,9 +963,9 @@ def estimator_parameters():
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
         ParameterSpec('spread_estimate', False,
                       "spread each estimate's work over the sample it is due at and the "
-                      'next ones, a piece a sample, published three or four samples late '
-                      '(for a 1 kHz loop in the same process: run_cell.py --realtime sets '
-                      'it) [bool]'),
+                      'next ones, a piece a sample, published 3 (no projection) to about '
+                      '70 (the first projection) samples late (for a 1 kHz loop in the same '
+                      'process: run_cell.py --realtime sets it) [bool]'),
     ))
 
 

@@ -5,7 +5,7 @@ Subscribes ``/leader/joint_states``, ``/follower/joint_states``, ``/leader/wrenc
 estimator (dualarm_control/load_estimator.py: differentiation, Eqs. 7-8 and 19, recursive
 least squares in square-root form). At its first sample, and then at every multiple of
 ``publish_period`` in data time (so that a replayed bag gives the same messages; with
-``spread_estimate`` three or four samples later, or once the inputs pause), it publishes
+``spread_estimate`` 3 to ~70 samples later, or once the inputs pause), it publishes
 ``/load_estimate`` (dualarm_msgs/LoadEstimate, latched: the newest estimate with its
 covariance, condition number and status, in the follower's sensor frame). Services
 (std_srvs/Trigger): ``~/reset`` forgets every sample, ``~/freeze`` holds the estimate,
