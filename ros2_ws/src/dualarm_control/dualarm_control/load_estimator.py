@@ -237,26 +237,6 @@ class Estimate:
         return standard_deviations(self.covariance)
 
 
-@dataclass(frozen=True)
-class Statistics:
-    """Least squares over the samples taken, before consistency and status.
-
-    The first pieces of an estimate (:meth:`LoadEstimator.estimate_pieces`).
-    """
-
-    stamp_ns: int
-    samples: int
-    frozen: bool
-    rejections: str                # the message's note of the samples skipped
-    counts: dict                   # rejected_outliers, rejected_saturated
-    solution: Vector               # (p,) least-squares [L; b]
-    covariance: Matrix             # (p, p), inflated
-    condition: float
-    inflation: float
-    vt: Matrix                     # right singular vectors of the column-scaled W
-    residual_rms: Vector
-
-
 def savitzky_golay_coefficients(half_window: int, dt: float) -> Matrix:
     """Return the (2, 2h+1) rows giving value and first derivative at the window centre.
 
@@ -627,10 +607,11 @@ class LoadEstimator:
 
         Its first piece (up to the first yield) reads every sample taken so far; what is
         taken after it changes nothing. The pieces: least squares (the solution, its
-        covariance, the ring's residuals), their serial correlation, the projection onto
-        consistent parameters (only when the solution is not consistent), the status and
-        message; it returns the estimate (StopIteration.value, :func:`run_pieces`).
-        EstimationStream(spread=True) runs one piece per sample of a 1 kHz loop.
+        covariance, the ring's residuals), their serial correlation, each Newton step of
+        the projection onto consistent parameters (only when the solution is not
+        consistent), the status and message; it returns the estimate (StopIteration.value,
+        :func:`~dualarm_control.estimation.run_pieces`). EstimationStream(spread=True) runs
+        the pieces across the samples of a 1 kHz loop.
         """
         self._fold()
         p = self.unknowns
@@ -656,10 +637,7 @@ class LoadEstimator:
             np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / samples)
         yield
         inflation = serial_correlation_factor(residuals, self.settings.correlation_batch)
-        statistics = Statistics(stamp, samples, frozen, rejections, counts, solution,
-                                inflation * variance * inverse, condition, inflation, vt,
-                                residual_rms)
-        covariance = statistics.covariance
+        covariance = inflation * variance * inverse
         raw = solution[:10]
         bias = solution[10:] if self.settings.estimate_bias else np.zeros(6)
         if is_physically_consistent(raw):
@@ -672,8 +650,8 @@ class LoadEstimator:
         consistent = parameters is not None
         projected = consistent and distance > 0.0
         parameters = raw if parameters is None else parameters
-        status, message = self._status(statistics, parameters, raw, consistent, distance,
-                                       failure)
+        status, message = self._status(samples, frozen, covariance, condition, inflation, vt,
+                                       parameters, raw, consistent, distance, failure)
         mass, com, inertia = float('nan'), np.full(3, np.nan), np.full((3, 3), np.nan)
         if parameters[0] > 0:
             mass, com, inertia = split_parameter_vector(parameters)
@@ -716,13 +694,13 @@ class LoadEstimator:
             notes.append(f'{self.rejected_saturated} saturated readings')
         return f'; skipped {" and ".join(notes)}' if notes else ''
 
-    def _status(self, statistics: Statistics, parameters: Vector, raw: Vector,
+    def _status(self, samples: int, frozen: bool, covariance: Matrix, condition: float,
+                inflation: float, vt: Matrix, parameters: Vector, raw: Vector,
                 consistent: bool, distance: float, failure: str) -> tuple[int, str]:
+        """Return the status and message; ``vt``: the column-scaled W's right singular vectors."""
         settings = self.settings
         names = PARAMETER_NAMES + (BIAS_NAMES if settings.estimate_bias else ())
-        samples, covariance = statistics.samples, statistics.covariance
-        condition, inflation, vt = statistics.condition, statistics.inflation, statistics.vt
-        if statistics.frozen:
+        if frozen:
             return FROZEN, f'frozen at {samples} samples'
         if samples < settings.min_samples:
             return COLLECTING, f'{samples} of {settings.min_samples} samples'
