@@ -201,7 +201,7 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
 
     With a ``guess`` (the projection of a nearby estimate: the previous one of a stream),
     the optimality conditions on the boundary are solved from it instead
-    (:func:`_boundary_projection`, a few Newton steps: ~0.2 against ~2 ms); if they do not
+    (:func:`_boundary_pieces`, a few Newton steps: ~0.2 against ~2 ms); if they do not
     converge to a certified optimum, the barrier method runs as without a guess.
 
     :param covariance: (10, 10) positive definite, of ``parameters``.
@@ -319,19 +319,12 @@ def projection_pieces(parameters: Vector, covariance: NDArray[np.float64],
     return estimate + scale * z, float(np.sqrt(z @ metric @ z))
 
 
-def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64],
-                         origin: Vector, z: Vector, iterations: int = 12) -> Vector | None:
-    """Return the projection's z from a nearby ``z`` by its optimality conditions, or None.
-
-    :func:`_boundary_pieces` run through.
-    """
-    return run_pieces(_boundary_pieces(metric, basis, origin, z, iterations))
-
-
 def _boundary_pieces(metric: NDArray[np.float64], basis: NDArray[np.float64],
                      origin: Vector, z: Vector,
                      iterations: int = 12) -> Generator[None, None, Vector | None]:
-    """Make :func:`_boundary_projection`'s z or None, yielding after each Newton step.
+    """Make the projection's z from a nearby ``z`` by its optimality conditions, or None.
+
+    A generator (:func:`run_pieces`) that yields after each Newton step.
 
     In project_to_consistent's coordinates (J(z) = origin + sum_k z_k basis_k, the estimate
     at z = 0, outside): the minimum of z^T metric z / 2 over J(z) >= 0 lies on the boundary.

@@ -41,7 +41,7 @@ def test_split_refuses_a_massless_vector():
 from dualarm_control.estimation import (  # noqa: E402
     _UNIT_PSEUDO_INERTIAS,
     RecursiveEstimator,
-    _boundary_projection,
+    _boundary_pieces,
     batch_estimate,
     centroid_to_leader,
     clip_to_consistent,
@@ -50,6 +50,7 @@ from dualarm_control.estimation import (  # noqa: E402
     project_to_consistent,
     pseudo_inertia,
     regressor,
+    run_pieces,
     serial_correlation_factor,
     skew,
 )
@@ -271,9 +272,9 @@ def test_projection_from_the_previous_one_is_the_same_point_by_a_certified_short
             scale = np.sqrt(np.diag(covariance))
             eigenvalues, vectors = np.linalg.eigh(covariance / np.outer(scale, scale))
             metric = (vectors / eigenvalues) @ vectors.T
-            z = _boundary_projection(metric, _UNIT_PSEUDO_INERTIAS * scale[:, None, None],
-                                     pseudo_inertia(parameters).reshape(16),
-                                     (guess - parameters) / scale)
+            z = run_pieces(_boundary_pieces(
+                metric, _UNIT_PSEUDO_INERTIAS * scale[:, None, None],
+                pseudo_inertia(parameters).reshape(16), (guess - parameters) / scale))
             assert z is not None
             assert_allclose(parameters + scale * z, warm, rtol=0, atol=1e-12)
         guess = warm
