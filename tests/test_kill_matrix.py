@@ -138,10 +138,13 @@ def test_each_node_killed_and_restarted_mid_run(env):
             timeline.append((name, during, steps() - before))
     finally:
         listener.close()
+        # every process stopped before any exit code is judged: none is left behind to
+        # talk on this domain to the next test
+        codes = {}
         for name, process in processes.items():
-            code, output = stop(process)
-            outputs[name] = output
-            assert code == 0, (name, output[-3000:])
+            codes[name], outputs[name] = stop(process)
+    for name, code in codes.items():
+        assert code == 0, (name, outputs[name][-3000:])
 
     # what the others did while each one was dead (steps taken in DEAD seconds)
     during = {name: count for name, count, _ in timeline}
