@@ -271,7 +271,8 @@ class SaturationCompensation:
         self._force = np.zeros(3)
 
     def update(self, jacobian: Matrix, error: Vector, torque_required: Vector,
-               limit: Vector, capacity=None) -> CompensationResult:
+               limit: Vector, capacity=None, period: float | None = None
+               ) -> CompensationResult:
         """Return the compensation for one step; ``error`` is x1d - x1 (3,) [m].
 
         :param capacity: None, or a function of the wrench (6,) that returns the largest
@@ -279,7 +280,10 @@ class SaturationCompensation:
             (:func:`follower_capacity`). The integrated state is scaled by s too
             (back-calculation anti-windup): what the follower cannot give is not asked of
             it and does not pile up while it cannot.
+        :param period: the time since the step before [s] (default ``dt``), what the
+            integrals advance by; ``excess_rate * period`` stays below 1 (capped).
         """
+        period = self.dt if period is None else period
         n = jacobian.shape[1]
         if self._torque is None:
             self._torque = np.zeros(n)
@@ -288,8 +292,8 @@ class SaturationCompensation:
         error = np.asarray(error, dtype=float)
         active = self.detector.update(np.abs(required) >= limit, float(np.linalg.norm(error)))
         if active:
-            self._torque = self._torque - self.excess_rate * self.dt * excess
-            self._force = self._force + self.error_gain * self.dt * error
+            self._torque = self._torque - min(self.excess_rate * period, 0.999) * excess
+            self._force = self._force + self.error_gain * period * error
         wrench = (follower_wrench_from_torque(jacobian, self._torque, self.damping)
                   + np.concatenate([self._force, np.zeros(3)]))
         if capacity is not None:

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import ParameterSpec, arm_parameters
+from dualarm_control.exchange import clock_mode_parameter, control_period_parameter
 
 Vector = NDArray[np.float64]
 
@@ -86,14 +87,19 @@ class FollowerController:
         self._previous_qd = None
 
     def update(self, q: Vector, qd: Vector, sensor_wrench: Vector, desired_wrench: Vector,
-               compensation_wrench: Vector) -> FollowerOutput:
-        """Return the torques; all wrenches (6,) in the sensor frame [N, N m]."""
+               compensation_wrench: Vector, period: float | None = None) -> FollowerOutput:
+        """Return the torques; all wrenches (6,) in the sensor frame [N, N m].
+
+        :param period: the time since the step before [s] (default ``dt``): what the
+            integral and the acceleration's backward difference span.
+        """
+        period = self.dt if period is None else period
         target = desired_wrench + compensation_wrench            # Eq. 28
         error = target + sensor_wrench                           # Eq. 27: F_d + dF1 - w2
-        self._integral = self._integral + self.gains.ki * self.dt * error
+        self._integral = self._integral + self.gains.ki * period * error
         command = target + self.gains.kp * error + self._integral
         qdd = (np.zeros_like(qd) if self._previous_qd is None
-               else (qd - self._previous_qd) / self.dt)
+               else (qd - self._previous_qd) / period)
         self._previous_qd = np.array(qd, dtype=float)
         jacobian = self.arm.jacobian(q, self.arm.sensor_frame, 'local')
         required = self.arm.inverse_dynamics(q, qd, qdd) + jacobian.T @ command
@@ -123,7 +129,8 @@ FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
                   0.0, 0.999),
     ParameterSpec('force_ki', FollowerGains().ki, 'integral gain on the wrench error [1/s]',
                   0.0, 1e5),
-    ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+    control_period_parameter(),
+    clock_mode_parameter(),
     ParameterSpec('wait_for_compensation', False,
                   'lockstep with a supervisor: answer state k only with the compensating '
                   'wrench of step k-1 in (deterministic runs) [bool]'),

@@ -679,8 +679,8 @@ class KnownLoadStrategy:
     def step(self, q1: Vector, qd1: Vector, reference, q2: Vector, qd2: Vector,
              jacobian1: Matrix, error: Vector, torque_required: Vector,
              torque_limit: Vector,
-             kinematics: tuple[ArmKinematics, ArmKinematics] | None = None
-             ) -> StrategyOneStep:
+             kinematics: tuple[ArmKinematics, ArmKinematics] | None = None,
+             period: float | None = None) -> StrategyOneStep:
         """One step: the arms' state, the leader's plan and tracking (for Strategy 2).
 
         :param jacobian1: the leader's world-aligned Jacobian at its end effector.
@@ -688,6 +688,8 @@ class KnownLoadStrategy:
             clamp [N m]; :param torque_limit: its limits [N m].
         :param kinematics: both arms' :class:`ArmKinematics` at q1 and q2, if the caller
             has them (default: made here); every part of the step shares them.
+        :param period: the time since the step before [s], for Strategy 2's integrals
+            (default: its ``dt``).
         """
         leader, follower = self.sharing.leader, self.sharing.follower
         kinematics = _step_kinematics(leader, follower, q1, q2, kinematics)
@@ -701,7 +703,7 @@ class KnownLoadStrategy:
                 follower, q2, qd2, point1, self.fallback.margin,
                 None if share is None else self._fraction() * share.follower_wrench, at_q2)
             fallback = self.fallback.update(jacobian1, error, torque_required, torque_limit,
-                                            capacity)
+                                            capacity, period)
             fallback_wrench = about_origin(fallback.follower_wrench, point1)
         if share is None:
             return StrategyOneStep(fallback_wrench, np.zeros(6), 0.0, None, fallback)

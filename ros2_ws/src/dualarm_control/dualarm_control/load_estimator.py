@@ -10,9 +10,14 @@ q and qd, both sensors' readings):
    are the smoothed qd and the acceleration qdd. The fit is linear-phase: the result
    belongs to the centre sample, h samples (h dt) late, with no phase error. Exact for
    velocities that are quadratic in time; its error is O(h^2 dt^2 q''''). q is taken raw.
-2. **Alignment**: the wrench that goes with the kinematics at t_c is the reading stamped
-   t_c + ``wrench_delay_steps`` dt (a sensor chain's latency; the simulator's reading at t_k
-   is the constraint force of the step that starts at t_{k-1}: 1 step).
+2. **Alignment**: a reading stamped t belongs to the motion at t - ``wrench_delay`` (a
+   sensor chain's latency; the simulator's reading of a state is the constraint force of
+   its last physics step, which starts one physics dt earlier). The reading used with the
+   window centred on t_c is the one stamped t_c + m dt, m = ceil(wrench_delay / dt); it
+   goes with the motion at t_c + tau, tau = m dt - wrench_delay in [0, dt): the fitted
+   quadratics give both arms' qd (and the follower's qdd) there, and
+   q = q_c + tau (qd(0) + qd(tau)) / 2. With tau = 0 (a delay of whole samples: the
+   simulator's at its physics rate) that is the centre itself.
 3. **Kinematics** (Eqs. 3-6, 12-15): by pinocchio, from each arm's model, the follower's
    sensor frame: its angular velocity, angular acceleration and the classical acceleration
    of its origin, in its axes; gravity in its axes; and followerMleader (X of Eq. 5, r12 of
@@ -141,7 +146,7 @@ class EstimatorSettings:
 
     dt: float = 1e-3                       # sample period [s]
     filter_half_window: int = 2            # h of the Savitzky-Golay window (2h+1 samples)
-    wrench_delay_steps: int = 0            # the reading at t_c + this * dt goes with t_c
+    wrench_delay: float = 0.0              # a reading stamped t is of the motion at t - this [s]
     estimate_bias: bool = True             # also estimate the combined sensor offset
     leader_noise_sigma: tuple[float, ...] = (1.0,) * 6    # [N, N m] per axis
     follower_noise_sigma: tuple[float, ...] = (1.0,) * 6  # [N, N m] per axis
@@ -165,7 +170,7 @@ class EstimatorSettings:
         checks = (
             ('dt', self.dt > 0 and np.isfinite(self.dt), '> 0 s'),
             ('filter_half_window', 1 <= self.filter_half_window <= 50, 'in [1, 50]'),
-            ('wrench_delay_steps', 0 <= self.wrench_delay_steps <= 50, 'in [0, 50]'),
+            ('wrench_delay', 0.0 <= self.wrench_delay <= 50 * self.dt, 'in [0, 50 dt] s'),
             ('forgetting', 0.0 < self.forgetting <= 1.0, 'in (0, 1]'),
             ('min_samples', self.min_samples >= 1, '>= 1'),
             ('max_condition', self.max_condition > 1.0, '> 1'),
@@ -237,16 +242,19 @@ class Estimate:
         return standard_deviations(self.covariance)
 
 
-def savitzky_golay_coefficients(half_window: int, dt: float) -> Matrix:
-    """Return the (2, 2h+1) rows giving value and first derivative at the window centre.
+def savitzky_golay_coefficients(half_window: int, dt: float, at: float = 0.0) -> Matrix:
+    """Return the (2, 2h+1) rows giving value and first derivative ``at`` [s] from the centre.
 
     Least-squares quadratic through samples at tau_i = i dt, i = -h..h: with V the
-    Vandermonde matrix [1, tau, tau^2], the coefficients are pinv(V); rows 0 and 1 are the
-    value and the slope at tau = 0.
+    Vandermonde matrix [1, tau, tau^2], the coefficients c are pinv(V) times the samples;
+    the value at ``at`` is c0 + c1 at + c2 at^2, the slope c1 + 2 c2 at (at = 0: rows 0, 1).
     """
     tau = np.arange(-half_window, half_window + 1) * dt
     vandermonde = np.stack([np.ones_like(tau), tau, tau * tau], axis=1)
-    return np.linalg.pinv(vandermonde)[:2]
+    rows = np.linalg.pinv(vandermonde)
+    if at == 0.0:
+        return rows[:2]
+    return np.stack([rows[0] + at * rows[1] + at * at * rows[2], rows[1] + 2.0 * at * rows[2]])
 
 
 def wrench_noise_covariance(leader_sigma: Vector, follower_sigma: Vector,
@@ -333,6 +341,12 @@ class LoadEstimator:
         self.unknowns = 16 if settings.estimate_bias else 10
         self._coefficients = savitzky_golay_coefficients(settings.filter_half_window,
                                                          settings.dt)
+        # the reading m samples after the centre goes with the motion tau after it
+        self._delay_samples = int(np.ceil(settings.wrench_delay / settings.dt - 1e-9))
+        self._tau = self._delay_samples * settings.dt - settings.wrench_delay
+        if self._tau > 1e-12:
+            self._coefficients_at_tau = savitzky_golay_coefficients(
+                settings.filter_half_window, settings.dt, self._tau)
         self._gravity = follower.gravity
         self._leader_sigma = np.asarray(settings.leader_noise_sigma, dtype=float)
         self._follower_sigma = np.asarray(settings.follower_noise_sigma, dtype=float)
@@ -348,7 +362,7 @@ class LoadEstimator:
         p = self.unknowns
         settings = self.settings
         self._window: deque[Sample] = deque(
-            maxlen=2 * settings.filter_half_window + 1 + settings.wrench_delay_steps)
+            maxlen=2 * settings.filter_half_window + 1 + self._delay_samples)
         self._factor = np.zeros((0, p + 1))            # R of the samples folded in
         self._unfolded = np.zeros((QR_BATCH, 6, p + 1))  # whitened rows not folded in yet
         self._unfolded_count = 0
@@ -402,8 +416,7 @@ class LoadEstimator:
         self._window.append(sample)
         if len(self._window) < self._window.maxlen:
             return False
-        measured = self._window[self.settings.filter_half_window
-                                + self.settings.wrench_delay_steps]
+        measured = self._window[self.settings.filter_half_window + self._delay_samples]
         readings = measured.leader_wrench.tolist() + measured.follower_wrench.tolist()
         if not all(abs(value) < limit
                    for value, limit in zip(readings, self._ranges, strict=True)):
@@ -428,13 +441,21 @@ class LoadEstimator:
         window = list(self._window)
         centre = window[h]
         kinematic = window[:2 * h + 1]
-        measured = window[h + self.settings.wrench_delay_steps]
+        measured = window[h + self._delay_samples]
         value, slope = self._coefficients
         fqd_window = np.array([s.follower_qd for s in kinematic])
         fqd, fqdd = value @ fqd_window, slope @ fqd_window
+        fq, lq = centre.follower_q, centre.leader_q
+        if self._tau > 1e-12:                   # the motion tau after the centre
+            tau, (value_tau, _) = self._tau, self._coefficients_at_tau
+            lqd_window = np.array([s.leader_qd for s in kinematic])
+            lq = lq + 0.5 * tau * (value @ lqd_window + value_tau @ lqd_window)
+            value, slope = self._coefficients_at_tau
+            centre_fqd, fqd, fqdd = fqd, value @ fqd_window, slope @ fqd_window
+            fq = fq + 0.5 * tau * (centre_fqd + fqd)
         placement, twist, acceleration = self.follower.frame_motion(
-            centre.follower_q, fqd, fqdd, self.follower.sensor_frame)
-        leader_placement = self.leader.placement(centre.leader_q, self.leader.sensor_frame)
+            fq, fqd, fqdd, self.follower.sensor_frame)
+        leader_placement = self.leader.placement(lq, self.leader.sensor_frame)
         followerMleader = placement.actInv(leader_placement)
         gravity = placement.rotation.T @ self._gravity
         augmented = np.empty((6, self.unknowns + 1))
@@ -886,6 +907,7 @@ class EstimationStream:
 def estimator_parameters():
     """Return the load_estimator node's parameter specs (units in the descriptions)."""
     from dualarm_control.config import ParameterSpec, role_arm_parameters
+    from dualarm_control.exchange import control_period_parameter
 
     default = EstimatorSettings()
     return (role_arm_parameters('leader', exclude=('gravity', 'torque_limits'))
@@ -893,11 +915,12 @@ def estimator_parameters():
                                   exclude=('gravity', 'torque_limits')) + (
         ParameterSpec('gravity', [0.0, 0.0, -9.81], 'gravity in world [m/s^2]; zeros: off',
                       lengths=(3,)),
-        ParameterSpec('dt', default.dt, 'sample period of the joint states [s]', 1e-5, 1.0),
+        control_period_parameter(),
         ParameterSpec('filter_half_window', default.filter_half_window,
                       'Savitzky-Golay half window h (2h+1 samples, h samples late) [1]', 1, 50),
-        ParameterSpec('wrench_delay_steps', default.wrench_delay_steps,
-                      'the wrench stamped t + this * dt goes with the joints of t [1]', 0, 50),
+        ParameterSpec('wrench_delay', default.wrench_delay,
+                      "a reading stamped t is of the motion at t - this (the simulator's: "
+                      'its physics dt) [s]', 0.0, 1.0),
         ParameterSpec('estimate_bias', default.estimate_bias,
                       'also estimate the constant offset of the two sensors [bool]'),
         ParameterSpec('leader_noise_sigma', list(default.leader_noise_sigma),
@@ -959,8 +982,8 @@ def settings_from_parameters(values) -> EstimatorSettings:
 
 def _settings(values) -> EstimatorSettings:
     return EstimatorSettings(
-        dt=float(values['dt']), filter_half_window=int(values['filter_half_window']),
-        wrench_delay_steps=int(values['wrench_delay_steps']),
+        dt=float(values['control_period']), filter_half_window=int(values['filter_half_window']),
+        wrench_delay=float(values['wrench_delay']),
         estimate_bias=bool(values['estimate_bias']),
         leader_noise_sigma=tuple(float(v) for v in values['leader_noise_sigma']),
         follower_noise_sigma=tuple(float(v) for v in values['follower_noise_sigma']),

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import ParameterSpec, arm_parameters
+from dualarm_control.exchange import clock_mode_parameter, control_period_parameter
 from dualarm_control.trajectory import (
     EXCITATION_AMPLITUDES,
     EXCITATION_FREQUENCIES,
@@ -134,7 +135,8 @@ LEADER_PARAMETERS = arm_parameters() + (
                   'excitation: phase per joint [rad]'),
     ParameterSpec('excitation_duration', 10.0, 'excitation: how long [s]', 1e-3, 1e4),
     ParameterSpec('excitation_ramp', 1.0, 'excitation: fade in and out over [s]', 1e-3, 1e3),
-    ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+    control_period_parameter(),
+    clock_mode_parameter(),
     ParameterSpec('wait_for_feedforward', False,
                   "lockstep with a supervisor: answer state k only with the supervisor's "
                   'feed-forward wrench of step k-1 in (deterministic runs) [bool]'),

@@ -13,7 +13,9 @@ in world axes about the world origin [N, N m]. The strategies:
   ``fallback`` strategy ('force_compensation' or 'none').
 
 The reference's acceleration is a backward difference of its velocity (the reference is
-smooth; it belongs half a step back, which is the period's resolution anyway).
+smooth; it belongs half a step back, which is the period's resolution anyway). What
+integrates or differentiates spans the time since the step before (its stamp): the
+control period in lockstep, longer after a state the supervisor never got.
 
 When an estimate is used: an estimate stamped t_e (its newest sample) is offered with
 :meth:`Supervisor.offer_load` and taken at the first step stamped at or after
@@ -37,6 +39,7 @@ from dualarm_control.compensation import (
     SaturationCompensation,
 )
 from dualarm_control.config import ParameterSpec, role_arm_parameters
+from dualarm_control.exchange import StepPeriod, clock_mode_parameter, control_period_parameter
 from dualarm_control.load_distribution import (
     KnownLoad,
     KnownLoadStrategy,
@@ -125,6 +128,7 @@ class Supervisor:
                         internal_wrench=np.asarray(settings.internal_wrench, dtype=float)),
             fallback, max(1, int(round(settings.handover_time / settings.dt))))
         self._previous_qd_reference: Vector | None = None
+        self._period = StepPeriod(settings.dt)
         self._offered: list[tuple[int, KnownLoad]] = []   # (stamp it applies at [ns], load)
         self._latency_ns = int(round(settings.estimate_latency * 1e9))
 
@@ -158,8 +162,9 @@ class Supervisor:
             self._offered = [entry for entry in self._offered if entry[0] > stamp_ns]
             self._strategy1.set_load(due[-1][1])
         leader = self.leader
+        period = self._period.advance(stamp_ns)
         qdd1_ref = (np.zeros_like(qd1_ref) if self._previous_qd_reference is None
-                    else (qd1_ref - self._previous_qd_reference) / self.settings.dt)
+                    else (qd1_ref - self._previous_qd_reference) / period)
         self._previous_qd_reference = np.array(qd1_ref, dtype=float)
         error = -np.asarray(tracking.position_error, dtype=float)          # x1d - x1
         zero = np.zeros(6)
@@ -172,14 +177,14 @@ class Supervisor:
         if self.strategy == 'load_estimation':
             step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
                                         qd2, jacobian, error, tracking.torque_required,
-                                        tracking.torque_limit, kinematics)
+                                        tracking.torque_limit, kinematics, period)
             return SupervisorOutput(step.follower_wrench, step.leader_wrench, error,
                                     step.fallback, step)
         if self.settings.direction == 'saturation':
             capacity = follower_capacity_at(self.follower, q2, qd2, point, self.settings.margin,
                                             kinematics=kinematics[1])
             result = self._saturation.update(jacobian, error, tracking.torque_required,
-                                             tracking.torque_limit, capacity)
+                                             tracking.torque_limit, capacity, period)
         else:
             result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking,
                                       kinematics[1], follower_reading, jacobian, error, point)
@@ -229,7 +234,8 @@ def supervisor_parameters():
                       "'saturation' (the follower takes the leader's excess and missing "
                       "force) or 'paper' (Eqs. 42-46 as printed)", choices=DIRECTIONS),
         ParameterSpec('position_error_bound', DELTA_PAPER, 'delta of Eq. 24 [m]', 1e-9, 1.0),
-        ParameterSpec('dt', 1e-3, 'control period (the plant step) [s]', 1e-5, 0.1),
+        control_period_parameter(),
+        clock_mode_parameter(),
         ParameterSpec('kp', d.kp, "paper: Eq. 25's gain [N/m]",
                       0.0, 1e9),
         ParameterSpec('damping', d.damping,
@@ -251,7 +257,8 @@ def supervisor_settings(values) -> SupervisorSettings:
     return SupervisorSettings(
         strategy=values['strategy'], direction=values['direction'],
         fallback=values['fallback'], bound=float(values['position_error_bound']),
-        dt=float(values['dt']), kp=float(values['kp']), damping=float(values['damping']),
+        dt=float(values['control_period']), kp=float(values['kp']),
+        damping=float(values['damping']),
         margin=float(values['margin']), excess_rate=float(values['excess_rate']),
         error_gain=float(values['error_gain']), release_time=float(values['release_time']),
         handover_time=float(values['handover_time']),

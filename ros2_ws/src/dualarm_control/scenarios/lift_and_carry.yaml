@@ -28,5 +28,5 @@ compensation_supervisor:
 load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-    wrench_delay_steps: 1             # the simulator's reading at t_k belongs to t_{k-1}
+    wrench_delay: 0.001               # [s] the simulator's reading: its last physics step (dt)
     start_time: 0.6                   # [s] after the fixture let go

@@ -33,4 +33,4 @@ compensation_supervisor:
 load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
-    wrench_delay_steps: 1             # the simulator's reading at t_k belongs to t_{k-1}
+    wrench_delay: 0.001               # [s] the simulator's reading: its last physics step (dt)

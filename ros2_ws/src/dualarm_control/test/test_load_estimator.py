@@ -50,17 +50,20 @@ def arms():
                                                       base_placement=FOLLOWER_BASE)
 
 
-def cubic_motion(k, q0, coefficients):
-    """q = q0 + c1 t + c2 t^2 + c3 t^3 per joint: velocities quadratic, so S-G is exact."""
-    t = k * DT
+def cubic_motion(k, q0, coefficients, dt=DT, delay=0.0):
+    """q = q0 + c1 t + c2 t^2 + c3 t^3 per joint at t = k dt - delay: S-G is exact on qd."""
+    t = k * dt - delay
     c1, c2, c3 = coefficients
     return q0 + c1 * t + c2 * t * t + c3 * t ** 3, c1 + 2 * c2 * t + 3 * c3 * t * t, \
         2 * c2 + 6 * c3 * t
 
 
-def synthetic_samples(n, *, bias=None, seed=0, still=False):
+def synthetic_samples(n, *, bias=None, seed=0, still=False, dt=DT, delay=0.0):
     """Samples whose wrenches are Eq. 19 exactly for the follower's motion (plus ``bias``
-    on the combined wrench), split between the sensors with a random internal wrench."""
+    on the combined wrench), split between the sensors with a random internal wrench.
+
+    Sample k is stamped k ``dt``; its readings are of the motion ``delay`` [s] earlier.
+    """
     rng = np.random.default_rng(seed)
     bias = np.zeros(6) if bias is None else bias
     leader, follower = arms()
@@ -73,8 +76,8 @@ def synthetic_samples(n, *, bias=None, seed=0, still=False):
     samples = []
     gravity = follower.gravity
     for k in range(n):
-        fq, fqd, fqdd = cubic_motion(k, fq0, f_coefficients)
-        lq, lqd, _ = cubic_motion(k, lq0, l_coefficients)
+        fq, fqd, fqdd = cubic_motion(k, fq0, f_coefficients, dt, delay)
+        lq, lqd, _ = cubic_motion(k, lq0, l_coefficients, dt, delay)
         placement, twist, acceleration = follower.frame_motion(fq, fqd, fqdd,
                                                                follower.sensor_frame)
         y = regressor(acceleration[:3], twist[3:], acceleration[3:],
@@ -88,7 +91,10 @@ def synthetic_samples(n, *, bias=None, seed=0, still=False):
         n1 = rotation.T @ (-(y[3:] + w2[3:]) - skew(r) @ (rotation @ f1))
         w1 = np.concatenate([f1, n1])
         assert_allclose(combined_wrench(w1, w2, r, rotation), y, atol=1e-9)
-        samples.append(Sample(k * 1_000_000, lq, lqd, fq, fqd, w1, w2))
+        if delay:        # the joints at the stamp itself
+            fq, fqd, _ = cubic_motion(k, fq0, f_coefficients, dt)
+            lq, lqd, _ = cubic_motion(k, lq0, l_coefficients, dt)
+        samples.append(Sample(int(round(k * dt * 1e9)), lq, lqd, fq, fqd, w1, w2))
     return samples, parameters
 
 
@@ -145,7 +151,7 @@ def test_a_delayed_wrench_is_paired_with_its_kinematics():
     late = [Sample(s.stamp_ns, s.leader_q, s.leader_qd, s.follower_q, s.follower_qd,
                    previous.leader_wrench, previous.follower_wrench)
             for previous, s in zip(samples[:-2], samples[2:], strict=True)]
-    aligned = LoadEstimator(*arms(), EstimatorSettings(wrench_delay_steps=2,
+    aligned = LoadEstimator(*arms(), EstimatorSettings(wrench_delay=2e-3,
                                                        estimate_bias=False))
     naive = LoadEstimator(*arms(), EstimatorSettings(estimate_bias=False))
     for sample in late:
@@ -155,6 +161,25 @@ def test_a_delayed_wrench_is_paired_with_its_kinematics():
     assert_allclose(aligned.estimate().parameters, parameters, rtol=1e-8, atol=1e-9)
     error = np.linalg.norm(naive.estimate().parameters - parameters)
     assert error > 1e-4 * np.linalg.norm(parameters)
+
+
+def test_a_reading_a_fraction_of_a_sample_late_is_paired_with_its_motion():
+    # the simulator at a 4 ms control period over 1 ms physics: a reading is of the motion
+    # one physics step before its stamp, a quarter sample
+    samples, parameters = synthetic_samples(300, dt=4e-3, delay=1e-3)
+    aligned = LoadEstimator(*arms(), EstimatorSettings(dt=4e-3, wrench_delay=1e-3,
+                                                       estimate_bias=False))
+    whole = LoadEstimator(*arms(), EstimatorSettings(dt=4e-3, wrench_delay=4e-3,
+                                                     estimate_bias=False))
+    naive = LoadEstimator(*arms(), EstimatorSettings(dt=4e-3, estimate_bias=False))
+    for sample in samples:
+        for estimator in (aligned, whole, naive):
+            estimator.add(sample)
+    # the motion a quarter sample after the centre: exact but for q's trapezoid (tau^3)
+    error = {name: np.linalg.norm(e.estimate().parameters - parameters)
+             for name, e in (('aligned', aligned), ('whole', whole), ('naive', naive))}
+    assert error['aligned'] < 1e-6 * np.linalg.norm(parameters), error
+    assert min(error['whole'], error['naive']) > 100 * error['aligned'], error
 
 
 def test_a_static_pose_is_ill_conditioned_and_says_what_is_missing():
@@ -485,7 +510,7 @@ def cell_estimator(config, **settings):
                  gravity=config.gravity),
         load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
                  gravity=config.gravity),
-        EstimatorSettings(dt=config.dt, wrench_delay_steps=1, leader_noise_sigma=tuple(SIGMA),
+        EstimatorSettings(dt=config.dt, wrench_delay=config.dt, leader_noise_sigma=tuple(SIGMA),
                           follower_noise_sigma=tuple(SIGMA), **settings))
 
 

@@ -22,6 +22,14 @@ from dualarm_control.config import (
     resolve,
     role_arm_values,
 )
+from dualarm_control.exchange import (
+    DEFAULT_CONTROL_PERIOD,
+    SUPERVISOR_INPUT_DEPTH,
+    CommandChoice,
+    PreviousStepInput,
+    StepPeriod,
+    to_nanoseconds,
+)
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
 from dualarm_control.load_distribution import KnownLoad, in_frame
 from dualarm_control.load_estimator import (
@@ -38,8 +46,12 @@ from dualarm_control.supervisor import (
     supervisor_settings,
 )
 from dualarm_control.trajectory import trajectory_from_parameters
+from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 from dualarm_sim.config import simulator_settings
+from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import DualArmPlant, PlantConfig, PlantState
+from dualarm_sim.safety import SafetyMonitor
+from dualarm_sim.timing import TimingModel
 
 
 def run_closed_loop(config: PlantConfig, trajectory, duration: float,
@@ -83,15 +95,16 @@ def run_closed_loop(config: PlantConfig, trajectory, duration: float,
 
 NODES = ('plant_simulator', 'leader_position_controller', 'follower_force_controller',
          'compensation_supervisor', 'load_estimator')
+ROLES = ('leader', 'follower')
 
 
 @dataclass(frozen=True)
 class StepRecord:
-    """What :func:`run_scenario` reports of one step (state k and what answered it)."""
+    """What :func:`run_scenario` reports of one state the leader answered (state k)."""
 
     time: float                      # t_k [s]
     leader_ratio: float              # max_j |T1_j required| / limit_j [1]
-    follower_ratio: float            # the same for the follower [1]
+    follower_ratio: float            # the same for the follower (its answer to k) [1]
     position_error: float            # eps of Eq. 24 [m]
     load_known: bool                 # Strategy 1 uses a known load
     handover: float                  # its share in what is sent [0, 1]
@@ -104,109 +117,355 @@ def scenario_values(path: str | Path) -> dict[str, dict[str, Any]]:
     return {node: load_parameters_file(path, node) for node in NODES}
 
 
+def run_values(values: Mapping[str, Mapping[str, Any]],
+               control_period: float | None = None) -> dict[str, dict[str, Any]]:
+    """Return every node's section with the run's ``control_period`` set on each.
+
+    ``control_period`` None: the plant section's (or the default), as the starter does.
+    """
+    sections = {node: dict(values.get(node, {})) for node in NODES}
+    if control_period is None:
+        control_period = float(sections['plant_simulator'].get('control_period',
+                                                               DEFAULT_CONTROL_PERIOD))
+    for section in sections.values():
+        section['control_period'] = float(control_period)
+    return sections
+
+
+class _Cell:
+    """Every node's core object of one scenario, built as the nodes build them."""
+
+    def __init__(self, values: Mapping[str, Mapping[str, Any]], strategy: str | None,
+                 spread: bool) -> None:
+        plant_settings = simulator_settings(values['plant_simulator'])
+        self.plant_settings = plant_settings
+        self.period = plant_settings.control_period
+        self.period_ns = to_nanoseconds(self.period)
+        leader_values = resolve(LEADER_PARAMETERS, values['leader_position_controller'])
+        follower_values = resolve(FOLLOWER_PARAMETERS, values['follower_force_controller'])
+        supervisor_values = dict(values['compensation_supervisor'])
+        if strategy is not None:
+            supervisor_values['strategy'] = strategy
+        supervisor_values = resolve(supervisor_parameters(), supervisor_values)
+        estimator_values = dict(values['load_estimator'])
+        if spread:
+            estimator_values['spread_estimate'] = True
+        estimator_values = resolve(estimator_parameters(), estimator_values)
+        self.leader = arm_from_parameters(leader_values, 'leader_')
+        self.follower = arm_from_parameters(follower_values, 'follower_')
+        defaults = {'gravity': supervisor_values['leader_gravity'], 'torque_limits': []}
+        self.supervisor = Supervisor(
+            arm_from_parameters(role_arm_values(supervisor_values, 'leader', defaults),
+                                'leader_'),
+            arm_from_parameters(role_arm_values(supervisor_values, 'follower', defaults),
+                                'follower_'),
+            supervisor_settings(supervisor_values))
+        self.stream = EstimationStream(estimator_from_parameters(estimator_values),
+                                       int(round(estimator_values['publish_period'] * 1e9)),
+                                       spread=bool(estimator_values['spread_estimate']))
+        self.bound = float(leader_values['position_error_bound'])     # delta [m]
+        self.trajectory = trajectory_from_parameters(leader_values)
+        self.start = float(leader_values['trajectory_start'])
+        self.leader_law = LeaderController(self.leader, LeaderGains(leader_values['omega'],
+                                                                    leader_values['zeta']))
+        self.follower_law = FollowerController(
+            self.follower, self.period, FollowerGains(follower_values['force_kp'],
+                                                      follower_values['force_ki']))
+        self.follower_period = StepPeriod(self.period)
+        self.timeouts = {'leader': float(leader_values['feedforward_timeout']),
+                         'follower': float(follower_values['compensation_timeout'])}
+        self.plant = DualArmPlant(plant_settings.plant)
+        self.plant.reset(np.asarray(plant_settings.leader_initial_q, dtype=float))
+        arms = self.plant.arms
+        self.drives = HoldingDrives(arms, plant_settings.hold)
+        self.safety = SafetyMonitor(plant_settings.safety, arms['leader'],
+                                    {role: arms[role].torque_limits for role in ROLES})
+
+
 def run_scenario(values: Mapping[str, Mapping[str, Any]], duration: float | None = None,
                  strategy: str | None = None,
-                 on_step: Callable[[StepRecord], None] | None = None) -> dict[str, Any]:
-    """Run a scenario's graph in one Python loop, in the graph's lockstep order.
+                 on_step: Callable[[StepRecord], None] | None = None,
+                 control_period: float | None = None, timing: TimingModel | None = None,
+                 seed: int = 0) -> dict[str, Any]:
+    """Run a scenario's graph in one Python loop: lockstep exactly, or under a timing model.
 
     Each node's core object is built from its section exactly as the node builds it
-    (parameter specs, checks and defaults included). Per step k: the leader answers state k
-    with the supervisor's feed-forward of step k-1, the follower with its wrench of step k-1
-    (the graph's ``wait_for_*``), the supervisor computes step k, the estimator takes sample
-    k and publishes when due (the supervisor uses a converged estimate after its latency),
-    and the plant steps. No rclpy: for tests and benchmarks of the laws, not of the graph.
+    (parameter specs, checks and defaults included), with the run's ``control_period``
+    (default: the plant section's) on every node, as the starter sets it. Which inputs a
+    step uses follows the exchange protocol (dualarm_control/exchange.py) at the wall
+    times of ``timing`` (:class:`dualarm_sim.timing.TimingModel`, sampled with ``seed``):
+    the plant steps at its ticks with each arm's newest command that has come
+    (CommandChoice), a controller takes the newest supervisor output older than its state
+    that has come by the time it reads (PreviousStepInput), a node answers the newest state
+    only, and the plant's protective stop watches every step (dualarm_sim/safety.py). With
+    ``timing`` None (:meth:`TimingModel.zero`: every answer at once) this is the lockstep
+    graph to the bit: per state k the leader answers with the supervisor's feed-forward of
+    step k-1, the follower with its wrench of step k-1, the supervisor computes step k, the
+    estimator takes sample k and publishes when due (the supervisor uses a converged
+    estimate after its latency), and the plant steps. Under a realtime model the estimator
+    spreads its estimates as in the graph (``spread_estimate``), and an estimate reaches
+    the supervisor at the state it was returned at. No rclpy.
 
-    :return: summary figures (see the keys) of the run.
+    :return: summary figures (see the keys) of the run, its verdict included.
     """
-    plant_settings = simulator_settings(values.get('plant_simulator', {}))
-    config = plant_settings.plant
-    leader_values = resolve(LEADER_PARAMETERS, values.get('leader_position_controller', {}))
-    follower_values = resolve(FOLLOWER_PARAMETERS, values.get('follower_force_controller', {}))
-    supervisor_values = dict(values.get('compensation_supervisor', {}))
-    if strategy is not None:
-        supervisor_values['strategy'] = strategy
-    supervisor_values = resolve(supervisor_parameters(), supervisor_values)
-    estimator_values = resolve(estimator_parameters(), values.get('load_estimator', {}))
-    leader = arm_from_parameters(leader_values, 'leader_')
-    follower = arm_from_parameters(follower_values, 'follower_')
-    defaults = {'gravity': supervisor_values['leader_gravity'], 'torque_limits': []}
-    supervisor = Supervisor(
-        arm_from_parameters(role_arm_values(supervisor_values, 'leader', defaults), 'leader_'),
-        arm_from_parameters(role_arm_values(supervisor_values, 'follower', defaults),
-                            'follower_'),
-        supervisor_settings(supervisor_values))
-    estimator = estimator_from_parameters(estimator_values)
-    stream = EstimationStream(estimator, int(round(estimator_values['publish_period'] * 1e9)))
-    trajectory = trajectory_from_parameters(leader_values)
-    start = float(leader_values['trajectory_start'])
-    leader_law = LeaderController(leader, LeaderGains(leader_values['omega'],
-                                                      leader_values['zeta']))
-    follower_law = FollowerController(follower, config.dt,
-                                      FollowerGains(follower_values['force_kp'],
-                                                    follower_values['force_ki']))
-    plant = DualArmPlant(config)
-    plant.reset(np.asarray(plant_settings.leader_initial_q, dtype=float))
-    duration = plant_settings.duration if duration is None else duration
-    steps = int(round(duration / config.dt))
-    zero = np.zeros(6)
-    previous = None                            # the supervisor's output of step k-1
-    summary = {'leader_torque_over_limit_max': 0.0, 'follower_torque_over_limit_max': 0.0,
-               'leader_position_error_max_m': 0.0, 'load_known_at_s': None,
-               'leader_torque_over_limit_max_load_known': 0.0,
-               'leader_position_error_max_m_load_known': 0.0, 'steps': steps,
-               'final_estimate': None}
-    state = plant.state
-    for k in range(steps):
-        stamp = k * int(round(config.dt * 1e9))
-        t = stamp * 1e-9
+    values = run_values(values, control_period)
+    realtime = timing is not None
+    cell = _Cell(values, strategy, spread=realtime)
+    if timing is None:
+        timing = TimingModel.zero(cell.period)
+    duration = cell.plant_settings.duration if duration is None else duration
+    steps = int(round(duration / cell.period))
+    return _Run(cell, timing, steps, seed, on_step).run()
+
+
+class _Run:
+    """One run of a :class:`_Cell`: events in wall-time order (see run_scenario)."""
+
+    def __init__(self, cell: _Cell, timing: TimingModel, steps: int, seed: int,
+                 on_step: Callable[[StepRecord], None] | None) -> None:
+        self.cell, self.steps, self.on_step = cell, steps, on_step
+        self.schedule = timing.schedule(steps + 1, seed)
+        self.choice = CommandChoice(ROLES, cell.plant_settings.command_timeout)
+        self.inputs = {role: PreviousStepInput(cell.period_ns, cell.timeouts[role], False)
+                       for role in ROLES}
+        self.states: dict[int, PlantState] = {0: cell.plant.state}
+        self.tracking: dict[int, tuple] = {}        # the leader's answer to state k
+        self.references: dict[int, np.ndarray] = {}
+        self.estimates: list = []                   # returned, not yet offered
+        self._estimate_now = None                   # returned at the newest sample
+        self.stepped = 0                            # the plant's newest state
+        self.finished = False
+        self.summary = {'leader_torque_over_limit_max': 0.0,
+                        'follower_torque_over_limit_max': 0.0,
+                        'leader_position_error_max_m': 0.0, 'load_known_at_s': None,
+                        'leader_torque_over_limit_max_load_known': 0.0,
+                        'leader_position_error_max_m_load_known': 0.0, 'steps': steps,
+                        'final_estimate': None, 'answered': dict.fromkeys(ROLES, 0),
+                        'late': dict.fromkeys(ROLES, 0), 'missing': dict.fromkeys(ROLES, 0),
+                        'steps_at_limit': dict.fromkeys(ROLES, 0),
+                        'supervisor_steps': 0, 'compensation_active_steps': 0,
+                        'steps_past_bound': 0,
+                        'protective_stop': None, 'control_period': cell.period}
+        self._follower_ratio: dict[int, float] = {}
+        self._leader_ratio: dict[int, float] = {}
+
+    def events(self) -> list[tuple[float, int, int, str]]:
+        """Return every event of the run, (wall time, state k, order, kind), sorted.
+
+        At equal times, older states first, and for one state lockstep's order: the
+        plant's step to it, the estimator's sample, the leader's answer, the follower's,
+        the supervisor's step (each node's read of its inputs, then its output's arrival).
+        """
+        s = self.schedule
+        events = []
+        for k in range(self.steps + 1):
+            if k > 0:
+                events.append((s.published[k], k, 0, 'tick'))
+            if k == self.steps:
+                break
+            events.append((s.published[k], k, 1, 'sample'))
+            for order, node in enumerate(('leader', 'follower', 'supervisor')):
+                for offset, kind, when in ((2, 'read', s.read[node][k]),
+                                           (3, 'arrive', s.answer[node][k])):
+                    if np.isfinite(when):
+                        events.append((when, k, 2 * order + offset, f'{node}_{kind}'))
+        events.sort()
+        return events
+
+    def run(self) -> dict[str, Any]:
+        """Run every event; return the summary."""
+        outputs: dict[tuple[str, int], Any] = {}
+        for when, k, _, kind in self.events():
+            if self.finished:
+                break
+            if kind == 'tick':
+                self._tick(k, when)
+            elif kind == 'sample':
+                self._sample(k)
+            elif kind.endswith('_read'):
+                node = kind[:-5]
+                if node != 'supervisor' and self.stepped > k:
+                    continue          # state k+1 came before the arm took k: not answered
+                outputs[(node, k)] = getattr(self, f'_{node}')(k, when)
+            elif (kind[:-7], k) in outputs:
+                self._arrive(kind[:-7], k, when, outputs.pop((kind[:-7], k)))
+        _verdict_inputs(self.summary, self.cell)
+        return self.summary
+
+    # --- the nodes ------------------------------------------------------------------------
+    def _leader(self, k: int, now: float):
+        cell, state = self.cell, self.states[k]
+        stamp = k * cell.period_ns
+        arm = state.arms['leader']
+        desired = cell.trajectory.sample(stamp * 1e-9 - cell.start)
+        feedforward = self.inputs['leader'].for_state(stamp, now)[0]
+        wrench = (None if feedforward is None else in_frame(
+            feedforward, cell.leader.placement(arm.q, cell.leader.sensor_frame)))
+        command = cell.leader_law.update(arm.q, arm.qd, desired, wrench)
+        self._leader_figures(k, command)
+        return command, desired
+
+    def _follower(self, k: int, now: float):
+        cell, state = self.cell, self.states[k]
+        stamp = k * cell.period_ns
+        arm = state.arms['follower']
+        compensation = self.inputs['follower'].for_state(stamp, now)[0]
+        wrench = (np.zeros(6) if compensation is None else in_frame(
+            compensation, cell.follower.placement(arm.q, cell.follower.sensor_frame)))
+        output = cell.follower_law.update(arm.q, arm.qd, arm.wrench, np.zeros(6), wrench,
+                                          cell.follower_period.advance(stamp))
+        ratio = float(np.max(np.abs(output.torque_required) / cell.follower.torque_limits))
+        self._follower_ratio[k] = ratio
+        if self._counts(k):
+            self.summary['follower_torque_over_limit_max'] = max(
+                self.summary['follower_torque_over_limit_max'], ratio)
+        return output
+
+    def _supervisor(self, k: int, now: float):
+        if k not in self.tracking or self._overflowed(k, now):
+            return None     # the leader never answered state k, or its queue dropped it
+        cell, state = self.cell, self.states[k]
+        while self.estimates and self.estimates[0][0] <= now:
+            _, estimate = self.estimates.pop(0)
+            cell.supervisor.offer_load(estimate.stamp_ns, KnownLoad(
+                estimate.mass, estimate.com, estimate.inertia))
+        command, desired = self.tracking[k]
         arm_l, arm_f = state.arms['leader'], state.arms['follower']
-        desired = trajectory.sample(t - start)
-        feedforward = (None if previous is None else in_frame(
-            previous.leader_wrench, leader.placement(arm_l.q, leader.sensor_frame)))
-        command = leader_law.update(arm_l.q, arm_l.qd, desired, feedforward)
-        compensation = (zero if previous is None else in_frame(
-            previous.follower_wrench, follower.placement(arm_f.q, follower.sensor_frame)))
-        follower_out = follower_law.update(arm_f.q, arm_f.qd, arm_f.wrench, zero, compensation)
-        previous = supervisor.step(
-            stamp, arm_l.q, arm_l.qd, desired.q, desired.qd,
+        output = cell.supervisor.step(
+            k * cell.period_ns, arm_l.q, arm_l.qd, desired.q, desired.qd,
             TrackingInput(command.position_error, command.torque_required,
-                          leader.torque_limits, command.at_limit),
+                          cell.leader.torque_limits, command.at_limit),
             arm_f.q, arm_f.qd, arm_f.wrench)
-        estimate = None
+        self._record(k, command, output)
+        return output
+
+    def _overflowed(self, k: int, now: float) -> bool:
+        """Whether the supervisor's queue dropped the leader's answer to k unread.
+
+        It keeps the newest SUPERVISOR_INPUT_DEPTH of them: the answer to state
+        k + depth came before it read k's.
+        """
+        later = k + SUPERVISOR_INPUT_DEPTH
+        return later in self.tracking and self.schedule.answer['leader'][later] <= now
+
+    def _sample(self, k: int) -> None:
+        cell, state, summary = self.cell, self.states[k], self.summary
+        stamp = k * cell.period_ns
+        arm_l, arm_f = state.arms['leader'], state.arms['follower']
+        estimate = self._estimate_now = None
         for name, value in (('leader_state', (arm_l.q, arm_l.qd)),
                             ('follower_state', (arm_f.q, arm_f.qd)),
-                            ('leader_wrench', arm_l.wrench), ('follower_wrench', arm_f.wrench)):
-            estimate = stream.offer(stamp, name, value) or estimate
+                            ('leader_wrench', arm_l.wrench),
+                            ('follower_wrench', arm_f.wrench)):
+            estimate = cell.stream.offer(stamp, name, value) or estimate
         if estimate is not None:
             summary['final_estimate'] = estimate
+            self._estimate_now = estimate
             if estimate.status == CONVERGED and estimate.consistent:
-                supervisor.offer_load(estimate.stamp_ns, KnownLoad(estimate.mass, estimate.com,
-                                                                estimate.inertia))
-        step = previous.strategy1
+                self.estimates.append((self.schedule.published[k], estimate))
+
+    def _arrive(self, node: str, k: int, now: float, output) -> None:
+        stamp = k * self.cell.period_ns
+        if node == 'leader':
+            command, desired = output
+            self.tracking[k] = output
+            self.references[stamp] = desired.q
+            self.choice.offer('leader', stamp, command.torque, now)
+            self.summary['answered']['leader'] += 1
+        elif node == 'follower':
+            self.choice.offer('follower', stamp, output.torque, now)
+            self.summary['answered']['follower'] += 1
+        elif output is not None:
+            for role, wrench in (('leader', output.leader_wrench),
+                                 ('follower', output.follower_wrench)):
+                self.inputs[role].add(stamp, wrench, now)
+
+    # --- the plant --------------------------------------------------------------------
+    def _tick(self, k: int, now: float) -> None:
+        """Step the plant from state k-1 to state k at wall time ``now``."""
+        cell, summary = self.cell, self.summary
+        previous = (k - 1) * cell.period_ns
+        state = cell.plant.state
+        commands = {}
+        for role in ROLES:
+            commands[role], kind, _ = self.choice.choose(role, previous, now)
+            if kind == CommandChoice.MISSING:
+                summary['missing'][role] += 1
+            elif kind == CommandChoice.LATE:
+                summary['late'][role] += 1
+        reference = self.references.get(previous)
+        if reference is None:
+            older = [s for s in self.references if s < previous]
+            reference = self.references[max(older)] if older else None
+        tripped = cell.safety.check(previous * 1e-9, k - 1, state, commands, reference)
+        if tripped is not None:
+            summary['protective_stop'] = tripped.as_dict()
+        if cell.safety.tripped:
+            commands = dict.fromkeys(ROLES)
+        efforts, _ = cell.drives.efforts(state, commands)
+        for role, effort in efforts.items():
+            if not cell.safety.tripped and np.any(
+                    np.abs(effort) >= cell.plant.arms[role].torque_limits):
+                summary['steps_at_limit'][role] += 1
+        self.states[k] = cell.plant.advance(efforts['leader'], efforts['follower'],
+                                            cell.plant_settings.substeps)
+        self.stepped = k
+        for old in [j for j in self.states if j < k - 64]:
+            del self.states[old]
+        stop = cell.safety.stop
+        if stop is not None and k * cell.period >= (
+                stop.time + cell.plant_settings.safety.stop_time - 1e-12):
+            self.finished = True
+
+    # --- the summary ------------------------------------------------------------------
+    def _counts(self, k: int) -> bool:
+        """Whether state k counts in the figures: before a protective stop, if any."""
+        stop = self.cell.safety.stop
+        return stop is None or k < stop.step
+
+    def _leader_figures(self, k: int, command) -> None:
+        """Count the leader's answer to state k in the figures (the graph's /leader/tracking)."""
+        cell, summary = self.cell, self.summary
+        ratio = float(np.max(np.abs(command.torque_required) / cell.leader.torque_limits))
+        self._leader_ratio[k] = ratio
+        if not self._counts(k):
+            return
+        summary['leader_torque_over_limit_max'] = max(summary['leader_torque_over_limit_max'],
+                                                      ratio)
+        summary['leader_position_error_max_m'] = max(summary['leader_position_error_max_m'],
+                                                     command.error_norm)
+        summary['steps_past_bound'] += command.error_norm > cell.bound * (1.0 + DELTA_TOLERANCE)
+
+    def _record(self, k: int, command, output) -> None:
+        """Count the supervisor's step k (Strategies 1 and 2) and report its record."""
+        cell, summary = self.cell, self.summary
+        step = output.strategy1
         record = StepRecord(
-            t, float(np.max(np.abs(command.torque_required) / leader.torque_limits)),
-            float(np.max(np.abs(follower_out.torque_required) / follower.torque_limits)),
-            command.error_norm, bool(step is not None and step.share is not None),
+            k * cell.period_ns * 1e-9, self._leader_ratio.get(k, 0.0),
+            self._follower_ratio.get(k, 0.0), command.error_norm,
+            bool(step is not None and step.share is not None),
             step.handover if step is not None else 0.0,
-            bool(previous.compensation is not None and previous.compensation.active), estimate)
-        _summarise(summary, record)
-        if on_step is not None:
-            on_step(record)
-        state = plant.step(command.torque, follower_out.torque)
-    return summary
+            bool(output.compensation is not None and output.compensation.active),
+            self._estimate_now)
+        if self._counts(k):
+            summary['supervisor_steps'] += 1
+            summary['compensation_active_steps'] += record.compensation_active
+            if record.load_known:
+                if summary['load_known_at_s'] is None:
+                    summary['load_known_at_s'] = record.time
+                summary['leader_torque_over_limit_max_load_known'] = max(
+                    summary['leader_torque_over_limit_max_load_known'], record.leader_ratio)
+                summary['leader_position_error_max_m_load_known'] = max(
+                    summary['leader_position_error_max_m_load_known'],
+                    record.position_error)
+        if self.on_step is not None:
+            self.on_step(record)
 
 
-def _summarise(summary: dict[str, Any], record: StepRecord) -> None:
-    summary['leader_torque_over_limit_max'] = max(summary['leader_torque_over_limit_max'],
-                                                  record.leader_ratio)
-    summary['follower_torque_over_limit_max'] = max(
-        summary['follower_torque_over_limit_max'], record.follower_ratio)
-    summary['leader_position_error_max_m'] = max(summary['leader_position_error_max_m'],
-                                                 record.position_error)
-    if record.load_known:
-        if summary['load_known_at_s'] is None:
-            summary['load_known_at_s'] = record.time
-        summary['leader_torque_over_limit_max_load_known'] = max(
-            summary['leader_torque_over_limit_max_load_known'], record.leader_ratio)
-        summary['leader_position_error_max_m_load_known'] = max(
-            summary['leader_position_error_max_m_load_known'], record.position_error)
+def _verdict_inputs(summary: dict[str, Any], cell: _Cell) -> None:
+    """Add the verdict (dualarm_control/verdict.py) to ``summary``."""
+    summary['verdict'] = run_verdict(
+        summary['leader_position_error_max_m'], cell.bound,
+        summary['leader_torque_over_limit_max'], summary['steps_at_limit'],
+        summary['protective_stop'],
+        time_past_bound=summary['steps_past_bound'] * cell.period)

@@ -14,11 +14,11 @@ import numpy as np
 import pinocchio as pin
 
 from dualarm_control.config import ConfigError, ParameterSpec, floats, resolve
+from dualarm_control.exchange import CLOCK_MODES, control_period_parameter, substeps
 from dualarm_sim.drives import HOLD_MODES, HoldSpec
 from dualarm_sim.plant import ARM_ROLES, PAPER_Q_I_DEG, LoadSpec, PlantConfig
+from dualarm_sim.safety import SafetyLimits, safety_limits, safety_parameters
 from dualarm_sim.sensors import SensorSpec
-
-CLOCK_MODES = ('lockstep', 'realtime')
 
 
 def _xyz_rpy(placement: pin.SE3) -> tuple[list[float], list[float]]:
@@ -35,7 +35,9 @@ def _specs() -> tuple[ParameterSpec, ...]:
         ParameterSpec('clock_mode', 'lockstep',
                       "'lockstep' (step when both commands are in) or 'realtime'",
                       choices=CLOCK_MODES),
-        ParameterSpec('dt', plant.dt, 'integration and control period [s]', 1e-5, 0.1),
+        ParameterSpec('dt', plant.dt, "physics step: the integrator's and the sensors' [s]",
+                      1e-5, 0.1),
+        control_period_parameter(),
         ParameterSpec('autostart', True,
                       'step as soon as commands come; false: wait for the /sim/start service '
                       '(a graph starter calls it once every node is seen) [bool]'),
@@ -89,6 +91,9 @@ def _specs() -> tuple[ParameterSpec, ...]:
                       'leader joint positions at start [rad] (default q_i of Eq. 47)'),
         ParameterSpec('follower_initial_q_guess', list(plant.follower_q_guess or ()),
                       'start of the follower inverse kinematics [rad]; empty: the leader q'),
+        ParameterSpec('timing_probe', False,
+                      'realtime: also time the supervisor (subscribe /leader/tracking and '
+                      '/follower/compensation_wrench) for /sim/status timing [bool]'),
         ParameterSpec('command_timeout', 0.1,
                       'realtime: command age after which the drives hold [s]', 1e-4, 1e3),
         ParameterSpec('lockstep_timeout', 2.0,
@@ -100,7 +105,7 @@ def _specs() -> tuple[ParameterSpec, ...]:
         ParameterSpec('hold_kp', hold.kp, 'position-hold stiffness [N m/rad]', 0.0, 1e6),
         ParameterSpec('hold_kd', hold.kd, 'hold damping [N m s/rad]', 0.0, 1e6),
     ]
-    return tuple(specs)
+    return tuple(specs) + safety_parameters()
 
 
 SIMULATOR_PARAMETERS = _specs()
@@ -111,6 +116,9 @@ class SimulatorSettings:
     """Everything the plant_simulator node runs with, read once at start."""
 
     clock_mode: str
+    timing_probe: bool
+    control_period: float   # [s] between two states published (a whole number of dt)
+    substeps: int           # physics steps of dt in one control period
     autostart: bool
     duration: float
     command_timeout: float
@@ -118,6 +126,7 @@ class SimulatorSettings:
     leader_initial_q: tuple[float, ...]
     hold: HoldSpec
     plant: PlantConfig
+    safety: SafetyLimits
 
 
 def simulator_settings(values: Mapping[str, Any]) -> SimulatorSettings:
@@ -152,10 +161,17 @@ def simulator_settings(values: Mapping[str, Any]) -> SimulatorSettings:
             seed=int(p['seed']))
     except ValueError as error:
         raise ConfigError(f'plant parameters: {error}') from error
+    try:
+        count = substeps(float(p['control_period']), plant.dt)
+    except ValueError as error:
+        raise ConfigError(f"parameter 'control_period': {error}") from error
     return SimulatorSettings(
-        clock_mode=p['clock_mode'], autostart=bool(p['autostart']),
+        clock_mode=p['clock_mode'], timing_probe=bool(p['timing_probe']),
+        control_period=float(p['control_period']),
+        substeps=count, autostart=bool(p['autostart']),
         duration=float(p['duration']),
         command_timeout=float(p['command_timeout']),
         lockstep_timeout=float(p['lockstep_timeout']),
         leader_initial_q=floats(p['leader_initial_q']),
-        hold=HoldSpec(p['hold_mode'], float(p['hold_kp']), float(p['hold_kd'])), plant=plant)
+        hold=HoldSpec(p['hold_mode'], float(p['hold_kp']), float(p['hold_kd'])), plant=plant,
+        safety=safety_limits(p))

@@ -43,3 +43,34 @@ def hold_torque(arm: ArmModel, spec: HoldSpec, q: Vector, qd: Vector,
     if spec.mode == 'position':
         torque += spec.kp * (q_hold - q)
     return torque
+
+
+class HoldingDrives:
+    """The arms' drives: each applies its command, or holds where it has none.
+
+    A drive without a command holds where it was when its commands stopped
+    (:func:`hold_torque`), and follows commands again as soon as they come back.
+    """
+
+    def __init__(self, arms: dict[str, ArmModel], spec: HoldSpec) -> None:
+        """``arms``: the plant's arm models by role."""
+        self.arms, self.spec = arms, spec
+        self.q_hold: dict[str, Vector | None] = dict.fromkeys(arms)
+
+    def efforts(self, state, commands: dict[str, Vector | None]
+                ) -> tuple[dict[str, Vector], dict[str, bool]]:
+        """Return each arm's effort [N m], and the arms that began (True) or ended holding."""
+        efforts, changes = {}, {}
+        for role, command in commands.items():
+            arm = state.arms[role]
+            if command is None:
+                if self.q_hold[role] is None:
+                    self.q_hold[role] = arm.q.copy()
+                    changes[role] = True
+                command = hold_torque(self.arms[role], self.spec, arm.q, arm.qd,
+                                      self.q_hold[role])
+            elif self.q_hold[role] is not None:
+                self.q_hold[role] = None
+                changes[role] = False
+            efforts[role] = command
+        return efforts, changes

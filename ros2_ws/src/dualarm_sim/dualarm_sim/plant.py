@@ -303,6 +303,13 @@ class DualArmPlant:
                                       np.abs(command) > self._limit, forces)
         return self.state
 
+    def advance(self, leader_effort: Vector, follower_effort: Vector,
+                substeps: int = 1) -> PlantState:
+        """Hold the two efforts over ``substeps`` steps of ``dt`` (one control period)."""
+        for _ in range(substeps):
+            state = self.step(leader_effort, follower_effort)
+        return state
+
     # --- helpers -----------------------------------------------------------------------
     def _fixture_force(self, t: float, lift: float) -> Vector:
         """Return the fixture's force on the load at time t, in the load's axes [N].

@@ -1,0 +1,56 @@
+"""A run's verdict: did the cell keep its bounds, and if not, by how much and for how long.
+
+- ``within_bounds``: the leader's error eps stayed within delta, with a stated tolerance
+  (``DELTA_TOLERANCE``: Strategy 2 acts once eps has passed delta, so it overshoots a
+  little by design), and no drive was asked for its torque limit;
+- ``degraded``: the run went to its end but left those bounds (eps max in delta, the
+  leader's largest torque ratio, the time past the bound, the steps at a limit per arm);
+- ``protective_stop``: the plant (a driver) stopped the arms (its reason and time);
+- ``failed``: the software failed (a node died, a timeout): the figures are not the cell's.
+
+scripts/run_cell.py exits with :data:`EXIT_CODES` of the verdict (130 when interrupted).
+The starter and the twin (dualarm_sim/closed_loop.py) give their runs the same verdict.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+VERDICTS = ('within_bounds', 'degraded', 'protective_stop', 'failed')
+EXIT_CODES = {'within_bounds': 0, 'failed': 1, 'degraded': 3, 'protective_stop': 4}
+DELTA_TOLERANCE = 0.1      # eps may pass delta by this fraction and still be within bounds
+
+
+def run_verdict(eps_max: float, delta: float, torque_ratio_max: float,
+                steps_at_limit: Mapping[str, int], protective_stop: Mapping | None = None,
+                failure: str | None = None, time_past_bound: float = 0.0) -> dict:
+    """Return the verdict of a run and what it rests on.
+
+    :param eps_max: the leader's largest error [m]; :param delta: its bound [m];
+    :param torque_ratio_max: the leader's largest required torque over its limit [1];
+    :param steps_at_limit: per arm, the steps whose effort reached its limit;
+    :param protective_stop: the plant's stop (reason, time_s, step), None if none;
+    :param failure: what failed in the software, None if nothing;
+    :param time_past_bound: how long eps was past delta (1 + DELTA_TOLERANCE) [s].
+    """
+    reasons = []
+    if failure is not None:
+        verdict = 'failed'
+        reasons.append(failure)
+    elif protective_stop:
+        verdict = 'protective_stop'
+        reasons.append(f"protective stop at {protective_stop['time_s']:.3f} s: "
+                       f"{protective_stop['reason']}")
+    else:
+        if eps_max > delta * (1.0 + DELTA_TOLERANCE):
+            reasons.append(f'eps max {eps_max / delta:.2f} delta for {time_past_bound:.3f} s')
+        for role, steps in steps_at_limit.items():
+            if steps:
+                reasons.append(f'{role} at a torque limit in {steps} steps')
+        verdict = 'degraded' if reasons else 'within_bounds'
+    return {'verdict': verdict, 'reasons': reasons,
+            'eps_max_in_delta': eps_max / delta if delta > 0 else float('inf'),
+            'leader_torque_ratio_max': torque_ratio_max,
+            'steps_at_limit': dict(steps_at_limit), 'time_past_bound_s': time_past_bound,
+            'delta_tolerance': DELTA_TOLERANCE,
+            'protective_stop': dict(protective_stop) if protective_stop else None}

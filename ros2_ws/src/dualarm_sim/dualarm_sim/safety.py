@@ -1,0 +1,166 @@
+"""The cell's protective stop: when the plant (or a hardware driver) stops the arms itself.
+
+A driver does not trust its controllers: it watches the arms and the object and stops
+them, whatever the graph asks, when one of these holds (each bound a parameter):
+
+- the leader's end effector is farther than ``position_error`` from where its reference
+  puts it (the following error of the position loop; the reference is the leader's own
+  ``/leader/joint_reference``, the position from the driver's model);
+- a drive is asked for its torque limit or more, without a break, for longer than
+  ``saturation_time`` (one spell at the limit is the paper's case; a loop that keeps
+  asking for more than the arm has is not);
+- either grasp carries more than ``grasp_force`` or ``grasp_torque`` (what the object and
+  the wrists tolerate; the simulator knows the true grasp wrench, a driver its sensors');
+- the state is not finite.
+
+Once tripped the stop holds: both arms' drives hold (``hold_mode``: position or brake)
+whatever commands come, and the run ends ``stop_time`` later. The reason and the time go
+to /sim/status and /diagnostics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dualarm_control.arm_model import ArmModel
+from dualarm_control.config import ParameterSpec
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """The bounds of the protective stop (0 turns a bound off)."""
+
+    position_error: float = 0.01      # [m] the leader's following error
+    saturation_time: float = 0.5      # [s] a drive at its torque limit without a break
+    grasp_force: float = 1000.0       # [N] |f| of either grasp wrench
+    grasp_torque: float = 250.0       # [N m] |tau| of either grasp wrench
+    stop_time: float = 0.2            # [s] the drives hold this long after a trip
+
+
+def safety_parameters() -> tuple[ParameterSpec, ...]:
+    """Return the plant's protective-stop parameter specs."""
+    d = SafetyLimits()
+    return (
+        ParameterSpec('safety_position_error', d.position_error,
+                      "protective stop when the leader's end effector is this far from its "
+                      'reference (/leader/joint_reference); 0: off [m]', 0.0, 10.0),
+        ParameterSpec('safety_saturation_time', d.saturation_time,
+                      'protective stop when a drive is asked for its torque limit or more '
+                      'for this long without a break; 0: off [s]', 0.0, 1e3),
+        ParameterSpec('safety_grasp_force', d.grasp_force,
+                      'protective stop when either grasp carries a force above this; 0: '
+                      'off [N]', 0.0, 1e6),
+        ParameterSpec('safety_grasp_torque', d.grasp_torque,
+                      'protective stop when either grasp carries a torque above this; 0: '
+                      'off [N m]', 0.0, 1e6),
+        ParameterSpec('safety_stop_time', d.stop_time,
+                      'after a protective stop the drives hold this long, then the run '
+                      'ends [s]', 0.0, 1e3),
+    )
+
+
+def safety_limits(values: Mapping) -> SafetyLimits:
+    """Return the limits from parameter values (names of :func:`safety_parameters`)."""
+    return SafetyLimits(float(values['safety_position_error']),
+                        float(values['safety_saturation_time']),
+                        float(values['safety_grasp_force']),
+                        float(values['safety_grasp_torque']),
+                        float(values['safety_stop_time']))
+
+
+@dataclass(frozen=True)
+class ProtectiveStop:
+    """Why and when the arms were stopped."""
+
+    reason: str
+    time: float        # sim time of the state that tripped it [s]
+    step: int          # its index (control periods)
+
+    def as_dict(self) -> dict:
+        """Return the stop as /sim/status and report.json give it."""
+        return {'reason': self.reason, 'time_s': self.time, 'step': self.step}
+
+
+class SafetyMonitor:
+    """Watch every state and the commands that answered it; trip once a bound is passed."""
+
+    def __init__(self, limits: SafetyLimits, leader: ArmModel,
+                 torque_limits: Mapping[str, Vector]) -> None:
+        """``leader``: the driver's model of the leader (its end effector's placement)."""
+        self.limits = limits
+        self.leader = leader
+        self.torque_limits = {role: np.asarray(v, dtype=float)
+                              for role, v in torque_limits.items()}
+        self.stop: ProtectiveStop | None = None
+        self._saturated_since: dict[str, float | None] = dict.fromkeys(self.torque_limits)
+        self.saturated_steps = dict.fromkeys(self.torque_limits, 0)
+        self.position_error_max = 0.0
+
+    @property
+    def tripped(self) -> bool:
+        """Whether the arms are stopped."""
+        return self.stop is not None
+
+    def position_error(self, q: Vector, q_reference: Vector) -> float:
+        """Return the leader's end-effector distance from its reference [m]."""
+        return float(np.linalg.norm(self.leader.placement(q).translation
+                                    - self.leader.placement(q_reference).translation))
+
+    def check(self, time: float, step: int, state, commands: Mapping[str, Vector | None],
+              q_reference: Vector | None) -> ProtectiveStop | None:
+        """Check state ``step`` (at ``time`` [s]) and the commands for its step.
+
+        :param state: the plant's PlantState; :param commands: per arm, the effort about
+            to be applied (None: the drives hold); :param q_reference: the leader's
+            reference for this state (None: none known, the error is not checked).
+        :return: the stop if this check tripped it.
+        """
+        if self.stop is not None:
+            return None
+        reason = self._reason(time, state, commands, q_reference)
+        if reason is not None:
+            self.stop = ProtectiveStop(reason, time, step)
+            return self.stop
+        return None
+
+    def _reason(self, time, state, commands, q_reference) -> str | None:
+        limits = self.limits
+        for role, arm in state.arms.items():
+            if not (np.isfinite(arm.q).all() and np.isfinite(arm.qd).all()
+                    and np.isfinite(arm.true_wrench).all()):
+                return f'the {role} state is not finite'
+        for role, arm in state.arms.items():
+            force, torque = (float(np.linalg.norm(arm.true_wrench[:3])),
+                             float(np.linalg.norm(arm.true_wrench[3:])))
+            if limits.grasp_force > 0 and force > limits.grasp_force:
+                return (f'the {role} grasp carries {force:.1f} N (> {limits.grasp_force:g} '
+                        'N)')
+            if limits.grasp_torque > 0 and torque > limits.grasp_torque:
+                return (f'the {role} grasp carries {torque:.1f} N m (> '
+                        f'{limits.grasp_torque:g} N m)')
+        if q_reference is not None:
+            error = self.position_error(state.arms['leader'].q, q_reference)
+            self.position_error_max = max(self.position_error_max, error)
+            if limits.position_error > 0 and error > limits.position_error:
+                return (f"the leader's following error is {error * 1e3:.2f} mm (> "
+                        f'{limits.position_error * 1e3:g} mm)')
+        for role, command in commands.items():
+            at_limit = (command is not None
+                        and bool(np.any(np.abs(command) >= self.torque_limits[role])))
+            if not at_limit:
+                self._saturated_since[role] = None
+                continue
+            self.saturated_steps[role] += 1
+            since = self._saturated_since[role]
+            if since is None:
+                self._saturated_since[role] = since = time
+            if limits.saturation_time > 0 and time - since >= limits.saturation_time:
+                return (f'the {role} drives were asked for their torque limit for '
+                        f'{time - since:.3f} s (>= {limits.saturation_time:g} s)')
+        return None
