@@ -3,7 +3,7 @@
 
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
-                               [--bag PATH | --no-record] [--realtime]
+                               [--bag PATH | --no-record] [--realtime] [--rate HZ]
 
 Starts plant_simulator, leader_position_controller, follower_force_controller,
 compensation_supervisor and load_estimator from their installed executables (as `ros2 run`
@@ -11,8 +11,11 @@ would), on a private ROS_DOMAIN_ID with localhost discovery; waits until every n
 heard, runs the scenario to its end in lockstep (or, with --realtime, on the plant's
 wall-clock timer), stops the graph with SIGINT and checks every exit code.
 Records every topic to DIR/run.mcap (MCAP, rosbag2 profile, metadata.yaml beside it)
-unless --no-record. Writes DIR/report.json, DIR/run.png and each node's log. Exit 1 when
-the run failed (a node died, a timeout, an exit code not 0); 130 when Ctrl-C (SIGINT),
+unless --no-record. Writes DIR/report.json, DIR/run.png and each node's log. Prints the
+run's verdict and exits with its code (dualarm_control/verdict.py): 0 within_bounds (eps
+within delta, 10 % tolerance, no drive at its torque limit), 3 degraded (it left those
+bounds: by how much and how long), 4 protective_stop (the plant stopped the arms: why and
+when), 1 failed (a node died, a timeout, an exit code not 0); 130 when Ctrl-C (SIGINT),
 SIGTERM or SIGHUP stopped it, after every node it started is gone.
 """
 
@@ -22,6 +25,7 @@ import sys
 
 from dualarm_control.load_estimator import STATUS_NAMES
 from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
+from dualarm_control.verdict import EXIT_CODES
 
 INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)
 
@@ -46,13 +50,19 @@ def main() -> int:
     parser.add_argument('--realtime', action='store_true',
                         help='the plant steps on a wall-clock timer with whatever commands '
                              'came (clock_mode realtime); nobody waits in lockstep')
+    parser.add_argument('--rate', type=float, default=None,
+                        help="the exchange rate [Hz]: control_period = 1 / rate on every "
+                             "node (default: the scenario's, 1000 Hz)")
     args = parser.parse_args()
+    if args.rate is not None and not args.rate > 0:
+        parser.error(f'--rate must be > 0 Hz, got {args.rate:g}')
     try:
         bag = None if args.no_record else (args.bag or args.report / 'run.mcap')
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 duration=args.duration, report=args.report,
                                 domain_id=args.domain_id, progress=sys.stderr.isatty(),
-                                bag=bag, composed=args.composed, realtime=args.realtime))
+                                bag=bag, composed=args.composed, realtime=args.realtime,
+                                control_period=None if args.rate is None else 1.0 / args.rate))
     except KeyboardInterrupt as interrupt:        # before any node was started
         print(f'run_cell: interrupted by {str(interrupt) or "SIGINT"} before the graph '
               'started', file=sys.stderr)
@@ -74,7 +84,7 @@ def main() -> int:
                                    f"(delta {report['delta_m'] * 1e3:.4f} mm)"),
         ('compensation active', f"{report['compensation_active_s']:.3f} s"),
         *_estimate_rows(report),
-        ('result', 'ok' if report['ok'] else f"FAILED: {report['failure']}"),
+        ('verdict', _verdict_text(report['verdict'])),
     ]
     for name, value in rows:
         print(f'  {name:<28} {value}')
@@ -86,7 +96,12 @@ def main() -> int:
         print(f"run_cell: interrupted by {report['interrupted']}: every node stopped",
               file=sys.stderr)
         return INTERRUPTED
-    return 0 if report['ok'] else 1
+    return EXIT_CODES[report['verdict']['verdict']]
+
+
+def _verdict_text(verdict: dict) -> str:
+    reasons = '; '.join(verdict['reasons'])
+    return verdict['verdict'] + (f': {reasons}' if reasons else '')
 
 
 def _realtime_rows(realtime: dict | None) -> list[tuple[str, str]]:

@@ -41,7 +41,10 @@ import time
 
 import numpy as np
 
+from dualarm_control.exchange import DEFAULT_CONTROL_PERIOD, to_nanoseconds
+from dualarm_control.nodes import scheduling
 from dualarm_control.supervisor import STRATEGIES
+from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 
 INSTALL = Path(os.environ.get('DUALARM_ROOT', Path(__file__).resolve().parents[5])) \
     / 'ros2_ws' / 'install'
@@ -52,7 +55,6 @@ NODES = (  # (package, executable): the order they start in
     ('dualarm_control', 'load_estimator'),
     ('dualarm_sim', 'plant_simulator'),
 )
-CLOCK_MODES = ('lockstep', 'realtime')
 # parameters by node that make a controller wait for another node's output of the previous
 # step: lockstep only (in realtime nobody waits, the plant takes what has come)
 # The wall-clock timeouts are fault detectors; in lockstep a loaded machine can stall a
@@ -66,13 +68,21 @@ LOCKSTEP_WAITS = {
     'dualarm_control/leader_position_controller': ['wait_for_feedforward:=true',
                                                    'feedforward_timeout:=5.0'],
 }
+# realtime: the loop nodes answer the newest state only and wait for nobody (exchange.py)
 REALTIME_SETTINGS = {
-    'dualarm_control/follower_force_controller': ['wait_for_compensation:=false'],
-    'dualarm_control/leader_position_controller': ['wait_for_feedforward:=false'],
+    'dualarm_control/follower_force_controller': ['clock_mode:=realtime',
+                                                  'wait_for_compensation:=false'],
+    'dualarm_control/leader_position_controller': ['clock_mode:=realtime',
+                                                   'wait_for_feedforward:=false'],
+    'dualarm_control/compensation_supervisor': ['clock_mode:=realtime'],
     # each estimate's work over three samples: no one 1 ms step carries it (composed, the
     # one it was due at took 1.0-1.3 ms with all of it)
     'dualarm_control/load_estimator': ['spread_estimate:=true'],
 }
+# five processes in real time exchange at 250 Hz (physics still at the scenario's dt): on a
+# 2-core machine they keep that rate with <= 1 % late commands, not 500 Hz or 1 kHz
+# (docs/realtime.md); composed keeps 1 kHz
+REALTIME_PROCESSES_PERIOD = 0.004    # [s]
 # The graph's DDS: Fast DDS over UDP on the loopback only, no shared memory (dds_environment).
 # Fast DDS's shared-memory transport stalls every writer of a topic for seconds when a
 # reader's process is SIGKILLed, and a restarted reader then gets nothing (Fast-DDS issue
@@ -153,6 +163,8 @@ class RunOptions:
     bag: Path | None = None          # None: no recording
     composed: bool = False           # every node in this process, on one executor
     realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
+    control_period: float | None = None   # [s] the exchange; None: the scenario's
+    priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
     extra: dict[str, list[str]] = field(default_factory=dict)
 
 
@@ -513,18 +525,33 @@ def run(options: RunOptions) -> dict:
             plant.get('duration', 0.0))
         if not duration > 0:
             raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
-        dt = float(plant.get('dt', 1e-3))
+        period = run_control_period(options, plant)
         options.report.mkdir(parents=True, exist_ok=True)
         lock = DomainLock(options.domain_id)
         try:
-            return _run(options, scenario, duration, dt, lock.domain_id, interruption)
+            return _run(options, scenario, duration, period, lock.domain_id, interruption)
         finally:
             lock.release()
     finally:
         interruption.restore()
 
 
-def _overrides(options: RunOptions, duration: float) -> dict[str, list[str]]:
+def run_control_period(options: RunOptions, plant: Mapping) -> float:
+    """Return the run's control period [s].
+
+    The option's; else the scenario plant's; else, for five processes in real time,
+    REALTIME_PROCESSES_PERIOD (the rate they keep on this machine); else 1 ms.
+    """
+    if options.control_period is not None:
+        return float(options.control_period)
+    if 'control_period' in plant:
+        return float(plant['control_period'])
+    if options.realtime and not options.composed:
+        return REALTIME_PROCESSES_PERIOD
+    return DEFAULT_CONTROL_PERIOD
+
+
+def _overrides(options: RunOptions, duration: float, period: float) -> dict[str, list[str]]:
     """Return the parameters the starter sets, by package/node, over the scenario's."""
     clock_mode = 'realtime' if options.realtime else 'lockstep'
     overrides = {
@@ -532,21 +559,26 @@ def _overrides(options: RunOptions, duration: float) -> dict[str, list[str]]:
         'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}',
                                         f'clock_mode:={clock_mode}'],
     }
+    for package, node in NODES:             # every node runs at the run's one period
+        overrides.setdefault(f'{package}/{node}', []).append(f'control_period:={period!r}')
     for node, values in (REALTIME_SETTINGS if options.realtime else LOCKSTEP_WAITS).items():
         overrides.setdefault(node, []).extend(values)
+    if options.realtime and not options.composed:
+        # the plant also times the supervisor's answers (its /sim/status timing)
+        overrides['dualarm_sim/plant_simulator'].append('timing_probe:=true')
     return overrides
 
 
-def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain_id: int,
-         interruption: Interruption) -> dict:
+def _run(options: RunOptions, scenario: Path, duration: float, period: float,
+         domain_id: int, interruption: Interruption) -> dict:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
     from dualarm_control.nodes.runner import freeze_heap
 
-    steps = int(round(duration / dt))
+    steps = int(round(duration / period))
     env = _environment(domain_id)
-    overrides = _overrides(options, duration)
+    overrides = _overrides(options, duration, period)
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
     use_dds_environment(env)
@@ -562,9 +594,10 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
     # for the clean-up
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    # a lockstep run that records in separate processes: once started the monitor hears the
-    # tracking (its progress, and the lockstep's last step), the rest comes from the bag
-    from_bag = options.bag is not None and not options.composed and not options.realtime
+    # a run that records in separate processes: once started the monitor hears the tracking
+    # (its progress, and the lockstep's last step), the rest comes from the bag
+    from_bag = options.bag is not None and not options.composed
+    prioritized = options.realtime and options.priorities and not options.composed
     monitor = Monitor(depth=2 * steps + 100, raw=not options.composed)
     monitor.interruption = interruption
     wall_start = time.monotonic()
@@ -572,6 +605,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
     recorder = None
     sim_wall = 0.0
     usage: dict[str, dict[str, float]] = {}    # each node process's peak RSS and CPU time
+    scheduled: dict[str, str] = {}             # realtime: each process's priority class
     try:
         if options.composed:
             in_process = _compose(monitor, options.bag)
@@ -580,8 +614,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
                         'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}']
             with interruption.deferred():
                 log = open(options.report / 'bag_recorder.log', 'w')
-                recorder = subprocess.Popen(args, env=env, stdout=log,
-                                            stderr=subprocess.STDOUT)
+                recorder = subprocess.Popen(
+                    args, env=env, stdout=log, stderr=subprocess.STDOUT,
+                    preexec_fn=scheduling.preexec('bag_recorder') if prioritized else None)
         for package, node in NODES if not options.composed else ():
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
@@ -594,8 +629,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
                 args += ['-p', override]
             with interruption.deferred():
                 log = open(options.report / f'{node}.log', 'w')
-                processes.append((node, subprocess.Popen(args, env=env, stdout=log,
-                                                         stderr=subprocess.STDOUT)))
+                processes.append((node, subprocess.Popen(
+                    args, env=env, stdout=log, stderr=subprocess.STDOUT,
+                    preexec_fn=scheduling.preexec(node) if prioritized else None)))
 
         def died():
             dead = [name for name, p in processes if p.poll() is not None]
@@ -622,12 +658,16 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
         if died():
             raise RuntimeError(f'nodes died at start: {died()} (see their logs in '
                                f'{options.report})')
+        if prioritized:
+            scheduled = {name: scheduling.applied(p.pid) for name, p in processes}
+            if recorder is not None:
+                scheduled['bag_recorder'] = scheduling.applied(recorder.pid)
         freeze_heap()
         monitor.start_plant(30.0)
         if from_bag:
             monitor.narrow(('/leader/tracking',))
         sim_start = time.monotonic()
-        last = (steps - 1) * int(round(dt * 1e9))
+        last = (steps - 1) * to_nanoseconds(period)
         tracking = monitor.messages['/leader/tracking']
 
         def tick():
@@ -642,17 +682,18 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
             monitor.spin_while_busy()           # the answers to its last states
         else:
             monitor.spin_until(lambda: monitor.heard_all(lambda kept: last in kept)
-                               or died(), options.timeout, f'{steps} steps', tick)
+                               or monitor.plant_status().get('finished') or died(),
+                               options.timeout, f'{steps} steps', tick)
             # the plant takes its last step once it has the last commands: its final word
             monitor.spin_until(lambda: monitor.plant_status().get('finished') or died(),
                                10.0, "the plant's final /sim/status")
+            if monitor.plant_status().get('protective_stop'):
+                monitor.spin_while_busy()       # the answers to the stop's last states
         sim_wall = time.monotonic() - sim_start
         if options.progress:
             tick()
             sys.stderr.write('\n')
-        # lockstep: every topic to its last step; realtime: whatever the monitor heard
-        target = ({topic: max(m) for topic, m in monitor.messages.items() if m}
-                  if options.realtime else dict.fromkeys(monitor.TOPICS, last))
+        target = _recording_target(monitor, options.realtime, last, to_nanoseconds(period))
         monitor.spin_until(recorded_to_the_end, 10.0, 'the recorder to write the last step')
         if died():
             failure = f'nodes died during the run: {died()}'
@@ -698,11 +739,31 @@ def _run(options: RunOptions, scenario: Path, duration: float, dt: float, domain
             monitor.take_from_bag(topic, data)
     if options.composed:
         usage['composed'] = _process_usage('self')
-    report = _report(options, scenario, monitor, steps, dt, sim_wall,
+    report = _report(options, scenario, monitor, steps, period, sim_wall,
                      time.monotonic() - wall_start, exits, failure, recorded,
-                     interruption.received, usage)
+                     interruption.received, usage, scheduled)
     _plots(monitor, options.report, steps)
     return report
+
+
+def _recording_target(monitor: Monitor, realtime: bool, last: int,
+                      period_ns: int) -> dict[str, int]:
+    """Return, per loop topic, the newest stamp the recorder must have written at the end.
+
+    Lockstep to its last step: every topic's last step. Otherwise (realtime, or a
+    protective stop that ended the run early): what the monitor heard of the topics it
+    listens to, and the plant's last state on the plant's own topics.
+    """
+    status = monitor.plant_status()
+    if not realtime and not status.get('protective_stop'):
+        return dict.fromkeys(monitor.TOPICS, last)
+    target = {topic: max(monitor.messages[topic]) for topic in monitor.listened
+              if monitor.messages[topic]}
+    final = int(status.get('step', 0)) * period_ns
+    for topic in ('/leader/joint_states', '/follower/joint_states', '/leader/wrench',
+                  '/follower/wrench'):
+        target[topic] = max(target.get(topic, 0), final)
+    return target
 
 
 def _compose(monitor: Monitor, bag: Path | None) -> list:
@@ -828,35 +889,53 @@ def _series(monitor: Monitor, topic: str, steps: int) -> list:
     return [messages[s] for s in sorted(messages)][:steps]
 
 
-def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failure,
-            recorded, interrupted, usage) -> dict:
+def _report(options, scenario, monitor, steps, period, sim_wall, wall, exits, failure,
+            recorded, interrupted, usage, scheduled) -> dict:
     tracking = _series(monitor, '/leader/tracking', steps)
     status = _series(monitor, '/compensation/status', steps)
+    plant = monitor.plant_status()
+    stop = plant.get('protective_stop')
+    if stop:          # the figures are the cell's up to its protective stop
+        end = int(stop['step']) * to_nanoseconds(period)
+        tracking = [m for m in tracking if _stamp(m) < end]
+        status = [m for m in status if _stamp(m) < end]
     ratio = max((float(np.max(np.abs(m.torque_required) / m.torque_limit))
                  for m in tracking), default=float('nan'))
+    eps_max = max((m.position_error_norm for m in tracking), default=float('nan'))
+    delta = tracking[0].position_error_bound if tracking else float('nan')
+    counters = plant.get('counters', {})
+    verdict = run_verdict(
+        eps_max, delta, ratio,
+        {role: int(counters.get(f'{role}_at_limit', 0)) for role in ('leader', 'follower')},
+        stop, failure or (None if tracking else 'no step was answered'),
+        period * sum(m.position_error_norm > delta * (1.0 + DELTA_TOLERANCE)
+                     for m in tracking))
     report = {
         'scenario': str(scenario),
         'strategy': options.strategy,
         'clock_mode': 'realtime' if options.realtime else 'lockstep',
         'ok': failure is None,
         'failure': failure,
+        # within_bounds | degraded | protective_stop | failed, and what it rests on
+        # (dualarm_control/verdict.py); run_cell.py exits with its code
+        'verdict': verdict,
         'interrupted': interrupted,          # the stop signal's name, or None
+        'control_period_s': period,
         'steps': len(tracking),
-        'sim_time_s': len(tracking) * dt,
+        'sim_time_s': len(tracking) * period,
         'wall_time_s': wall,
-        'real_time_factor': len(tracking) * dt / sim_wall if sim_wall > 0 else 0.0,
+        'real_time_factor': len(tracking) * period / sim_wall if sim_wall > 0 else 0.0,
         'leader_torque_over_limit_max': ratio,
         'leader_steps_at_torque_limit': sum(any(m.joint_at_torque_limit) for m in tracking),
-        'leader_position_error_max_m': max((m.position_error_norm for m in tracking),
-                                           default=float('nan')),
-        'delta_m': tracking[0].position_error_bound if tracking else float('nan'),
-        'compensation_active_s': sum(m.compensation_active for m in status) * dt,
+        'leader_position_error_max_m': eps_max,
+        'delta_m': delta,
+        'compensation_active_s': sum(m.compensation_active for m in status) * period,
         **_estimate_report(monitor),
         'messages_received': dict(monitor.counts),
         'bag': str(options.bag) if options.bag is not None else None,
         'messages_recorded': recorded,
         # of the run's steps 0 .. steps-1, how many each topic delivered (all: nothing lost)
-        'steps_received': {t: sum(1 for s in m if s < steps * round(dt * 1e9))
+        'steps_received': {t: sum(1 for s in m if s < steps * to_nanoseconds(period))
                            for t, m in monitor.messages.items()},
         'exit_codes': exits,
         # each process's peak resident memory (VmHWM) [MB], proportional set size (shared
@@ -869,14 +948,17 @@ def _report(options, scenario, monitor, steps, dt, sim_wall, wall, exits, failur
         # the plant's last word: its counters (rejected, stale, late, missed commands per
         # arm) and its wall-clock step period
         'plant_status': monitor.plant_status() or None,
-        'realtime': _realtime_report(monitor.plant_status(), dt) if options.realtime else None,
+        # realtime: what each process ran with (nodes/scheduling.py: 'fifo 20', 'nice 10')
+        'scheduling': scheduled,
+        'realtime': (_realtime_report(monitor.plant_status(), period) if options.realtime
+                     else None),
     }
     options.report.mkdir(parents=True, exist_ok=True)
     (options.report / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
 
 
-def _realtime_report(status: dict, dt: float) -> dict | None:
+def _realtime_report(status: dict, control_period: float) -> dict | None:
     """Return what a realtime run achieved, from the plant's /sim/status (None without one).
 
     ``late``: steps that used a command not answering the state before them (an older one
@@ -894,9 +976,9 @@ def _realtime_report(status: dict, dt: float) -> dict | None:
         'finished': bool(status['finished']),
         'steps': steps,
         'wall_time_s': wall,
-        'target_rate_hz': 1.0 / dt,
+        'target_rate_hz': 1.0 / control_period,
         'achieved_rate_hz': steps / wall if wall > 0 else 0.0,
-        'real_time_factor': steps * dt / wall if wall > 0 else 0.0,
+        'real_time_factor': steps * control_period / wall if wall > 0 else 0.0,
         # count, mean, std, min, max, p50, p99 of the wall period, and p50, p99 of |T - dt|
         'step_period_s': period,
         'period_jitter_s': period['std'],

@@ -17,7 +17,10 @@ distribution, the follower's share and the leader's feed-forward. A later conver
 estimate replaces the load; one that is not converged leaves the last converged one in use.
 The laws: dualarm_control/supervisor.py.
 
-Each stamp is stepped once. A state the plant sends again (lockstep: unanswered for its
+Which inputs make a step is the exchange protocol's StampJoin: in ``clock_mode: realtime``
+a step is computed only for the newest stamp it has heard of (a backlog is dropped, not
+answered late: its inputs keep the newest few messages), in lockstep for every stamp in
+order. Each stamp is stepped once. A state the plant sends again (lockstep: unanswered for its
 resend period) is not stepped again (the laws integrate: a second step of the same state
 changed what followed, and the run differed from its twin; tests/test_lockstep_resend.py);
 its arrival republishes the messages of the step before, which the arms answer it with,
@@ -36,12 +39,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters, role_arm_values
+from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH, StampJoin
 from dualarm_control.load_distribution import KnownLoad
 from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
 from dualarm_control.supervisor import (
     STRATEGIES,
@@ -76,8 +80,8 @@ class CompensationSupervisor(Node):
                                              'follower_')
         self._settings = supervisor_settings(values)
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
-        self._inputs: dict[int, dict[str, object]] = {}     # by stamp, then by input
-        self._stepped: int | None = None                      # the newest stamp stepped
+        self._join = StampJoin(INPUTS, newest_only=values['clock_mode'] == 'realtime',
+                               lead='tracking')
         self._state_stamp: int | None = None                  # the newest state's stamp
         self._sent: deque[tuple] = deque(maxlen=2)   # the messages of the last two steps
         self.health = NodeHealth(self)
@@ -89,7 +93,8 @@ class CompensationSupervisor(Node):
         self.health.extra = lambda: {
             'strategy': self._supervisor.strategy,
             'load_known': self._supervisor.load is not None,
-            'load_mass_kg': 0.0 if self._supervisor.load is None else self._supervisor.load.mass}
+            'load_mass_kg': 0.0 if self._supervisor.load is None else self._supervisor.load.mass,
+            'steps skipped (a newer one came)': self._join.skipped}
         self._wrench_pub = self.create_publisher(WrenchStamped, '/follower/compensation_wrench',
                                                  LOOP_QOS)
         self._feedforward_pub = self.create_publisher(WrenchStamped,
@@ -99,7 +104,7 @@ class CompensationSupervisor(Node):
         self._subs = [
             self.create_subscription(msg_type, topic,
                                      lambda m, name=name: self.input_callback(name, m),
-                                     LOOP_QOS)
+                                     loop_input_qos(values['clock_mode'], SUPERVISOR_INPUT_DEPTH))
             for name, (msg_type, topic) in INPUTS.items()]
         self._estimate_sub = self.create_subscription(LoadEstimate, '/load_estimate',
                                                       self.estimate_callback, LATCHED_QOS)
@@ -149,8 +154,7 @@ class CompensationSupervisor(Node):
         strategy = self._supervisor.strategy
         self._supervisor = Supervisor(self._leader, self._follower, self._settings)
         self._supervisor.set_strategy(strategy)
-        self._inputs = {}
-        self._stepped = None
+        self._join.reset()
         self._state_stamp = None
         self._sent.clear()
 
@@ -188,17 +192,9 @@ class CompensationSupervisor(Node):
             if stamp == self._state_stamp:     # the plant sent state ``stamp`` again
                 self._resend()
             self._state_stamp = stamp
-        if self._stepped is not None and stamp <= self._stepped:
-            return                             # stepped once already
-        inputs = self._inputs.setdefault(stamp, {})
-        inputs[name] = value
-        if len(inputs) < len(INPUTS):
-            if len(self._inputs) > 100:              # stamps that never complete
-                for old in sorted(self._inputs)[:-50]:
-                    del self._inputs[old]
+        inputs = self._join.offer(stamp, name, value)
+        if inputs is None:
             return
-        for old in [s for s in self._inputs if s <= stamp]:
-            del self._inputs[old]
         try:
             self._step(msg.header.stamp, stamp, inputs)
         except (ValueError, np.linalg.LinAlgError) as error:
@@ -208,7 +204,6 @@ class CompensationSupervisor(Node):
         (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
         q2, qd2 = inputs['follower_state']
         tracking = inputs['tracking']
-        self._stepped = stamp
         output = self._supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, tracking, q2, qd2,
                                        inputs['follower_wrench'])
         sent = (conversions.make_wrench_stamped(output.follower_wrench, header_stamp, 'world'),

@@ -9,7 +9,11 @@ older than ``compensation_timeout`` it falls back to zero). Both are WrenchStamp
 follower's sensor frame (``follower_ft_sensor``) or in ``world`` (about the world origin).
 
 A state answered once is answered again with the same command if it is sent again (the
-lockstep plant resends unanswered states): the integral does not count it twice.
+lockstep plant resends unanswered states): the integral does not count it twice. The
+integral and the acceleration's backward difference span the time since the state answered
+before (exchange.StepPeriod). State k uses the compensating wrench of step k-1, waited for
+in lockstep when ``wait_for_compensation`` is set (exchange.PreviousStepInput); with
+``clock_mode: realtime`` its inputs keep the newest message only, and nothing is waited for.
 
 Watchdog: a joint state whose wrist reading does not come within ``wrench_timeout`` (wall
 time) is answered by holding position with the model's gravity torques
@@ -19,12 +23,15 @@ integral cleared. Each transition is logged and shown on ``/diagnostics``.
 
 from __future__ import annotations
 
+import time
+
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters
+from dualarm_control.exchange import PreviousStepInput, StepPeriod
 from dualarm_control.force_control import (
     FOLLOWER_PARAMETERS,
     FollowerController,
@@ -32,10 +39,9 @@ from dualarm_control.force_control import (
     hold_torque,
 )
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import NodeHealth
+from dualarm_control.nodes.health import NodeHealth, log_function
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.previous_step import PreviousStepWrench
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
 
 
@@ -49,19 +55,22 @@ class FollowerForceController(Node):
         self._arm = arm_from_parameters(values, 'follower_')
         self._names = self._arm.joint_names
         self._sensor_frame = self._arm.sensor_frame
+        period = float(values['control_period'])
         self._controller = FollowerController(
-            self._arm, float(values['dt']), FollowerGains(values['force_kp'],
-                                                          values['force_ki']))
+            self._arm, period, FollowerGains(values['force_kp'], values['force_ki']))
+        self._period = StepPeriod(period)           # what the law's step spans
         # the newest state by stamp: (q, qd, its header stamp)
         self._states: dict[int, tuple[np.ndarray, np.ndarray, object]] = {}
         self._wrenches: dict[int, np.ndarray] = {}
         self._desired: WrenchStamped | None = None
-        self._step_ns = int(round(float(values['dt']) * conversions.NANOSECONDS))
+        self._step_ns = int(round(period * conversions.NANOSECONDS))
         # state k uses the compensating wrench of step k-1, as the design's lockstep says
-        self._compensations = PreviousStepWrench(
+        lockstep = values['clock_mode'] == 'lockstep'
+        self._compensations = PreviousStepInput(
             self._step_ns, float(values['compensation_timeout']),
-            bool(values['wait_for_compensation']), self.get_logger(),
-            '/follower/compensation_wrench')
+            lockstep and bool(values['wait_for_compensation']),
+            '/follower/compensation_wrench',
+            log_function(self.get_logger()))
         self._answered: tuple[int, JointState] | None = None
         self.health = NodeHealth(self)
         self._wrench_watchdog = self.health.watch(
@@ -73,15 +82,16 @@ class FollowerForceController(Node):
             '/follower/joint_states', float(values['wrench_timeout']), 'nothing to answer')
         self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
         self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', LOOP_QOS)
+        inputs = loop_input_qos(values['clock_mode'])
         self._subs = [
             self.create_subscription(JointState, '/follower/joint_states',
-                                     self.joint_state_callback, LOOP_QOS),
+                                     self.joint_state_callback, inputs),
             self.create_subscription(WrenchStamped, '/follower/wrench', self.wrench_callback,
-                                     LOOP_QOS),
+                                     inputs),
             self.create_subscription(WrenchStamped, '/follower/desired_wrench',
                                      self.desired_wrench_callback, LATCHED_QOS),
             self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
-                                     self.compensation_wrench_callback, LOOP_QOS),
+                                     self.compensation_wrench_callback, inputs),
         ]
         self._wait_timer = self.create_timer(0.05, self.wait_timer_callback)
         self.health.on_restart = self.restart
@@ -92,6 +102,7 @@ class FollowerForceController(Node):
     def restart(self) -> None:
         """Drop what belongs to the old run (time started again)."""
         self._controller.reset()
+        self._period.reset()
         self._compensations.forget()
         self._states, self._wrenches, self._answered, self._hold_q = {}, {}, None, None
 
@@ -139,6 +150,7 @@ class FollowerForceController(Node):
         if self._wrench_watchdog.stale and not self.health.check('/follower/wrench'):
             self._hold_q = None                  # readings are back: force control again
             self._controller.reset()
+            self._period.reset()
         self._answer(stamp, msg.header.stamp)
 
     def desired_wrench_callback(self, msg: WrenchStamped) -> None:
@@ -151,7 +163,8 @@ class FollowerForceController(Node):
         """Take the supervisor's compensating wrench dF1 (Eq. 28)."""
         if self._check_frame(msg, '/follower/compensation_wrench',
                              (self._sensor_frame, 'world')) is not None:
-            self._compensations.add(msg)
+            self._compensations.add(conversions.stamp_to_nanoseconds(msg.header.stamp), msg,
+                                    time.monotonic())
             for stamp, (_, _, header_stamp) in self._states.items():
                 self._answer(stamp, header_stamp)
 
@@ -186,14 +199,15 @@ class FollowerForceController(Node):
             if resent:
                 self._command_pub.publish(self._answered[1])   # the plant sent it again
             return
-        compensation, wait = self._compensations.for_state(stamp)
+        compensation, wait = self._compensations.for_state(stamp, time.monotonic())
         if wait:
             return
         q, qd, _ = self._states[stamp]
         worldMsensor = self._arm.placement(q, self._sensor_frame)
         output = self._controller.update(q, qd, self._wrenches[stamp],
                                          conversions.wrench_in_frame(self._desired, worldMsensor),
-                                         conversions.wrench_in_frame(compensation, worldMsensor))
+                                         conversions.wrench_in_frame(compensation, worldMsensor),
+                                         self._period.advance(stamp))
         command = conversions.make_joint_state(self._names, header_stamp,
                                                effort=output.torque)
         self._command_pub.publish(command)

@@ -15,7 +15,8 @@ an input a :class:`Watchdog`; its transitions (stale, back) are logged once each
 
 Once a second (wall time) the node publishes ``/diagnostics`` (diagnostic_msgs/
 DiagnosticArray, the ROS convention that rqt_robot_monitor and Foxglove show): one
-DiagnosticStatus named after the node, level ERROR while an input is stale, WARN when
+DiagnosticStatus named after the node, level ERROR while the node is in a fault (its
+``fault``: the plant's protective stop) or an input is stale, WARN when
 messages were rejected since the last report, else OK, with the counts as key-values.
 """
 
@@ -86,6 +87,7 @@ class NodeHealth:
         self.watchdogs: dict[str, Watchdog] = {}
         self.extra = None          # a function returning more key-values (dict) for the node
         self.on_restart = None     # called when time starts again at 0
+        self.fault: str | None = None   # a fault the node is in (ERROR until cleared)
         self.restarts = 0
         self._group_timers = []    # of watch_together
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -167,7 +169,10 @@ class NodeHealth:
         stale = [w.name for w in self.watchdogs.values() if w.stale]
         new = self.rejected_total - self._reported
         status = DiagnosticStatus(name=self._node.get_name(), hardware_id=HARDWARE_ID)
-        if stale:
+        if self.fault is not None:
+            status.level = DiagnosticStatus.ERROR
+            status.message = self.fault
+        elif stale:
             status.level = DiagnosticStatus.ERROR
             status.message = 'stale input: ' + ', '.join(stale)
         elif new:
@@ -195,3 +200,16 @@ class NodeHealth:
         msg.status = [self.status()]
         self._pub.publish(msg)
         self._reported = self.rejected_total
+
+
+def log_function(logger):
+    """Return a ``(level, text)`` function on ``logger`` for the core: 'info' or 'warning'.
+
+    rclpy fixes a call site's severity at its first call, so each severity has its own site.
+    """
+    def log(level: str, text: str) -> None:
+        if level == 'warning':
+            logger.warning(text)
+        else:
+            logger.info(text)
+    return log

@@ -10,8 +10,9 @@ lockstep), from ``trajectory_start``.
 With Strategy 1 the supervisor sends the leader its share F1 of the known load on
 ``/leader/feedforward_wrench`` (WrenchStamped in ``world`` about its origin, or in the
 leader's sensor frame; zero by default), fed forward as T1 = B1 + J1^T F1; state k uses the
-one of step k-1, waited for in lockstep when ``wait_for_feedforward`` is set (see
-nodes/previous_step.py).
+one of step k-1, waited for in lockstep when ``wait_for_feedforward`` is set
+(exchange.PreviousStepInput). With ``clock_mode: realtime`` only the newest state is
+answered (its input keeps the newest message) and nothing is waited for.
 
 A joint state with missing or unknown joints, non-finite values or mismatched lengths is
 rejected (counted, warned about) and gets no answer: without commands the drives hold.
@@ -19,17 +20,19 @@ rejected (counted, warned about) and gets no answer: without commands the drives
 
 from __future__ import annotations
 
+import time
+
 from geometry_msgs.msg import Vector3, WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import ConfigError, arm_from_parameters, resolve
+from dualarm_control.exchange import PreviousStepInput
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import NodeHealth
+from dualarm_control.nodes.health import NodeHealth, log_function
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.previous_step import PreviousStepWrench
-from dualarm_control.nodes.qos import LOOP_QOS
+from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
 from dualarm_control.trajectory import trajectory_from_parameters
@@ -61,15 +64,19 @@ class LeaderPositionController(Node):
         self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference',
                                                     LOOP_QOS)
         self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', LOOP_QOS)
+        lockstep = values['clock_mode'] == 'lockstep'
+        self._realtime = not lockstep
+        inputs = loop_input_qos(values['clock_mode'])
         self._state_sub = self.create_subscription(JointState, '/leader/joint_states',
-                                                   self.joint_state_callback, LOOP_QOS)
-        self._feedforward = PreviousStepWrench(
-            int(round(float(values['dt']) * conversions.NANOSECONDS)),
-            float(values['feedforward_timeout']), bool(values['wait_for_feedforward']),
-            self.get_logger(), '/leader/feedforward_wrench')
+                                                   self.joint_state_callback, inputs)
+        self._feedforward = PreviousStepInput(
+            int(round(float(values['control_period']) * conversions.NANOSECONDS)),
+            float(values['feedforward_timeout']),
+            lockstep and bool(values['wait_for_feedforward']), '/leader/feedforward_wrench',
+            log_function(self.get_logger()))
         self._pending: tuple[JointState, object, object] | None = None   # waits for F1
         self._feedforward_sub = self.create_subscription(
-            WrenchStamped, '/leader/feedforward_wrench', self.feedforward_callback, LOOP_QOS)
+            WrenchStamped, '/leader/feedforward_wrench', self.feedforward_callback, inputs)
         if self._feedforward.wait:
             self._wait_timer = self.create_timer(0.05, self._answer_pending)
         self.health.on_restart = self._feedforward.forget
@@ -104,7 +111,8 @@ class LeaderPositionController(Node):
         except conversions.MessageError as error:
             self.health.reject('/leader/feedforward_wrench', str(error))
             return
-        self._feedforward.add(msg)
+        self._feedforward.add(conversions.stamp_to_nanoseconds(msg.header.stamp), msg,
+                              time.monotonic())
         self._answer_pending()
 
     def joint_state_callback(self, msg: JointState) -> None:
@@ -127,7 +135,8 @@ class LeaderPositionController(Node):
             return
         msg, q, qd = self._pending
         stamp = msg.header.stamp
-        feedforward, wait = self._feedforward.for_state(conversions.stamp_to_nanoseconds(stamp))
+        feedforward, wait = self._feedforward.for_state(conversions.stamp_to_nanoseconds(stamp),
+                                                        time.monotonic())
         if wait:
             return
         self._pending = None
@@ -136,8 +145,11 @@ class LeaderPositionController(Node):
         wrench = (None if feedforward is None else conversions.wrench_in_frame(
             feedforward, self._arm.placement(q, self._arm.sensor_frame)))
         output = self._controller.update(q, qd, desired, wrench)
-        # reference and tracking first: the supervisor needs them for step k, and the plant
-        # moves on to k+1 as soon as the command is in
+        command = conversions.make_joint_state(self._names, stamp, effort=output.torque)
+        if self._realtime:
+            self._command_pub.publish(command)      # the plant's deadline is the next tick
+        # lockstep: reference and tracking first, the supervisor needs them for step k and
+        # the plant moves on to k+1 as soon as the command is in
         self._reference_pub.publish(conversions.make_joint_state(
             self._names, stamp, position=desired.q, velocity=desired.qd))
         x, y, z = (float(v) for v in output.position_error)
@@ -149,8 +161,8 @@ class LeaderPositionController(Node):
             joint_names=list(self._names), joint_position_error=desired.q - q,
             torque_required=output.torque_required, torque_limit=self._torque_limits,
             joint_at_torque_limit=output.at_limit.tolist()))
-        self._command_pub.publish(conversions.make_joint_state(
-            self._names, stamp, effort=output.torque))
+        if not self._realtime:
+            self._command_pub.publish(command)
 
 
 def main(args=None):

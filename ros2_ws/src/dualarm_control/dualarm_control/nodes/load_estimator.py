@@ -98,7 +98,7 @@ class LoadEstimatorNode(Node):
         self.get_logger().info(
             f'estimating in {self._frame}: {self._estimator.unknowns} unknowns, '
             f'window {2 * self._estimator.settings.filter_half_window + 1} samples, '
-            f'wrench delay {self._estimator.settings.wrench_delay_steps} steps')
+            f'wrench delay {self._estimator.settings.wrench_delay * 1e3:g} ms')
 
     # --- inputs -------------------------------------------------------------------------
     def input_callback(self, name: str, msg) -> None:

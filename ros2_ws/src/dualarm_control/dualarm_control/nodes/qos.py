@@ -1,19 +1,33 @@
 """The cell's QoS profiles, in one place so that every publisher and subscriber agree.
 
-- LOOP_QOS: state, command and wrench topics of the control loop. Reliable: in lockstep a
-  lost message stalls a step until it is resent. Depth 1000: a reliable KEEP_LAST writer
-  can repair only what is still in its history, and drops its oldest sample even if a
-  reader has not acknowledged it, so a reader that falls behind (the recorder flushing a
-  chunk, a monitor or a test's listener on a loaded machine) lost samples: 24 of 1494 in a
-  1.5 s run with depth 10; with depth 100 (0.1 s at 1 kHz) a test listener still lost
-  /leader/tracking samples on a machine loaded 14 deep once the graph ran 3x faster. 1000
-  steps (1 s) cost about 1 MB more per node (RSS 133-143 MB either way, measured).
+- LOOP_QOS: state, command and wrench topics of the control loop, as published, and as
+  taken in lockstep. Reliable: in lockstep a lost message stalls a step until it is
+  resent. Depth 1000: a reliable KEEP_LAST writer can repair only what is still in its
+  history, and drops its oldest sample even if a reader has not acknowledged it, so a
+  reader that falls behind (the recorder flushing a chunk, a monitor or a test's listener
+  on a loaded machine) lost samples: 24 of 1494 in a 1.5 s run with depth 10, and with
+  depth 100 a test listener still lost /leader/tracking samples on a machine loaded 14
+  deep. 1000 steps cost about 1 MB more per node.
+- :func:`loop_input_qos` ``realtime``: what a node of a realtime loop takes its inputs
+  with: best effort, the newest ``depth`` messages only (the exchange protocol's
+  "newest state answered, older ones dropped"; a reliable reader would hold a newer
+  sample back until a lost older one is repaired). A best-effort reader matches the
+  reliable writers.
 - LATCHED_QOS: values set once (the true load, a desired wrench): transient local, depth 1,
   so that a node that joins late still gets the last one.
 """
 
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from dualarm_control.exchange import ARM_INPUT_DEPTH
+
 LOOP_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def loop_input_qos(clock_mode: str, depth: int = ARM_INPUT_DEPTH) -> QoSProfile:
+    """Return the QoS a loop node subscribes its inputs with in ``clock_mode``."""
+    if clock_mode == 'lockstep':
+        return LOOP_QOS
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT)

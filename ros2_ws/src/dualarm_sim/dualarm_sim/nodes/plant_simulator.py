@@ -1,39 +1,51 @@
 """plant_simulator: the simulated cell, publishing exactly what hardware drivers would.
 
-Publishes per step ``/leader/joint_states``, ``/follower/joint_states`` (JointState:
-position [rad], velocity [rad/s], effort [N m] the drives applied), ``/leader/wrench``,
-``/follower/wrench`` (WrenchStamped in the sensor frame: the wrench the load exerts on the
-arm), ``/clock``, and the truth under ``/sim/`` (``load_pose``, ``load_twist``, and, latched,
-``load_parameters``). Subscribes ``/leader/effort_command`` and ``/follower/effort_command``
-(JointState with names and efforts [N m]).
+Publishes per control period ``/leader/joint_states``, ``/follower/joint_states``
+(JointState: position [rad], velocity [rad/s], effort [N m] the drives applied),
+``/follower/wrench``, ``/leader/wrench`` (WrenchStamped in the sensor frame: the wrench the
+load exerts on the arm), ``/clock``, and the truth under ``/sim/`` (``load_pose``,
+``load_twist``, and, latched, ``load_parameters``). Subscribes ``/leader/effort_command``
+and ``/follower/effort_command`` (JointState with names and efforts [N m]), and
+``/leader/joint_reference`` (the leader's reference, for the protective stop).
 
-Clock modes (parameter ``clock_mode``):
+State k is stamped t_k = k ``control_period``, a whole number of physics steps ``dt``
+over which the commands are held. Which commands a step uses is the exchange protocol
+(dualarm_control/exchange.py), by ``clock_mode``:
 
-- ``lockstep``: state k is stamped t_k = k dt. The plant steps to k+1 when both effort
-  commands stamped t_k have arrived: one exchange a step, and a run that depends on its
-  inputs alone. It starts stepping at the first complete pair of commands; afterwards a
-  command missing for ``lockstep_timeout`` wall seconds makes that arm's drives hold, and
-  the step is taken (counted as missed). A state no one answered is sent again every
-  0.25 s, for nodes that join late.
-- ``realtime``: the plant steps on a wall-clock timer with the latest command of each arm;
-  a command not stamped with the previous state's time is counted late, and one older than
-  ``command_timeout`` makes that arm's drives hold (counted missing).
+- ``lockstep``: the plant steps from state k once both effort commands stamped t_k are in
+  (LockstepGate): one exchange a step, and a run that depends on its inputs alone. It
+  starts at the first complete pair of commands; afterwards a command missing for
+  ``lockstep_timeout`` wall seconds makes that arm's drives hold, and the step is taken
+  (counted as missed). A state no one answered is sent again every 0.25 s, for nodes
+  that join late.
+- ``realtime``: the plant steps on a wall-clock timer of ``control_period`` with each
+  arm's newest command by stamp (CommandChoice); one that does not answer the state
+  before the step is counted late, and none within ``command_timeout`` makes that arm's
+  drives hold (counted missing).
 
 A command with a non-finite effort, missing or unknown joint names, a length that does not
 match, or a stamp from the future is rejected, counted and never applied.
 
-``/sim/status`` (std_msgs/String, JSON, latched) says at /sim/start and when the run reaches
-``duration``: the clock mode, the step, whether it finished, the counters above per arm
-(rejected, stale, late, missed), and the wall-clock period between steps (count, mean, std,
-min, max, p50, p99, and p50 and p99 of its deviation from dt, ``deviation_p50`` and
-``deviation_p99`` [s]; the periods are kept in an array preallocated for the run) with
-the wall time from the start to that step: what a run achieved in ``realtime``.
+The protective stop (dualarm_sim/safety.py: the leader's following error, a drive held at
+its torque limit, the grasp wrenches, a non-finite state; bounds ``safety_*``) holds both
+arms' drives whatever comes, says why on /diagnostics (ERROR) and /sim/status, and ends
+the run ``safety_stop_time`` later.
+
+``/sim/status`` (std_msgs/String, JSON, latched) says at /sim/start and when the run ends:
+the clock mode, the control period, the step, whether it finished, the protective stop
+(reason, time, step, or null), the counters above per arm (rejected, stale, late,
+missed, at_limit: steps whose effort was at its limit or beyond), the leader's largest
+following error seen, and the wall-clock period between steps (count, mean, std, min,
+max, p50, p99, and p50 and p99 of its deviation from the control period, ``deviation_p50``
+and ``deviation_p99`` [s]; kept in an array preallocated for the run) with the wall time
+from the start to that step: what a run achieved in ``realtime``.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import struct
 import time
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
@@ -46,18 +58,23 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from dualarm_control.config import ConfigError
+from dualarm_control.exchange import CommandChoice, LockstepGate
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
-from dualarm_msgs.msg import LoadEstimate
+from dualarm_msgs.msg import LeaderTracking, LoadEstimate
 from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
-from dualarm_sim.drives import hold_torque
+from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import ARM_ROLES, DualArmPlant
+from dualarm_sim.safety import SafetyMonitor
+from dualarm_sim.timing import TimingRecord
 
 RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state
-PERIODS_KEPT = 1 << 20  # step periods kept for their percentiles without a duration (17 min)
+PERIODS_KEPT = 1 << 20  # step periods kept for their percentiles without a duration
+REFERENCES_KEPT = 8     # the leader's newest references, by stamp
+_CDR_STAMP = struct.Struct('<iI')   # builtin_interfaces/Time in little-endian CDR
 
 
 class PlantSimulator(Node):
@@ -84,22 +101,29 @@ class PlantSimulator(Node):
         residual = self._plant.reset(np.asarray(params.leader_initial_q))
         if residual > 1e-6:
             raise ConfigError(f'the follower cannot close the chain from leader_initial_q: '
-                                 f'inverse kinematics residual {residual:.3g} (> 1e-6); '
-                                 'check the bases, the grasps or follower_initial_q_guess')
+                              f'inverse kinematics residual {residual:.3g} (> 1e-6); '
+                              'check the bases, the grasps or follower_initial_q_guess')
         self._dt_ns = int(round(params.plant.dt * conversions.NANOSECONDS))
-        self._last_step = int(params.duration / params.plant.dt) if params.duration else None
-        self._pending: dict[str, np.ndarray | None] = {role: None for role in ARM_ROLES}
-        self._latest: dict[str, tuple[np.ndarray, int, float] | None] = {
-            role: None for role in ARM_ROLES}
-        self._q_hold: dict[str, np.ndarray | None] = {role: None for role in ARM_ROLES}
+        self._substeps = params.substeps
+        # the state at t = duration (in control periods): the plant stops stepping there
+        self._last_step = (round(params.duration / params.control_period)
+                           if params.duration else None)
+        self._gate = LockstepGate(ARM_ROLES, params.lockstep_timeout)
+        self._choice = CommandChoice(ARM_ROLES, params.command_timeout)
+        self._safety = SafetyMonitor(params.safety, arms['leader'],
+                                     {role: arms[role].torque_limits for role in ARM_ROLES})
+        self._references: dict[int, np.ndarray] = {}
+        self._period_ns = self._dt_ns * self._substeps
+        self._timing = TimingRecord(self._last_step + 1 if self._last_step else 0)
+        self._drives = HoldingDrives(arms, params.hold)
         self.health = NodeHealth(self)
-        self.health.extra = lambda: {'step': self.step, **self.counters}
+        self.health.extra = lambda: {'step': self.step, **self.counters,
+                                     'protective_stop': self._stop_text()}
         # shown on /diagnostics: stale while that arm's drives hold for want of a command
         self._holding = {role: self.health.watch(f'/{role}/effort_command', math.inf,
                                                  'drives hold') for role in ARM_ROLES}
         self.counters = {f'{role}_{kind}': 0 for role in ARM_ROLES
-                         for kind in ('rejected', 'stale', 'late', 'missed')}
-        self._started = False             # lockstep: the first pair of commands came
+                         for kind in ('rejected', 'stale', 'late', 'missed', 'at_limit')}
         self._running = params.autostart  # false until /sim/start when not autostart
         self._finished = False
         self._last_step_wall = time.monotonic()
@@ -109,10 +133,11 @@ class PlantSimulator(Node):
         # when the run has no duration)
         self._period_values = np.zeros(self._last_step or PERIODS_KEPT)
 
+        # the order the controllers need them in: each arm's joints, the follower's wrist
         self._joint_state_pubs = {role: self.create_publisher(
             JointState, f'/{role}/joint_states', LOOP_QOS) for role in ARM_ROLES}
         self._wrench_pubs = {role: self.create_publisher(
-            WrenchStamped, f'/{role}/wrench', LOOP_QOS) for role in ARM_ROLES}
+            WrenchStamped, f'/{role}/wrench', LOOP_QOS) for role in ('follower', 'leader')}
         self._clock_pub = self.create_publisher(Clock, '/clock', LOOP_QOS)
         self._load_pose_pub = self.create_publisher(PoseStamped, '/sim/load_pose', LOOP_QOS)
         self._load_twist_pub = self.create_publisher(TwistStamped, '/sim/load_twist',
@@ -120,22 +145,34 @@ class PlantSimulator(Node):
         self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
                                                 LATCHED_QOS)
         self._status_pub = self.create_publisher(String, '/sim/status', LATCHED_QOS)
+        inputs = loop_input_qos(params.clock_mode)
         self._command_subs = [
             self.create_subscription(JointState, f'/{role}/effort_command',
                                      lambda msg, role=role: self.command_callback(role, msg),
-                                     LOOP_QOS)
+                                     inputs)
             for role in ARM_ROLES]
+        self._reference_sub = self.create_subscription(
+            JointState, '/leader/joint_reference', self.reference_callback, inputs)
+        if params.timing_probe:
+            self._probe_subs = [self.create_subscription(
+                msg_type, topic, lambda data, name=name: self.probe_callback(name, data),
+                inputs, raw=True)
+                for name, msg_type, topic in (('tracking', LeaderTracking, '/leader/tracking'),
+                                              ('supervisor', WrenchStamped,
+                                               '/follower/compensation_wrench'))]
         if params.clock_mode == 'lockstep':
             self._resend_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
         else:
-            self._step_timer = self.create_timer(params.plant.dt, self.realtime_callback)
+            self._step_timer = self.create_timer(params.control_period,
+                                                 self.realtime_callback)
         self._start_srv = self.create_service(Trigger, '/sim/start', self.start_callback)
         if params.clock_mode == 'realtime' and not params.autostart:
             self._prime_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
         self._publish_truth()
         self._publish_state()
         self.get_logger().info(
-            f'{params.clock_mode} at dt = {params.plant.dt * 1e3:g} ms, load '
+            f'{params.clock_mode} every {params.control_period * 1e3:g} ms '
+            f'(physics dt {params.plant.dt * 1e3:g} ms), load '
             f'{params.plant.load.mass:g} kg, gravity {list(params.plant.gravity)}, '
             f'follower closed the chain with residual {residual:.1e}')
 
@@ -145,8 +182,15 @@ class PlantSimulator(Node):
 
     @property
     def step(self) -> int:
-        """Return the index k of the plant's present state."""
-        return self._plant.state.step
+        """Return the index k of the plant's present state (in control periods)."""
+        return self._plant.state.step // self._substeps
+
+    def _state_stamp(self) -> int:
+        return self._plant.state.step * self._dt_ns
+
+    def _stop_text(self) -> str:
+        stop = self._safety.stop
+        return 'none' if stop is None else f'{stop.reason} at {stop.time:.3f} s'
 
     def start_callback(self, request: Trigger.Request, response: Trigger.Response):
         """Start stepping (autostart false): answers to state 0 from before are dropped."""
@@ -155,8 +199,9 @@ class PlantSimulator(Node):
             response.success, response.message = True, 'already running'
             return response
         self._running = True
-        self._pending = {role: None for role in ARM_ROLES}
         self._last_step_wall = self._start_wall = time.monotonic()
+        self._gate.restart(self._start_wall)
+        self._choice.reset()
         self._publish_state()                 # state 0 again, for everyone now listening
         self._publish_status()
         self.get_logger().info('started by /sim/start')
@@ -174,24 +219,50 @@ class PlantSimulator(Node):
             self._reject(role, str(error))
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        now = self._plant.state.step * self._dt_ns
+        now = self._state_stamp()
         if stamp > now:
             self._reject(role, f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
                                f'({now * 1e-9:.6f} s)')
             return
         self._holding[role].feed()
         if self._params.clock_mode == 'realtime':
-            self._latest[role] = (effort, stamp, time.monotonic())
+            now = time.monotonic()
+            if self._running:
+                self._timing.note(role, stamp // self._period_ns, now)
+            self._choice.offer(role, stamp, effort, now)
             return
         if not self._running:
             return
-        if stamp < now:
+        due = self._gate.offer(role, stamp, effort, now)
+        if due is None:
             self.counters[f'{role}_stale'] += 1
+        elif due:
+            self._advance(self._gate.take(time.monotonic()))
+
+    def reference_callback(self, msg: JointState) -> None:
+        """Keep the leader's reference q_d of a state (the protective stop's following error)."""
+        try:
+            q = conversions.joint_values(msg, 'position', self._names['leader'])
+        except conversions.MessageError as error:
+            self.health.reject('/leader/joint_reference', str(error))
             return
-        self._pending[role] = effort
-        if all(self._pending[r] is not None for r in ARM_ROLES):
-            self._started = True
-            self._advance()
+        self._references[conversions.stamp_to_nanoseconds(msg.header.stamp)] = q
+        if len(self._references) > REFERENCES_KEPT:
+            del self._references[min(self._references)]
+
+    def probe_callback(self, name: str, data: bytes) -> None:
+        """Note when the leader's tracking or the supervisor's wrench of a step came (raw)."""
+        if self._running and len(data) >= 12:
+            sec, nanosec = _CDR_STAMP.unpack_from(data, 4)     # the header's, first field
+            self._timing.note(name, (sec * conversions.NANOSECONDS + nanosec)
+                              // self._period_ns, time.monotonic())
+
+    def _reference(self, stamp: int) -> np.ndarray | None:
+        """Return the leader's reference for the state ``stamp``, else its newest older one."""
+        if stamp in self._references:
+            return self._references[stamp]
+        older = [s for s in self._references if s < stamp]
+        return self._references[max(older)] if older else None
 
     def _reject(self, role: str, reason: str) -> None:
         self.counters[f'{role}_rejected'] += 1
@@ -209,57 +280,62 @@ class PlantSimulator(Node):
         if not self._running:
             self._publish_state()
             return
-        waited = time.monotonic() - self._last_step_wall
-        if self._started and waited > self._params.lockstep_timeout:
-            missing = [role for role in ARM_ROLES if self._pending[role] is None]
+        now = time.monotonic()
+        missing = self._gate.overdue(now)
+        if missing:
             self.get_logger().warning(
-                f'no effort command from {missing} for {waited:.2f} s: their drives hold',
-                throttle_duration_sec=5.0)
+                f'no effort command from {missing} for {now - self._gate.last_step:.2f} s: '
+                'their drives hold', throttle_duration_sec=5.0)
             for role in missing:
                 self.counters[f'{role}_missed'] += 1
-            self._advance()
-        elif waited > RESEND_PERIOD:
+            self._advance(self._gate.take(now))
+        elif now - self._last_step_wall > RESEND_PERIOD:
             self._publish_state()
 
     def realtime_callback(self) -> None:
-        """Realtime: step with the latest command of each arm, or hold."""
+        """Realtime: step with each arm's newest command, or hold."""
         if self._finished or not self._running:
             return
-        previous = self._plant.state.step * self._dt_ns
+        now, stamp = time.monotonic(), self._state_stamp()
+        commands = {}
         for role in ARM_ROLES:
-            latest = self._latest[role]
-            if latest is None or time.monotonic() - latest[2] > self._params.command_timeout:
+            commands[role], kind, _ = self._choice.choose(role, stamp, now)
+            if kind == CommandChoice.MISSING:
                 self.counters[f'{role}_missed'] += 1
-                self._pending[role] = None
-                continue
-            if latest[1] != previous:
+            elif kind == CommandChoice.LATE:
                 self.counters[f'{role}_late'] += 1
-            self._pending[role] = latest[0]
-        self._advance()
+        self._advance(commands)
 
-    def _advance(self) -> None:
-        """Step the plant once with the pending commands (holding where there is none)."""
+    def _advance(self, commands: dict[str, np.ndarray | None]) -> None:
+        """Step the plant one control period with ``commands`` (holding where None).
+
+        The protective stop checks the state and these commands first; once tripped, both
+        arms hold whatever came.
+        """
         state = self._plant.state
-        efforts = {}
-        for role in ARM_ROLES:
-            command = self._pending[role]
-            arm_state = state.arms[role]
-            if command is None:
-                if self._q_hold[role] is None:
-                    self._q_hold[role] = arm_state.q.copy()
-                    self.get_logger().warning(f'{role} drives hold ({self._params.hold.mode})')
-                    self._holding[role].stale = True
-                command = hold_torque(self._plant.arms[role], self._params.hold, arm_state.q,
-                                      arm_state.qd, self._q_hold[role])
-            elif self._q_hold[role] is not None:
-                self._q_hold[role] = None
+        stamp = self._state_stamp()
+        tripped = self._safety.check(stamp * 1e-9, self.step, state, commands,
+                                     self._reference(stamp))
+        if tripped is not None:
+            self.get_logger().error(f'protective stop at {tripped.time:.3f} s: '
+                                    f'{tripped.reason}; both arms hold')
+            self.health.fault = f'protective stop: {tripped.reason}'
+        if self._safety.tripped:
+            commands = dict.fromkeys(ARM_ROLES)
+        efforts, changes = self._drives.efforts(state, commands)
+        for role, holding in changes.items():
+            if holding:
+                self.get_logger().warning(f'{role} drives hold ({self._params.hold.mode})')
+            else:
                 self.get_logger().info(f'{role} commands are back: drives follow them')
-                self._holding[role].stale = False
-            efforts[role] = command
-        self._plant.step(efforts['leader'], efforts['follower'])
-        self._pending = {role: None for role in ARM_ROLES}
+            self._holding[role].stale = holding
+        for role, effort in efforts.items():
+            if not self._safety.tripped and np.any(
+                    np.abs(effort) >= self._plant.arms[role].torque_limits):
+                self.counters[f'{role}_at_limit'] += 1
+        self._plant.advance(efforts['leader'], efforts['follower'], self._substeps)
         now = time.monotonic()
-        if self._plant.state.step > 1:        # the first step follows /sim/start, not a step
+        if self.step > 1:                      # the first step follows /sim/start
             period = now - self._last_step_wall
             stats = self._periods
             stats[0] += 1
@@ -271,15 +347,22 @@ class PlantSimulator(Node):
             values[(stats[0] - 1) % len(values)] = period
         self._last_step_wall = now
         self._publish_state()
-        if self._last_step is not None and self._plant.state.step >= self._last_step:
-            self._finished = True
-            self._publish_status()
-            self.get_logger().info(f'reached duration {self._params.duration:g} s: stopped '
-                                   f'stepping; counters {self.counters}')
+        stop = self._safety.stop
+        if stop is not None and self._state_stamp() * 1e-9 >= (
+                stop.time + self._params.safety.stop_time - 1e-12):
+            self._finish(f'protective stop ({stop.reason}): the drives held '
+                         f'{self._params.safety.stop_time:g} s, stopped stepping')
+        elif self._last_step is not None and self.step >= self._last_step:
+            self._finish(f'reached duration {self._params.duration:g} s: stopped stepping')
+
+    def _finish(self, why: str) -> None:
+        self._finished = True
+        self._publish_status()
+        self.get_logger().info(f'{why}; counters {self.counters}')
 
     # --- outputs -----------------------------------------------------------------------
     def _publish_state(self) -> None:
-        """Publish state k: both arms' joints and wrenches, /clock, the load's truth.
+        """Publish state k: both arms' joints, then their wrenches, /clock, the load's truth.
 
         The topics only the recorder or a viewer takes (/clock, /sim/load_*) are built and
         sent only while someone subscribes (volatile: nobody could get them afterwards).
@@ -287,13 +370,16 @@ class PlantSimulator(Node):
         (nodes/intra_process.py).
         """
         state = self._plant.state
+        if self._running:
+            self._timing.note('published', self.step, time.monotonic())
         stamp = conversions.nanoseconds_to_stamp(state.step * self._dt_ns)
-        for role in ARM_ROLES:
+        for role, publisher in self._joint_state_pubs.items():
             arm = state.arms[role]
-            self._joint_state_pubs[role].publish(conversions.make_joint_state(
-                self._names[role], stamp, arm.q, arm.qd, arm.effort))
-            self._wrench_pubs[role].publish(conversions.make_wrench_stamped(
-                arm.wrench, stamp, self._sensor_frames[role]))
+            publisher.publish(conversions.make_joint_state(self._names[role], stamp, arm.q,
+                                                           arm.qd, arm.effort))
+        for role, publisher in self._wrench_pubs.items():
+            publisher.publish(conversions.make_wrench_stamped(
+                state.arms[role].wrench, stamp, self._sensor_frames[role]))
         if self._clock_pub.get_subscription_count():
             self._clock_pub.publish(Clock(clock=stamp))
         if self._load_pose_pub.get_subscription_count():
@@ -312,6 +398,7 @@ class PlantSimulator(Node):
             self._load_twist_pub.publish(twist)
 
     def _publish_status(self) -> None:
+        stop = self._safety.stop
         count, total, squares, low, high = self._periods
         mean = total / count if count else 0.0
         period = {'count': count, 'mean': mean,
@@ -319,17 +406,24 @@ class PlantSimulator(Node):
                   'min': low if count else 0.0, 'max': high, **self._period_percentiles()}
         self._status_pub.publish(String(data=json.dumps({
             'clock_mode': self._params.clock_mode, 'dt': self._params.plant.dt,
-            'step': self.step, 'finished': self._finished, 'counters': self.counters,
+            'control_period': self._params.control_period,
+            'step': self.step, 'finished': self._finished,
+            'protective_stop': None if stop is None else stop.as_dict(),
+            'position_error_max_m': self._safety.position_error_max,
+            'counters': self.counters,
+            'timing': (self._timing.status(self._period_values[:min(count, len(
+                self._period_values))]) if self._params.clock_mode == 'realtime' else None),
             'step_period_s': period, 'wall_time_s': self._last_step_wall - self._start_wall,
         })))
 
     def _period_percentiles(self) -> dict[str, float]:
-        """Return p50 and p99 of the step period and of its deviation |period - dt| [s]."""
+        """Return p50 and p99 of the step period and of its deviation from the period [s]."""
         periods = self._period_values[:min(self._periods[0], len(self._period_values))]
         if not len(periods):
             return {'p50': 0.0, 'p99': 0.0, 'deviation_p50': 0.0, 'deviation_p99': 0.0}
         p50, p99 = np.percentile(periods, (50, 99)).tolist()
-        d50, d99 = np.percentile(np.abs(periods - self._params.plant.dt), (50, 99)).tolist()
+        d50, d99 = np.percentile(np.abs(periods - self._params.control_period),
+                                 (50, 99)).tolist()
         return {'p50': p50, 'p99': p99, 'deviation_p50': d50, 'deviation_p99': d99}
 
     def _publish_truth(self) -> None:

@@ -1,0 +1,78 @@
+"""Process priorities of a realtime cell: whose work the cores do first.
+
+In real time nothing waits, so what counts is that a state's commands are back within a
+control period while every other process shares the same cores. The starter (cell.py)
+gives each process it starts a class, as a hardware cell does with its real-time threads
+(ros2_control's controller manager runs its loop under SCHED_FIFO where it may):
+
+- ``clock``: plant_simulator, whose timer is the cell's clock (a hardware driver's bus
+  cycle): SCHED_FIFO CLOCK_PRIORITY where the process may (root, CAP_SYS_NICE, an rtprio
+  limit), else nice -10 where it may, else as it was;
+- ``critical``: the path from a state to its commands (leader_position_controller,
+  follower_force_controller): SCHED_FIFO CRITICAL_PRIORITY, else nice -10, else as it
+  was;
+- ``supervisor``: compensation_supervisor, whose output the arms use one period later:
+  SCHED_FIFO SUPERVISOR_PRIORITY, else nice -5, else as it was;
+- ``background``: load_estimator and bag_recorder, which nothing waits for within a
+  period: nice +10 (no privilege needed).
+
+Threads a process starts later (DDS's receive threads among them) inherit its policy.
+Linux keeps 5 % of each period for ordinary processes (sched_rt_runtime_us), so a
+real-time process that spins cannot freeze the machine. :func:`applied` reads back what a
+process got, for the report.
+"""
+
+from __future__ import annotations
+
+import os
+
+CLOCK_PRIORITY = 30
+CRITICAL_PRIORITY = 20
+SUPERVISOR_PRIORITY = 10
+CLASSES = {
+    'plant_simulator': 'clock',
+    'leader_position_controller': 'critical',
+    'follower_force_controller': 'critical',
+    'compensation_supervisor': 'supervisor',
+    'load_estimator': 'background',
+    'bag_recorder': 'background',
+}
+SETTINGS = {   # class -> (SCHED_FIFO priority or None, nice where that cannot be had)
+    'clock': (CLOCK_PRIORITY, -10),
+    'critical': (CRITICAL_PRIORITY, -10),
+    'supervisor': (SUPERVISOR_PRIORITY, -5),
+    'background': (None, 10),
+}
+
+
+def prioritize(node: str) -> None:
+    """Give the calling process ``node``'s class (in a child before exec: preexec_fn).
+
+    Whatever the process may not have is left as it is; nothing here raises.
+    """
+    fifo, nice = SETTINGS[CLASSES.get(node, 'background')]
+    if fifo is not None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo))
+            return
+        except OSError:
+            pass
+    try:
+        os.nice(nice)
+    except OSError:
+        pass
+
+
+def preexec(node: str):
+    """Return a ``preexec_fn`` that gives the child ``node``'s class."""
+    return lambda: prioritize(node)
+
+
+def applied(pid: int) -> str:
+    """Return what process ``pid`` runs with: 'fifo 20', 'nice -10', ... ('' when gone)."""
+    try:
+        if os.sched_getscheduler(pid) == os.SCHED_FIFO:
+            return f'fifo {os.sched_getparam(pid).sched_priority}'
+        return f'nice {os.getpriority(os.PRIO_PROCESS, pid)}'
+    except OSError:
+        return ''
