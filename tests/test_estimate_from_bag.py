@@ -18,7 +18,8 @@ def test_offline_estimate_equals_the_live_one(tmp_path):
     run = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--scenario',
                           'estimation', '--duration', '1.5', '--report', str(tmp_path)],
                          capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stdout + run.stderr
+    # the excitation takes the leader's error past delta: a degraded run (exit 3)
+    assert run.returncode == 3, run.stdout + run.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
     offline = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
                               str(tmp_path / 'run.mcap'), '--params-file', str(SCENARIO),

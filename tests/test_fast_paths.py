@@ -172,8 +172,9 @@ def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_pat
     assert period['count'] == report['realtime']['steps'] - 1
     assert 0 < period['min'] <= period['p50'] <= period['p99'] <= period['max']
     assert 0 <= period['deviation_p50'] <= period['deviation_p99']
-    # deviation = |T - dt|: its largest value is the period furthest from dt
-    assert period['deviation_p99'] <= max(period['max'] - 1e-3, 1e-3 - period['min'])
+    # deviation = |T - control period|: its largest value is the period furthest from it
+    target = report['control_period_s']
+    assert period['deviation_p99'] <= max(period['max'] - target, target - period['min'])
 
 
 # Runs the composed cell (every node in this process, recording) and prints the modules

@@ -28,7 +28,8 @@ def test_a_short_default_run_reports_what_happened(tmp_path):
     assert all(count == 300 for count in report['steps_received'].values())
     assert 0 < report['leader_torque_over_limit_max'] < 1.0     # early in the path
     assert (tmp_path / 'run.png').read_bytes()[:4] == b'\x89PNG'
-    assert 'result                       ok' in result.stdout
+    assert 'verdict                      within_bounds' in result.stdout
+    assert report['verdict']['verdict'] == 'within_bounds' and not report['verdict']['reasons']
     # the estimator's last word and the simulator's truth, side by side
     assert report['load_truth']['mass_kg'] == 8.0
     assert report['load_estimate']['frame_id'] == report['load_truth']['frame_id']

@@ -130,7 +130,7 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
     result = json.loads((report / 'report.json').read_text())
     assert result['interrupted'] == name and not result['ok']
     assert result['failure'] == f'interrupted by {name}'
-    assert 'FAILED: interrupted by' in output
+    assert 'verdict                      failed: interrupted by' in output
     if moment == 'running':
         assert result['steps'] > 0                  # it was stepping
     if record and moment == 'running':

@@ -1,7 +1,8 @@
 """scripts/run_cell.py --realtime: the plant on its wall-clock timer, nobody in lockstep.
 
 What the run achieves on this machine is a benchmark, not a test; the test checks that a
-realtime run ends cleanly and reports what the plant counted.
+realtime run ends cleanly and reports what the plant counted. Five processes exchange at
+250 Hz by default (cell.REALTIME_PROCESSES_PERIOD), over the scenario's 1 ms physics.
 """
 
 import json
@@ -31,8 +32,9 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
                              'period_jitter_s', 'late', 'missing', 'late_fraction',
                              'missing_fraction', 'rejected'}
     steps = realtime['steps']
-    assert steps == 1000 and realtime['target_rate_hz'] == 1000.0       # 1 s at 1 ms
-    # a 1 ms timer steps at most once a period on average (it skips, it does not burst)
+    assert steps == 250 and realtime['target_rate_hz'] == 250.0         # 1 s at 4 ms
+    assert report['control_period_s'] == 0.004 and status['control_period'] == 0.004
+    # a timer steps at most once a period on average (it skips, it does not burst)
     assert 0 < realtime['achieved_rate_hz'] <= 1.02 * realtime['target_rate_hz']
     period = realtime['step_period_s']
     assert period['count'] == steps - 1            # between the steps after the first
@@ -55,8 +57,9 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert report['messages_recorded']['/leader/joint_states'] >= steps
     # the estimator spread each estimate's work over three samples (spread_estimate):
     # what it published is what its code gives offline over the recorded inputs, to the
-    # bit, up to the estimate due at the last state (1 s: of the kinematics at 0.997 s),
-    # in flight when the plant stopped and published once the inputs paused
+    # bit, up to the estimate due at the last state (1 s: of the kinematics three samples
+    # of 4 ms before, 0.988 s), in flight when the plant stopped and published once the
+    # inputs paused
     offline = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
                               str(tmp_path / 'run.mcap'), '--params-file', str(SCENARIO),
                               '-p', 'spread_estimate:=true',
@@ -65,4 +68,4 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert offline.returncode == 0, offline.stdout + offline.stderr
     live = json.loads((tmp_path / 'offline.json').read_text())['live']
     assert live['offline_at_same_stamp'] and live['max_parameter_difference'] == 0.0
-    assert live['stamp_ns'] == 997_000_000
+    assert live['stamp_ns'] == 988_000_000

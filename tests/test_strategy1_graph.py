@@ -81,9 +81,12 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
          '--strategy', 'load_estimation', '--duration', '2.0', '--no-record', '--report',
          str(tmp_path)],
         capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stdout + result.stderr
+    # the leader's error passes delta by 16 times while the bar is lifted: the run is
+    # degraded (exit 3), as its twin says
+    assert result.returncode == 3, result.stdout + result.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
     assert report['strategy'] == 'load_estimation'
     twin = run_scenario(values, duration=2.0)
+    assert report['verdict'] == twin['verdict'] and twin['verdict']['verdict'] == 'degraded'
     assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
     assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']

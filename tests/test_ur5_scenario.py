@@ -75,9 +75,12 @@ def test_the_ur5_pair_runs_stably_and_the_load_is_identified(tmp_path):
     result = subprocess.run([sys.executable, str(SCRIPT), '--scenario', 'ur5_pair',
                              '--duration', '2', '--no-record', '--report', str(tmp_path)],
                             capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
+    # the leader's error passes delta (the 0.1 mm of the paper's PUMA) while the follower
+    # takes the unknown bar over: a true run, and a degraded one (exit 3)
+    assert result.returncode == 3, result.stdout + result.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
     assert report['ok'] and report['failure'] is None
+    assert report['verdict']['verdict'] == 'degraded', report['verdict']
     assert Path(report['scenario']).name == 'ur5_pair.yaml'
     assert report['steps'] == 2000
     assert all(code == 0 for code in report['exit_codes'].values()), report['exit_codes']
