@@ -96,7 +96,7 @@ def test_a_bad_value_at_run_time_is_refused_and_the_old_one_stays(env):
                                      _double(1e-3))):
             result = set_one(target, name, value)
             assert not result.successful and 'read-only' in result.reason, (target, result)
-        assert get_one('follower_force_controller', 'force_kp').double_value == 0.7
+        assert get_one('follower_force_controller', 'force_kp').double_value == 0.8
         assert all(p.poll() is None for p in processes.values())
     finally:
         listener.close()

@@ -67,14 +67,16 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     """The issue's case: 8 kg with gravity along the transport, no leader joint at a limit.
 
     The full 3.9 s path runs in-process for all three strategies; the graph runs its first
-    2 s (the estimate converges at 0.95 s) and must match the in-process twin to the bit.
+    2 s (the estimate converges at 1.9 s) and must match the in-process twin to the bit.
     """
     values = scenario_values(LIFT)
     alone = run_scenario(values, strategy='none')
     shared = run_scenario(values, strategy='load_estimation')
     assert alone['leader_torque_over_limit_max'] > 1.0          # joint 5 past 19 N m
     assert shared['leader_torque_over_limit_max'] < 0.9
-    assert shared['load_known_at_s'] is not None and shared['load_known_at_s'] < 1.5
+    # the leader's smooth path (no ringing of the chain) identifies all ten parameters at
+    # about 1.9 s: the graph's 2 s run sees the estimate arrive and the handover begin
+    assert shared['load_known_at_s'] is not None and shared['load_known_at_s'] < 2.0
     assert abs(shared['final_estimate'].mass - 8.0) < 0.04
     result = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--scenario', str(LIFT),

@@ -20,13 +20,14 @@ velocities): the follower moves with the object, and its own inertia must not sh
 force error. Through the rigid grasp the wrench answers the torque within the step, so the
 proportional gain must stay below 1 and the integral gain below 1 / dt.
 
-Default gains come from a stability map of the closed loop (leader computed torque at
-omega, this law, the real plant at 1 ms), measured as the growth of a small velocity
-perturbation over 1.5 s at rest in q_i and at t = 2.5 s and 3.5 s of the paper's
-trajectory, for loads of 0.5, 2 and 8 kg. Light loads bind the two arms tightly and are the
-hard case: with leader omega = 60 rad/s, kp = 0.7 and ki = 20 1/s every perturbation decays
-(to 1e-2 or less of its size); kp = 0.5 with ki = 100 grows (x6 at 0.5 kg), and so does
-leader omega = 100 with any of these. Without the acceleration feed-forward every case grew.
+Default gains: kp = 0.8 takes most of a force error within a step; ki = 2 1/s only trims
+what stays (a model's gravity error, a desired wrench held), for a fast integral adds lag
+where the chain's loop has least margin. With the leader's damping (position_control.
+LeaderGains) they hold the scenarios in lockstep at 1 and 4 ms and in the twin under the
+five-process graph's timing scaled up to 2-3 times (scripts/realtime_margin.py); light
+loads bind the two arms tightly and are the hard case (a 0.5 kg bar with gravity). The
+earlier kp = 0.7, ki = 20 1/s (from a stability map at 1 ms) did not take a command one
+period late at 4 ms. Without the acceleration feed-forward every case grew.
 """
 
 from __future__ import annotations
@@ -47,8 +48,8 @@ Vector = NDArray[np.float64]
 class FollowerGains:
     """Force-loop gains: proportional [1] and integral [1/s] on the wrench error."""
 
-    kp: float = 0.7
-    ki: float = 20.0
+    kp: float = 0.8
+    ki: float = 2.0
 
     def __post_init__(self) -> None:
         """Refuse gains outside the stable range of a rigid grasp (see the module doc)."""

@@ -41,11 +41,19 @@ Vector = NDArray[np.float64]
 class LeaderGains:
     """Computed-torque gains, the same for every joint: Kp = omega^2, Kd = 2 zeta omega.
 
+    The gains act on the leader's own model, which lacks the load and the follower: on a
+    chain of inertia M where the model has M1 the loop runs at omega sqrt(M1 / M) with
+    damping zeta sqrt(M1 / M). zeta = 3 keeps it damped (critically at M = 9 M1) while it
+    carries the unknown load, and that damping is what lets the cell take real timing: a
+    command late by a control period or more (see docs/realtime.md). With zeta = 1 the
+    chain rang at about 10 Hz; under the five-process graph's timing at 250 Hz it diverged
+    (lift_and_carry, heavy_gravity), and a 0.5 kg bar diverged at 4 ms even in lockstep.
+
     :ivar omega: closed-loop natural frequency [rad/s]; :ivar zeta: damping ratio [1].
     """
 
     omega: float = 60.0
-    zeta: float = 1.0
+    zeta: float = 3.0
 
     def __post_init__(self) -> None:
         """Refuse gains that do not make a stable loop."""
