@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Fit the twin's timing model to a realtime run: what the plant measured of its graph.
+"""Fit the twin's timing model to realtime runs: what the plant measured of its graph.
 
-    python scripts/fit_timing.py out/run/report.json [-o MODEL.json]
+    python scripts/fit_timing.py RUN/report.json [RUN2/report.json ...] [-o MODEL.json]
 
-Reads the run's report.json (scripts/run_cell.py --realtime: the plant's /sim/status with
+Reads each run's report.json (scripts/run_cell.py --realtime: the plant's /sim/status with
 its ``timing``), prints the model's figures and writes it (dualarm_sim.timing), e.g. to
 ros2_ws/src/dualarm_sim/dualarm_sim/timing_models/processes_250hz.json, the model the
 twin's realtime tests and scripts/realtime_margin.py use.
@@ -20,16 +20,17 @@ from dualarm_sim.timing import fit
 def main() -> int:
     """Fit, print, write."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('report', type=Path, help="a realtime run's report.json")
+    parser.add_argument('reports', type=Path, nargs='+', help="realtime runs' report.json")
     parser.add_argument('-o', '--output', type=Path, default=None, help='write the model here')
     args = parser.parse_args()
     try:
-        report = json.loads(args.report.read_text())
-        status = report.get('plant_status') or {}
-        source = (f"{report.get('scenario', '?')}, {report.get('strategy', '?')}, "
-                  f"{'composed' if 'composed' in report.get('node_cpu_s', {}) else 'processes'}"
-                  f", {status.get('control_period', 0) * 1e3:g} ms, {args.report}")
-        model = fit(status, source)
+        reports = [json.loads(path.read_text()) for path in args.reports]
+        first = reports[0]
+        kind = 'composed' if 'composed' in first.get('node_cpu_s', {}) else 'five processes'
+        source = (f"{len(reports)} run(s) of {Path(first.get('scenario', '?')).stem}, "
+                  f"{first.get('strategy', '?')}, {kind}, "
+                  f"{first.get('control_period_s', 0) * 1e3:g} ms")
+        model = fit([report.get('plant_status') or {} for report in reports], source)
     except (OSError, ValueError, KeyError) as error:
         print(f'fit_timing: {error}', file=sys.stderr)
         return 1

@@ -160,7 +160,7 @@ class SafetyMonitor:
             since = self._saturated_since[role]
             if since is None:
                 self._saturated_since[role] = since = time
-            if limits.saturation_time > 0 and time - since >= limits.saturation_time:
+            if limits.saturation_time > 0 and time - since >= limits.saturation_time - 1e-9:
                 return (f'the {role} drives were asked for their torque limit for '
                         f'{time - since:.3f} s (>= {limits.saturation_time:g} s)')
         return None

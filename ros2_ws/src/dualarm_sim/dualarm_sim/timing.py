@@ -166,20 +166,27 @@ class TimingModel:
         return cls.from_json(Path(path).read_text(encoding='utf-8'))
 
 
-def fit(status: dict, source: str = '') -> TimingModel:
-    """Return the model of a realtime run from the plant's final ``/sim/status``.
+def fit(statuses: list[dict], source: str = '') -> TimingModel:
+    """Return the model of realtime runs from their plants' final ``/sim/status``.
 
-    ``status['timing']`` holds what the plant measured (plant_simulator's TimingRecord).
+    Each ``status['timing']`` holds what a plant measured (:class:`TimingRecord`); several
+    runs (of one control period) make one model, each quantile the mean of theirs and each
+    loss the mean of theirs.
     """
-    timing = status.get('timing')
-    if not timing:
-        raise ValueError('the plant status has no timing: a realtime run measures it')
-    period = float(status['control_period'])
-    tick = Distribution(tuple(timing['tick_period']))
-    latencies = {node: Distribution(tuple(timing[node])) for node in NODES}
-    lost = {node: float(timing['lost_fraction'][node]) for node in NODES}
-    return TimingModel(period, tick, latencies['leader'], latencies['follower'],
-                       latencies['supervisor'], lost, source)
+    timings = [status.get('timing') for status in statuses]
+    if not timings or not all(timings):
+        raise ValueError('a plant status has no timing: a realtime run measures it')
+    periods = {float(status['control_period']) for status in statuses}
+    if len(periods) != 1:
+        raise ValueError(f'the runs have different control periods: {sorted(periods)}')
+
+    def mean(name: str) -> Distribution:
+        return Distribution(tuple(np.mean([t[name] for t in timings], axis=0).tolist()))
+
+    lost = {node: float(np.mean([t['lost_fraction'][node] for t in timings]))
+            for node in NODES}
+    return TimingModel(periods.pop(), mean('tick_period'), mean('leader'), mean('follower'),
+                       mean('supervisor'), lost, source)
 
 
 class TimingRecord:

@@ -1,0 +1,111 @@
+"""The protective stop (dualarm_sim/safety.py) and a run's verdict (dualarm_control/verdict.py)."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dualarm_control.verdict import EXIT_CODES, run_verdict
+from dualarm_sim.plant import DualArmPlant, PlantConfig
+from dualarm_sim.safety import SafetyLimits, SafetyMonitor
+
+
+@pytest.fixture(scope='module')
+def plant():
+    plant = DualArmPlant(PlantConfig())
+    plant.reset()
+    return plant
+
+
+def monitor(plant, **limits):
+    arms = plant.arms
+    return SafetyMonitor(SafetyLimits(**limits), arms['leader'],
+                         {role: arms[role].torque_limits for role in arms})
+
+
+def holding(plant):
+    return {role: torque.copy() for role, torque in plant.holding_torques().items()}
+
+
+def test_a_cell_at_rest_on_its_reference_is_not_stopped(plant):
+    watch = monitor(plant)
+    q = plant.state.arms['leader'].q
+    for k in range(1000):
+        assert watch.check(k * 1e-3, k, plant.state, holding(plant), q) is None
+    assert not watch.tripped and watch.position_error_max == 0.0
+
+
+def test_the_leaders_following_error_stops_the_arms(plant):
+    watch = monitor(plant, position_error=0.01)
+    q = plant.state.arms['leader'].q
+    off = q.copy()
+    off[1] += 0.002                       # about 1.5 mm at the end effector
+    assert watch.check(0.0, 0, plant.state, holding(plant), off) is None
+    off[1] += 0.05
+    stop = watch.check(0.5, 500, plant.state, holding(plant), off)
+    assert stop is not None and 'following error' in stop.reason
+    assert stop.as_dict() == {'reason': stop.reason, 'time_s': 0.5, 'step': 500}
+    assert watch.check(0.6, 600, plant.state, holding(plant), q) is None   # it holds
+    assert watch.tripped and watch.stop is stop
+
+
+def test_a_drive_held_at_its_limit_for_too_long_stops_the_arms(plant):
+    watch = monitor(plant, saturation_time=0.5)
+    commands = holding(plant)
+    limit = plant.arms['leader'].torque_limits
+    saturated = dict(commands, leader=np.where(np.arange(6) == 5, limit, 0.0))
+    for k in range(500):                  # 0.499 s at the limit: the paper's spells
+        assert watch.check(k * 1e-3, k, plant.state, saturated, None) is None
+    assert watch.check(0.5, 500, plant.state, commands, None) is None        # a break
+    for k in range(501, 1001):
+        assert watch.check(k * 1e-3, k, plant.state, saturated, None) is None
+    stop = watch.check(1.001, 1001, plant.state, saturated, None)
+    assert stop is not None and 'leader drives' in stop.reason
+    assert watch.saturated_steps['leader'] == 1001 and watch.saturated_steps['follower'] == 0
+
+
+def test_a_grasp_wrench_past_what_the_object_takes_stops_the_arms(plant):
+    state = plant.state
+    arms = dict(state.arms)
+    arms['follower'] = replace(arms['follower'],
+                               true_wrench=np.array([0.0, 0.0, 1200.0, 0.0, 0.0, 0.0]))
+    stop = monitor(plant).check(1.0, 1000, replace(state, arms=arms), holding(plant), None)
+    assert stop is not None and 'follower grasp carries 1200.0 N' in stop.reason
+
+
+def test_a_state_that_is_not_finite_stops_the_arms(plant):
+    state = plant.state
+    arms = dict(state.arms)
+    qd = arms['leader'].qd.copy()
+    qd[2] = np.nan
+    arms['leader'] = replace(arms['leader'], qd=qd)
+    stop = monitor(plant).check(0.0, 0, replace(state, arms=arms), holding(plant), None)
+    assert stop is not None and 'not finite' in stop.reason
+
+
+def test_a_bound_set_to_zero_is_off(plant):
+    watch = monitor(plant, position_error=0.0, saturation_time=0.0, grasp_force=0.0,
+                    grasp_torque=0.0)
+    q = plant.state.arms['leader'].q + 1.0
+    limit = plant.arms['leader'].torque_limits
+    for k in range(3000):
+        assert watch.check(k * 1e-3, k, plant.state, {'leader': limit, 'follower': None},
+                           q) is None
+
+
+def test_the_verdict_says_which_bound_a_run_left_and_exits_by_it():
+    delta = 1e-4
+    ok = run_verdict(1.09e-4, delta, 0.94, {'leader': 0, 'follower': 0})
+    assert ok['verdict'] == 'within_bounds' and ok['reasons'] == []     # within 10 %
+    degraded = run_verdict(2e-4, delta, 1.9, {'leader': 365, 'follower': 0},
+                           time_past_bound=0.95)
+    assert degraded['verdict'] == 'degraded'
+    assert degraded['reasons'] == ['eps max 2.00 delta for 0.950 s',
+                                   'leader at a torque limit in 365 steps']
+    assert degraded['eps_max_in_delta'] == pytest.approx(2.0)
+    stop = {'reason': 'the leader drives ...', 'time_s': 1.2, 'step': 300}
+    stopped = run_verdict(5e-3, delta, 9.0, {'leader': 300, 'follower': 0}, stop)
+    assert stopped['verdict'] == 'protective_stop' and stopped['protective_stop'] == stop
+    failed = run_verdict(1e-5, delta, 0.1, {}, stop, failure='nodes died at start')
+    assert failed['verdict'] == 'failed' and failed['reasons'] == ['nodes died at start']
+    assert [EXIT_CODES[v['verdict']] for v in (ok, degraded, stopped, failed)] == [0, 3, 4, 1]
