@@ -7,7 +7,7 @@
 
 Each figure is the median of repeats, measured in this one run (compare ratios, not
 absolute numbers, across machines; on a shared machine compare runs made back to back).
---quick takes under 2 minutes. Figures:
+--quick takes about 3 minutes. Figures:
 
 The whole graph (scripts/run_cell.py, paper scenario, Strategy 2, --no-record, a private
 ROS domain; the run's own figures, start-up excluded):
@@ -15,12 +15,20 @@ ROS domain; the run's own figures, start-up excluded):
                            one executor (--composed): simulated over wall time; target >= 1
   lockstep_processes_rtf   the same with the five nodes as separate processes
   lockstep_*_steps_per_s   the same as control steps per wall second
-  realtime_rate_hz         --realtime at 1 kHz: the steps the plant achieved per second
+  lockstep_*_over_inprocess  each over the twin's (closed_loop.run_scenario, the same
+                           scenario and strategy, measured between the graph runs): what the
+                           graph's transport costs, as a ratio that the machine's hour keeps
+  realtime_rate_hz         --realtime at the five processes' default rate (250 Hz): the
+                           steps the plant achieved per second
   realtime_period_p50_ms, realtime_period_p99_ms  its wall-clock step period
-  realtime_jitter_p50_ms, realtime_jitter_p99_ms  the period's deviation from 1 ms, |T - dt|
+  realtime_jitter_p50_ms, realtime_jitter_p99_ms  the period's deviation from the control
+                           period
   realtime_late_fraction   steps that used a late command (one answering an older state) or
                            none (the drives held), the worse arm; realtime_late_by_arm each
-  realtime_composed_*      the same with every node in one process (--composed --realtime)
+  realtime_composed_*      the same with every node in one process (--composed --realtime,
+                           1 kHz)
+  realtime_{processes,composed}_{1000,500,250}hz  {'rate_over_target', 'late_fraction'} of
+                           --realtime --rate HZ runs: the rate the graph keeps at each
   node_rss_mb              each node process's peak resident memory (VmHWM, read by the
                            starter just before it stopped the node) in the processes run;
                            target <= 150 each; composed_rss_mb the composed run's one process
@@ -189,14 +197,14 @@ def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
     return results[0], results[1]
 
 
-def bench_inprocess(duration: float) -> float:
+def bench_inprocess(duration: float, strategy: str = 'load_estimation') -> float:
     """Return the real-time factor of the whole cell's laws in one loop (run_scenario)."""
     from dualarm_control.arm_model import share_dir
     from dualarm_sim.closed_loop import run_scenario, scenario_values
 
     values = scenario_values(share_dir() / 'scenarios' / 'paper_section4.yaml')
     start = time.perf_counter()
-    run_scenario(values, duration=duration, strategy='load_estimation')
+    run_scenario(values, duration=duration, strategy=strategy)
     return duration / (time.perf_counter() - start)
 
 
@@ -300,7 +308,8 @@ def run_cell(options: list[str], env: dict[str, str], timeout: float = 600.0,
             checkout.command('run_cell.py', '--no-record', '--report', folder, *options),
             env=env, capture_output=True, text=True, timeout=timeout)
         report_path = Path(folder) / 'report.json'
-        if result.returncode != 0 or not report_path.is_file():
+        # a run that went to its end exits by its verdict: 0, 3 (degraded), 4 (stopped)
+        if result.returncode not in (0, 3, 4) or not report_path.is_file():
             raise RuntimeError(f'run_cell.py {" ".join(options)} failed (exit '
                                f'{result.returncode}):\n{result.stdout}\n{result.stderr}')
         return json.loads(report_path.read_text())
@@ -336,7 +345,7 @@ def lockstep_figures(reports: list[dict]) -> dict:
 
 
 def realtime_figures(reports: list[dict]) -> dict:
-    """Return the median figures of --realtime runs at the scenario's 1 kHz."""
+    """Return the median figures of --realtime runs."""
     runs = []
     for report in reports:
         realtime = report['realtime']
@@ -367,15 +376,38 @@ def realtime_figures(reports: list[dict]) -> dict:
     return result
 
 
+RATES = (1000, 500, 250)       # [Hz] the realtime rates of the sweep
+
+
 def graph_figures(duration: float, repeats: int, env: dict[str, str],
                   checkouts: list[Checkout]) -> list[dict]:
     """Return each checkout's graph figures: lockstep composed and processes, realtime."""
-    runs = {name: alternate(options, repeats, env, checkouts) for name, options in (
+    configurations = [
         ('composed', ['--duration', str(duration), '--composed']),
         ('processes', ['--duration', str(duration)]),
         ('realtime', ['--realtime', '--duration', str(duration)]),
-        ('realtime_composed', ['--realtime', '--duration', str(duration), '--composed']))}
-    return [_graph_figures(*(runs[name][i] for name in runs)) for i in range(len(checkouts))]
+        ('realtime_composed', ['--realtime', '--duration', str(duration), '--composed'])]
+    for rate in RATES:
+        for mode, extra in (('processes', []), ('composed', ['--composed'])):
+            configurations.append((f'realtime_{mode}_{rate}hz', [
+                '--realtime', '--rate', str(rate), '--duration', str(duration), *extra]))
+    runs = {name: alternate(options, repeats, env, checkouts)
+            for name, options in configurations}
+    inprocess = [_median([bench_inprocess(duration, 'force_compensation')
+                          for _ in range(repeats)])] * len(checkouts)
+    figures = []
+    for i in range(len(checkouts)):
+        kept = _graph_figures(*(runs[name][i] for name, _ in configurations[:4]))
+        kept['lockstep_inprocess_force_compensation_rtf'] = inprocess[i]
+        for mode in ('composed', 'processes'):
+            kept[f'lockstep_{mode}_over_inprocess'] = kept[f'lockstep_{mode}_rtf'] / inprocess[i]
+        for name, _ in configurations[4:]:
+            sweep = realtime_figures(runs[name][i])
+            rate = float(name.split('_')[-1][:-2])
+            kept[name] = {'rate_over_target': sweep['rate_hz'] / rate,
+                          'late_fraction': sweep['late_fraction']}
+        figures.append(kept)
+    return figures
 
 
 def _graph_figures(composed, processes, realtime, realtime_composed) -> dict:

@@ -39,9 +39,9 @@ def _one(job):
 def table(results: list[dict], model) -> str:
     """Return the markdown table of the sweeps."""
     p99 = model.leader.percentile(99) * 1e3
-    lines = [f'Timing model: {model.source}; the leader\'s latency p99 at 1x: {p99:.2f} ms. '
+    lines = [f"Timing model: {model.source}; the leader's latency p99 at 1x: {p99:.2f} ms. "
              f'Holds: ratio within {RATIO_TOLERANCE:.0%}, eps within {EPS_TOLERANCE:.0%} + '
-             f'{EPS_ALLOWANCE * 1e3:g} mm, and lockstep\'s verdict, for both seeds.', '',
+             f"{EPS_ALLOWANCE * 1e3:g} mm, and lockstep's verdict, for both seeds.", '',
              '| scenario | strategy | lockstep: ratio; eps; verdict | at 1x: ratio; eps; late '
              '(L/F) | holds to | first fails at |', '|---|---|---|---|---|---|']
     for r in results:
@@ -50,7 +50,7 @@ def table(results: list[dict], model) -> str:
         held, fails = r['holds_to'], r['fails_at']
         held_text = ('-' if held is None else
                      f"x{held['scale']:g} (p99 {held['leader_latency_p99_s'] * 1e3:.1f} ms)")
-        fail_text = ('beyond x{:g}'.format(SCALES[-1]) if fails is None else
+        fail_text = (f'beyond x{SCALES[-1]:g}' if fails is None else
                      f"x{fails['scale']:g} (p99 {fails['leader_latency_p99_s'] * 1e3:.1f} ms):"
                      f" {fails['ratio']:.3f}; {fails['eps_m'] * 1e3:.3f} mm; {fails['verdict']}")
         lines.append(

@@ -563,7 +563,7 @@ def _overrides(options: RunOptions, duration: float, period: float) -> dict[str,
         overrides.setdefault(f'{package}/{node}', []).append(f'control_period:={period!r}')
     for node, values in (REALTIME_SETTINGS if options.realtime else LOCKSTEP_WAITS).items():
         overrides.setdefault(node, []).extend(values)
-    if options.realtime and not options.composed:
+    if options.realtime:
         # the plant also times the supervisor's answers (its /sim/status timing)
         overrides['dualarm_sim/plant_simulator'].append('timing_probe:=true')
     return overrides
