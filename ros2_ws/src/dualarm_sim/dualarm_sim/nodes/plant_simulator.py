@@ -320,6 +320,7 @@ class PlantSimulator(Node):
             self.get_logger().error(f'protective stop at {tripped.time:.3f} s: '
                                     f'{tripped.reason}; both arms hold')
             self.health.fault = f'protective stop: {tripped.reason}'
+            self.health.publish()                # at once, not at the next period
         if self._safety.tripped:
             commands = dict.fromkeys(ARM_ROLES)
         efforts, changes = self._drives.efforts(state, commands)
