@@ -55,7 +55,8 @@ def test_the_graph_in_real_time_keeps_the_figures_of_lockstep(tmp_path, mode, pe
     assert holds(graph_figures(report), lockstep), (mode, report['verdict'], lockstep)
     # what the plant measured of the graph's timing, for the twin (scripts/fit_timing.py)
     timing = report['plant_status']['timing']
-    assert timing['probe'] and timing['states'] >= report['realtime']['steps'] - 1
+    assert timing['probe'] == (mode == 'five processes')
+    assert timing['states'] >= report['realtime']['steps'] - 1
     assert 0 < timing['leader'][50] < timing['leader'][99]
     if mode == 'five processes':
         assert set(report['scheduling']) >= {'plant_simulator', 'load_estimator'}

@@ -403,10 +403,7 @@ class _Run:
         if cell.safety.tripped:
             commands = dict.fromkeys(ROLES)
         efforts, _ = cell.drives.efforts(state, commands)
-        for role, effort in efforts.items():
-            if not cell.safety.tripped and np.any(
-                    np.abs(effort) >= cell.plant.arms[role].torque_limits):
-                summary['steps_at_limit'][role] += 1
+        summary['steps_at_limit'] = dict(cell.safety.saturated_steps)
         self.states[k] = cell.plant.advance(efforts['leader'], efforts['follower'],
                                             cell.plant_settings.substeps)
         self.stepped = k

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,12 +133,13 @@ class SafetyMonitor:
     def _reason(self, time, state, commands, q_reference) -> str | None:
         limits = self.limits
         for role, arm in state.arms.items():
-            if not (np.isfinite(arm.q).all() and np.isfinite(arm.qd).all()
-                    and np.isfinite(arm.true_wrench).all()):
+            # a sum is finite only if every term is (a NaN or inf anywhere makes it not)
+            if not math.isfinite(arm.q.sum() + arm.qd.sum() + arm.true_wrench.sum()):
                 return f'the {role} state is not finite'
         for role, arm in state.arms.items():
-            force, torque = (float(np.linalg.norm(arm.true_wrench[:3])),
-                             float(np.linalg.norm(arm.true_wrench[3:])))
+            wrench = arm.true_wrench
+            force, torque = (math.sqrt(wrench[:3] @ wrench[:3]),
+                             math.sqrt(wrench[3:] @ wrench[3:]))
             if limits.grasp_force > 0 and force > limits.grasp_force:
                 return (f'the {role} grasp carries {force:.1f} N (> {limits.grasp_force:g} '
                         'N)')

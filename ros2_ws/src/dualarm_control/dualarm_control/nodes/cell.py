@@ -563,8 +563,9 @@ def _overrides(options: RunOptions, duration: float, period: float) -> dict[str,
         overrides.setdefault(f'{package}/{node}', []).append(f'control_period:={period!r}')
     for node, values in (REALTIME_SETTINGS if options.realtime else LOCKSTEP_WAITS).items():
         overrides.setdefault(node, []).extend(values)
-    if options.realtime:
-        # the plant also times the supervisor's answers (its /sim/status timing)
+    if options.realtime and not options.composed:
+        # the plant also times the supervisor's answers (its /sim/status timing); composed,
+        # where they come within the step, the probe's serialization would cost the step
         overrides['dualarm_sim/plant_simulator'].append('timing_probe:=true')
     return overrides
 

@@ -34,7 +34,7 @@ the run ``safety_stop_time`` later.
 ``/sim/status`` (std_msgs/String, JSON, latched) says at /sim/start and when the run ends:
 the clock mode, the control period, the step, whether it finished, the protective stop
 (reason, time, step, or null), the counters above per arm (rejected, stale, late,
-missed, at_limit: steps whose effort was at its limit or beyond), the leader's largest
+missed, at_limit: steps whose command was at its limit or beyond), the leader's largest
 following error seen, and the wall-clock period between steps (count, mean, std, min,
 max, p50, p99, and p50 and p99 of its deviation from the control period, ``deviation_p50``
 and ``deviation_p99`` [s]; kept in an array preallocated for the run) with the wall time
@@ -330,10 +330,8 @@ class PlantSimulator(Node):
             else:
                 self.get_logger().info(f'{role} commands are back: drives follow them')
             self._holding[role].stale = holding
-        for role, effort in efforts.items():
-            if not self._safety.tripped and np.any(
-                    np.abs(effort) >= self._plant.arms[role].torque_limits):
-                self.counters[f'{role}_at_limit'] += 1
+        for role in ARM_ROLES:        # commands at their limit, the protective stop's count
+            self.counters[f'{role}_at_limit'] = self._safety.saturated_steps[role]
         self._plant.advance(efforts['leader'], efforts['follower'], self._substeps)
         now = time.monotonic()
         if self.step > 1:                      # the first step follows /sim/start
