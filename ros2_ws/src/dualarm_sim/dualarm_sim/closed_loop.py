@@ -50,7 +50,7 @@ from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 from dualarm_sim.config import simulator_settings
 from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import DualArmPlant, PlantConfig, PlantState
-from dualarm_sim.safety import SafetyMonitor
+from dualarm_sim.safety import References, SafetyMonitor
 from dualarm_sim.timing import TimingModel
 
 
@@ -230,7 +230,7 @@ class _Run:
                        for role in ROLES}
         self.states: dict[int, PlantState] = {0: cell.plant.state}
         self.tracking: dict[int, tuple] = {}        # the leader's answer to state k
-        self.references: dict[int, np.ndarray] = {}
+        self.references = References()
         self.estimates: list = []                   # returned, not yet offered
         self._estimate_now = None                   # returned at the newest sample
         self.stepped = 0                            # the plant's newest state
@@ -369,7 +369,7 @@ class _Run:
         if node == 'leader':
             command, desired = output
             self.tracking[k] = output
-            self.references[stamp] = desired.q
+            self.references.add(stamp, desired.q, desired.qd)
             self.choice.offer('leader', stamp, command.torque, now)
             self.summary['answered']['leader'] += 1
         elif node == 'follower':
@@ -393,11 +393,8 @@ class _Run:
                 summary['missing'][role] += 1
             elif kind == CommandChoice.LATE:
                 summary['late'][role] += 1
-        reference = self.references.get(previous)
-        if reference is None:
-            older = [s for s in self.references if s < previous]
-            reference = self.references[max(older)] if older else None
-        tripped = cell.safety.check(previous * 1e-9, k - 1, state, commands, reference)
+        tripped = cell.safety.check(previous * 1e-9, k - 1, state, commands,
+                                    self.references.at(previous))
         if tripped is not None:
             summary['protective_stop'] = tripped.as_dict()
         if cell.safety.tripped:

@@ -75,6 +75,36 @@ def safety_limits(values: Mapping) -> SafetyLimits:
                         float(values['safety_stop_time']))
 
 
+class References:
+    """The leader's newest references (q_d, qd_d) by stamp, and the one a state is checked with.
+
+    A state is compared with the reference of its own stamp; when that has not come yet (a
+    late answer, or the command published first), with the newest older one carried forward
+    by its velocity to the state's time; none older than ``max_age`` [s] of sim time.
+    """
+
+    def __init__(self, keep: int = 8, max_age: float = 0.1) -> None:
+        """Keep the newest ``keep`` references."""
+        self.keep, self.max_age_ns = keep, int(round(max_age * 1e9))
+        self._references: dict[int, tuple[Vector, Vector]] = {}
+
+    def add(self, stamp: int, q: Vector, qd: Vector) -> None:
+        """Keep the reference of the state stamped ``stamp`` [ns]."""
+        self._references[stamp] = (q, qd)
+        if len(self._references) > self.keep:
+            del self._references[min(self._references)]
+
+    def at(self, stamp: int) -> Vector | None:
+        """Return the reference joint positions for the state ``stamp`` [ns], or None."""
+        if stamp in self._references:
+            return self._references[stamp][0]
+        older = [s for s in self._references if s < stamp]
+        if not older or stamp - max(older) > self.max_age_ns:
+            return None
+        q, qd = self._references[max(older)]
+        return q + qd * ((stamp - max(older)) * 1e-9)
+
+
 @dataclass(frozen=True)
 class ProtectiveStop:
     """Why and when the arms were stopped."""

@@ -109,3 +109,19 @@ def test_the_verdict_says_which_bound_a_run_left_and_exits_by_it():
     failed = run_verdict(1e-5, delta, 0.1, {}, stop, failure='nodes died at start')
     assert failed['verdict'] == 'failed' and failed['reasons'] == ['nodes died at start']
     assert [EXIT_CODES[v['verdict']] for v in (ok, degraded, stopped, failed)] == [0, 3, 4, 1]
+
+
+def test_a_state_is_checked_with_its_own_reference_or_the_last_one_carried_forward():
+    from dualarm_sim.safety import References
+
+    references = References(keep=4, max_age=0.1)
+    assert references.at(0) is None
+    q, qd = np.array([0.0, 1.0]), np.array([2.0, -1.0])
+    references.add(4_000_000, q, qd)
+    assert references.at(4_000_000) is q
+    # a state 8 ms later whose reference has not come: carried forward by its velocity
+    np.testing.assert_allclose(references.at(12_000_000), [0.016, 0.992])
+    assert references.at(200_000_000) is None                  # 0.196 s old: none
+    for k in range(2, 7):
+        references.add(k * 4_000_000, q + k, qd)
+    assert references.at(4_000_000) is None                     # dropped: kept four

@@ -949,7 +949,7 @@ def _report(options, scenario, monitor, steps, period, sim_wall, wall, exits, fa
         # the plant's last word: its counters (rejected, stale, late, missed commands per
         # arm) and its wall-clock step period
         'plant_status': monitor.plant_status() or None,
-        # realtime: what each process ran with (nodes/scheduling.py: 'fifo 20', 'nice 10')
+        # realtime: what each process ran with (nodes/scheduling.py: 'rr 20', 'nice 10')
         'scheduling': scheduled,
         'realtime': (_realtime_report(monitor.plant_status(), period) if options.realtime
                      else None),

@@ -30,7 +30,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from dualarm_control.nodes import cdr
+from dualarm_control.nodes import cdr, scheduling
 from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
 
 EXECUTORS = ('events', 'single')
@@ -153,6 +153,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
             raise
     finally:
         stop.spinning = False
+        scheduling.relinquish()          # a real-time process tears down as an ordinary one
         # a teardown hung in rclpy or DDS (seen once in ~200 stops: a node SIGKILLed by the
         # starter 10 s after its SIGINT, nothing in its log) prints every thread's
         # traceback to the log and exits 1 instead

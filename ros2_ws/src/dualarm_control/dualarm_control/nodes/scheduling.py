@@ -6,20 +6,26 @@ gives each process it starts a class, as a hardware cell does with its real-time
 (ros2_control's controller manager runs its loop under SCHED_FIFO where it may):
 
 - ``clock``: plant_simulator, whose timer is the cell's clock (a hardware driver's bus
-  cycle): SCHED_FIFO CLOCK_PRIORITY where the process may (root, CAP_SYS_NICE, an rtprio
+  cycle): SCHED_RR CLOCK_PRIORITY where the process may (root, CAP_SYS_NICE, an rtprio
   limit), else nice -10 where it may, else as it was;
 - ``critical``: the path from a state to its commands (leader_position_controller,
-  follower_force_controller): SCHED_FIFO CRITICAL_PRIORITY, else nice -10, else as it
+  follower_force_controller): SCHED_RR CRITICAL_PRIORITY, else nice -10, else as it
   was;
 - ``supervisor``: compensation_supervisor, whose output the arms use one period later:
-  SCHED_FIFO SUPERVISOR_PRIORITY, else nice -5, else as it was;
-- ``background``: load_estimator and bag_recorder, which nothing waits for within a
-  period: nice +10 (no privilege needed).
+  SCHED_RR SUPERVISOR_PRIORITY, else nice -5, else as it was;
+- ``recorder``: bag_recorder, left as it was: niced, its reliable readers fell behind for
+  good (the last 0.7 s of the tracking of a run missing from its bag, not repaired within
+  10 s), and real-time it took the supervisor's core;
+- ``background``: load_estimator, which nothing waits for within a period: nice +10 (no
+  privilege needed).
 
-Threads a process starts later (DDS's receive threads among them) inherit its policy.
-Linux keeps 5 % of each period for ordinary processes (sched_rt_runtime_us), so a
-real-time process that spins cannot freeze the machine. :func:`applied` reads back what a
-process got, for the report.
+Threads a process starts later (DDS's receive threads among them) inherit its policy;
+round-robin (SCHED_RR), not FIFO, so that threads of one process at one priority take
+turns. Linux keeps 5 % of each period for ordinary processes (sched_rt_runtime_us), so a
+real-time process that spins cannot freeze the machine. A node gives its threads back to
+the ordinary policy before it tears down (:func:`relinquish`: a plant at SCHED_FIFO once
+hung in rclpy's teardown until killed). :func:`applied` reads back what a process got,
+for the report.
 """
 
 from __future__ import annotations
@@ -35,12 +41,13 @@ CLASSES = {
     'follower_force_controller': 'critical',
     'compensation_supervisor': 'supervisor',
     'load_estimator': 'background',
-    'bag_recorder': 'background',
+    'bag_recorder': 'recorder',
 }
-SETTINGS = {   # class -> (SCHED_FIFO priority or None, nice where that cannot be had)
+SETTINGS = {   # class -> (SCHED_RR priority or None, nice where that cannot be had)
     'clock': (CLOCK_PRIORITY, -10),
     'critical': (CRITICAL_PRIORITY, -10),
     'supervisor': (SUPERVISOR_PRIORITY, -5),
+    'recorder': (None, 0),
     'background': (None, 10),
 }
 
@@ -50,17 +57,29 @@ def prioritize(node: str) -> None:
 
     Whatever the process may not have is left as it is; nothing here raises.
     """
-    fifo, nice = SETTINGS[CLASSES.get(node, 'background')]
-    if fifo is not None:
+    priority, nice = SETTINGS[CLASSES.get(node, 'background')]
+    if priority is not None:
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo))
+            os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(priority))
             return
         except OSError:
             pass
-    try:
-        os.nice(nice)
-    except OSError:
-        pass
+    if nice:
+        try:
+            os.nice(nice)
+        except OSError:
+            pass
+
+
+def relinquish() -> None:
+    """Put every thread of this process back on the ordinary policy (nice kept)."""
+    if os.sched_getscheduler(0) == os.SCHED_OTHER:
+        return
+    for task in os.listdir('/proc/self/task'):
+        try:
+            os.sched_setscheduler(int(task), os.SCHED_OTHER, os.sched_param(0))
+        except OSError:
+            pass
 
 
 def preexec(node: str):
@@ -69,10 +88,12 @@ def preexec(node: str):
 
 
 def applied(pid: int) -> str:
-    """Return what process ``pid`` runs with: 'fifo 20', 'nice -10', ... ('' when gone)."""
+    """Return what process ``pid`` runs with: 'rr 20', 'nice -10', ... ('' when gone)."""
     try:
-        if os.sched_getscheduler(pid) == os.SCHED_FIFO:
-            return f'fifo {os.sched_getparam(pid).sched_priority}'
+        policy = os.sched_getscheduler(pid)
+        if policy in (os.SCHED_FIFO, os.SCHED_RR):
+            name = 'fifo' if policy == os.SCHED_FIFO else 'rr'
+            return f'{name} {os.sched_getparam(pid).sched_priority}'
         return f'nice {os.getpriority(os.PRIO_PROCESS, pid)}'
     except OSError:
         return ''

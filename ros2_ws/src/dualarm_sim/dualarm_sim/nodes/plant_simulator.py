@@ -68,7 +68,7 @@ from dualarm_msgs.msg import LeaderTracking, LoadEstimate
 from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
 from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import ARM_ROLES, DualArmPlant
-from dualarm_sim.safety import SafetyMonitor
+from dualarm_sim.safety import References, SafetyMonitor
 from dualarm_sim.timing import TimingRecord
 
 RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state
@@ -112,7 +112,7 @@ class PlantSimulator(Node):
         self._choice = CommandChoice(ARM_ROLES, params.command_timeout)
         self._safety = SafetyMonitor(params.safety, arms['leader'],
                                      {role: arms[role].torque_limits for role in ARM_ROLES})
-        self._references: dict[int, np.ndarray] = {}
+        self._references = References(REFERENCES_KEPT)
         self._period_ns = self._dt_ns * self._substeps
         self._timing = TimingRecord(self._last_step + 1 if self._last_step else 0)
         self._drives = HoldingDrives(arms, params.hold)
@@ -243,12 +243,11 @@ class PlantSimulator(Node):
         """Keep the leader's reference q_d of a state (the protective stop's following error)."""
         try:
             q = conversions.joint_values(msg, 'position', self._names['leader'])
+            qd = conversions.joint_values(msg, 'velocity', self._names['leader'])
         except conversions.MessageError as error:
             self.health.reject('/leader/joint_reference', str(error))
             return
-        self._references[conversions.stamp_to_nanoseconds(msg.header.stamp)] = q
-        if len(self._references) > REFERENCES_KEPT:
-            del self._references[min(self._references)]
+        self._references.add(conversions.stamp_to_nanoseconds(msg.header.stamp), q, qd)
 
     def probe_callback(self, name: str, data: bytes) -> None:
         """Note when the leader's tracking or the supervisor's wrench of a step came (raw)."""
@@ -256,13 +255,6 @@ class PlantSimulator(Node):
             sec, nanosec = _CDR_STAMP.unpack_from(data, 4)     # the header's, first field
             self._timing.note(name, (sec * conversions.NANOSECONDS + nanosec)
                               // self._period_ns, time.monotonic())
-
-    def _reference(self, stamp: int) -> np.ndarray | None:
-        """Return the leader's reference for the state ``stamp``, else its newest older one."""
-        if stamp in self._references:
-            return self._references[stamp]
-        older = [s for s in self._references if s < stamp]
-        return self._references[max(older)] if older else None
 
     def _reject(self, role: str, reason: str) -> None:
         self.counters[f'{role}_rejected'] += 1
@@ -315,7 +307,7 @@ class PlantSimulator(Node):
         state = self._plant.state
         stamp = self._state_stamp()
         tripped = self._safety.check(stamp * 1e-9, self.step, state, commands,
-                                     self._reference(stamp))
+                                     self._references.at(stamp))
         if tripped is not None:
             self.get_logger().error(f'protective stop at {tripped.time:.3f} s: '
                                     f'{tripped.reason}; both arms hold')
