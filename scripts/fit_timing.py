@@ -27,8 +27,9 @@ def main() -> int:
         reports = [json.loads(path.read_text()) for path in args.reports]
         first = reports[0]
         kind = 'composed' if 'composed' in first.get('node_cpu_s', {}) else 'five processes'
-        source = (f"{len(reports)} run(s) of {Path(first.get('scenario', '?')).stem}, "
-                  f"{first.get('strategy', '?')}, {kind}, "
+        scenarios = sorted({f"{Path(r.get('scenario', '?')).stem} ({r.get('strategy', '?')})"
+                            for r in reports})
+        source = (f"{len(reports)} run(s) of {', '.join(scenarios)}, {kind}, "
                   f"{first.get('control_period_s', 0) * 1e3:g} ms")
         model = fit([report.get('plant_status') or {} for report in reports], source)
     except (OSError, ValueError, KeyError) as error:
