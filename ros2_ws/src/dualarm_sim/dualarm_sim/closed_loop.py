@@ -322,7 +322,7 @@ class _Run:
         return output
 
     def _supervisor(self, k: int, now: float):
-        if k not in self.tracking or self._overflowed(k, now):
+        if k not in self.tracking or k not in self.states or self._overflowed(k, now):
             return None     # the leader never answered state k, or its queue dropped it
         cell, state = self.cell, self.states[k]
         while self.estimates and self.estimates[0][0] <= now:
