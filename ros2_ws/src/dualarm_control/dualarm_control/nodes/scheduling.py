@@ -16,8 +16,11 @@ gives each process it starts a class, as a hardware cell does with its real-time
 - ``recorder``: bag_recorder, left as it was: niced, its reliable readers fell behind for
   good (the last 0.7 s of the tracking of a run missing from its bag, not repaired within
   10 s), and real-time it took the supervisor's core;
-- ``background``: load_estimator, which nothing waits for within a period: nice +10 (no
-  privilege needed).
+- ``estimator``: load_estimator, which nothing waits for within a period but whose
+  estimate Strategy 1 shares the load by: nice -5, so that ordinary work on the machine
+  cannot starve it; not real-time, where its solves would hold off the kernel's ordinary
+  threads (docs/realtime.md, "Priorities");
+- ``background``: anything else the starter runs: nice +10.
 
 Threads a process starts later (DDS's receive threads among them) inherit its policy;
 round-robin (SCHED_RR), not FIFO, so that threads of one process at one priority take
@@ -40,13 +43,14 @@ CLASSES = {
     'leader_position_controller': 'critical',
     'follower_force_controller': 'critical',
     'compensation_supervisor': 'supervisor',
-    'load_estimator': 'background',
+    'load_estimator': 'estimator',
     'bag_recorder': 'recorder',
 }
 SETTINGS = {   # class -> (SCHED_RR priority or None, nice where that cannot be had)
     'clock': (CLOCK_PRIORITY, -10),
     'critical': (CRITICAL_PRIORITY, -10),
     'supervisor': (SUPERVISOR_PRIORITY, -5),
+    'estimator': (None, -5),
     'recorder': (None, 0),
     'background': (None, 10),
 }
