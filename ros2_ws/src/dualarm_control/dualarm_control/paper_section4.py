@@ -90,7 +90,7 @@ def compute(mass: float = 8.0, duration: float = 3.9, dt: float = 1e-3,
     arm = load_puma560('leader_', armature=np.zeros(6), gravity=np.zeros(3))
     limits = arm.torque_limits.copy()
     limits[5] = joint6_limit
-    trajectory = PaperTrajectory()
+    trajectory = PaperTrajectory(profile='printed')
     w = distribution_matrix()
     w_pinv = np.linalg.pinv(w)
     law = ForceCompensation(DELTA_PAPER, kp=kp, damping=0.01)

@@ -124,9 +124,12 @@ LEADER_PARAMETERS = arm_parameters() + (
                   'delta: bound of the end-effector position error eps [m]', 1e-9, 1.0,
                   read_only=False),
     ParameterSpec('trajectory', 'paper',
-                  "'paper' (Eqs. 47-50), 'spline' (spline_times, spline_positions), 'hold', "
-                  "'excitation' (excitation_*, about q_i) or 'excitation_then_paper'",
-                  choices=('paper', 'spline', 'hold', 'excitation', 'excitation_then_paper')),
+                  "'paper' (Eqs. 47-48, decelerating into the bounds of Eq. 47 and holding), "
+                  "'paper_printed' (Eqs. 47-50 as printed: a velocity step at the bounds), "
+                  "'spline' (spline_times, spline_positions), 'hold', 'excitation' "
+                  "(excitation_*, about q_i) or 'excitation_then_paper'",
+                  choices=('paper', 'paper_printed', 'spline', 'hold', 'excitation',
+                           'excitation_then_paper')),
     ParameterSpec('trajectory_start', 0.0, 'time the trajectory starts [s]', 0.0, 1e9),
     ParameterSpec('q_i', np.deg2rad(PAPER_Q_I_DEG).tolist(),
                   'paper trajectory: start, and the pose held by hold [rad]'),

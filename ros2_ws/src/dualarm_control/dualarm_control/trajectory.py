@@ -1,6 +1,8 @@
 """Leader trajectories: the paper's Section 4 profile (Eqs. 47-50), splines, Eq. 51.
 
-Every trajectory answers ``sample(t) -> (q, qd, qdd)`` in joint space [rad, rad/s, rad/s^2];
+Every trajectory answers ``sample(t) -> (q, qd, qdd)`` in joint space [rad, rad/s, rad/s^2],
+continuous in velocity with bounded acceleration at every t (the printed paper profile only
+up to its stop: :func:`check_duration`);
 :func:`end_effector_motion` turns a joint sample into the end effector's position, velocity
 and acceleration (Eq. 51).
 """
@@ -39,15 +41,25 @@ class JointSample:
     qdd: Vector    # [rad/s^2]
 
 
-class PaperTrajectory:
-    """Eqs. 47-50: constant joint accelerations from q_i, each joint stopping at its bound.
+PROFILES = ('decelerate', 'printed')
 
-    Each joint j accelerates at qdd_j (Eq. 48) from rest at q_i; its position is limited by
-    the boundaries of Eq. 47, so it stops at q_f,j when it gets there (velocity and
-    acceleration zero from then on). With the paper's numbers all four moving joints cover
-    90 deg at 0.2 rad/s^2 and reach their bounds together at t = sqrt(2 (pi/2) / 0.2) =
-    3.963 s, moving at 0.793 rad/s: the stop is a velocity step, which no real arm tracks;
-    runs that must be tracked end before it (:attr:`stop_time`).
+
+class PaperTrajectory:
+    """Eqs. 47-50: constant joint accelerations from q_i towards the bounds q_f of Eq. 47.
+
+    Each moving joint j starts from rest at q_i and accelerates at qdd_j (Eq. 48). The
+    paper limits its position by the bounds (Eq. 47), so as printed it stops dead at q_f,j
+    when it gets there: with the paper's numbers all four moving joints cover 90 deg at
+    0.2 rad/s^2 and reach their bounds together at t = sqrt(2 (pi/2) / 0.2) = 3.963 s,
+    moving at 0.793 rad/s. That stop is a velocity step, which no arm tracks. Two profiles:
+
+    - ``'decelerate'`` (the cell's default path): each joint accelerates at qdd_j over the
+      first half of its span and decelerates at -qdd_j over the second, arriving at rest at
+      q_f,j at 2 sqrt(|span_j| / |qdd_j|) (5.605 s with the paper's numbers) and holding it:
+      continuous in velocity, |acceleration| <= |qdd_j| everywhere. Up to the half-way time
+      (2.802 s) it is the printed profile.
+    - ``'printed'``: the paper's profile as printed, velocity step and all, for the
+      Section 4 reproduction; runs must end before :attr:`stop_time`.
 
     Correction: Eq. 50 prints q = q0 + qd delt + qdd delt^2 / 2 with qd the velocity just
     updated by Eq. 49; with that velocity the positions run ahead by qdd t delt. The exact
@@ -56,11 +68,14 @@ class PaperTrajectory:
     """
 
     def __init__(self, q_i: Sequence[float] | None = None, q_f: Sequence[float] | None = None,
-                 qdd: Sequence[float] | None = None) -> None:
+                 qdd: Sequence[float] | None = None, profile: str = 'decelerate') -> None:
         """Default: the paper's q_i, q_f (Eq. 47, given in deg) and qdd (Eq. 48)."""
         self.q_i = np.deg2rad(PAPER_Q_I_DEG) if q_i is None else np.asarray(q_i, float)
         self.q_f = np.deg2rad(PAPER_Q_F_DEG) if q_f is None else np.asarray(q_f, float)
         self.qdd = np.asarray(PAPER_QDD if qdd is None else qdd, dtype=float)
+        if profile not in PROFILES:
+            raise ValueError(f'profile must be one of {list(PROFILES)}, got {profile!r}')
+        self.profile = profile
         if not (self.q_i.shape == self.q_f.shape == self.qdd.shape):
             raise ValueError('q_i, q_f and qdd need the same length, got '
                              f'{self.q_i.shape}, {self.q_f.shape}, {self.qdd.shape}')
@@ -68,27 +83,44 @@ class PaperTrajectory:
         moving = self.qdd != 0.0
         if np.any(np.sign(span[moving]) != np.sign(self.qdd[moving])):
             raise ValueError('each moving joint must accelerate towards its bound q_f')
-        self._stop = np.where(moving, np.sqrt(2.0 * np.abs(span) / np.where(
-            moving, np.abs(self.qdd), 1.0)), 0.0)
+        rate = np.where(moving, np.abs(self.qdd), 1.0)
+        # printed: the time each joint reaches its bound at full speed; decelerate: the
+        # time it turns (half its span), arriving at rest at twice that
+        fraction = 1.0 if profile == 'printed' else 0.5
+        self._turn = np.where(moving, np.sqrt(2.0 * fraction * np.abs(span) / rate), 0.0)
+        self._arrive = self._turn if profile == 'printed' else 2.0 * self._turn
 
     @property
     def stop_time(self) -> float:
-        """Return when the first moving joint reaches its bound [s]."""
+        """Return when the first moving joint is at its bound [s] (printed: the step)."""
         moving = self.qdd != 0.0
-        return float(self._stop[moving].min()) if np.any(moving) else 0.0
+        return float(self._arrive[moving].min()) if np.any(moving) else 0.0
+
+    @property
+    def end_time(self) -> float:
+        """Return when every joint is at its bound, at rest from then on [s]."""
+        return float(self._arrive.max()) if self._arrive.size else 0.0
 
     def sample(self, t: float) -> JointSample:
         """Return the desired motion at time t [s] (t < 0: at rest at q_i)."""
         t = float(t)
+        zero = np.zeros_like(self.q_i)
         if t < 0.0:
-            zero = np.zeros_like(self.q_i)
             return JointSample(self.q_i.copy(), zero, zero.copy())
-        running = t < self._stop
-        q = np.where(running, self.q_i + 0.5 * self.qdd * t * t, self.q_f)
-        q = np.where(self.qdd == 0.0, self.q_i, q)
-        qd = np.where(running, self.qdd * t, 0.0)
-        qdd = np.where(running, self.qdd, 0.0)
-        return JointSample(q, qd, qdd)
+        qdd, turn = self.qdd, self._turn
+        accelerating = t < turn
+        q = np.where(accelerating, self.q_i + 0.5 * qdd * t * t, self.q_f)
+        qd = np.where(accelerating, qdd * t, 0.0)
+        acceleration = np.where(accelerating, qdd, 0.0)
+        if self.profile == 'decelerate':
+            left = self._arrive - t               # time to the bound
+            braking = ~accelerating & (left > 0.0)
+            q = np.where(braking, self.q_f - 0.5 * qdd * left * left, q)
+            qd = np.where(braking, qdd * left, qd)
+            acceleration = np.where(braking, -qdd, acceleration)
+        moving = qdd != 0.0
+        return JointSample(np.where(moving, q, self.q_i), np.where(moving, qd, 0.0),
+                           np.where(moving, acceleration, 0.0))
 
 
 class JointSpline:
@@ -243,8 +275,24 @@ def end_effector_motion(arm: ArmModel, sample: JointSample,
             arm.frame_acceleration(sample.q, sample.qd, sample.qdd, frame))
 
 
-def _paper(values, q_i: Vector) -> PaperTrajectory:
-    return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']))
+def _paper(values, q_i: Vector, profile: str = 'decelerate') -> PaperTrajectory:
+    return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']), profile)
+
+
+def check_duration(trajectory, start: float, duration: float) -> None:
+    """Refuse a run that would take the printed paper profile past its velocity step.
+
+    :param start: when the trajectory starts [s]; :param duration: the run's length [s].
+    :raises ConfigError: naming the step's time and the way out.
+    """
+    if getattr(trajectory, 'profile', None) != 'printed':
+        return
+    step = start + trajectory.stop_time
+    if duration > step:
+        raise ConfigError(
+            f'trajectory paper_printed stops dead at its bounds at {step:.3f} s (a velocity '
+            f'step no arm tracks) and the run is {duration:g} s long: end it by then, or use '
+            "trajectory 'paper', which decelerates into the bounds and holds")
 
 
 def trajectory_from_parameters(values):
@@ -254,6 +302,8 @@ def trajectory_from_parameters(values):
     try:
         if kind == 'paper':
             return _paper(values, q_i)
+        if kind == 'paper_printed':
+            return _paper(values, q_i, 'printed')
         if kind in ('excitation', 'excitation_then_paper'):
             excitation = ExcitationTrajectory(
                 q_i, floats(values['excitation_amplitudes']),

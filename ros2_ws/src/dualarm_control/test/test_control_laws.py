@@ -5,18 +5,20 @@ from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
 from dualarm_control.arm_model import load_puma560
+from dualarm_control.config import ConfigError
 from dualarm_control.force_control import FollowerController, FollowerGains
 from dualarm_control.position_control import LeaderController, LeaderGains, position_error_norm
 from dualarm_control.trajectory import (
     JointSample,
     JointSpline,
     PaperTrajectory,
+    check_duration,
     end_effector_motion,
 )
 
 
-def test_paper_trajectory_reaches_its_bounds_together():
-    trajectory = PaperTrajectory()
+def test_printed_paper_trajectory_reaches_its_bounds_together():
+    trajectory = PaperTrajectory(profile='printed')
     # 90 deg at 0.2 rad/s^2: t = sqrt(2 * (pi / 2) / 0.2) = 3.963 s
     assert trajectory.stop_time == pytest.approx(np.sqrt(np.pi / 0.2), rel=1e-12)
     start = trajectory.sample(0.0)
@@ -31,9 +33,41 @@ def test_paper_trajectory_reaches_its_bounds_together():
     assert_allclose(end.qd, 0.0)
 
 
+def test_default_paper_trajectory_decelerates_into_its_bounds_and_holds():
+    """The printed profile up to half way, then Eq. 48's deceleration: at rest at q_f."""
+    trajectory, printed = PaperTrajectory(), PaperTrajectory(profile='printed')
+    turn = np.sqrt(np.pi / 2 / 0.2)                        # half of 90 deg at 0.2 rad/s^2
+    assert trajectory.stop_time == pytest.approx(2 * turn, rel=1e-12)    # 5.605 s
+    for t in (0.0, 1.0, turn - 1e-9):
+        assert_array_equal(trajectory.sample(t).q, printed.sample(t).q)
+    times = np.arange(0.0, 8.0, 1e-3)
+    samples = [trajectory.sample(t) for t in times]
+    qd = np.array([s.qd for s in samples])
+    qdd = np.array([s.qdd for s in samples])
+    assert np.max(np.abs(np.diff(qd, axis=0))) <= 0.2 * 1e-3 + 1e-12     # no velocity step
+    assert np.all(np.abs(qdd) <= np.abs(trajectory.qdd) + 1e-15)
+    end = trajectory.sample(2 * turn)
+    assert_allclose(end.q, np.deg2rad([0, -90, 90, 0, 0, 0]), atol=1e-12)
+    assert_allclose(end.qd, 0.0, atol=1e-12)
+    held = trajectory.sample(100.0)
+    assert_array_equal(held.qd, 0.0)
+    assert_array_equal(held.qdd, 0.0)
+    assert_allclose(held.q, end.q, atol=1e-12)
+
+
+def test_a_run_past_the_printed_profile_s_velocity_step_is_refused():
+    printed = PaperTrajectory(profile='printed')
+    check_duration(printed, 0.0, 3.9)
+    with pytest.raises(ConfigError, match=r'3.963 s \(a velocity step.*decelerates'):
+        check_duration(printed, 0.0, 4.0)
+    with pytest.raises(ConfigError, match='4.463 s'):
+        check_duration(printed, 0.5, 4.5)
+    check_duration(PaperTrajectory(), 0.0, 1e6)            # the default path: any duration
+
+
 def test_paper_trajectory_integrates_eqs_49_50_with_the_previous_velocity():
     """Eqs. 49-50 with qd0 (the velocity before the update) reproduce the closed form."""
-    trajectory = PaperTrajectory()
+    trajectory = PaperTrajectory(profile='printed')
     delt = 1e-3
     q, qd = trajectory.q_i.copy(), np.zeros(6)
     for _ in range(2000):

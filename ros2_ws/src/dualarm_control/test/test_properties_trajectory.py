@@ -12,7 +12,12 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from dualarm_control.trajectory import ExcitationTrajectory, JointSpline, PaperTrajectory
+from dualarm_control.trajectory import (
+    PROFILES,
+    ExcitationTrajectory,
+    JointSpline,
+    PaperTrajectory,
+)
 
 PROPERTY = settings(max_examples=60, deadline=None, derandomize=True, database=None)
 H = 1e-6                     # [s] the finite-difference step
@@ -121,7 +126,7 @@ def paper_trajectories(draw):
     span = draw(vectors(n, 0.1, 2.0)) * draw(arrays(np.float64, (n,),
                                                      elements=st.sampled_from([-1.0, 1.0])))
     qdd = np.where(moving, np.sign(span) * draw(vectors(n, 0.05, 1.0)), 0.0)
-    return PaperTrajectory(q_i, q_i + span, qdd)
+    return PaperTrajectory(q_i, q_i + span, qdd, draw(st.sampled_from(PROFILES)))
 
 
 @PROPERTY
@@ -135,15 +140,22 @@ def test_paper_trajectory_stays_between_its_bounds_and_integrates_its_accelerati
     moving = trajectory.qdd != 0
     assert np.array_equal(sample.q[~moving], trajectory.q_i[~moving])
     assert np.all(np.abs(sample.qd) <= np.abs(trajectory.qdd) * max(t, 0.0) + 1e-12)
-    stops = np.where(moving, np.sqrt(2 * np.abs(trajectory.q_f - trajectory.q_i)
-                                     / np.where(moving, np.abs(trajectory.qdd), 1.0)), 0.0)
+    assert np.all(np.abs(sample.qdd) <= np.abs(trajectory.qdd))
+    printed = trajectory.profile == 'printed'
+    span = np.abs(trajectory.q_f - trajectory.q_i)
+    rate = np.where(moving, np.abs(trajectory.qdd), 1.0)
+    turns = np.where(moving, np.sqrt((2.0 if printed else 1.0) * span / rate), 0.0)
+    stops = turns if printed else 2.0 * turns
     stopped = moving & (t >= stops)
     assert_allclose(sample.q[stopped], trajectory.q_f[stopped], rtol=0, atol=1e-12)
     assert not np.any(sample.qd[stopped]) and not np.any(sample.qdd[stopped])
+    if not printed:       # decelerating: the velocity shrinks to zero as the bound nears
+        assert np.all(np.abs(sample.qd) <= np.sqrt(2.0 * rate * np.abs(
+            trajectory.q_f - sample.q)) * (1 + 1e-9) + 1e-9)
     if trajectory.stop_time > 0:
         assert trajectory.stop_time == pytest.approx(stops[moving].min())
     # after t = 0 and away from the stops, qd and qdd are the derivatives of q and qd
-    assume(t > 10 * H and min(abs(t - s) for s in stops) > 10 * H)
+    assume(t > 10 * H and min(abs(t - s) for s in np.concatenate([turns, stops])) > 10 * H)
     dq, dqd = central_differences(trajectory, t)
     assert_allclose(sample.qd, dq, rtol=0, atol=DERIVATIVE_TOLERANCE)
     assert_allclose(sample.qdd, dqd, rtol=0, atol=DERIVATIVE_TOLERANCE)

@@ -45,7 +45,7 @@ from dualarm_control.supervisor import (
     supervisor_parameters,
     supervisor_settings,
 )
-from dualarm_control.trajectory import trajectory_from_parameters
+from dualarm_control.trajectory import check_duration, trajectory_from_parameters
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 from dualarm_sim.config import simulator_settings
 from dualarm_sim.drives import HoldingDrives
@@ -214,6 +214,7 @@ def run_scenario(values: Mapping[str, Mapping[str, Any]], duration: float | None
     if timing is None:
         timing = TimingModel.zero(cell.period)
     duration = cell.plant_settings.duration if duration is None else duration
+    check_duration(cell.trajectory, cell.start, duration)
     steps = int(round(duration / cell.period))
     return _Run(cell, timing, steps, seed, on_step).run()
 

@@ -525,6 +525,7 @@ def run(options: RunOptions) -> dict:
             plant.get('duration', 0.0))
         if not duration > 0:
             raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
+        _check_trajectory(scenario, duration)
         period = run_control_period(options, plant)
         options.report.mkdir(parents=True, exist_ok=True)
         lock = DomainLock(options.domain_id)
@@ -534,6 +535,19 @@ def run(options: RunOptions) -> dict:
             lock.release()
     finally:
         interruption.restore()
+
+
+def _check_trajectory(scenario: Path, duration: float) -> None:
+    """Refuse a run the leader's trajectory cannot make safely (trajectory.check_duration)."""
+    from dualarm_control.config import load_parameters_file, resolve
+    from dualarm_control.position_control import LEADER_PARAMETERS
+    from dualarm_control.trajectory import check_duration, trajectory_from_parameters
+
+    section = load_parameters_file(scenario, 'leader_position_controller')
+    names = {spec.name for spec in LEADER_PARAMETERS}   # the node checks the rest itself
+    values = resolve(LEADER_PARAMETERS, {k: v for k, v in section.items() if k in names})
+    check_duration(trajectory_from_parameters(values), float(values['trajectory_start']),
+                   duration)
 
 
 def run_control_period(options: RunOptions, plant: Mapping) -> float:
