@@ -191,7 +191,8 @@ def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
         for _ in range(repeats):
             start = time.perf_counter()
             for k in range(steps):
-                supervisor.step(k * 1_000_000, q1, qd1, q1, qd1, tracking, q2, qd2, np.zeros(6))
+                supervisor.step(k * 1_000_000, q1, qd1, q1, qd1, tracking, q2, qd2, np.zeros(6),
+                                np.zeros(6))
             times.append((time.perf_counter() - start) / steps * 1e6)
         results.append(statistics.median(times))
     return results[0], results[1]

@@ -42,7 +42,7 @@ TARGETS = {
                                           'compensation_supervisor', 'load_estimator')),
     '/follower/joint_states': (JointState, ('follower_force_controller',
                                             'compensation_supervisor', 'load_estimator')),
-    '/leader/wrench': (WrenchStamped, ('load_estimator',)),
+    '/leader/wrench': (WrenchStamped, ('compensation_supervisor', 'load_estimator')),
     '/follower/wrench': (WrenchStamped, ('follower_force_controller',
                                          'compensation_supervisor', 'load_estimator')),
     '/leader/effort_command': (JointState, ('plant_simulator',)),

@@ -10,7 +10,17 @@ in world axes about the world origin [N, N m]. The strategies:
   ``direction`` 'saturation' (:class:`SaturationCompensation`) or 'paper' (Eqs. 42-46);
 - ``load_estimation`` (Strategy 1, Section 2): once :meth:`Supervisor.set_load` gave a
   known load, its optimal distribution (:class:`KnownLoadStrategy`); before, the
-  ``fallback`` strategy ('force_compensation' or 'none').
+  ``fallback`` strategy ('force_compensation' or 'none');
+- ``wrench_feedforward`` (beyond the paper: the baseline a practitioner tries first, with
+  no model of the load): F0 = w1 + w2, what the two wrists measure the arms exert on the
+  load, is what the load needs (its weight and inertia); low-passed over
+  ``feedforward_filter``, the follower is asked for ``feedforward_share`` of it and the
+  leader feeds forward the rest, so that its position loop only sees what changed. A
+  wrench scaled is the same at every point: each arm takes its share of F0's force and
+  of its moment about any point. An internal wrench (w1 = -w2) cancels in F0; fed forward
+  from the leader's own reading instead, it was held by both arms and grew until both were
+  at their limits (in the twin). F0 holds the load's inertial reaction to the arms' own
+  pushes: unfiltered, the loop through it diverged on the paper's panel (no gravity).
 
 The reference's acceleration is a backward difference of its velocity (the reference is
 smooth; it belongs half a step back, which is the period's resolution anyway). What
@@ -53,7 +63,7 @@ from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.trajectory import JointSample, end_effector_motion
 
 Vector = NDArray[np.float64]
-STRATEGIES = ('none', 'force_compensation', 'load_estimation')
+STRATEGIES = ('none', 'force_compensation', 'load_estimation', 'wrench_feedforward')
 DIRECTIONS = ('saturation', 'paper')
 FALLBACKS = ('force_compensation', 'none')
 
@@ -75,6 +85,8 @@ class SupervisorSettings:
     release_time: float = 1.0
     handover_time: float = 0.2
     estimate_latency: float = 0.05
+    feedforward_share: float = 0.5
+    feedforward_filter: float = 0.05
     internal_wrench: tuple[float, ...] = (0.0,) * 6
 
     def __post_init__(self) -> None:
@@ -128,6 +140,7 @@ class Supervisor:
                         internal_wrench=np.asarray(settings.internal_wrench, dtype=float)),
             fallback, max(1, int(round(settings.handover_time / settings.dt))))
         self._previous_qd_reference: Vector | None = None
+        self._measured = LowPass(settings.feedforward_filter)
         self._period = StepPeriod(settings.dt)
         self._offered: list[tuple[int, KnownLoad]] = []   # (stamp it applies at [ns], load)
         self._latency_ns = int(round(settings.estimate_latency * 1e9))
@@ -151,12 +164,18 @@ class Supervisor:
             raise ValueError(f'strategy must be one of {list(STRATEGIES)}, got {strategy!r}')
         self.strategy = strategy
         self._saturation.reset()
+        self._measured = LowPass(self.settings.feedforward_filter)
         self._strategy1.restart()
 
     def step(self, stamp_ns: int, q1: Vector, qd1: Vector, q1_ref: Vector, qd1_ref: Vector,
              tracking: TrackingInput, q2: Vector, qd2: Vector,
-             follower_reading: Vector) -> SupervisorOutput:
-        """Return step ``stamp_ns``'s wrenches; ``follower_reading``: the follower's sensor."""
+             follower_reading: Vector, leader_reading: Vector) -> SupervisorOutput:
+        """Return step ``stamp_ns``'s wrenches.
+
+        :param follower_reading: (6,) the follower's wrist sensor (what the load exerts on
+            it, at the sensor origin, sensor axes) [N, N m]; :param leader_reading: the
+            leader's, the same way.
+        """
         due = [entry for entry in self._offered if entry[0] <= stamp_ns]
         if due:
             self._offered = [entry for entry in self._offered if entry[0] > stamp_ns]
@@ -172,6 +191,13 @@ class Supervisor:
             return SupervisorOutput(zero, zero, error, None, None)
         # each arm's placements and Jacobians once for the whole step, shared by its parts
         kinematics = (leader.kinematics(q1), self.follower.kinematics(q2))
+        if self.strategy == 'wrench_feedforward':
+            total = self._measured.update(
+                on_load(kinematics[0].placement(leader.sensor_frame), leader_reading)
+                + on_load(kinematics[1].placement(self.follower.sensor_frame),
+                          follower_reading), period)
+            share = self.settings.feedforward_share
+            return SupervisorOutput(share * total, (1.0 - share) * total, error, None, None)
         jacobian = kinematics[0].jacobian()
         point = kinematics[0].placement().translation
         if self.strategy == 'load_estimation':
@@ -195,16 +221,47 @@ class Supervisor:
                     follower_reading, jacobian, error, point) -> CompensationResult:
         """Eqs. 23-46 as printed, with the follower's wrench on the object as F2."""
         leader, follower = self.leader, self.follower
-        worldMsensor = follower_at_q2.placement(follower.sensor_frame)
-        reading = np.asarray(follower_reading, dtype=float)
-        on_object = worldMsensor.act(pin.Force(-reading[:3], -reading[3:]))
-        w2 = np.concatenate([on_object.linear,
-                             on_object.angular - cross(point, on_object.linear)])
+        on_object = on_load(follower_at_q2.placement(follower.sensor_frame), follower_reading)
+        w2 = np.concatenate([on_object[:3], on_object[3:] - cross(point, on_object[:3])])
         _, planned_velocity, planned_acceleration = end_effector_motion(
             leader, JointSample(q1_ref, qd1_ref, qdd1_ref))
         return self._paper.update(
             jacobian, error, tracking.at_limit, leader.inverse_dynamics(q1, qd1, qdd1_ref),
             w2, planned_acceleration, planned_velocity, leader.gravity)
+
+
+def on_load(worldMsensor: pin.SE3, reading: Vector) -> Vector:
+    """Return what an arm exerts on the load, world axes about the world origin [N, N m].
+
+    ``reading`` (6,) is its wrist sensor's: what the load exerts on the arm, at the sensor
+    origin in sensor axes (the hardware contract); the arm exerts its opposite.
+    """
+    reading = np.asarray(reading, dtype=float)
+    force = worldMsensor.act(pin.Force(-reading[:3], -reading[3:]))
+    return np.concatenate([force.linear, force.angular])
+
+
+class LowPass:
+    """First-order low-pass of a vector: y += (x - y) period / (tau + period); tau 0: y = x.
+
+    Starts at its first input (no step from zero).
+    """
+
+    def __init__(self, tau: float) -> None:
+        """Set the time constant [s] (>= 0)."""
+        if not tau >= 0:
+            raise ValueError(f'a low-pass needs a time constant >= 0 s, got {tau}')
+        self.tau = float(tau)
+        self.value: Vector | None = None
+
+    def update(self, x: Vector, period: float) -> Vector:
+        """Return the filtered value after a step of ``period`` [s] with input ``x``."""
+        x = np.asarray(x, dtype=float)
+        if self.value is None:
+            self.value = x.copy()
+        else:
+            self.value = self.value + (x - self.value) * (period / (self.tau + period))
+        return self.value.copy()
 
 
 def supervisor_parameters():
@@ -217,7 +274,9 @@ def supervisor_parameters():
         ParameterSpec('strategy', 'force_compensation',
                       "'none' (no compensation), 'force_compensation' (Strategy 2) or "
                       "'load_estimation' (Strategy 1: Strategy 2 until the load is estimated, "
-                      'then its optimal distribution)', choices=STRATEGIES, read_only=False),
+                      "then its optimal distribution) or 'wrench_feedforward' (the leader "
+                      'feeds forward its wrist reading, the follower takes a share of both '
+                      "arms' readings)", choices=STRATEGIES, read_only=False),
         ParameterSpec('fallback', 'force_compensation',
                       "load_estimation: what runs until the load is known, 'force_compensation' "
                       "or 'none'", choices=FALLBACKS),
@@ -227,6 +286,12 @@ def supervisor_parameters():
         ParameterSpec('estimate_latency', d.estimate_latency,
                       'load_estimation: an estimate is used this long (sim time) after its '
                       'newest sample [s]', 0.0, 100.0),
+        ParameterSpec('feedforward_share', d.feedforward_share,
+                      "wrench_feedforward: the follower's share of the load's measured wrench "
+                      '[1]', 0.0, 1.0),
+        ParameterSpec('feedforward_filter', d.feedforward_filter,
+                      "wrench_feedforward: time constant of the measured wrench's low-pass [s]",
+                      0.0, 100.0),
         ParameterSpec('internal_wrench', [0.0] * 6,
                       'load_estimation: internal wrench z the leader exerts on the load at its '
                       'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),
@@ -263,4 +328,6 @@ def supervisor_settings(values) -> SupervisorSettings:
         error_gain=float(values['error_gain']), release_time=float(values['release_time']),
         handover_time=float(values['handover_time']),
         estimate_latency=float(values['estimate_latency']),
+        feedforward_share=float(values['feedforward_share']),
+        feedforward_filter=float(values['feedforward_filter']),
         internal_wrench=tuple(float(v) for v in values['internal_wrench']))

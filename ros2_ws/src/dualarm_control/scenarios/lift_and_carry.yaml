@@ -1,13 +1,14 @@
 # Strategy 1 with gravity: two PUMA 560s lift an 8 kg bar off a fixture and carry it along
-# the paper's trajectory (Eqs. 47-50, 3.9 s), identifying it as they go. The fixture holds
+# the paper's path (Eqs. 47-48, decelerating into the bounds of Eq. 47: at rest at 5.6 s),
+# identifying it as they go. The fixture holds
 # the bar's weight at first and hands it over within 0.5 s (no step of m g at t = 0); the
 # estimator starts at 0.6 s, once the arms alone hold the bar. The leader's joint 5 is
 # limited to 19 N m (the PUMA's 20.1 N m less 5 %), as the paper limits joint 6 in its
-# Section 4: carried by the leader alone (strategy none) the bar takes it to 1.045 of that
-# limit at the end of the path; shared by Strategy 1 it stays below.
+# Section 4: carried by the leader alone (strategy none) the bar takes it past that limit as
+# the path nears its end (from about 4.1 s); shared by Strategy 1 it stays below.
 plant_simulator:
   ros__parameters:
-    duration: 3.9                     # [s]
+    duration: 6.0                     # [s] the path ends at rest at 5.6 s
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     load_mass: 8.0                    # [kg]
     load_lift_time: 0.5               # [s] the fixture lets go within this

@@ -18,7 +18,7 @@ leader_position_controller:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] its own model, as the plant's
     torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]          # [N m]
-    trajectory: paper                 # Eqs. 47-50
+    trajectory: paper_printed         # Eqs. 47-50 as printed (ends before their stop)
     position_error_bound: 1.016e-4    # [m] delta = 0.004 in
 follower_force_controller:
   ros__parameters:

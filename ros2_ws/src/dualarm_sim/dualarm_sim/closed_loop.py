@@ -336,7 +336,7 @@ class _Run:
             k * cell.period_ns, arm_l.q, arm_l.qd, desired.q, desired.qd,
             TrackingInput(command.position_error, command.torque_required,
                           cell.leader.torque_limits, command.at_limit),
-            arm_f.q, arm_f.qd, arm_f.wrench)
+            arm_f.q, arm_f.qd, arm_f.wrench, arm_l.wrench)
         self._record(k, command, output)
         return output
 

@@ -1,10 +1,11 @@
 """compensation_supervisor: the strategy switch; the follower takes what the leader cannot carry.
 
-Answers step k once it has the leader's state, reference and tracking (Eqs. 23-24) and the
-follower's state and wrench, all stamped t_k; publishes, stamped t_k,
+Answers step k once it has the leader's state, reference, tracking (Eqs. 23-24) and wrist
+reading and the follower's state and wrench, all stamped t_k; publishes, stamped t_k,
 ``/follower/compensation_wrench`` (WrenchStamped in ``world``, about the world origin: the
 wrench the follower adds on the object, Eq. 28), ``/leader/feedforward_wrench`` (the same
-kind: the leader's share under Strategy 1, zero otherwise) and ``/compensation/status``
+kind: the leader's share under Strategy 1, its own measured wrench under
+``wrench_feedforward``, zero otherwise) and ``/compensation/status``
 (dualarm_msgs/CompensationStatus). The arms apply them at step k+1.
 
 ``strategy`` (settable at run time): ``none`` publishes zero, ``force_compensation`` runs
@@ -15,7 +16,9 @@ latched, in the follower's sensor frame) reports a converged, physically consist
 then the known load's wrench along the leader's plan is split by the optimal load
 distribution, the follower's share and the leader's feed-forward. A later converged
 estimate replaces the load; one that is not converged leaves the last converged one in use.
-The laws: dualarm_control/supervisor.py.
+``wrench_feedforward`` (beyond the paper, a baseline with no model of the load): the leader
+feeds forward its wrist reading, the follower is asked for ``feedforward_share`` of both
+readings' total on the load. The laws: dualarm_control/supervisor.py.
 
 Which inputs make a step is the exchange protocol's StampJoin: in ``clock_mode: realtime``
 a step is computed only for the newest stamp it has heard of (a backlog is dropped, not
@@ -56,13 +59,14 @@ from dualarm_control.supervisor import (
 )
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
 
-# the step's inputs: name -> (type, topic); a step is computed once all five share a stamp
+# the step's inputs: name -> (type, topic); a step is computed once all six share a stamp
 INPUTS = {
     'leader_state': (JointState, '/leader/joint_states'),
     'leader_reference': (JointState, '/leader/joint_reference'),
     'tracking': (LeaderTracking, '/leader/tracking'),
     'follower_state': (JointState, '/follower/joint_states'),
     'follower_wrench': (WrenchStamped, '/follower/wrench'),
+    'leader_wrench': (WrenchStamped, '/leader/wrench'),
 }
 
 
@@ -162,8 +166,9 @@ class CompensationSupervisor(Node):
         """Return one input's checked values (MessageError when it is malformed)."""
         if name == 'tracking':
             return TrackingInput(*conversions.tracking_values(msg, self._leader.joint_names))
-        if name == 'follower_wrench':
-            frame = self._follower.sensor_frame
+        if name in ('follower_wrench', 'leader_wrench'):
+            arm = self._follower if name == 'follower_wrench' else self._leader
+            frame = arm.sensor_frame
             if msg.header.frame_id != frame:
                 raise conversions.MessageError(f'frame_id {msg.header.frame_id!r}, expected '
                                                f'{frame!r}')
@@ -205,7 +210,7 @@ class CompensationSupervisor(Node):
         q2, qd2 = inputs['follower_state']
         tracking = inputs['tracking']
         output = self._supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, tracking, q2, qd2,
-                                       inputs['follower_wrench'])
+                                       inputs['follower_wrench'], inputs['leader_wrench'])
         sent = (conversions.make_wrench_stamped(output.follower_wrench, header_stamp, 'world'),
                 conversions.make_wrench_stamped(output.leader_wrench, header_stamp, 'world'),
                 self._status(header_stamp, output, tracking))
