@@ -6,10 +6,11 @@
                                       [--markdown docs/realtime.md]
 
 For each scenario (paper_section4, lift_and_carry, heavy_gravity, ur5_pair) and strategy
-(none, force_compensation, load_estimation): the twin in lockstep at the model's control
-period, then under the fitted timing model with every latency scaled (dualarm_sim/margin.py),
-two seeds each. Prints the table, writes the JSON, and rewrites the table between the
-markers of the markdown file (``<!-- margin: begin`` ... ``<!-- margin: end -->``).
+(none, force_compensation, load_estimation, wrench_feedforward): the twin in lockstep at the
+model's control period, then under the fitted timing model with every latency scaled
+(dualarm_sim/margin.py), two seeds each. Prints the table, writes the JSON, and rewrites
+the table between the markers of the markdown file (``<!-- margin: begin`` ...
+``<!-- margin: end -->``).
 """
 
 import argparse
@@ -20,12 +21,12 @@ import subprocess
 import sys
 
 from dualarm_control.nodes.cell import scenario_path
+from dualarm_control.supervisor import STRATEGIES
 from dualarm_sim.closed_loop import scenario_values
 from dualarm_sim.margin import EPS_ALLOWANCE, EPS_TOLERANCE, RATIO_TOLERANCE, SCALES, sweep
 from dualarm_sim.timing import fitted_model
 
 SCENARIOS = ('paper_section4', 'lift_and_carry', 'heavy_gravity', 'ur5_pair')
-STRATEGIES = ('none', 'force_compensation', 'load_estimation')
 BEGIN, END = '<!-- margin: begin', '<!-- margin: end -->'
 
 

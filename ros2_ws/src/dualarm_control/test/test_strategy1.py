@@ -159,7 +159,8 @@ def test_supervisor_uses_an_estimate_only_after_its_latency(cell):
     supervisor.offer_load(10_000_000, load)              # data up to t = 10 ms
     known = []
     for k in range(70):
-        output = supervisor.step(k * 1_000_000, q1, zero, q1, zero, tracking, q2, zero, zero)
+        output = supervisor.step(k * 1_000_000, q1, zero, q1, zero, tracking, q2, zero, zero,
+                                 zero)
         known.append(output.strategy1.share is not None)
     assert known.index(True) == 60                       # 10 ms + 50 ms
     assert all(known[60:])

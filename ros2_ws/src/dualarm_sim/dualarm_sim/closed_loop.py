@@ -35,6 +35,7 @@ from dualarm_control.load_distribution import KnownLoad, in_frame
 from dualarm_control.load_estimator import (
     CONVERGED,
     EstimationStream,
+    estimate_errors,
     estimator_from_parameters,
     estimator_parameters,
 )
@@ -291,6 +292,8 @@ class _Run:
             elif (kind[:-7], k) in outputs:
                 self._arrive(kind[:-7], k, when, outputs.pop((kind[:-7], k)))
         _verdict_inputs(self.summary, self.cell)
+        self.summary['load_estimate_error'] = _estimate_error(self.summary['final_estimate'],
+                                                              self.cell.plant)
         return self.summary
 
     # --- the nodes ------------------------------------------------------------------------
@@ -455,6 +458,14 @@ class _Run:
                     record.position_error)
         if self.on_step is not None:
             self.on_step(record)
+
+
+def _estimate_error(estimate, plant: DualArmPlant) -> dict[str, float] | None:
+    """Return the final estimate's errors against the plant's truth (None: no estimate)."""
+    if estimate is None or not estimate.mass > 0:
+        return None
+    mass, com, inertia, _ = plant.true_load_parameters('follower')
+    return estimate_errors(estimate.mass, estimate.com, estimate.inertia, mass, com, inertia)
 
 
 def _verdict_inputs(summary: dict[str, Any], cell: _Cell) -> None:

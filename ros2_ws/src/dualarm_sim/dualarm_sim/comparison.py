@@ -1,0 +1,116 @@
+"""Every scenario under every strategy, in the twin: the figures the strategies compare by.
+
+One row per (scenario, strategy) of :func:`dualarm_sim.closed_loop.run_scenario` in lockstep
+(the graph's run to the bit): the leader's largest torque over its limits and its steps at
+a limit, eps (Eq. 24) at most and in delta, the time past delta, the follower's largest
+torque ratio, the final estimate's errors, the verdict. ``scripts/compare_strategies.py``
+writes them to docs/strategies.json, the tables of docs/strategies.md and the README, and
+one figure per scenario with the strategies overlaid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from dualarm_control.supervisor import STRATEGIES
+from dualarm_sim.closed_loop import run_scenario, scenario_values
+
+SCENARIOS = ('paper_section4', 'light_load', 'lift_and_carry', 'heavy_gravity', 'ur5_pair',
+             'estimation')
+
+
+@dataclass(frozen=True)
+class Row:
+    """One scenario under one strategy (units in the names)."""
+
+    scenario: str
+    strategy: str
+    leader_ratio_max: float
+    leader_steps_at_limit: int
+    follower_ratio_max: float
+    follower_steps_at_limit: int
+    eps_max_m: float
+    eps_max_delta: float
+    time_past_delta_s: float
+    load_known_at_s: float | None
+    estimate_mass_rel: float | None
+    estimate_com_mm: float | None
+    estimate_inertia_rel: float | None
+    verdict: str
+    protective_stop: str | None
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the row as JSON-ready data."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Series:
+    """What a figure draws of one run: time [s], eps [m], the leader's torque ratio [1]."""
+
+    time: np.ndarray
+    eps: np.ndarray
+    leader_ratio: np.ndarray
+
+
+def compare(scenario: str, strategy: str, path) -> tuple[Row, Series]:
+    """Run ``scenario`` (its file at ``path``) under ``strategy``; return its row and series."""
+    records = []
+    summary = run_scenario(scenario_values(path), strategy=strategy, on_step=records.append)
+    verdict = summary['verdict']
+    errors = summary['load_estimate_error'] or {}
+    stop = summary['protective_stop']
+    row = Row(
+        scenario=scenario, strategy=strategy,
+        leader_ratio_max=summary['leader_torque_over_limit_max'],
+        leader_steps_at_limit=summary['steps_at_limit']['leader'],
+        follower_ratio_max=summary['follower_torque_over_limit_max'],
+        follower_steps_at_limit=summary['steps_at_limit']['follower'],
+        eps_max_m=summary['leader_position_error_max_m'],
+        eps_max_delta=verdict['eps_max_in_delta'],
+        time_past_delta_s=summary['steps_past_bound'] * summary['control_period'],
+        load_known_at_s=summary['load_known_at_s'],
+        estimate_mass_rel=errors.get('mass_rel'), estimate_com_mm=errors.get('com_mm'),
+        estimate_inertia_rel=errors.get('inertia_rel'),
+        verdict=verdict['verdict'], protective_stop=None if stop is None else stop['reason'])
+    series = Series(np.array([r.time for r in records]),
+                    np.array([r.position_error for r in records]),
+                    np.array([r.leader_ratio for r in records]))
+    return row, series
+
+
+def table(rows: list[Row]) -> str:
+    """Return the markdown table of ``rows``."""
+    lines = ['| scenario | strategy | leader torque / limit, max | leader steps at a limit | '
+             'eps max (delta) | time past delta | follower torque / limit | '
+             'estimate: mass; CoM; inertia | verdict |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        estimate = ('-' if r.estimate_mass_rel is None else
+                    f'{r.estimate_mass_rel * 100:.2f} %; {r.estimate_com_mm:.2f} mm; '
+                    f'{r.estimate_inertia_rel * 100:.1f} %')
+        verdict = r.verdict.replace('_', ' ')
+        lines.append(
+            f'| {r.scenario} | {r.strategy} | {r.leader_ratio_max:.3f} | '
+            f'{r.leader_steps_at_limit} | {r.eps_max_m * 1e3:.3f} mm '
+            f'({r.eps_max_delta:.1f}) | {r.time_past_delta_s:.3f} s | '
+            f'{r.follower_ratio_max:.3f} | {estimate} | {verdict} |')
+    return '\n'.join(lines) + '\n'
+
+
+def replace_between(text: str, begin: str, end: str, body: str) -> str:
+    """Return ``text`` with what lies between the marker lines ``begin`` and ``end`` replaced.
+
+    :raises ValueError: when a marker is missing.
+    """
+    start, stop = text.find(begin), text.find(end)
+    if start < 0 or stop < start:
+        raise ValueError(f'markers {begin!r} ... {end!r} not found')
+    head = text[:text.index('\n', start) + 1]
+    return head + body + text[stop:]
+
+
+__all__ = ['SCENARIOS', 'STRATEGIES', 'Row', 'Series', 'compare', 'replace_between', 'table']

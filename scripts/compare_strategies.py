@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""Compare the strategies: every scenario under every strategy in the twin, one table.
+
+    python scripts/compare_strategies.py [--scenarios ...] [--strategies ...] [--jobs 2]
+                                         [--json docs/strategies.json]
+                                         [--markdown docs/strategies.md README.md]
+                                         [--figures docs/figures]
+
+Runs dualarm_sim.comparison (lockstep, each scenario's own duration: the graph's runs to the
+bit), prints the table, writes the JSON, rewrites the table between the markers
+``<!-- strategies: begin`` ... ``<!-- strategies: end -->`` of each markdown file, and
+draws one figure per scenario (eps and the leader's torque ratio over time, the
+strategies overlaid).
+"""
+
+import argparse
+import json
+from multiprocessing import Pool
+from pathlib import Path
+import sys
+
+from dualarm_control.nodes.cell import scenario_path
+from dualarm_sim.comparison import SCENARIOS, STRATEGIES, compare, replace_between, table
+
+BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'
+
+
+def _one(job):
+    scenario, strategy = job
+    return compare(scenario, strategy, scenario_path(scenario))
+
+
+def _figure(scenario: str, runs: list, delta: float, path: Path) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for row, series in runs:
+        top.plot(series.time, series.eps / delta, label=row.strategy, lw=1)
+        bottom.plot(series.time, series.leader_ratio, label=row.strategy, lw=1)
+    top.axhline(1.0, color='k', ls=':', lw=0.8)
+    top.set_ylabel('eps / delta')
+    top.set_yscale('log')
+    bottom.axhline(1.0, color='k', ls=':', lw=0.8)
+    bottom.set_ylabel('leader torque / limit, max')
+    bottom.set_xlabel('t [s]')
+    top.legend(fontsize=8)
+    top.set_title(f'{scenario}: the strategies in the twin (lockstep)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main() -> int:
+    """Run, print, write."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--scenarios', nargs='+', default=list(SCENARIOS))
+    parser.add_argument('--strategies', nargs='+', default=list(STRATEGIES))
+    parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--json', type=Path, default=None)
+    parser.add_argument('--markdown', type=Path, nargs='*', default=[])
+    parser.add_argument('--figures', type=Path, default=None)
+    args = parser.parse_args()
+    jobs = [(s, st) for s in args.scenarios for st in args.strategies]
+    with Pool(args.jobs) as pool:
+        results = pool.map(_one, jobs)
+    rows = [row for row, _ in results]
+    text = table(rows)
+    print(text)
+    if args.json is not None:
+        args.json.write_text(json.dumps([r.as_dict() for r in rows], indent=1) + '\n')
+    for path in args.markdown:
+        path.write_text(replace_between(path.read_text(), BEGIN, END, text))
+    if args.figures is not None:
+        from dualarm_control.config import load_parameters_file
+        args.figures.mkdir(parents=True, exist_ok=True)
+        for scenario in args.scenarios:
+            runs = [r for r in results if r[0].scenario == scenario]
+            leader = load_parameters_file(scenario_path(scenario), 'leader_position_controller')
+            delta = float(leader.get('position_error_bound', 0.004 * 0.0254))
+            _figure(scenario, runs, delta, args.figures / f'strategies_{scenario}.png')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

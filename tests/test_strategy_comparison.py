@@ -1,0 +1,52 @@
+"""The strategies' comparison (scripts/compare_strategies.py) is current.
+
+The README's and docs/strategies.md's tables are the ones docs/strategies.json renders to,
+and rows of the JSON recomputed now in the twin give the same figures: a change of a law,
+a scenario or a default that moves them fails here until the script is run again.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dualarm_control.nodes.cell import scenario_path
+from dualarm_sim.comparison import SCENARIOS, STRATEGIES, Row, compare, table
+
+ROOT = Path(__file__).resolve().parents[1]
+JSON = ROOT / 'docs' / 'strategies.json'
+BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'
+# the cheapest row of each kind: a strategy with gravity, and the paper's Strategy 2
+RECOMPUTED = (('lift_and_carry', 'wrench_feedforward'), ('paper_section4', 'force_compensation'),
+              ('light_load', 'load_estimation'))
+
+
+def _rows() -> list[Row]:
+    return [Row(**row) for row in json.loads(JSON.read_text())]
+
+
+def _between(path: Path) -> str:
+    text = path.read_text()
+    start = text.index('\n', text.index(BEGIN)) + 1
+    return text[start:text.index(END)]
+
+
+def test_the_json_holds_every_scenario_under_every_strategy():
+    assert [(r.scenario, r.strategy) for r in _rows()] == [
+        (s, st) for s in SCENARIOS for st in STRATEGIES]
+
+
+@pytest.mark.parametrize('document', ['README.md', 'docs/strategies.md'])
+def test_the_documents_show_the_json_s_table(document):
+    assert _between(ROOT / document) == table(_rows())
+
+
+@pytest.mark.parametrize(('scenario', 'strategy'), RECOMPUTED)
+def test_a_row_recomputed_now_gives_the_json_s_figures(scenario, strategy):
+    stored = next(r for r in _rows() if (r.scenario, r.strategy) == (scenario, strategy))
+    now, _ = compare(scenario, strategy, scenario_path(scenario))
+    for name, value in now.as_dict().items():
+        if isinstance(value, float):
+            assert value == pytest.approx(getattr(stored, name), rel=1e-6, abs=1e-12), name
+        else:
+            assert value == getattr(stored, name), name
