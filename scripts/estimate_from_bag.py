@@ -6,8 +6,10 @@
 
 Runs the load_estimator node's own code (dualarm_control.load_estimator.EstimationStream,
 fed through the node's message conversions) over the bag's /leader/joint_states,
-/follower/joint_states, /leader/wrench and /follower/wrench, in the order they were
-recorded. Parameters as the node takes them: the load_estimator section of each
+/follower/joint_states, /leader/wrench and /follower/wrench, in the order of their stamps
+(each stamp's four in the stream's order): the order the recorder received them across
+topics is its own, not the live estimator's, and a stamp completed after a newer one is
+skipped by the stream. Parameters as the node takes them: the load_estimator section of each
 --params-file (e.g. the run's scenario), then -p overrides. Prints the estimate with its
 standard deviations; with --json writes mass_kg, com_m, com_frame, inertia_kgm2 (about the
 centre of mass), std, condition_number, samples, status. When the bag also holds the live
@@ -62,8 +64,9 @@ def run(bag: Path, values: dict):
                               spread=bool(values['spread_estimate']))
     types = {'leader_state': JointState, 'follower_state': JointState,
              'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
-    estimates, live, rejected = [], [], 0
-    for topic, _type, data, _log, _publish in read_messages(bag):
+    estimates, live, rejected, inputs = [], [], 0, []
+    order = {name: i for i, name in enumerate(EstimationStream.INPUTS)}
+    for index, (topic, _type, data, _log, _publish) in enumerate(read_messages(bag)):
         if topic == '/load_estimate':
             live.append(deserialize(data, LoadEstimate))
             continue
@@ -76,8 +79,10 @@ def run(bag: Path, values: dict):
         except conversions.MessageError:
             rejected += 1
             continue
-        estimate = stream.offer(conversions.stamp_to_nanoseconds(msg.header.stamp), name,
-                                value)
+        inputs.append((conversions.stamp_to_nanoseconds(msg.header.stamp), order[name], index,
+                       name, value))
+    for stamp, _, _, name, value in sorted(inputs, key=lambda item: item[:3]):
+        estimate = stream.offer(stamp, name, value)
         if estimate is not None:
             estimates.append(estimate)
     estimates += stream.close()              # the live node's once its inputs stop

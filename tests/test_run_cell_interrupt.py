@@ -92,7 +92,10 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
                                                           signal_number, record):
     report = tmp_path / 'run'
     # long enough that "running" is mid-run on any machine: the run never ends by itself
-    args = ['--duration', '60'] + ([] if record else ['--no-record'])
+    # (heavy_gravity: its path decelerates to rest and holds, so any duration is safe; the
+    # default scenario's printed paper path is refused past its velocity step at 3.963 s)
+    args = ['--scenario', 'heavy_gravity', '--duration', '60'] + (
+        [] if record else ['--no-record'])
     cell = start_cell(report, *args)
     try:
         if moment == 'spawning':

@@ -6,9 +6,12 @@ them, whatever the graph asks, when one of these holds (each bound a parameter):
 - the leader's end effector is farther than ``position_error`` from where its reference
   puts it (the following error of the position loop; the reference is the leader's own
   ``/leader/joint_reference``, the position from the driver's model);
-- a drive is asked for its torque limit or more, without a break, for longer than
-  ``saturation_time`` (one spell at the limit is the paper's case; a loop that keeps
-  asking for more than the arm has is not);
+- a drive is asked for its torque limit or more for longer than ``saturation_time``, net:
+  the time at the limit less the time off it since it was last free (a leaky bucket,
+  which one continuous spell fills at its length; one spell at the limit is the paper's
+  case, a loop that keeps asking for more than the arm has is not, nor one that chatters
+  at the limit: the twin under real timing had the follower at its limits in 80 % of the
+  steps in breaks too short for a spell to last 0.5 s);
 - either grasp carries more than ``grasp_force`` or ``grasp_torque`` (what the object and
   the wrists tolerate; the simulator knows the true grasp wrench, a driver its sensors');
 - the state is not finite.
@@ -38,7 +41,7 @@ class SafetyLimits:
     """The bounds of the protective stop (0 turns a bound off)."""
 
     position_error: float = 0.01      # [m] the leader's following error
-    saturation_time: float = 0.5      # [s] a drive at its torque limit without a break
+    saturation_time: float = 0.5      # [s] a drive at its torque limit, net of breaks
     grasp_force: float = 1000.0       # [N] |f| of either grasp wrench
     grasp_torque: float = 250.0       # [N m] |tau| of either grasp wrench
     stop_time: float = 0.2            # [s] the drives hold this long after a trip
@@ -53,7 +56,7 @@ def safety_parameters() -> tuple[ParameterSpec, ...]:
                       'reference (/leader/joint_reference); 0: off [m]', 0.0, 10.0),
         ParameterSpec('safety_saturation_time', d.saturation_time,
                       'protective stop when a drive is asked for its torque limit or more '
-                      'for this long without a break; 0: off [s]', 0.0, 1e3),
+                      'for this long, net of the time off it; 0: off [s]', 0.0, 1e3),
         ParameterSpec('safety_grasp_force', d.grasp_force,
                       'protective stop when either grasp carries a force above this; 0: '
                       'off [N]', 0.0, 1e6),
@@ -129,7 +132,10 @@ class SafetyMonitor:
         self.torque_limits = {role: np.asarray(v, dtype=float)
                               for role, v in torque_limits.items()}
         self.stop: ProtectiveStop | None = None
-        self._saturated_since: dict[str, float | None] = dict.fromkeys(self.torque_limits)
+        # per arm: the time at a limit net of the time off it (>= 0), and the last check's
+        # (time, whether at a limit)
+        self._saturated: dict[str, float] = dict.fromkeys(self.torque_limits, 0.0)
+        self._last: dict[str, tuple[float, bool] | None] = dict.fromkeys(self.torque_limits)
         self.saturated_steps = dict.fromkeys(self.torque_limits, 0)
         self.position_error_max = 0.0
 
@@ -185,14 +191,18 @@ class SafetyMonitor:
         for role, command in commands.items():
             at_limit = (command is not None
                         and bool(np.any(np.abs(command) >= self.torque_limits[role])))
+            last, self._last[role] = self._last[role], (time, at_limit)
+            if last is not None:
+                span = time - last[0]
+                if not at_limit:
+                    self._saturated[role] = max(self._saturated[role] - span, 0.0)
+                elif last[1]:              # at the limit from the last check to this one
+                    self._saturated[role] += span
             if not at_limit:
-                self._saturated_since[role] = None
                 continue
             self.saturated_steps[role] += 1
-            since = self._saturated_since[role]
-            if since is None:
-                self._saturated_since[role] = since = time
-            if limits.saturation_time > 0 and time - since >= limits.saturation_time - 1e-9:
+            held = self._saturated[role]
+            if limits.saturation_time > 0 and held >= limits.saturation_time - 1e-9:
                 return (f'the {role} drives were asked for their torque limit for '
-                        f'{time - since:.3f} s (>= {limits.saturation_time:g} s)')
+                        f'{held:.3f} s net (>= {limits.saturation_time:g} s)')
         return None

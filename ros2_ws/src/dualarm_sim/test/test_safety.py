@@ -50,18 +50,40 @@ def test_the_leaders_following_error_stops_the_arms(plant):
 
 
 def test_a_drive_held_at_its_limit_for_too_long_stops_the_arms(plant):
+    """The time at the limit counts net of the breaks since the drive was last free."""
     watch = monitor(plant, saturation_time=0.5)
     commands = holding(plant)
     limit = plant.arms['leader'].torque_limits
     saturated = dict(commands, leader=np.where(np.arange(6) == 5, limit, 0.0))
     for k in range(500):                  # 0.499 s at the limit: the paper's spells
         assert watch.check(k * 1e-3, k, plant.state, saturated, None) is None
-    assert watch.check(0.5, 500, plant.state, commands, None) is None        # a break
-    for k in range(501, 1001):
+    for k in range(500, 801):             # a 0.3 s break drains 0.3 s: 0.198 s left
+        assert watch.check(k * 1e-3, k, plant.state, commands, None) is None
+    for k in range(801, 1103):            # 0.198 s + 0.301 s < 0.5 s
         assert watch.check(k * 1e-3, k, plant.state, saturated, None) is None
-    stop = watch.check(1.001, 1001, plant.state, saturated, None)
-    assert stop is not None and 'leader drives' in stop.reason
-    assert watch.saturated_steps['leader'] == 1001 and watch.saturated_steps['follower'] == 0
+    stop = watch.check(1.103, 1103, plant.state, saturated, None)
+    assert stop is not None and 'leader drives' in stop.reason and 'net' in stop.reason
+    assert watch.saturated_steps['leader'] == 500 + 303 and watch.saturated_steps['follower'] == 0
+
+
+@pytest.mark.parametrize('on, off, trips', [(4, 1, True), (1, 1, False), (2, 3, False)])
+def test_a_drive_that_chatters_at_its_limit_stops_the_arms_when_it_is_at_it_more_than_not(
+        plant, on, off, trips):
+    """At the limit `on` steps of every `on + off` for 5 s: more on than off fills the
+    bucket (the twin's diverging follower under real timing), less never does."""
+    watch = monitor(plant, saturation_time=0.5)
+    commands = holding(plant)
+    limit = plant.arms['follower'].torque_limits
+    saturated = dict(commands, follower=limit.copy())
+    stop = None
+    for k in range(5000):
+        stop = watch.check(k * 1e-3, k, plant.state,
+                           saturated if k % (on + off) < on else commands, None)
+        if stop is not None:
+            break
+    assert (stop is not None) == trips
+    if trips:                             # net 2 ms in 5 (3 on, 1 off): 0.5 s at 1.25 s
+        assert 'follower drives' in stop.reason and 1.2 < stop.time < 1.3
 
 
 def test_a_grasp_wrench_past_what_the_object_takes_stops_the_arms(plant):
