@@ -34,6 +34,7 @@ from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerControlle
 from dualarm_control.load_distribution import KnownLoad, in_frame
 from dualarm_control.load_estimator import (
     CONVERGED,
+    STATUS_NAMES,
     EstimationStream,
     estimate_errors,
     estimator_from_parameters,
@@ -461,11 +462,19 @@ class _Run:
 
 
 def _estimate_error(estimate, plant: DualArmPlant) -> dict[str, float] | None:
-    """Return the final estimate's errors against the plant's truth (None: no estimate)."""
+    """Return the final estimate's errors against the plant's truth (None: no estimate).
+
+    Those of :func:`estimate_errors`, the mass error in the estimate's own standard
+    deviations (what a user trusts it by) and its status.
+    """
     if estimate is None or not estimate.mass > 0:
         return None
     mass, com, inertia, _ = plant.true_load_parameters('follower')
-    return estimate_errors(estimate.mass, estimate.com, estimate.inertia, mass, com, inertia)
+    errors = estimate_errors(estimate.mass, estimate.com, estimate.inertia, mass, com, inertia)
+    std = float(estimate.std[0])
+    errors['mass_error_in_std'] = abs(estimate.mass - mass) / std if std > 0 else float('inf')
+    errors['status'] = STATUS_NAMES[estimate.status]
+    return errors
 
 
 def _verdict_inputs(summary: dict[str, Any], cell: _Cell) -> None:

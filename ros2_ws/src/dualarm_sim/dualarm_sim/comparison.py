@@ -3,9 +3,11 @@
 One row per (scenario, strategy) of :func:`dualarm_sim.closed_loop.run_scenario` in lockstep
 (the graph's run to the bit): the leader's largest torque over its limits and its steps at
 a limit, eps (Eq. 24) at most and in delta, the time past delta, the follower's largest
-torque ratio, the final estimate's errors, the verdict. ``scripts/compare_strategies.py``
-writes them to docs/strategies.json, the tables of docs/strategies.md and the README, and
-one figure per scenario with the strategies overlaid.
+torque ratio, the final estimate's errors (and its mass error in its own reported standard
+deviations, with its status: what a user trusts it by), the verdict.
+``scripts/compare_strategies.py`` writes them to docs/strategies.json, the tables of
+docs/strategies.md and the README, and one figure per scenario with the strategies
+overlaid.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ class Row:
     estimate_mass_rel: float | None
     estimate_com_mm: float | None
     estimate_inertia_rel: float | None
+    estimate_mass_error_in_std: float | None
+    estimate_status: str | None
     verdict: str
     protective_stop: str | None
 
@@ -75,6 +79,8 @@ def compare(scenario: str, strategy: str, path) -> tuple[Row, Series]:
         load_known_at_s=summary['load_known_at_s'],
         estimate_mass_rel=errors.get('mass_rel'), estimate_com_mm=errors.get('com_mm'),
         estimate_inertia_rel=errors.get('inertia_rel'),
+        estimate_mass_error_in_std=errors.get('mass_error_in_std'),
+        estimate_status=errors.get('status'),
         verdict=verdict['verdict'], protective_stop=None if stop is None else stop['reason'])
     series = Series(np.array([r.time for r in records]),
                     np.array([r.position_error for r in records]),
@@ -86,18 +92,20 @@ def table(rows: list[Row]) -> str:
     """Return the markdown table of ``rows``."""
     lines = ['| scenario | strategy | leader torque / limit, max | leader steps at a limit | '
              'eps max (delta) | time past delta | follower torque / limit | '
-             'estimate: mass; CoM; inertia | verdict |',
-             '|---|---|---|---|---|---|---|---|---|']
+             'estimate: mass; CoM; inertia | mass error / its std; status | verdict |',
+             '|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         estimate = ('-' if r.estimate_mass_rel is None else
                     f'{r.estimate_mass_rel * 100:.2f} %; {r.estimate_com_mm:.2f} mm; '
                     f'{r.estimate_inertia_rel * 100:.1f} %')
+        trust = ('-' if r.estimate_mass_error_in_std is None else
+                 f'{r.estimate_mass_error_in_std:.1f}; {r.estimate_status}')
         verdict = r.verdict.replace('_', ' ')
         lines.append(
             f'| {r.scenario} | {r.strategy} | {r.leader_ratio_max:.3f} | '
             f'{r.leader_steps_at_limit} | {r.eps_max_m * 1e3:.3f} mm '
             f'({r.eps_max_delta:.1f}) | {r.time_past_delta_s:.3f} s | '
-            f'{r.follower_ratio_max:.3f} | {estimate} | {verdict} |')
+            f'{r.follower_ratio_max:.3f} | {estimate} | {trust} | {verdict} |')
     return '\n'.join(lines) + '\n'
 
 
