@@ -59,6 +59,7 @@ from dualarm_control.load_distribution import (
     cross,
     follower_capacity_at,
 )
+from dualarm_control.measured_gravity import MeasuredGravity
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.trajectory import JointSample, end_effector_motion
 
@@ -87,6 +88,8 @@ class SupervisorSettings:
     estimate_latency: float = 0.05
     feedforward_share: float = 0.5
     feedforward_filter: float = 0.05
+    measured_gravity: bool = False
+    measured_gravity_time: float = 0.02
     internal_wrench: tuple[float, ...] = (0.0,) * 6
 
     def __post_init__(self) -> None:
@@ -141,6 +144,7 @@ class Supervisor:
             fallback, max(1, int(round(settings.handover_time / settings.dt))))
         self._previous_qd_reference: Vector | None = None
         self._measured = LowPass(settings.feedforward_filter)
+        self._gravity = MeasuredGravity(leader.gravity, settings.measured_gravity_time)
         self._period = StepPeriod(settings.dt)
         self._offered: list[tuple[int, KnownLoad]] = []   # (stamp it applies at [ns], load)
         self._latency_ns = int(round(settings.estimate_latency * 1e9))
@@ -165,6 +169,7 @@ class Supervisor:
         self.strategy = strategy
         self._saturation.reset()
         self._measured = LowPass(self.settings.feedforward_filter)
+        self._gravity.reset()
         self._strategy1.restart()
 
     def step(self, stamp_ns: int, q1: Vector, qd1: Vector, q1_ref: Vector, qd1_ref: Vector,
@@ -200,11 +205,16 @@ class Supervisor:
             return SupervisorOutput(share * total, (1.0 - share) * total, error, None, None)
         jacobian = kinematics[0].jacobian()
         point = kinematics[0].placement().translation
+        weight = self._weight(kinematics, leader_reading, follower_reading, period)
         if self.strategy == 'load_estimation':
             step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
                                         qd2, jacobian, error, tracking.torque_required,
                                         tracking.torque_limit, kinematics, period)
-            return SupervisorOutput(step.follower_wrench, step.leader_wrench, error,
+            # the measured weight until the known load's split has faded in
+            weight = (1.0 - step.handover) * weight
+            share = self.settings.feedforward_share
+            return SupervisorOutput(step.follower_wrench + share * weight,
+                                    step.leader_wrench + (1.0 - share) * weight, error,
                                     step.fallback, step)
         if self.settings.direction == 'saturation':
             capacity = follower_capacity_at(self.follower, q2, qd2, point, self.settings.margin,
@@ -214,8 +224,20 @@ class Supervisor:
         else:
             result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking,
                                       kinematics[1], follower_reading, jacobian, error, point)
-        return SupervisorOutput(about_origin(result.follower_wrench, point), zero, error,
-                                result, None)
+            weight = zero                  # Eqs. 42-46 as printed: nothing beyond them
+        share = self.settings.feedforward_share
+        return SupervisorOutput(about_origin(result.follower_wrench, point) + share * weight,
+                                (1.0 - share) * weight, error, result, None)
+
+    def _weight(self, kinematics, leader_reading, follower_reading, period) -> Vector:
+        """Return the load's weight measured by the wrists now (measured_gravity), or zero."""
+        if not (self.settings.measured_gravity and self._gravity.active):
+            return np.zeros(6)
+        leader_sensor = kinematics[0].placement(self.leader.sensor_frame)
+        measured = (on_load(leader_sensor, leader_reading)
+                    + on_load(kinematics[1].placement(self.follower.sensor_frame),
+                              follower_reading))
+        return self._gravity.update(measured, leader_sensor, period)
 
     def _paper_step(self, q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, follower_at_q2,
                     follower_reading, jacobian, error, point) -> CompensationResult:
@@ -292,6 +314,14 @@ def supervisor_parameters():
         ParameterSpec('feedforward_filter', d.feedforward_filter,
                       "wrench_feedforward: time constant of the measured wrench's low-pass [s]",
                       0.0, 100.0),
+        ParameterSpec('measured_gravity', d.measured_gravity,
+                      "force_compensation (direction 'saturation') and load_estimation until "
+                      "the known load's split is in: the load's weight measured by both "
+                      "wrists (measured_gravity.py) shared as feedforward_share says; off: "
+                      'under real timing it diverged (docs/strategies.md) [bool]'),
+        ParameterSpec('measured_gravity_time', d.measured_gravity_time,
+                      'measured_gravity: time constant of its weighted least squares [s]',
+                      1e-3, 100.0),
         ParameterSpec('internal_wrench', [0.0] * 6,
                       'load_estimation: internal wrench z the leader exerts on the load at its '
                       'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),
@@ -330,4 +360,6 @@ def supervisor_settings(values) -> SupervisorSettings:
         estimate_latency=float(values['estimate_latency']),
         feedforward_share=float(values['feedforward_share']),
         feedforward_filter=float(values['feedforward_filter']),
+        measured_gravity=bool(values['measured_gravity']),
+        measured_gravity_time=float(values['measured_gravity_time']),
         internal_wrench=tuple(float(v) for v in values['internal_wrench']))

@@ -1,6 +1,8 @@
 # The default cell with gravity on and the published torque limits: two PUMA 560s hold an
 # 8 kg bar (0.5 m between the grasps, centre of mass between them) along the paper's
-# trajectory. The follower holds on with zero desired wrench, so the leader carries the
+# path (decelerating into its bounds). The bar starts on a fixture that hands its weight
+# over within 0.5 s, as a cell meets its load (before, its whole weight came on the arms as
+# a step at t = 0). The follower holds on with zero desired wrench, so the leader carries the
 # whole weight, which its own model does not know: its position error grows to millimetres
 # and its wrist joints approach or pass their limits. The load case of the fault tests.
 plant_simulator:
@@ -8,6 +10,7 @@ plant_simulator:
     duration: 3.9                     # [s]
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     load_mass: 8.0                    # [kg]
+    load_lift_time: 0.5               # [s] the fixture lets go within this
 leader_position_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2] its own model's gravity (no load in it)
@@ -23,3 +26,4 @@ load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.001               # [s] the simulator's reading: its last physics step (dt)
+    start_time: 0.6                   # [s] after the fixture let go

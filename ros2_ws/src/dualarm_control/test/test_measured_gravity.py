@@ -1,0 +1,84 @@
+"""The load's weight from the two wrists (measured_gravity.py) and what it buys Strategy 2."""
+
+from pathlib import Path
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pinocchio as pin
+import pytest
+
+from dualarm_control.measured_gravity import MeasuredGravity, static_regressor
+from dualarm_control.position_control import DELTA_PAPER
+from dualarm_sim.closed_loop import run_scenario, scenario_values
+
+SCENARIOS = Path(__file__).resolve().parents[1] / 'scenarios'
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+def held_wrench(mass, com_in_sensor, worldMsensor):
+    """What two arms exert on a load held still: its weight up, about the world origin."""
+    force = -mass * GRAVITY
+    com = worldMsensor.act(np.asarray(com_in_sensor, dtype=float))
+    return np.concatenate([force, np.cross(com, force)])
+
+
+def test_the_static_regressor_gives_a_held_load_s_wrench():
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        placement = pin.SE3.Random()
+        mass, com = rng.uniform(1, 10), rng.normal(size=3)
+        theta = np.concatenate([[mass], mass * com])
+        assert_allclose(static_regressor(GRAVITY, placement) @ theta,
+                        held_wrench(mass, com, placement), atol=1e-9)
+
+
+def test_the_weight_is_found_within_a_few_time_constants_and_follows_the_pose():
+    fit = MeasuredGravity(GRAVITY, 0.02)
+    mass, com = 8.0, np.array([0.1, -0.25, 0.05])
+    for k in range(200):                 # 0.2 s of a turning wrist, 10 time constants
+        placement = pin.SE3(pin.exp3(np.array([0.3, 0.2, 0.1]) * k * 1e-3),
+                            np.array([0.5, 0.1, 0.4]))
+        static = fit.update(held_wrench(mass, com, placement), placement, 1e-3)
+    assert_allclose(static, held_wrench(mass, com, placement), rtol=1e-6, atol=1e-6)
+    # half a time constant after the load doubled: most of the new weight is in
+    for _ in range(10):
+        static = fit.update(held_wrench(2 * mass, com, placement), placement, 1e-3)
+    assert 1.3 * mass * 9.81 < static[2] < 2 * mass * 9.81
+
+
+def test_without_gravity_nothing_is_fed_forward():
+    fit = MeasuredGravity(np.zeros(3), 0.02)
+    assert not fit.active
+    assert_allclose(fit.update(np.ones(6), pin.SE3.Identity(), 1e-3), 0.0)
+    with pytest.raises(ValueError, match='> 0 s'):
+        MeasuredGravity(GRAVITY, 0.0)
+
+
+def _lift(measured_gravity: bool):
+    values = scenario_values(SCENARIOS / 'lift_and_carry.yaml')
+    values['compensation_supervisor'] = dict(values['compensation_supervisor'],
+                                             measured_gravity=measured_gravity)
+    return values
+
+
+@pytest.mark.parametrize('strategy', ['force_compensation', 'load_estimation'])
+def test_with_the_measured_weight_the_lifted_bar_stays_within_three_delta(strategy):
+    """Issue 19's bound in lockstep at 1 ms: eps <= 3 delta from the first step, <= delta
+    once the load is known, no torque past a limit (lift_and_carry, 6 s, the twin). Not
+    the default: under the graph's timing at 4 ms it diverged (docs/strategies.md)."""
+    summary = run_scenario(_lift(True), strategy=strategy)
+    assert summary['leader_position_error_max_m'] <= 3 * DELTA_PAPER
+    assert summary['leader_torque_over_limit_max'] <= 1.0
+    assert summary['follower_torque_over_limit_max'] <= 1.0
+    assert summary['steps_at_limit'] == {'leader': 0, 'follower': 0}
+    if strategy == 'load_estimation':
+        assert summary['load_known_at_s'] is not None
+        assert summary['leader_position_error_max_m_load_known'] <= DELTA_PAPER
+
+
+def test_without_the_measured_weight_strategy_2_holds_the_lifted_bar_at_14_delta():
+    """What the measured weight buys: off (the default), the follower meets its capacity at
+    about 0.4 s carrying all the leader's model lacks, and eps stays at 13-14 delta for 2 s."""
+    summary = run_scenario(_lift(False), strategy='force_compensation')
+    assert summary['leader_position_error_max_m'] > 10 * DELTA_PAPER
+    assert summary['follower_torque_over_limit_max'] > 0.89
