@@ -51,7 +51,7 @@ SETTINGS = {   # class -> (SCHED_RR priority or None, nice where that cannot be 
     'critical': (CRITICAL_PRIORITY, -10),
     'supervisor': (SUPERVISOR_PRIORITY, -5),
     'estimator': (None, -5),
-    'recorder': (None, -5),
+    'recorder': (None, 0),
     'background': (None, 10),
 }
 
