@@ -49,9 +49,14 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
         assert realtime['late_fraction'][role] == late / steps
         assert realtime['missing_fraction'][role] == missing / steps
         assert realtime['rejected'][role] == 0
-    # the controllers answered states without waiting for each other: most were answered
-    assert report['steps_received']['/leader/effort_command'] > steps / 2
-    assert report['steps_received']['/follower/effort_command'] > steps / 2
+    # the controllers answered states without waiting for each other: the plant had an
+    # answer for most steps (its own count; the starter's monitor, which matches its
+    # readers over DDS while the run starts, heard 18 of 250 follower commands in one CI
+    # run of 1 s, so its counts only show that it heard some)
+    for role in ('leader', 'follower'):
+        assert realtime['missing'][role] < steps / 2, realtime['missing']
+    assert report['steps_received']['/leader/effort_command'] > 0
+    assert report['steps_received']['/follower/effort_command'] > 0
     assert 'achieved rate' in result.stdout and 'late commands' in result.stdout
     # the recorder kept up with what the monitor heard
     assert report['messages_recorded']['/leader/joint_states'] >= steps
