@@ -198,9 +198,7 @@ class Supervisor:
         kinematics = (leader.kinematics(q1), self.follower.kinematics(q2))
         if self.strategy == 'wrench_feedforward':
             total = self._measured.update(
-                on_load(kinematics[0].placement(leader.sensor_frame), leader_reading)
-                + on_load(kinematics[1].placement(self.follower.sensor_frame),
-                          follower_reading), period)
+                self._measured_total(kinematics, leader_reading, follower_reading), period)
             share = self.settings.feedforward_share
             return SupervisorOutput(share * total, (1.0 - share) * total, error, None, None)
         jacobian = kinematics[0].jacobian()
@@ -233,11 +231,15 @@ class Supervisor:
         """Return the load's weight measured by the wrists now (measured_gravity), or zero."""
         if not (self.settings.measured_gravity and self._gravity.active):
             return np.zeros(6)
-        leader_sensor = kinematics[0].placement(self.leader.sensor_frame)
-        measured = (on_load(leader_sensor, leader_reading)
-                    + on_load(kinematics[1].placement(self.follower.sensor_frame),
-                              follower_reading))
-        return self._gravity.update(measured, leader_sensor, period)
+        return self._gravity.update(
+            self._measured_total(kinematics, leader_reading, follower_reading),
+            kinematics[0].placement(self.leader.sensor_frame), period)
+
+    def _measured_total(self, kinematics, leader_reading, follower_reading) -> Vector:
+        """Return F0 = w1 + w2: what both wrists measure the arms exert on the load."""
+        return (on_load(kinematics[0].placement(self.leader.sensor_frame), leader_reading)
+                + on_load(kinematics[1].placement(self.follower.sensor_frame),
+                          follower_reading))
 
     def _paper_step(self, q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, follower_at_q2,
                     follower_reading, jacobian, error, point) -> CompensationResult:
