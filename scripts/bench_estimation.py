@@ -75,7 +75,7 @@ def main() -> None:
                  gravity=config.gravity),
         load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
                  gravity=config.gravity),
-        EstimatorSettings(dt=config.dt, wrench_delay=config.dt, leader_noise_sigma=NOISE,
+        EstimatorSettings(dt=config.dt, wrench_delay=config.dt / 2, leader_noise_sigma=NOISE,
                           follower_noise_sigma=NOISE, outlier_gate=args.outlier_gate))
     mass, com, inertia, _ = DualArmPlant(config).true_load_parameters('follower')
     costs, cpu_costs, history = [], [], []

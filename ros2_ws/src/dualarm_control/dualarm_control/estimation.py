@@ -409,12 +409,30 @@ def serial_correlation_factor(residuals: NDArray[np.float64], batch: int = 0,
     an error that does not average out). Fewer than ``min_batches`` batches, or a column
     of zeros: 1 for it.
 
+    ``batch`` 0 chooses B from the data: B = floor(sqrt(n)), doubled while the factor
+    exceeds B / 3 (the correlation is not short against the batch, so it is under-counted)
+    and ``min_batches`` batches of twice the length still fit; the largest factor found.
+    White residuals keep sqrt(n); the smooth model error of noise-free data (a
+    differentiation's, a discretisation's) goes to the longest batches the series allows.
+
     :param residuals: (n, k) time series, one column per axis, oldest first.
-    :param batch: B [samples]; 0: floor(sqrt(n)).
+    :param batch: B [samples]; 0: chosen as above.
     """
     residuals = np.asarray(residuals, dtype=float)
     n = residuals.shape[0]
-    size = int(batch) if batch > 0 else int(np.sqrt(n))
+    if batch > 0:
+        return _batch_means_factor(residuals, int(batch), min_batches)
+    size = int(np.sqrt(n))
+    factor = _batch_means_factor(residuals, size, min_batches)
+    while factor > size / 3.0 and n // (2 * size) >= min_batches:
+        size *= 2
+        factor = max(factor, _batch_means_factor(residuals, size, min_batches))
+    return factor
+
+
+def _batch_means_factor(residuals: NDArray[np.float64], size: int, min_batches: int) -> float:
+    """Return max(1, max_a tau_a) by batch means of ``size`` samples (see above)."""
+    n = residuals.shape[0]
     count = n // size if size > 0 else 0
     if count < min_batches:
         return 1.0

@@ -12,12 +12,14 @@ q and qd, both sensors' readings):
    velocities that are quadratic in time; its error is O(h^2 dt^2 q''''). q is taken raw.
 2. **Alignment**: a reading stamped t belongs to the motion at t - ``wrench_delay`` (a
    sensor chain's latency; the simulator's reading of a state is the constraint force of
-   its last physics step, which starts one physics dt earlier). The reading used with the
+   its last physics step, over which the acceleration is constant: it belongs to the
+   step's middle, half a physics dt earlier; taken as the step's start, dt, the
+   acceleration is half a step off and the paper's mass 8x further). The reading used with the
    window centred on t_c is the one stamped t_c + m dt, m = ceil(wrench_delay / dt); it
    goes with the motion at t_c + tau, tau = m dt - wrench_delay in [0, dt): the fitted
    quadratics give both arms' qd (and the follower's qdd) there, and
-   q = q_c + tau (qd(0) + qd(tau)) / 2. With tau = 0 (a delay of whole samples: the
-   simulator's at its physics rate) that is the centre itself.
+   q = q_c + tau (qd(0) + qd(tau)) / 2. With tau = 0 (a delay of whole samples) that is
+   the centre itself.
 3. **Kinematics** (Eqs. 3-6, 12-15): by pinocchio, from each arm's model, the follower's
    sensor frame: its angular velocity, angular acceleration and the classical acceleration
    of its origin, in its axes; gravity in its axes; and followerMleader (X of Eq. 5, r12 of
@@ -63,6 +65,13 @@ q and qd, both sensors' readings):
    an error that does not average out over the run (a wrong model, a wrong delay) is a bias,
    which no covariance covers; with lambda < 1 the ring is not weighted. Fewer than 10
    batches: 1. Cost per sample: two copies of 6 rows into the ring.
+   **Drift**: a transient (a lift-off, a handover's jerk) puts a model error into a few
+   hundred samples; the ring's batch means see it diluted. So every ``drift_window`` / 5
+   of data the least-squares solution is kept (from R: ~0.1 ms), and at an estimate each
+   unknown's variance grows until the solution moved by at most ``drift_sigmas`` of its
+   standard deviations from each one kept over the last ``drift_window``: an estimate that
+   just moved by d does not claim to be right to much better than d (the mass's factor is
+   the estimate's ``drift_inflation``).
 8. **Saturation and outliers**: a sample whose leader or follower reading reaches
    ``leader_sensor_range`` / ``follower_sensor_range`` on any axis, or is not finite, is a
    saturated reading: its row is skipped and counted. Once ``min_samples`` rows are in and
@@ -135,6 +144,7 @@ BIAS_NAMES = ('bias fx', 'bias fy', 'bias fz', 'bias tx', 'bias ty', 'bias tz')
 
 COLLECTING, CONVERGED, ILL_CONDITIONED, FROZEN, INCONSISTENT = 0, 1, 2, 3, 4
 CHI2_1_MEDIAN = 0.454936423119572      # the median of chi-square with 1 degree of freedom
+DRIFT_SNAPSHOTS = 5                    # solutions kept per drift_window
 STATUS_NAMES = {COLLECTING: 'collecting', CONVERGED: 'converged',
                 ILL_CONDITIONED: 'ill_conditioned', FROZEN: 'frozen',
                 INCONSISTENT: 'inconsistent'}
@@ -164,6 +174,8 @@ class EstimatorSettings:
     leader_sensor_range: tuple[float, ...] = (1e9,) * 6    # saturated at |w| >= [N, N m]
     follower_sensor_range: tuple[float, ...] = (1e9,) * 6  # saturated at |w| >= [N, N m]
     outlier_gate: float = 50.0             # chi-square (6 dof) above: an outlier [1]
+    drift_window: float = 0.5              # the solution's moves over this back [s]; 0: off
+    drift_sigmas: float = 2.0              # ... are at most this many std [1]
 
     def __post_init__(self) -> None:
         """Refuse settings the estimator cannot run with, naming the field."""
@@ -181,6 +193,8 @@ class EstimatorSettings:
             ('correlation_batch', 0 <= self.correlation_batch <= self.correlation_window,
              'in [0, correlation_window]'),
             ('outlier_gate', self.outlier_gate >= 10.0, '>= 10 (inf: off)'),
+            ('drift_window', 0.0 <= self.drift_window <= 1e3, 'in [0, 1000] s'),
+            ('drift_sigmas', self.drift_sigmas > 0.0, '> 0'),
         )
         for name, ok, accepted in checks:
             if not ok:
@@ -233,6 +247,7 @@ class Estimate:
     projected: bool = False
     projection_distance: float = 0.0
     covariance_inflation: float = 1.0  # for serial correlation, already in ``covariance`` [1]
+    drift_inflation: float = 1.0   # the mass's for the drift check, already in it [1]
     rejected_outliers: int = 0     # samples skipped by the outlier gate
     rejected_saturated: int = 0    # samples skipped for a saturated reading
 
@@ -301,6 +316,15 @@ def _column_scaled_svd(r_ww: Matrix) -> tuple[Matrix, Vector, Matrix, Vector, Ve
     return u, singular, vt, scale, singular > singular[0] * 1e-12, condition
 
 
+def _solve(r: Matrix, unknowns: int) -> Vector | None:
+    """Return the least-squares solution of a factor R of [W y] (None: too few rows)."""
+    if r.shape[0] < unknowns:
+        return None
+    r_ww, r_wy = r[:unknowns, :unknowns], r[:unknowns, unknowns]
+    u, singular, vt, scale, keep, _ = _column_scaled_svd(r_ww)
+    return (vt[keep].T @ ((u[:, keep].T @ r_wy) / singular[keep])) / scale
+
+
 def _robust_weights(squares: Matrix) -> Vector:
     """Return 1 / c_a, c_a = max(1, median_k e_ka^2 / 0.455): each whitened axis's scale.
 
@@ -354,6 +378,9 @@ class LoadEstimator:
                              + settings.follower_sensor_range)
         self._gating = bool(np.isfinite(settings.outlier_gate))
         self._dt_ns = int(round(settings.dt * 1e9))
+        self._snapshot_every = (max(1, int(round(settings.drift_window / DRIFT_SNAPSHOTS
+                                                 / settings.dt)))
+                                if settings.drift_window > 0 else 0)
         self.reset()
 
     # --- state ------------------------------------------------------------------------
@@ -393,6 +420,8 @@ class LoadEstimator:
         self._cached: Estimate | None = None
         # the last projection onto the consistent set: the next one starts from it
         self._projection_guess: Vector | None = None
+        # (stamp, least-squares solution) every drift_window / DRIFT_SNAPSHOTS of data
+        self._snapshots: deque[tuple[int, Vector]] = deque()
 
     def freeze(self, frozen: bool = True) -> None:
         """Stop (or resume) taking samples; the estimate is held."""
@@ -433,7 +462,40 @@ class LoadEstimator:
         self._newest_used = self._window[self.settings.filter_half_window].stamp_ns
         if self._gating and self.samples >= self._next_refresh:
             self._refresh_gate()
+        if (self._snapshot_every and self.samples >= self.settings.min_samples
+                and self.samples % self._snapshot_every == 0):
+            self._snapshot()
         return True
+
+    # --- the drift check --------------------------------------------------------------
+    def _snapshot(self) -> None:
+        """Keep the least-squares solution now, and those of the last ``drift_window``."""
+        solution = _solve(self._r, self.unknowns)
+        if solution is None:
+            return
+        newest = self._newest_used
+        self._snapshots.append((newest, solution))
+        oldest = newest - self.settings.drift_window * 1e9
+        while self._snapshots and self._snapshots[0][0] < oldest:
+            self._snapshots.popleft()
+
+    def _drift_factors(self, stamp: int, solution: Vector, covariance: Matrix) -> Vector:
+        """Return per unknown max(1, max_s (x_j - x_sj)^2 / (k^2 C_jj)) over the snapshots.
+
+        x the solution, x_s those of the last ``drift_window`` before ``stamp``, C the
+        covariance, k ``drift_sigmas``: the factor by which C_jj is to grow so that the
+        solution moved by at most k of its standard deviations.
+        """
+        factors = np.ones(solution.shape[0])
+        variance = np.diag(covariance)
+        seen = variance > 0
+        oldest = stamp - self.settings.drift_window * 1e9
+        limit = self.settings.drift_sigmas ** 2 * variance[seen]
+        for snapped, earlier in self._snapshots:
+            if oldest <= snapped < stamp:
+                move = (solution - earlier)[seen]
+                factors[seen] = np.maximum(factors[seen], move * move / limit)
+        return factors
 
     def _row(self):
         """Return [W_i (E) y_i] (6, p + 1, unweighted) and X for the window's centre sample."""
@@ -659,6 +721,10 @@ class LoadEstimator:
         yield
         inflation = serial_correlation_factor(residuals, self.settings.correlation_batch)
         covariance = inflation * variance * inverse
+        drift = self._drift_factors(stamp, solution, covariance)
+        if drift.max() > 1.0:
+            scale = np.sqrt(drift)
+            covariance = covariance * np.outer(scale, scale)
         raw = solution[:10]
         bias = solution[10:] if self.settings.estimate_bias else np.zeros(6)
         if is_physically_consistent(raw):
@@ -678,7 +744,8 @@ class LoadEstimator:
             mass, com, inertia = split_parameter_vector(parameters)
         return Estimate(stamp, status, message + rejections, parameters, covariance[:10, :10],
                         bias, condition, residual_rms, samples, consistent, mass, com,
-                        inertia, raw, projected, distance, inflation, **counts)
+                        inertia, raw, projected, distance, inflation, float(drift[0]),
+                        **counts)
 
     def _projection_pieces(self, raw: Vector, covariance: Matrix, condition: float
                            ) -> Generator[None, None, tuple[Vector | None, float, str]]:
@@ -920,7 +987,7 @@ def estimator_parameters():
                       'Savitzky-Golay half window h (2h+1 samples, h samples late) [1]', 1, 50),
         ParameterSpec('wrench_delay', default.wrench_delay,
                       "a reading stamped t is of the motion at t - this (the simulator's: "
-                      'its physics dt) [s]', 0.0, 1.0),
+                      'half its physics dt) [s]', 0.0, 1.0),
         ParameterSpec('estimate_bias', default.estimate_bias,
                       'also estimate the constant offset of the two sensors [bool]'),
         ParameterSpec('leader_noise_sigma', list(default.leader_noise_sigma),
@@ -960,6 +1027,14 @@ def estimator_parameters():
                       'a sample whose whitened residual has a chi-square (6 dof) above this '
                       'is an outlier and skipped (50: p = 4.7e-9 for a good one) [1]',
                       10.0, 1e12),
+        ParameterSpec('drift_window', default.drift_window,
+                      'the covariance grows until the least-squares solution moved by at most '
+                      'drift_sigmas of its standard deviations over this much data time back '
+                      '(a transient the residuals do not show as correlated); 0: off [s]',
+                      0.0, 1e3),
+        ParameterSpec('drift_sigmas', default.drift_sigmas,
+                      'the largest move over drift_window, in standard deviations [1]',
+                      1e-6, 1e6),
         ParameterSpec('publish_period', 0.1,
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
         ParameterSpec('spread_estimate', False,
@@ -996,7 +1071,8 @@ def _settings(values) -> EstimatorSettings:
         correlation_batch=int(values['correlation_batch']),
         leader_sensor_range=tuple(float(v) for v in values['leader_sensor_range']),
         follower_sensor_range=tuple(float(v) for v in values['follower_sensor_range']),
-        outlier_gate=float(values['outlier_gate']))
+        outlier_gate=float(values['outlier_gate']),
+        drift_window=float(values['drift_window']), drift_sigmas=float(values['drift_sigmas']))
 
 
 def estimator_from_parameters(values) -> LoadEstimator:

@@ -29,5 +29,6 @@ compensation_supervisor:
 load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-    wrench_delay: 0.001               # [s] the simulator's reading: its last physics step (dt)
+    wrench_delay: 0.0005              # [s] the simulator's reading: the force over its last
+                                      # physics step, of constant acceleration: its middle
     start_time: 0.6                   # [s] after the fixture let go

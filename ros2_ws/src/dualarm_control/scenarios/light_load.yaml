@@ -33,4 +33,5 @@ compensation_supervisor:
 load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
-    wrench_delay: 0.001               # [s] the simulator's reading: its last physics step (dt)
+    wrench_delay: 0.0005              # [s] the simulator's reading: the force over its last
+                                      # physics step, of constant acceleration: its middle

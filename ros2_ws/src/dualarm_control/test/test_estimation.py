@@ -318,3 +318,19 @@ def test_serial_correlation_factor_by_batch_means():
     # too few batches, or nothing to measure: 1
     assert serial_correlation_factor(correlated[:50]) == 1.0
     assert serial_correlation_factor(np.zeros((2000, 6))) == 1.0
+
+
+def test_serial_correlation_longer_than_sqrt_n_batches_is_followed():
+    # AR(1), rho 0.99 (tau = 199): batches of sqrt(2000) = 44 can count at most about 44;
+    # the batch length doubles while the factor is a third of it, up to 2000 / 10 samples
+    rng = np.random.default_rng(5)
+    slow = ar1(rng, 2000, 6, 0.99)
+    fixed = serial_correlation_factor(slow, batch=44)
+    chosen = serial_correlation_factor(slow)
+    assert fixed < 44.0 and chosen > 2.0 * fixed
+    # a smooth deterministic error (a model's, noise-free): as long as the series allows
+    smooth = np.sin(np.linspace(0.0, 3.0, 2000))[:, None] * np.ones((1, 6))
+    assert serial_correlation_factor(smooth) > 150.0
+    # white residuals keep sqrt(n): the same factor as batches of 44 give
+    white = rng.normal(size=(2000, 6))
+    assert serial_correlation_factor(white) == serial_correlation_factor(white, batch=44)

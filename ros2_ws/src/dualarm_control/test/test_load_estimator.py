@@ -510,7 +510,8 @@ def cell_estimator(config, **settings):
                  gravity=config.gravity),
         load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
                  gravity=config.gravity),
-        EstimatorSettings(dt=config.dt, wrench_delay=config.dt, leader_noise_sigma=tuple(SIGMA),
+        EstimatorSettings(dt=config.dt, wrench_delay=config.dt / 2,
+                          leader_noise_sigma=tuple(SIGMA),
                           follower_noise_sigma=tuple(SIGMA), **settings))
 
 

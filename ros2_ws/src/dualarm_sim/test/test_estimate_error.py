@@ -1,0 +1,63 @@
+"""An estimate that knows its error (issue 19, item 5), on the twin's scenarios.
+
+Each published estimate whose status is converged is compared with the plant's true load:
+its error over its reported standard deviation, per parameter, z = (L - L_true) / std. On
+the noise-free scenarios the error is model error only (the differentiation's, the
+plant's discretisation, a handover's transient), which the std must cover as well as the
+sensor noise of the noisy ones.
+"""
+
+import numpy as np
+import pytest
+
+from dualarm_control.load_estimator import CONVERGED
+from dualarm_control.nodes.cell import scenario_path
+from dualarm_sim.closed_loop import run_scenario, scenario_values
+from dualarm_sim.config import simulator_settings
+from dualarm_sim.plant import DualArmPlant
+
+RUNS = (('paper_section4', 0), ('light_load', 0), ('lift_and_carry', 0),
+        ('heavy_gravity', 0), ('ur5_pair', 0), ('ur5_pair', 1), ('estimation', 0),
+        ('estimation', 1))
+
+
+def converged_z(name, seed, estimator=None):
+    """Return (n, 10) z of a run's converged estimates and the run's summary."""
+    values = scenario_values(scenario_path(name))
+    values['plant_simulator']['seed'] = seed
+    values['load_estimator'].update(estimator or {})
+    truth = DualArmPlant(simulator_settings(values['plant_simulator']).plant
+                         ).true_load_parameters('follower')[3]
+    estimates = []
+    summary = run_scenario(values, on_step=lambda record: estimates.append(record.estimate)
+                           if record.estimate is not None else None)
+    z = [(e.raw_parameters - truth) / e.std for e in estimates if e.status == CONVERGED]
+    return np.array(z).reshape(-1, 10), summary
+
+
+@pytest.fixture(scope='module')
+def z_of_runs():
+    return {run: converged_z(*run)[0] for run in RUNS}
+
+
+def test_converged_masses_are_within_three_of_their_standard_deviations(z_of_runs):
+    for run, z in z_of_runs.items():
+        assert len(z) >= 10, run                      # every scenario converges
+        assert np.max(np.abs(z[:, 0])) <= 3.0, run
+
+
+def test_95_percent_of_the_converged_parameters_are_within_three(z_of_runs):
+    pooled = np.abs(np.concatenate(list(z_of_runs.values())))
+    assert np.mean(pooled <= 3.0) >= 0.95
+    # and the std is not just wide: over the noisy runs the errors are about one std
+    noisy = np.concatenate([z for (name, _), z in z_of_runs.items()
+                            if name in ('ur5_pair', 'estimation')])
+    assert 0.5 < np.sqrt(np.mean(np.square(noisy))) < 1.5
+
+
+def test_the_handover_transient_is_covered_by_the_drift_check():
+    # lift_and_carry: Strategy 1 takes the converged estimate at 1.8 s and the arms jerk
+    # back onto the path (50x the path's jerk); the estimate moves by 1.5e-3 of the mass
+    # within 0.3 s, more than batch means of the ring's residuals see
+    without, _ = converged_z('lift_and_carry', 0, {'drift_window': 0.0})
+    assert np.max(np.abs(without[:, 0])) > 3.0
