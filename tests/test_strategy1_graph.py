@@ -80,8 +80,7 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     assert abs(shared['final_estimate'].mass - 8.0) < 0.04
     result = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--scenario', str(LIFT),
-         '--strategy', 'load_estimation', '--duration', '2.0', '--no-record', '--report',
-         str(tmp_path)],
+         '--strategy', 'load_estimation', '--duration', '2.0', '--report', str(tmp_path)],
         capture_output=True, text=True, timeout=600)
     # the leader's error passes delta by 16 times while the bar is lifted: the run is
     # degraded (exit 3), as its twin says
@@ -92,3 +91,13 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     assert report['verdict'] == twin['verdict'] and twin['verdict']['verdict'] == 'degraded'
     assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
     assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']
+
+    # every converged estimate the graph published knows its mass's error (issue 19, item 5)
+    converged = []
+    with open(tmp_path / 'run.mcap', 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, _, _, estimate in reader.iter_decoded_messages(topics=['/load_estimate']):
+            if estimate.status == 1:                       # STATUS_CONVERGED
+                converged.append(abs(estimate.parameters[0] - 8.0)
+                                 / estimate.parameter_covariance[0] ** 0.5)
+    assert converged and max(converged) <= 3.0

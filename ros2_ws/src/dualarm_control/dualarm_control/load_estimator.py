@@ -11,10 +11,13 @@ q and qd, both sensors' readings):
    belongs to the centre sample, h samples (h dt) late, with no phase error. Exact for
    velocities that are quadratic in time; its error is O(h^2 dt^2 q''''). q is taken raw.
 2. **Alignment**: a reading stamped t belongs to the motion at t - ``wrench_delay`` (a
-   sensor chain's latency; the simulator's reading of a state is the constraint force of
-   its last physics step, over which the acceleration is constant: it belongs to the
-   step's middle, half a physics dt earlier; taken as the step's start, dt, the
-   acceleration is half a step off and the paper's mass 8x further). The reading used with the
+   sensor chain's latency, and the node's ``wrench_delay_periods`` of its control period:
+   a command is held over a period, so the arms' acceleration is about constant over it
+   and the samples' velocity bends at each; the fitted slope is right at a period's middle,
+   where the reading, of about the same force all period, goes: half a period. The
+   simulator's reading is the constraint force of its last physics step; taken as of the
+   step's start the paper's mass was 7.4x further off at 1 kHz, and at 250 Hz as of its
+   last physics step 3.8x). The reading used with the
    window centred on t_c is the one stamped t_c + m dt, m = ceil(wrench_delay / dt); it
    goes with the motion at t_c + tau, tau = m dt - wrench_delay in [0, dt): the fitted
    quadratics give both arms' qd (and the follower's qdd) there, and
@@ -986,8 +989,12 @@ def estimator_parameters():
         ParameterSpec('filter_half_window', default.filter_half_window,
                       'Savitzky-Golay half window h (2h+1 samples, h samples late) [1]', 1, 50),
         ParameterSpec('wrench_delay', default.wrench_delay,
-                      "a reading stamped t is of the motion at t - this (the simulator's: "
-                      'half its physics dt) [s]', 0.0, 1.0),
+                      'a reading stamped t is of the motion at t - this - wrench_delay_periods '
+                      'control periods (a sensor chain\'s latency) [s]', 0.0, 1.0),
+        ParameterSpec('wrench_delay_periods', 0.0,
+                      'more delay, in control periods: 0.5 pairs a reading with the middle of '
+                      'the period over which a held command kept the acceleration about '
+                      "constant (the simulator's) [1]", 0.0, 50.0),
         ParameterSpec('estimate_bias', default.estimate_bias,
                       'also estimate the constant offset of the two sensors [bool]'),
         ParameterSpec('leader_noise_sigma', list(default.leader_noise_sigma),
@@ -1058,7 +1065,8 @@ def settings_from_parameters(values) -> EstimatorSettings:
 def _settings(values) -> EstimatorSettings:
     return EstimatorSettings(
         dt=float(values['control_period']), filter_half_window=int(values['filter_half_window']),
-        wrench_delay=float(values['wrench_delay']),
+        wrench_delay=(float(values['wrench_delay'])
+                      + float(values['wrench_delay_periods']) * float(values['control_period'])),
         estimate_bias=bool(values['estimate_bias']),
         leader_noise_sigma=tuple(float(v) for v in values['leader_noise_sigma']),
         follower_noise_sigma=tuple(float(v) for v in values['follower_noise_sigma']),

@@ -31,8 +31,9 @@ compensation_supervisor:
 load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-    wrench_delay: 0.0005              # [s] the simulator's reading: the force over its last
-                                      # physics step, of constant acceleration: its middle
+    wrench_delay: 0.0                 # [s] the simulator's readings have no latency
+    wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
+                                      # its period (load_estimator.py, Alignment)
     estimate_bias: true               # the sensors were zeroed with the load held
     leader_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]    # [N, N m]
     follower_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N m]

@@ -33,5 +33,6 @@ compensation_supervisor:
 load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
-    wrench_delay: 0.0005              # [s] the simulator's reading: the force over its last
-                                      # physics step, of constant acceleration: its middle
+    wrench_delay: 0.0                 # [s] the simulator's readings have no latency
+    wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
+                                      # its period (load_estimator.py, Alignment)
