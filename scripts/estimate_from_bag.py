@@ -25,13 +25,14 @@ import numpy as np
 import yaml
 
 from dualarm_control.bag import read_messages
-from dualarm_control.config import ConfigError, load_parameters_file, resolve
+from dualarm_control.config import ConfigError, RosYamlLoader, resolve
 from dualarm_control.load_estimator import (
     STATUS_NAMES,
     EstimationStream,
     estimator_from_parameters,
     estimator_parameters,
 )
+from dualarm_control.scenario_check import check_values, node_parameters, scenario_sections
 
 TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
@@ -39,13 +40,18 @@ TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'fol
 
 def _values(files: list[Path], overrides: list[str]) -> dict:
     given = {}
-    for path in files:
-        given.update(load_parameters_file(path, 'load_estimator'))
+    for path in files:                 # every section and key checked, as run_cell does
+        given.update(scenario_sections(path).get('load_estimator', {}))
     for override in overrides:
         name, separator, text = override.partition(':=')
         if not separator:
             raise ConfigError(f'-p needs NAME:=VALUE, got {override!r}')
-        given[name] = yaml.safe_load(text)
+        value = {name: yaml.load(text, Loader=RosYamlLoader)}     # noqa: S506 - safe
+        problems = check_values('load_estimator', value, node_parameters()['load_estimator'],
+                                '-p ')
+        if problems:
+            raise ConfigError('\n'.join(problems))
+        given.update(value)
     return resolve(estimator_parameters(), given)
 
 

@@ -27,13 +27,13 @@ from dualarm_control.bag import read_messages
 from dualarm_control.config import (
     ConfigError,
     arm_from_parameters,
-    load_parameters_file,
     resolve,
     role_arm_values,
 )
 from dualarm_control.exchange import StampJoin
 from dualarm_control.load_distribution import KnownLoad
 from dualarm_control.load_estimator import CONVERGED
+from dualarm_control.scenario_check import scenario_sections
 from dualarm_control.supervisor import (
     STRATEGIES,
     Supervisor,
@@ -173,7 +173,7 @@ def main() -> int:
         return 1
     try:
         section = ({} if args.params_file is None
-                   else load_parameters_file(args.params_file, 'compensation_supervisor'))
+                   else scenario_sections(args.params_file).get('compensation_supervisor', {}))
         values = resolve(supervisor_parameters(), section)
     except (ConfigError, OSError) as error:
         print(f'replay_strategies: {error}', file=sys.stderr)

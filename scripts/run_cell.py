@@ -4,10 +4,14 @@
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
                                [--bag PATH | --no-record] [--realtime] [--rate HZ]
+                               [-p NODE.NAME:=VALUE ...]
 
 Starts plant_simulator, leader_position_controller, follower_force_controller,
 compensation_supervisor and load_estimator from their installed executables (as `ros2 run`
-would), on a private ROS_DOMAIN_ID with localhost discovery; waits until every node is
+would), on a private ROS_DOMAIN_ID with localhost discovery, once every section and key of
+the scenario (and of each -p) is one its node declares, of its type and range
+(dualarm_control/scenario_check.py: a misspelled name is refused with the closest known
+one); waits until every node is
 heard, runs the scenario to its end in lockstep (or, with --realtime, on the plant's
 wall-clock timer), stops the graph with SIGINT and checks every exit code.
 Records every topic to DIR/run.mcap (MCAP, rosbag2 profile, metadata.yaml beside it)
@@ -25,6 +29,7 @@ import sys
 
 from dualarm_control.load_estimator import STATUS_NAMES
 from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
+from dualarm_control.scenario_check import parse_assignment
 from dualarm_control.verdict import EXIT_CODES
 
 INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)
@@ -35,7 +40,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--scenario', default='paper_section4',
                         help='scenario name (scenarios/NAME.yaml) or a YAML path')
-    parser.add_argument('--strategy', default='force_compensation', choices=STRATEGIES)
+    parser.add_argument('--strategy', default=None, choices=STRATEGIES,
+                        help="the supervisor's (default: the scenario's, else "
+                             'force_compensation')
+    parser.add_argument('-p', '--param', action='append', default=[],
+                        metavar='NODE.NAME:=VALUE',
+                        help='set one parameter of one node over the scenario, as ros2 -p '
+                             '(the value read as YAML: 3.0 is a float, 3 an integer); '
+                             'repeatable')
     parser.add_argument('--duration', type=float, default=None,
                         help="simulated seconds (default: the scenario's)")
     parser.add_argument('--report', type=Path, default=Path('out/run'),
@@ -57,8 +69,13 @@ def main() -> int:
     if args.rate is not None and not args.rate > 0:
         parser.error(f'--rate must be > 0 Hz, got {args.rate:g}')
     try:
+        parameters: dict[str, dict] = {}
+        for text in args.param:
+            node, name, value = parse_assignment(text)
+            parameters.setdefault(node, {})[name] = value
         bag = None if args.no_record else (args.bag or args.report / 'run.mcap')
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
+                                parameters=parameters,
                                 duration=args.duration, report=args.report,
                                 domain_id=args.domain_id, progress=sys.stderr.isatty(),
                                 bag=bag, composed=args.composed, realtime=args.realtime,
@@ -68,8 +85,11 @@ def main() -> int:
               'started', file=sys.stderr)
         return INTERRUPTED
     except (FileNotFoundError, ValueError, RuntimeError) as error:
-        print(f'run_cell: {error}', file=sys.stderr)
+        for line in str(error).splitlines():
+            print(f'run_cell: {line}', file=sys.stderr)
         return 1
+    if not report['steps'] and report['failure']:
+        return _failed_at_start(report, args.report)
     rows = [
         ('scenario', Path(report['scenario']).stem),
         ('strategy', report['strategy']),
@@ -97,6 +117,19 @@ def main() -> int:
               file=sys.stderr)
         return INTERRUPTED
     return EXIT_CODES[report['verdict']['verdict']]
+
+
+def _failed_at_start(report: dict, folder: Path) -> int:
+    """Print why no step ran, with the FATAL lines of the nodes' logs; return 1."""
+    print(f"run_cell: FAILED: {report['failure']}", file=sys.stderr)
+    for log in sorted(folder.glob('*.log')):
+        for line in log.read_text(errors='replace').splitlines():
+            if line.startswith('[FATAL]'):
+                print(f'run_cell: {log.stem}: {line}', file=sys.stderr)
+    written = ', '.join(sorted(p.name for p in folder.iterdir()
+                               if p.name in ('report.json', 'run.png')))
+    print(f'  written: {folder}/{written or "nothing"} and the nodes\' logs')
+    return EXIT_CODES['failed']
 
 
 def _verdict_text(verdict: dict) -> str:

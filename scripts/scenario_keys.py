@@ -13,21 +13,12 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.force_control import FOLLOWER_PARAMETERS
-from dualarm_control.load_estimator import estimator_parameters
-from dualarm_control.nodes.health import WATCHDOG_PARAMETERS
-from dualarm_control.position_control import LEADER_PARAMETERS
-from dualarm_control.supervisor import supervisor_parameters
-from dualarm_sim.config import SIMULATOR_PARAMETERS
+from dualarm_control.scenario_check import node_parameters
 
 README = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'dualarm_control' / \
     'scenarios' / 'README.md'
 BEGIN, END = '<!-- keys: begin', '<!-- keys: end -->'
-NODES = (('plant_simulator', SIMULATOR_PARAMETERS),
-         ('leader_position_controller', LEADER_PARAMETERS),
-         ('follower_force_controller', FOLLOWER_PARAMETERS),
-         ('compensation_supervisor', supervisor_parameters() + WATCHDOG_PARAMETERS),
-         ('load_estimator', estimator_parameters() + WATCHDOG_PARAMETERS))
+NODES = tuple(node_parameters().items())        # the nodes' specs: one map
 
 
 def value_text(value) -> str:

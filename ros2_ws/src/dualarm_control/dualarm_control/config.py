@@ -10,6 +10,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 import math
 from pathlib import Path
+import re
 from typing import Any
 
 import numpy as np
@@ -80,10 +81,20 @@ def resolve(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> dict[s
     return {spec.name: spec.check(values.get(spec.name, spec.default)) for spec in specs}
 
 
+class RosYamlLoader(yaml.SafeLoader):
+    """YAML as ROS 2's parameter parser reads it: ``1e-3`` and ``-2E5`` are floats."""
+
+
+RosYamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$'),
+    list('-+0123456789'))
+
+
 def load_parameters_file(path: str | Path, node: str) -> dict[str, Any]:
     """Return ``node``'s ros__parameters from a ROS 2 parameters YAML (empty if absent)."""
     with open(path, encoding='utf-8') as stream:
-        content = yaml.safe_load(stream) or {}
+        content = yaml.load(stream, Loader=RosYamlLoader) or {}     # noqa: S506 - safe
     section = content.get(node) or content.get(f'/{node}') or {}
     return dict(section.get('ros__parameters', {}))
 

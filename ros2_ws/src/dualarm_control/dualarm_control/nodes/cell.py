@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 import contextlib
+import dataclasses
 from dataclasses import dataclass, field
 import fcntl
 import gc
@@ -38,6 +39,7 @@ import sys
 import tempfile
 import threading
 import time
+from typing import Any
 
 import numpy as np
 
@@ -154,7 +156,7 @@ class RunOptions:
     """What scripts/run_cell.py was asked for."""
 
     scenario: str = 'paper_section4'
-    strategy: str = 'force_compensation'
+    strategy: str | None = None      # None: the scenario's (its supervisor's), else the default
     duration: float | None = None
     report: Path = Path('out/run')
     domain_id: int | None = None
@@ -166,6 +168,8 @@ class RunOptions:
     control_period: float | None = None   # [s] the exchange; None: the scenario's
     priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
     extra: dict[str, list[str]] = field(default_factory=dict)
+    # run_cell.py -p NODE.NAME:=VALUE, checked (scenario_check.parse_assignment): by node
+    parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 class Interruption:
@@ -512,20 +516,39 @@ def run(options: RunOptions) -> dict:
     A stop signal before the first node is started raises KeyboardInterrupt; after that the
     run is stopped, cleaned up and reported with ``interrupted`` set.
     """
-    from dualarm_control.config import load_parameters_file
+    from dualarm_control.scenario_check import (
+        ScenarioError,
+        check_values,
+        node_parameters,
+        scenario_sections,
+    )
 
     interruption = Interruption()
     interruption.install()
     try:
-        if options.strategy not in STRATEGIES:
+        if options.strategy is not None and options.strategy not in STRATEGIES:
             raise ValueError(f'strategy must be one of {STRATEGIES}, got {options.strategy!r}')
         scenario = scenario_path(options.scenario)
-        plant = load_parameters_file(scenario, 'plant_simulator')
+        sections = scenario_sections(scenario)       # every section and key, before a start
+        specs = node_parameters()
+        problems = [line for node, values in options.parameters.items()
+                    for line in check_values(node, values, specs[node], '-p ')]
+        if problems:
+            raise ScenarioError('\n'.join(problems))
+        if options.strategy is None:                 # the scenario's own, else the default
+            supervisor = {spec.name: spec.default for spec in specs['compensation_supervisor']}
+            supervisor.update(sections.get('compensation_supervisor', {}))
+            supervisor.update(options.parameters.get('compensation_supervisor', {}))
+            options = dataclasses.replace(options, strategy=supervisor['strategy'])
+        plant = {**sections.get('plant_simulator', {}),
+                 **options.parameters.get('plant_simulator', {})}
         duration = options.duration if options.duration is not None else float(
             plant.get('duration', 0.0))
         if not duration > 0:
             raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
-        _check_trajectory(scenario, duration)
+        _check_trajectory({**sections.get('leader_position_controller', {}),
+                           **options.parameters.get('leader_position_controller', {})},
+                          duration)
         period = run_control_period(options, plant)
         options.report.mkdir(parents=True, exist_ok=True)
         lock = DomainLock(options.domain_id)
@@ -537,15 +560,14 @@ def run(options: RunOptions) -> dict:
         interruption.restore()
 
 
-def _check_trajectory(scenario: Path, duration: float) -> None:
+def _check_trajectory(section: Mapping[str, Any], duration: float) -> None:
     """Refuse a run the leader's trajectory cannot make safely (trajectory.check_duration)."""
-    from dualarm_control.config import load_parameters_file, resolve
+    from dualarm_control.config import resolve
     from dualarm_control.position_control import LEADER_PARAMETERS
     from dualarm_control.trajectory import check_duration, trajectory_from_parameters
 
-    section = load_parameters_file(scenario, 'leader_position_controller')
-    names = {spec.name for spec in LEADER_PARAMETERS}   # the node checks the rest itself
-    values = resolve(LEADER_PARAMETERS, {k: v for k, v in section.items() if k in names})
+    values = resolve(LEADER_PARAMETERS, {k: v for k, v in section.items()
+                                         if k not in ('use_sim_time',)})
     check_duration(trajectory_from_parameters(values), float(values['trajectory_start']),
                    duration)
 
@@ -584,6 +606,18 @@ def _overrides(options: RunOptions, duration: float, period: float) -> dict[str,
     return overrides
 
 
+def _parameters_file(options: RunOptions) -> Path | None:
+    """Write the -p parameters as a parameters file in the report folder (None: none)."""
+    if not options.parameters:
+        return None
+    import yaml
+
+    path = options.report / 'parameters.yaml'
+    path.write_text(yaml.safe_dump({node: {'ros__parameters': values}
+                                    for node, values in options.parameters.items()}))
+    return path
+
+
 def _run(options: RunOptions, scenario: Path, duration: float, period: float,
          domain_id: int, interruption: Interruption) -> dict:
     import rclpy
@@ -594,6 +628,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     steps = int(round(duration / period))
     env = _environment(domain_id)
     overrides = _overrides(options, duration, period)
+    given = _parameters_file(options)              # -p NODE.NAME:=VALUE, after the scenario
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
     use_dds_environment(env)
@@ -603,7 +638,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
         # each node picks its own section and the parameters it declares
         args = ['--ros-args', '--params-file',
                 str(share('dualarm_sim', 'config', 'plant_simulator.yaml')),
-                '--params-file', str(scenario)]
+                '--params-file', str(scenario)] + (
+                    ['--params-file', str(given)] if given else [])
         for override in sum(overrides.values(), []):
             args += ['-p', override]
     # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
@@ -636,6 +672,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
             files.append(scenario)
+            if given is not None and node in options.parameters:
+                files.append(given)
             args = [str(INSTALL / package / 'lib' / package / node), '--ros-args']
             for path in files:
                 args += ['--params-file', str(path)]

@@ -1,0 +1,128 @@
+"""run_cell.py checks a scenario and its -p parameters before anything starts (issue 20, 1).
+
+rclpy ignores a key that a node does not declare and kills a node given an integer for a
+float: the starter refuses both first, in one line each, with the fix; a node that still
+dies at start is reported by its FATAL line, not by a table of nan.
+"""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+from dualarm_control.config import load_parameters_file
+from dualarm_control.scenario_check import ScenarioError, parse_assignment, scenario_sections
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios'
+
+
+def run_cell(*args, timeout=300):
+    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def scenario(tmp_path, text):
+    path = tmp_path / 'scenario.yaml'
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(('text', 'expected'), [
+    ('plant_simulator:\n  ros__parameters:\n    load_mas: 3.0\n',
+     "plant_simulator: unknown parameter 'load_mas'; did you mean load_mass?"),
+    ('leader_position_controller:\n  ros__parameters:\n    omgea: 40.0\n',
+     "leader_position_controller: unknown parameter 'omgea'; did you mean omega?"),
+    ('plant_simulater:\n  ros__parameters:\n    load_mass: 3.0\n',
+     "unknown node section 'plant_simulater'; did you mean plant_simulator?"),
+    ('plant_simulator:\n  ros__parameters:\n    load_mass: 3\n',
+     'plant_simulator: load_mass: 3: a float parameter: write 3.0'),
+    ('leader_position_controller:\n  ros__parameters:\n    gravity: [0, 0, -9.81]\n',
+     'gravity: [0, 0, -9.81]: a list of floats: write [0.0, 0.0, -9.81]'),
+    ('plant_simulator:\n  ros__parameters:\n    load_mass: -3.0\n',
+     'load_mass: -3.0: is outside the accepted range'),
+    ('compensation_supervisor:\n  ros__parameters:\n    strategy: force\n',
+     "strategy: 'force': expected one of"),
+    ('plant_simulator:\n  ros__parameters:\n    load_mass: [3.0\n',
+     'not valid YAML (line 4, column 1)'),
+])
+def test_a_bad_scenario_is_refused_in_one_line_before_anything_starts(tmp_path, text,
+                                                                      expected):
+    report = tmp_path / 'report'
+    result = run_cell('--scenario', scenario(tmp_path, text), '--report', report)
+    assert result.returncode == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0], result.stderr
+    assert lines[0].startswith('run_cell: ') and result.stdout == ''
+    assert not report.exists()                      # nothing was started or written
+
+
+def test_a_missing_file_and_a_bad_assignment_are_one_line_too(tmp_path):
+    result = run_cell('--scenario', tmp_path / 'none.yaml')
+    assert result.returncode == 1
+    assert result.stderr.strip() == f'run_cell: scenario file not found: {tmp_path}/none.yaml'
+    for assignment, expected in (
+            ('plant_simulator.load_mas:=3.0', 'did you mean load_mass?'),
+            ('plant_simulator.load_mass:=3', 'a float parameter: write 3.0'),
+            ('plant.load_mass:=3.0', "unknown node 'plant'"),
+            ('load_mass:=3.0', 'expected NODE.NAME:=VALUE'),
+            ('plant_simulator.duration:=2.0', 'the starter sets duration; use --duration')):
+        result = run_cell('-p', assignment, '--report', tmp_path / 'report')
+        assert result.returncode == 1 and result.stderr.count('\n') == 1, result.stderr
+        assert expected in result.stderr
+
+
+def test_a_parameter_set_with_p_reaches_its_node(tmp_path):
+    result = run_cell('-p', 'plant_simulator.load_mass:=3.0', '--duration', '0.2',
+                      '--no-record', '--report', tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['load_truth']['mass_kg'] == 3.0       # the scenario's is 8 kg
+
+
+def test_the_scenario_s_own_strategy_runs_unless_one_is_asked_for(tmp_path):
+    assert load_parameters_file(SCENARIOS / 'lift_and_carry.yaml',
+                                'compensation_supervisor')['strategy'] == 'load_estimation'
+    result = run_cell('--scenario', 'lift_and_carry', '--duration', '0.1', '--no-record',
+                      '--composed', '--report', tmp_path)
+    assert result.returncode in (0, 3), result.stdout + result.stderr
+    assert json.loads((tmp_path / 'report.json').read_text())['strategy'] == 'load_estimation'
+
+
+def test_a_node_that_dies_at_start_is_reported_by_its_fatal_line(tmp_path):
+    # a string the spec takes but no arm model has: only the node finds out
+    result = run_cell('-p', 'leader_position_controller.arm:=nosucharm', '--duration', '0.2',
+                      '--no-record', '--report', tmp_path)
+    assert result.returncode == 1
+    assert "nodes died at start: ['leader_position_controller']" in result.stderr
+    assert ("leader_position_controller: [FATAL]" in result.stderr
+            and "unknown arm 'nosucharm'" in result.stderr), result.stderr
+    assert 'nan' not in result.stdout and 'leader torque' not in result.stdout
+
+
+def test_every_shipped_parameters_file_passes_and_floats_read_as_ros_reads_them(tmp_path):
+    files = sorted(SCENARIOS.glob('*.yaml')) + [
+        ROOT / 'ros2_ws' / 'src' / 'dualarm_sim' / 'config' / 'plant_simulator.yaml']
+    for path in files:
+        assert scenario_sections(path), path
+    path = scenario(tmp_path, 'plant_simulator:\n  ros__parameters:\n    dt: 1e-3\n')
+    assert scenario_sections(path)['plant_simulator']['dt'] == 0.001
+    assert load_parameters_file(path, 'plant_simulator')['dt'] == 0.001
+    assert parse_assignment('load_estimator.wrench_delay:=2e-3')[2] == 0.002
+    with pytest.raises(ScenarioError, match='expected only ros__parameters'):
+        scenario_sections(scenario(tmp_path, 'plant_simulator:\n  load_mass: 3.0\n'))
+
+
+@pytest.mark.parametrize('script', ['estimate_from_bag.py', 'replay_strategies.py'])
+def test_the_bag_scripts_check_their_parameters_files_the_same_way(tmp_path, script):
+    bag = tmp_path / 'run.mcap'
+    bag.write_bytes(b'')                               # refused before it is read
+    path = scenario(tmp_path, 'load_estimator:\n  ros__parameters:\n    wrench_delai: 0.0\n')
+    result = subprocess.run([sys.executable, str(ROOT / 'scripts' / script), str(bag),
+                             '--params-file', str(path)], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 2
+    assert "unknown parameter 'wrench_delai'; did you mean wrench_delay?" in result.stderr
