@@ -54,3 +54,6 @@ if [ "$_dualarm_localhost" = 1 ]; then
   unset ROS_STATIC_PEERS ROS_LOCALHOST_ONLY RMW_FASTRTPS_USE_QOS_FROM_XML
 fi
 unset _dualarm_root _dualarm_localhost
+# No ROS_DOMAIN_ID is set here: run_cell.py takes a free one of 100-199 (or --domain-id N)
+# and prints it ("run_cell: ROS_DOMAIN_ID=N ..."); to listen in from this shell while it
+# runs: export ROS_DOMAIN_ID=N.

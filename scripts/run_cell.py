@@ -77,7 +77,7 @@ def main() -> int:
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 parameters=parameters,
                                 duration=args.duration, report=args.report,
-                                domain_id=args.domain_id, progress=sys.stderr.isatty(),
+                                domain_id=args.domain_id, progress=True,
                                 bag=bag, composed=args.composed, realtime=args.realtime,
                                 control_period=None if args.rate is None else 1.0 / args.rate))
     except KeyboardInterrupt as interrupt:        # before any node was started
@@ -95,8 +95,7 @@ def main() -> int:
         ('strategy', report['strategy']),
         ('clock', report['clock_mode']),
         ('simulated time', f"{report['sim_time_s']:.3f} s ({report['steps']} steps)"),
-        ('wall time', f"{report['wall_time_s']:.1f} s "
-                      f"(x{report['real_time_factor']:.2f} real time)"),
+        ('wall time', _wall_text(report)),
         *_realtime_rows(report['realtime']),
         ('leader torque / limit, max', f"{report['leader_torque_over_limit_max']:.3f}"),
         ('leader steps at a limit', str(report['leader_steps_at_torque_limit'])),
@@ -117,6 +116,14 @@ def main() -> int:
               file=sys.stderr)
         return INTERRUPTED
     return EXIT_CODES[report['verdict']['verdict']]
+
+
+def _wall_text(report: dict) -> str:
+    """Return the run's wall time in all and the simulation's rate while it stepped."""
+    factor = report['real_time_factor']
+    stepping = report['sim_time_s'] / factor if factor > 0 else float('nan')
+    return (f"{report['wall_time_s']:.1f} s in all (start, run, stop); stepping "
+            f"{stepping:.1f} s: x{factor:.2f} real time")
 
 
 def _failed_at_start(report: dict, folder: Path) -> int:

@@ -1,6 +1,6 @@
 """scripts/replay_strategies.py: one recorded run's inputs through every strategy, offline.
 
-A lockstep run with Strategy 1 (its estimate arrives at 0.75 s and the split fades in) is
+A lockstep run with Strategy 1 (its estimate arrives at 1.05 s and the split fades in) is
 recorded; replayed, the recorded strategy gives the bag's own wrenches at every step to
 the bit (the supervisor's code, the exchange protocol's join, the bag's estimate), and
 every other strategy answers every step.

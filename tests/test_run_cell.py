@@ -29,6 +29,10 @@ def test_a_short_default_run_reports_what_happened(tmp_path):
     assert 0 < report['leader_torque_over_limit_max'] < 1.0     # early in the path
     assert (tmp_path / 'run.png').read_bytes()[:4] == b'\x89PNG'
     assert 'verdict                      within_bounds' in result.stdout
+    # piped, not a terminal: the domain to listen in on, progress as lines with the rate
+    assert 'run_cell: ROS_DOMAIN_ID=1' in result.stderr       # a private one, 100-199
+    assert 'run_cell: 0.300 / 0.3 s simulated in ' in result.stderr
+    assert 'in all (start, run, stop); stepping ' in result.stdout
     assert report['verdict']['verdict'] == 'within_bounds' and not report['verdict']['reasons']
     # the estimator's last word and the simulator's truth, side by side
     assert report['load_truth']['mass_kg'] == 8.0

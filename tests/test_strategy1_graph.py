@@ -19,7 +19,7 @@ from dualarm_sim.closed_loop import run_scenario, scenario_values
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'paper_section4.yaml'
-DURATION = 1.5   # [s]: the estimate converges at 0.75 s, the handover ends 0.2 s later
+DURATION = 1.5   # [s]: the estimate is taken at 1.05 s, the handover ends 0.2 s later
 
 
 def test_the_graph_estimates_the_load_then_shares_it(tmp_path):
@@ -67,7 +67,7 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     """The issue's case: 8 kg with gravity along the transport, no leader joint at a limit.
 
     The full 3.9 s path runs in-process for all three strategies; the graph runs its first
-    2 s (the estimate converges at 1.9 s) and must match the in-process twin to the bit.
+    2 s (the estimate is taken at 1.85 s) and must match the in-process twin to the bit.
     """
     values = scenario_values(LIFT)
     alone = run_scenario(values, strategy='none')

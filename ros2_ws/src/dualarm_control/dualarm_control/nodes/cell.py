@@ -501,6 +501,26 @@ class Monitor:
             raise RuntimeError(f'/sim/start refused: {future.result().message}')
 
 
+PROGRESS_LINE_PERIOD = 2.0    # [s] wall time between two progress lines when not a terminal
+
+
+class _ProgressLines:
+    """Progress on a pipe or a file: a line every PROGRESS_LINE_PERIOD with rate and ETA."""
+
+    def __init__(self) -> None:
+        self.next = time.monotonic() + PROGRESS_LINE_PERIOD
+
+    def __call__(self, sim: float, duration: float, wall: float, final: bool = False) -> None:
+        now = time.monotonic()
+        if now < self.next and not final:
+            return
+        self.next = now + PROGRESS_LINE_PERIOD
+        rate = sim / wall if wall > 0 else 0.0
+        eta = (duration - sim) / rate if rate > 0 else float('nan')
+        print(f'run_cell: {sim:.3f} / {duration:g} s simulated in {wall:.1f} s wall '
+              f'(x{rate:.2f} real time), ETA {eta:.0f} s', file=sys.stderr, flush=True)
+
+
 def _progress(sim: float, duration: float, wall: float) -> None:
     width = 30
     done = min(sim / duration, 1.0) if duration > 0 else 1.0
@@ -552,6 +572,10 @@ def run(options: RunOptions) -> dict:
         period = run_control_period(options, plant)
         options.report.mkdir(parents=True, exist_ok=True)
         lock = DomainLock(options.domain_id)
+        if options.progress:
+            print(f'run_cell: ROS_DOMAIN_ID={lock.domain_id}, discovery localhost only (to '
+                  f'listen in: source scripts/env.sh; export ROS_DOMAIN_ID={lock.domain_id})',
+                  file=sys.stderr, flush=True)
         try:
             return _run(options, scenario, duration, period, lock.domain_id, interruption)
         finally:
@@ -723,10 +747,15 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
         last = (steps - 1) * to_nanoseconds(period)
         tracking = monitor.messages['/leader/tracking']
 
-        def tick():
+        lines = None if sys.stderr.isatty() else _ProgressLines()
+
+        def tick(final=False):
             if options.progress:
                 newest = max(tracking) * 1e-9 if tracking else 0.0
-                _progress(newest, duration, time.monotonic() - sim_start)
+                if lines is None:
+                    _progress(newest, duration, time.monotonic() - sim_start)
+                else:
+                    lines(newest, duration, time.monotonic() - sim_start, final)
 
         if options.realtime:
             # the plant steps on its own; it says when it reached the duration
@@ -744,8 +773,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
                 monitor.spin_while_busy()       # the answers to the stop's last states
         sim_wall = time.monotonic() - sim_start
         if options.progress:
-            tick()
-            sys.stderr.write('\n')
+            tick(final=True)
+            if lines is None:
+                sys.stderr.write('\n')
         target = _recording_target(monitor, options.realtime, last, to_nanoseconds(period))
         monitor.spin_until(recorded_to_the_end, 10.0, 'the recorder to write the last step')
         if died():
@@ -795,7 +825,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     report = _report(options, scenario, monitor, steps, period, sim_wall,
                      time.monotonic() - wall_start, exits, failure, recorded,
                      interruption.received, usage, scheduled)
-    _plots(monitor, options.report, steps)
+    _plots(monitor, options.report, steps,
+           f"{Path(scenario).stem}, strategy {options.strategy}, "
+           f"{'realtime' if options.realtime else 'lockstep'}")
     return report
 
 
@@ -1058,7 +1090,7 @@ def _estimate_report(monitor: Monitor) -> dict:
     return {'load_estimate': estimate, 'load_truth': truth, 'load_estimate_error': errors}
 
 
-def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
+def _plots(monitor: Monitor, folder: Path, steps: int, heading: str) -> None:
     import matplotlib
 
     matplotlib.use('Agg')
@@ -1105,11 +1137,38 @@ def _plots(monitor: Monitor, folder: Path, steps: int) -> None:
         axes[1, 0].set_title('sensor forces: leader (solid), follower (dotted)')
         axes[1, 0].legend(fontsize=6, ncol=2)
     _plot_estimate(monitor, axes[2])
+    _mark_events(monitor, steps, axes.ravel())
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
+    fig.suptitle(heading)
     fig.tight_layout()
     fig.savefig(folder / 'run.png', dpi=100)
     plt.close(fig)
+
+
+def _mark_events(monitor: Monitor, steps: int, axes) -> None:
+    """Shade where compensation was active; a line where the estimate first converged."""
+    status = _series(monitor, '/compensation/status', steps)
+    spans, start = [], None
+    for message in status:
+        t = _stamp(message) * 1e-9
+        if message.compensation_active and start is None:
+            start = t
+        elif not message.compensation_active and start is not None:
+            spans.append((start, t))
+            start = None
+    if start is not None:
+        spans.append((start, _stamp(status[-1]) * 1e-9))
+    converged = next((_stamp(m) * 1e-9 for m in monitor.estimates if m.status == 1), None)
+    for ax in axes:
+        for index, (begin, end) in enumerate(spans):
+            ax.axvspan(begin, end, color='tab:orange', alpha=0.12,
+                       label='compensation active' if index == 0 else None)
+        if converged is not None:
+            ax.axvline(converged, color='tab:green', linestyle='-.', linewidth=1.0,
+                       label='estimate converged')
+    if spans or converged is not None:
+        axes[1].legend(fontsize=7)
 
 
 def _plot_estimate(monitor: Monitor, axes) -> None:
