@@ -6,7 +6,8 @@ What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
   type's full .msg text with every dependency appended after a line of 80 ``=`` and
   ``MSG: pkg/Name`` (what ``mcap_ros2`` and rosbag2 parse);
 - one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles``
-  (YAML, as rosbag2 writes it);
+  (YAML, as rosbag2 writes it: the publishers' own QoS, :func:`qos_yaml`, so that a latched
+  topic is replayed transient local), the same in metadata.yaml;
 - each message with its log time (reception) and publish time (the header stamp when it
   has one) in nanoseconds;
 - small chunks (64 KiB by default) closed as they fill, and closed anyway once the oldest
@@ -45,6 +46,33 @@ DEFAULT_QOS = ('- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n'
                '  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n'
                '  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n'
                '    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n')
+
+
+# rmw's enum values, as rosbag2 writes them (rmw_qos_*_policy_e)
+RELIABLE, BEST_EFFORT = 1, 2
+TRANSIENT_LOCAL, VOLATILE = 1, 2
+
+
+def qos_yaml(reliability: int = RELIABLE, durability: int = VOLATILE, depth: int = 0,
+             history: int = 3) -> str:
+    """Return one offered QoS profile as rosbag2's ``offered_qos_profiles`` YAML.
+
+    ``reliability`` and ``durability`` as rmw numbers them (1 reliable / transient local,
+    2 best effort / volatile); deadline, lifespan and liveliness at rmw's defaults.
+    """
+    return (f'- history: {int(history)}\n  depth: {int(depth)}\n'
+            f'  reliability: {int(reliability)}\n  durability: {int(durability)}\n'
+            + DEFAULT_QOS.split('  durability: 2\n', 1)[1])
+
+
+def offered_qos(qos_text: str) -> tuple[int, int]:
+    """Return (reliability, durability) of an ``offered_qos_profiles`` text (its first)."""
+    values = {}
+    for line in qos_text.splitlines():
+        key, _, value = line.strip().lstrip('- ').partition(':')
+        if key in ('reliability', 'durability') and key not in values and value.strip():
+            values[key] = int(value)
+    return values.get('reliability', RELIABLE), values.get('durability', VOLATILE)
 
 
 def _msg_file(package: str, name: str) -> Path:
@@ -161,6 +189,7 @@ class BagWriter:
         self._writer.start(profile='ros2', library='dualarm_control.bag')
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, tuple[int, str]] = {}
+        self._qos: dict[str, str] = {}
         self.counts: dict[str, int] = {}
         self.first_ns: int | None = None
         self.last_ns = 0
@@ -176,6 +205,7 @@ class BagWriter:
             channel = self._writer.register_channel(
                 topic, 'cdr', self._schemas[ros2_type], {'offered_qos_profiles': qos_yaml})
             self._channels[topic] = (channel, ros2_type)
+            self._qos[topic] = qos_yaml
             self.counts[topic] = 0
 
     def write(self, topic: str, data: bytes, log_time_ns: int,
@@ -220,21 +250,24 @@ class BagWriter:
         if self._fsync:
             self._stream.fsync()
         self._stream.close()
-        write_metadata(self.path, {t: (ros2_type, self.counts[t])
+        write_metadata(self.path, {t: (ros2_type, self.counts[t], self._qos[t])
                                    for t, (_, ros2_type) in self._channels.items()},
                        self.first_ns or 0, self.last_ns)
 
 
-def write_metadata(path: Path, topics: dict[str, tuple[str, int]], first_ns: int,
+def write_metadata(path: Path, topics: dict[str, tuple[str, int, str]], first_ns: int,
                    last_ns: int) -> Path:
-    """Write rosbag2's metadata.yaml for one MCAP file (version 9, Jazzy)."""
+    """Write rosbag2's metadata.yaml for one MCAP file (version 9, Jazzy).
+
+    :param topics: by name, the type, the message count and the offered QoS YAML.
+    """
     lines = ['rosbag2_bagfile_information:', '  version: 9', '  storage_identifier: mcap',
              '  duration:', f'    nanoseconds: {max(last_ns - first_ns, 0)}',
              '  starting_time:', f'    nanoseconds_since_epoch: {first_ns}',
-             f'  message_count: {sum(count for _, count in topics.values())}',
+             f'  message_count: {sum(count for _, count, _ in topics.values())}',
              '  topics_with_message_count:']
-    for topic, (type_name, count) in sorted(topics.items()):
-        qos = DEFAULT_QOS.replace('\n', '\\n')
+    for topic, (type_name, count, qos_text) in sorted(topics.items()):
+        qos = qos_text.replace('\n', '\\n')
         lines += ['    - topic_metadata:', f'        name: {topic}',
                   f'        type: {type_name}', '        serialization_format: cdr',
                   f'        offered_qos_profiles: "{qos}"', '        type_description_hash: ""',
@@ -244,11 +277,29 @@ def write_metadata(path: Path, topics: dict[str, tuple[str, int]], first_ns: int
               f'    - path: {path.name}', '      starting_time:',
               f'        nanoseconds_since_epoch: {first_ns}', '      duration:',
               f'        nanoseconds: {max(last_ns - first_ns, 0)}',
-              f'      message_count: {sum(count for _, count in topics.values())}',
+              f'      message_count: {sum(count for _, count, _ in topics.values())}',
               '  custom_data: ~', '  ros_distro: jazzy']
     target = path.parent / 'metadata.yaml'
     target.write_text('\n'.join(lines) + '\n')
     return target
+
+
+def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:
+    """Return each topic of a bag with its type and offered QoS YAML, as far as readable."""
+    schemas: dict[int, str] = {}
+    topics: dict[str, tuple[str, str]] = {}
+    with open(path, 'rb') as stream:
+        try:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    topics.setdefault(record.topic, (
+                        schemas.get(record.schema_id, ''),
+                        record.metadata.get('offered_qos_profiles', DEFAULT_QOS)))
+        except (McapError, EOFError, struct.error):
+            pass
+    return topics
 
 
 def read_messages(path: str | Path) -> Iterator[tuple[str, str, bytes, int, int]]:

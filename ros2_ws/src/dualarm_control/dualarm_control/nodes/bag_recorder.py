@@ -3,7 +3,8 @@
 Subscribes raw (no deserialization) to every topic it discovers, or to ``topics`` only, and
 writes each message with its reception time as log time and, for types that start with a
 header or a time stamp, that stamp as publish time (read from the CDR bytes). A topic whose
-publishers are transient local is subscribed transient local, so latched values are kept.
+publishers are transient local is subscribed transient local, so latched values are kept,
+and its publishers' QoS (reliability, durability, depth) is what the bag says they offered.
 Five times a second it publishes ``/recorder/status`` (std_msgs/String, JSON:
 ``{"messages": {topic: count}, "newest_stamp_ns": {topic: stamp}}``, the stamp being the
 newest header stamp written), so that whoever stops it can first wait for the last message of
@@ -26,7 +27,15 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from dualarm_control.bag import BagWriter, msg_definition
+from dualarm_control.bag import (
+    BEST_EFFORT,
+    RELIABLE,
+    TRANSIENT_LOCAL,
+    VOLATILE,
+    BagWriter,
+    msg_definition,
+    qos_yaml,
+)
 from dualarm_control.config import ParameterSpec
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
@@ -89,12 +98,15 @@ class BagRecorder(Node):
                 continue
             type_name = types[0]
             msg_type = _message_class(type_name)
-            latched = any(info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                          for info in self.get_publishers_info_by_topic(topic))
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            if not offered:
+                continue        # seen by a subscriber only: its QoS is the publisher's to say
+            latched = any(profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                          for profile in offered)
             qos = (QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched
                    else QoSProfile(depth=DEPTH, reliability=LOOP_QOS.reliability))
-            self._writer.add_topic(topic, type_name)
+            self._writer.add_topic(topic, type_name, _offered_yaml(offered, latched))
             self._stamped[topic] = _starts_with_stamp(type_name)
             self._subs[topic] = self.create_subscription(
                 msg_type, topic, lambda data, t=topic: self.message_callback(t, data), qos,
@@ -129,6 +141,14 @@ class BagRecorder(Node):
         self._writer.close()
         self.get_logger().info(f'wrote {sum(self._writer.counts.values())} messages to '
                                f'{self._writer.path}')
+
+
+def _offered_yaml(offered: list, latched: bool) -> str:
+    """Return the offered QoS of a topic's publishers (the first's) as rosbag2 writes it."""
+    reliable = not offered or any(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    return qos_yaml(RELIABLE if reliable else BEST_EFFORT,
+                    TRANSIENT_LOCAL if latched else VOLATILE,
+                    depth=offered[0].depth if offered else 0)
 
 
 def _message_class(type_name: str):
