@@ -10,7 +10,9 @@ fed through the node's message conversions) over the bag's /leader/joint_states,
 (each stamp's four in the stream's order): the order the recorder received them across
 topics is its own, not the live estimator's, and a stamp completed after a newer one is
 skipped by the stream. Parameters as the node takes them: the load_estimator section of each
---params-file (e.g. the run's scenario), then -p overrides. Prints the estimate with its
+--params-file (e.g. the run's scenario), then -p overrides; without --params-file, those the
+bag says the live node ran with (its dualarm_run metadata: run_cell.py's bags), which it
+says it uses. Prints the estimate with its
 standard deviations; with --json writes mass_kg, com_m, com_frame, inertia_kgm2 (about the
 centre of mass), std, condition_number, samples, status. When the bag also holds the live
 node's /load_estimate, the estimate at the stamp of its last one is compared with it.
@@ -24,7 +26,7 @@ import sys
 import numpy as np
 import yaml
 
-from dualarm_control.bag import read_messages
+from dualarm_control.bag import read_messages, read_run
 from dualarm_control.config import ConfigError, RosYamlLoader, resolve
 from dualarm_control.load_estimator import (
     STATUS_NAMES,
@@ -38,8 +40,18 @@ TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'fol
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
 
 
-def _values(files: list[Path], overrides: list[str]) -> dict:
+def _values(files: list[Path], overrides: list[str], bag: Path) -> dict:
     given = {}
+    if not files:
+        run = read_run(bag)
+        if run is not None and 'load_estimator' in run.get('parameters', {}):
+            names = {spec.name for spec in estimator_parameters()}     # not the watchdog's
+            given = {k: v for k, v in run['parameters']['load_estimator'].items() if k in names}
+            print(f"estimate_from_bag: the live node's parameters, from the bag (scenario "
+                  f"{run.get('scenario')})", file=sys.stderr)
+        else:
+            print('estimate_from_bag: the bag does not say its parameters and no '
+                  '--params-file: the node defaults', file=sys.stderr)
     for path in files:                 # every section and key checked, as run_cell does
         given.update(scenario_sections(path).get('load_estimator', {}))
     for override in overrides:
@@ -131,7 +143,7 @@ def main() -> int:
         print(f'estimate_from_bag: no such bag: {args.bag}', file=sys.stderr)
         return 1
     try:
-        values = _values(args.params_file, args.overrides)
+        values = _values(args.params_file, args.overrides, args.bag)
     except (ConfigError, OSError, yaml.YAMLError) as error:
         print(f'estimate_from_bag: {error}', file=sys.stderr)
         return 2

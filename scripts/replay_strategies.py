@@ -8,7 +8,8 @@ Reads the supervisor's inputs from an MCAP bag of a lockstep run (both arms' joi
 states and wrist readings, the leader's reference and tracking, /load_estimate) in the
 order they were recorded, joins them by stamp as the node does (exchange.StampJoin) and
 steps a fresh Supervisor per strategy (built from the compensation_supervisor section of
---params-file, the run's scenario, as the node builds it). Open loop: every strategy
+--params-file, the run's scenario, as the node builds it; without it, from the parameters
+the bag says the live node ran with). Open loop: every strategy
 answers the same recorded states, so this shows what each would have asked of the arms,
 not what the arms would then have done (for that, scripts/compare_strategies.py runs the
 closed loop). The recorded strategy's answers must equal the bag's
@@ -23,7 +24,7 @@ import sys
 
 import numpy as np
 
-from dualarm_control.bag import read_messages
+from dualarm_control.bag import read_messages, read_run
 from dualarm_control.config import (
     ConfigError,
     arm_from_parameters,
@@ -171,16 +172,21 @@ def main() -> int:
     if not args.bag.is_file():
         print(f'replay_strategies: no such bag: {args.bag}', file=sys.stderr)
         return 1
+    run = read_run(args.bag) if args.params_file is None else None
+    recorded = (run or {}).get('parameters', {}).get('compensation_supervisor')
     try:
-        section = ({} if args.params_file is None
-                   else scenario_sections(args.params_file).get('compensation_supervisor', {}))
+        section = (scenario_sections(args.params_file).get('compensation_supervisor', {})
+                   if args.params_file is not None else
+                   {k: v for k, v in (recorded or {}).items()
+                    if k in {spec.name for spec in supervisor_parameters()}})
         values = resolve(supervisor_parameters(), section)
     except (ConfigError, OSError) as error:
         print(f'replay_strategies: {error}', file=sys.stderr)
         return 2
     if args.params_file is None:
-        print('replay_strategies: no --params-file: the supervisor defaults (the paper cell)',
-              file=sys.stderr)
+        print("replay_strategies: the live supervisor's parameters, from the bag" if recorded
+              else 'replay_strategies: the bag does not say its parameters and no '
+                   '--params-file: the supervisor defaults (the paper cell)', file=sys.stderr)
     result = replay(args.bag, values, args.strategies)
     recorded_strategy = values['strategy']
     report = {'bag': str(args.bag), 'recorded_strategy': recorded_strategy,

@@ -98,7 +98,7 @@ def test_a_node_that_dies_at_start_is_reported_by_its_fatal_line(tmp_path):
                       '--no-record', '--report', tmp_path)
     assert result.returncode == 1
     assert "nodes died at start: ['leader_position_controller']" in result.stderr
-    assert ("leader_position_controller: [FATAL]" in result.stderr
+    assert ('leader_position_controller: [FATAL]' in result.stderr
             and "unknown arm 'nosucharm'" in result.stderr), result.stderr
     assert 'nan' not in result.stdout and 'leader torque' not in result.stdout
 

@@ -10,6 +10,9 @@ What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
   topic is replayed transient local), the same in metadata.yaml;
 - each message with its log time (reception) and publish time (the header stamp when it
   has one) in nanoseconds;
+- what the run was (:meth:`BagWriter.add_run`): an MCAP metadata record ``dualarm_run``
+  (the scenario's path, the strategy, and each node's resolved parameters as JSON, by node
+  name) and the scenario file as an attachment, read back by :func:`read_run`;
 - small chunks (64 KiB by default) closed as they fill, and closed anyway once the oldest
   message not yet written out is ``flush_period`` old (0.5 s of wall time by default):
   checked at each write and by :meth:`BagWriter.flush_if_due` or :meth:`BagWriter.flush`,
@@ -34,7 +37,7 @@ import struct
 import time
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Schema
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
@@ -48,6 +51,7 @@ DEFAULT_QOS = ('- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n'
                '    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n')
 
 
+RUN_METADATA = 'dualarm_run'     # the MCAP metadata record of what the run was
 # rmw's enum values, as rosbag2 writes them (rmw_qos_*_policy_e)
 RELIABLE, BEST_EFFORT = 1, 2
 TRANSIENT_LOCAL, VOLATILE = 1, 2
@@ -208,6 +212,21 @@ class BagWriter:
             self._qos[topic] = qos_yaml
             self.counts[topic] = 0
 
+    def add_run(self, run: dict, scenario_text: str | None = None) -> None:
+        """Record what the run was: ``run`` as metadata ``dualarm_run``, the scenario file.
+
+        ``run``'s values go in as JSON (MCAP metadata holds strings), e.g. ``parameters``:
+        each node's resolved parameters by node name.
+        """
+        import json
+
+        self._writer.add_metadata(RUN_METADATA, {key: json.dumps(value)
+                                                 for key, value in run.items()})
+        if scenario_text is not None:
+            now = time.time_ns()
+            self._writer.add_attachment(now, now, 'scenario.yaml', 'application/yaml',
+                                        scenario_text.encode())
+
     def write(self, topic: str, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> None:
         """Write one serialized (CDR) message of a declared topic."""
@@ -282,6 +301,29 @@ def write_metadata(path: Path, topics: dict[str, tuple[str, int, str]], first_ns
     target = path.parent / 'metadata.yaml'
     target.write_text('\n'.join(lines) + '\n')
     return target
+
+
+def read_run(path: str | Path) -> dict | None:
+    """Return a bag's ``dualarm_run`` metadata (JSON values decoded) and its scenario text.
+
+    None when the bag has none (a bag not written by the cell's recorder). The scenario
+    file's text, if attached, is under ``scenario_text``.
+    """
+    import json
+
+    run, text = None, None
+    with open(path, 'rb') as stream:
+        try:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Metadata) and record.name == RUN_METADATA:
+                    run = {key: json.loads(value) for key, value in record.metadata.items()}
+                elif isinstance(record, Attachment) and record.name == 'scenario.yaml':
+                    text = record.data.decode(errors='replace')
+        except (McapError, EOFError, struct.error):
+            pass
+    if run is not None and text is not None:
+        run['scenario_text'] = text
+    return run
 
 
 def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:

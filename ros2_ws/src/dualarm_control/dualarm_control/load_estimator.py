@@ -990,7 +990,7 @@ def estimator_parameters():
                       'Savitzky-Golay half window h (2h+1 samples, h samples late) [1]', 1, 50),
         ParameterSpec('wrench_delay', default.wrench_delay,
                       'a reading stamped t is of the motion at t - this - wrench_delay_periods '
-                      'control periods (a sensor chain\'s latency) [s]', 0.0, 1.0),
+                      "control periods (a sensor chain's latency) [s]", 0.0, 1.0),
         ParameterSpec('wrench_delay_periods', 0.0,
                       'more delay, in control periods: 0.5 pairs a reading with the middle of '
                       'the period over which a held command kept the acceleration about '

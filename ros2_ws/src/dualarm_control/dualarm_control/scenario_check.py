@@ -229,3 +229,32 @@ def parse_assignment(text: str) -> tuple[str, str, Any]:
     if problems:
         raise ScenarioError('\n'.join(problems))
     return node, name, value
+
+
+def resolved_parameters(files: Mapping[str, list[Path]], given: Mapping[str, Mapping[str, Any]],
+                        starter: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Return what each node runs with: its specs' defaults, its files in order, then -p.
+
+    :param files: by node, the parameters files it is given (each checked), in order.
+    :param given: by node, the run's -p values; ``starter`` the starter's own, last.
+    """
+    nodes = node_parameters()
+    result = {}
+    for node, specs in nodes.items():
+        values = {spec.name: spec.default for spec in specs}
+        for path in files.get(node, ()):
+            values.update(scenario_sections(path).get(node, {}))
+        values.update(given.get(node, {}))
+        values.update(starter.get(node, {}))
+        result[node] = {name: (list(value) if isinstance(value, tuple) else value)
+                        for name, value in values.items() if name not in ROS_PARAMETERS}
+    return result
+
+
+def assignment_values(assignments: list[str]) -> dict[str, Any]:
+    """Return the values of ``name:=value`` strings (as ros2 reads them: YAML)."""
+    values = {}
+    for text in assignments:
+        name, _, raw = text.partition(':=')
+        values[name] = yaml.load(raw, Loader=RosYamlLoader) if raw.strip() else ''  # noqa: S506
+    return values

@@ -20,6 +20,7 @@ writes out and fsyncs the open one even if no message comes. So a kill loses at 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import struct
 import time
 
@@ -48,6 +49,10 @@ RECORDER_PARAMETERS = (
                   10.0),
     ParameterSpec('status_period', 0.2, 'how often to publish /recorder/status [s]', 0.01,
                   10.0),
+    ParameterSpec('run_file', '',
+                  'a JSON file of what the run is ({"run": {...}, "scenario_text": ...}, the '
+                  "starter's): into the bag as its dualarm_run metadata and the scenario as an "
+                  'attachment; empty: none'),
     ParameterSpec('flush_period', 0.5,
                   'close, write out and fsync the open chunk at the latest this long after '
                   'its first message: what a killed recorder loses at most [s]', 0.01, 10.0),
@@ -78,6 +83,9 @@ class BagRecorder(Node):
         values = declare_all(self, RECORDER_PARAMETERS)
         self._wanted = {t for t in values['topics'] if t}
         self._writer = BagWriter(values['path'], flush_period=values['flush_period'])
+        if values['run_file']:
+            described = json.loads(Path(values['run_file']).read_text())
+            self._writer.add_run(described['run'], described.get('scenario_text'))
         self._stamped: dict[str, bool] = {}
         self._subs = {}
         self._newest: dict[str, int] = {}

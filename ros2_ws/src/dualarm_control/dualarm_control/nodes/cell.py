@@ -630,6 +630,30 @@ def _overrides(options: RunOptions, duration: float, period: float) -> dict[str,
     return overrides
 
 
+def _describe_run(options: RunOptions, scenario: Path,
+                  overrides: Mapping[str, list[str]]) -> Path:
+    """Write what the run is (scenario, strategy, each node's resolved parameters) as JSON.
+
+    ``run_parameters.json`` in the report folder: the recorder puts it into the bag
+    (bag.BagWriter.add_run), the report takes its ``parameters``.
+    """
+    from dualarm_control.scenario_check import assignment_values, resolved_parameters
+
+    files = {node: ([share('dualarm_sim', 'config', 'plant_simulator.yaml')]
+                    if node == 'plant_simulator' else []) + [scenario] for _, node in NODES}
+    starter = {key.split('/')[-1]: assignment_values(values) for key, values in
+               overrides.items()}
+    for node, values in options.extra.items():
+        starter.setdefault(node, {}).update(assignment_values(values))
+    run = {'scenario': str(scenario), 'strategy': options.strategy,
+           'clock_mode': 'realtime' if options.realtime else 'lockstep',
+           'parameters': resolved_parameters(files, options.parameters, starter)}
+    path = options.report / 'run_parameters.json'
+    path.write_text(json.dumps({'run': run, 'scenario_text': Path(scenario).read_text()},
+                               indent=1) + '\n')
+    return path
+
+
 def _parameters_file(options: RunOptions) -> Path | None:
     """Write the -p parameters as a parameters file in the report folder (None: none)."""
     if not options.parameters:
@@ -653,6 +677,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     env = _environment(domain_id)
     overrides = _overrides(options, duration, period)
     given = _parameters_file(options)              # -p NODE.NAME:=VALUE, after the scenario
+    described = _describe_run(options, scenario, overrides)   # into the bag and the report
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
     use_dds_environment(env)
@@ -683,10 +708,11 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     scheduled: dict[str, str] = {}             # realtime: each process's priority class
     try:
         if options.composed:
-            in_process = _compose(monitor, options.bag)
+            in_process = _compose(monitor, options.bag, described)
         if options.bag is not None and not options.composed:
             args = [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' /
-                        'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}']
+                        'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}',
+                    '-p', f'run_file:={described}']
             with interruption.deferred():
                 log = open(options.report / 'bag_recorder.log', 'w')
                 recorder = subprocess.Popen(
@@ -851,7 +877,7 @@ def _recording_target(monitor: Monitor, realtime: bool, last: int,
     return target
 
 
-def _compose(monitor: Monitor, bag: Path | None) -> list:
+def _compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
     """Create every node in this process, on the monitor's executor (recorder last).
 
     The topics between them (and the monitor) go over an IntraProcessBus, not DDS.
@@ -872,7 +898,9 @@ def _compose(monitor: Monitor, bag: Path | None) -> list:
         from dualarm_control.nodes.bag_recorder import BagRecorder
 
         nodes.append(BagRecorder(parameter_overrides=[
-            rclpy.parameter.Parameter('path', rclpy.Parameter.Type.STRING, str(bag))]))
+            rclpy.parameter.Parameter('path', rclpy.Parameter.Type.STRING, str(bag)),
+            rclpy.parameter.Parameter('run_file', rclpy.Parameter.Type.STRING,
+                                      str(described))]))
     for node in nodes:
         cdr.install(node)       # what stays on DDS (readers in other processes, latched)
     monitor.bus = IntraProcessBus()
@@ -1037,10 +1065,17 @@ def _report(options, scenario, monitor, steps, period, sim_wall, wall, exits, fa
         'scheduling': scheduled,
         'realtime': (_realtime_report(monitor.plant_status(), period) if options.realtime
                      else None),
+        # every node's parameters as it ran with them (defaults, files, -p, the starter's)
+        'parameters': _described_parameters(options.report),
     }
     options.report.mkdir(parents=True, exist_ok=True)
     (options.report / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
+
+
+def _described_parameters(folder: Path) -> dict | None:
+    path = folder / 'run_parameters.json'
+    return json.loads(path.read_text())['run']['parameters'] if path.is_file() else None
 
 
 def _realtime_report(status: dict, control_period: float) -> dict | None:
@@ -1075,6 +1110,15 @@ def _realtime_report(status: dict, control_period: float) -> dict | None:
     }
 
 
+def _reported_status() -> dict[int, str]:
+    from dualarm_control.load_estimator import STATUS_NAMES
+
+    return {**STATUS_NAMES, 5: 'ground_truth'}     # LoadEstimate.STATUS_GROUND_TRUTH
+
+
+REPORTED_STATUS = _reported_status()
+
+
 def _estimate_report(monitor: Monitor) -> dict:
     """Return the final estimate (the node's last word), the truth, and the errors."""
     from dualarm_control.load_estimator import estimate_errors
@@ -1082,6 +1126,9 @@ def _estimate_report(monitor: Monitor) -> dict:
 
     estimate = message_to_estimate_fields(monitor.estimates[-1]) if monitor.estimates else None
     truth = message_to_estimate_fields(monitor.truth[-1]) if monitor.truth else None
+    for fields in (estimate, truth):             # the status by name: converged, ...
+        if fields is not None:
+            fields['status'] = REPORTED_STATUS.get(fields['status'], str(fields['status']))
     errors = None
     if estimate is not None and truth is not None and estimate['mass_kg'] > 0:
         errors = estimate_errors(estimate['mass_kg'], estimate['com_m'],
