@@ -26,7 +26,7 @@ import sys
 import numpy as np
 import yaml
 
-from dualarm_control.bag import read_messages, read_run
+from dualarm_control.bag import bag_file, read_messages, read_run
 from dualarm_control.config import ConfigError, RosYamlLoader, resolve
 from dualarm_control.load_estimator import (
     STATUS_NAMES,
@@ -132,15 +132,17 @@ def summary(estimate, frame: str) -> dict:
 def main() -> int:
     """Parse the options, estimate, print, write."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('bag', type=Path, help='the .mcap file')
+    parser.add_argument('bag', type=Path, help='the bag: its folder or its .mcap file')
     parser.add_argument('--params-file', type=Path, action='append', default=[],
                         help='a ROS 2 parameters YAML with a load_estimator section')
     parser.add_argument('-p', dest='overrides', action='append', default=[],
                         metavar='NAME:=VALUE', help='one parameter, as ros2 run takes it')
     parser.add_argument('--json', type=Path, help='write the estimate here')
     args = parser.parse_args()
-    if not args.bag.is_file():
-        print(f'estimate_from_bag: no such bag: {args.bag}', file=sys.stderr)
+    try:
+        args.bag = bag_file(args.bag)              # a bag folder's .mcap, or the file
+    except FileNotFoundError as error:
+        print(f'estimate_from_bag: {error}', file=sys.stderr)
         return 1
     try:
         values = _values(args.params_file, args.overrides, args.bag)

@@ -25,6 +25,7 @@ import time
 from dualarm_control.bag import (
     BEST_EFFORT,
     TRANSIENT_LOCAL,
+    bag_file,
     offered_qos,
     read_messages,
     read_topics,
@@ -34,7 +35,8 @@ from dualarm_control.bag import (
 def main() -> int:
     """Parse the options and replay."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('bag', type=Path, nargs='?', help='the .mcap file')
+    parser.add_argument('bag', type=Path, nargs='?',
+                        help='the bag: its folder (rosbag2 layout) or .mcap file')
     parser.add_argument('--rate', type=float, default=1.0,
                         help='speed factor (default 1; 0: as fast as possible)')
     parser.add_argument('--loop', action='store_true', help='start again at the end')
@@ -49,15 +51,17 @@ def main() -> int:
                         help='before sending, wait up to S seconds until every topic has a '
                              'subscriber matched (default 2)')
     args = parser.parse_args()
-    # `--topics /a /b BAG`: the bag is the file among the names (a topic is no .mcap file)
-    files = [t for t in args.topics or () if t.endswith('.mcap') or Path(t).is_file()]
+    # `--topics /a /b BAG`: the bag is the path among the names (a topic is no file)
+    files = [t for t in args.topics or () if t.endswith('.mcap') or Path(t).exists()]
     if args.bag is None and len(files) == 1:
         args.topics.remove(files[0])
         args.bag = Path(files[0])
     if args.bag is None:
-        parser.error('the bag (an .mcap file) is required')
-    if not args.bag.is_file():
-        print(f'replay_bag: no such bag: {args.bag}', file=sys.stderr)
+        parser.error('the bag (a folder or an .mcap file) is required')
+    try:
+        args.bag = bag_file(args.bag)              # a bag folder's .mcap, or the file
+    except FileNotFoundError as error:
+        print(f'replay_bag: {error}', file=sys.stderr)
         return 1
     if args.rate < 0:
         print('replay_bag: --rate must be >= 0', file=sys.stderr)

@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from dualarm_control.bag import read_messages, read_run
+from dualarm_control.bag import bag_file, read_messages, read_run
 from dualarm_control.config import (
     ConfigError,
     arm_from_parameters,
@@ -160,7 +160,7 @@ def _plot(result: dict, path: Path) -> None:
 def main() -> int:
     """Parse, replay, print, write."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('bag', type=Path, help='the .mcap file of a lockstep run')
+    parser.add_argument('bag', type=Path, help="a lockstep run's bag: its folder or .mcap file")
     parser.add_argument('--params-file', type=Path, default=None,
                         help="the run's scenario (its compensation_supervisor section); "
                              'default: the node defaults')
@@ -169,8 +169,10 @@ def main() -> int:
     parser.add_argument('--json', type=Path, default=None)
     parser.add_argument('--plot', type=Path, default=None)
     args = parser.parse_args()
-    if not args.bag.is_file():
-        print(f'replay_strategies: no such bag: {args.bag}', file=sys.stderr)
+    try:
+        args.bag = bag_file(args.bag)              # a bag folder's .mcap, or the file
+    except FileNotFoundError as error:
+        print(f'replay_strategies: {error}', file=sys.stderr)
         return 1
     run = read_run(args.bag) if args.params_file is None else None
     recorded = (run or {}).get('parameters', {}).get('compensation_supervisor')

@@ -14,7 +14,8 @@ the scenario (and of each -p) is one its node declares, of its type and range
 one); waits until every node is
 heard, runs the scenario to its end in lockstep (or, with --realtime, on the plant's
 wall-clock timer), stops the graph with SIGINT and checks every exit code.
-Records every topic to DIR/run.mcap (MCAP, rosbag2 profile, metadata.yaml beside it)
+Records every topic to the bag folder DIR/run (rosbag2's layout: run_0.mcap, MCAP in the
+ros2 profile, and metadata.yaml)
 unless --no-record. Writes DIR/report.json, DIR/run.png and each node's log. Prints the
 run's verdict and exits with its code (dualarm_control/verdict.py): 0 within_bounds (eps
 within delta, 10 % tolerance, no drive at its torque limit), 3 degraded (it left those
@@ -53,7 +54,8 @@ def main() -> int:
     parser.add_argument('--report', type=Path, default=Path('out/run'),
                         help='folder for report.json, run.png, logs (default: out/run)')
     parser.add_argument('--bag', type=Path, default=None,
-                        help='record every topic to this MCAP file (default: DIR/run.mcap)')
+                        help='record every topic to this bag folder, as rosbag2 writes one '
+                             '(BAG/BAG_0.mcap and metadata.yaml; default: DIR/run)')
     parser.add_argument('--no-record', action='store_true', help='do not record a bag')
     parser.add_argument('--composed', action='store_true',
                         help='every node in this one process, on one executor')
@@ -73,7 +75,7 @@ def main() -> int:
         for text in args.param:
             node, name, value = parse_assignment(text)
             parameters.setdefault(node, {})[name] = value
-        bag = None if args.no_record else (args.bag or args.report / 'run.mcap')
+        bag = None if args.no_record else _bag_folder(args.bag or args.report / 'run')
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 parameters=parameters,
                                 duration=args.duration, report=args.report,
@@ -88,7 +90,7 @@ def main() -> int:
         for line in str(error).splitlines():
             print(f'run_cell: {line}', file=sys.stderr)
         return 1
-    if not report['steps'] and report['failure']:
+    if not report['steps'] and report['failure'] and not report['interrupted']:
         return _failed_at_start(report, args.report)
     rows = [
         ('scenario', Path(report['scenario']).stem),
@@ -116,6 +118,11 @@ def main() -> int:
               file=sys.stderr)
         return INTERRUPTED
     return EXIT_CODES[report['verdict']['verdict']]
+
+
+def _bag_folder(path: Path) -> Path:
+    """Return the bag folder for --bag (a name ending in .mcap: the folder of its stem)."""
+    return path.with_suffix('') if path.suffix == '.mcap' else path
 
 
 def _wall_text(report: dict) -> str:

@@ -22,7 +22,7 @@ def test_offline_estimate_equals_the_live_one(tmp_path):
     assert run.returncode == 3, run.stdout + run.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
     offline = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
-                              str(tmp_path / 'run.mcap'), '--params-file', str(SCENARIO),
+                              str(tmp_path / 'run'), '--params-file', str(SCENARIO),
                               '--json', str(tmp_path / 'offline.json')],
                              capture_output=True, text=True, timeout=120)
     assert offline.returncode == 0, offline.stdout + offline.stderr

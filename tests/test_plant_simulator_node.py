@@ -152,8 +152,13 @@ def test_bad_commands_are_rejected_and_never_applied(env):
     follower_names = [f'follower_joint_{j}' for j in range(1, 7)]
     stamp0 = conversions.nanoseconds_to_stamp(0)
     try:
+        # the plant's states reaching us say nothing of our commands reaching it: wait for
+        # its command subscriptions to match, or the first (reliable, volatile) ones are lost
         controllers.wait(lambda: all(0 in controllers.states[r] for r in ROLES)
-                         and controllers.truth, 30.0, 'the first state and the truth')
+                         and controllers.truth and all(
+                             pub.get_subscription_count() > 0
+                             for pub in controllers.pubs.values()),
+                         30.0, 'the first state, the truth and the command subscriptions')
         truth = controllers.truth[0]
         assert truth.status == LoadEstimate.STATUS_GROUND_TRUTH
         assert truth.mass == 8.0 and truth.header.frame_id == 'follower_ft_sensor'

@@ -91,7 +91,7 @@ def test_a_loop_made_to_diverge_ends_in_a_protective_stop(tmp_path):
                                                                            'follower')}
     limits['leader'][5] = 3.0                        # the scenario's joint 6
     efforts = {role: [] for role in limits}
-    for topic, _, data, _, _ in read_messages(tmp_path / 'run.mcap'):
+    for topic, _, data, _, _ in read_messages(tmp_path / 'run'):
         for role in limits:
             if topic == f'/{role}/joint_states':
                 efforts[role].append(deserialize_message(data, JointState).effort)
@@ -102,7 +102,7 @@ def test_a_loop_made_to_diverge_ends_in_a_protective_stop(tmp_path):
     assert 'both arms hold' in (tmp_path / 'plant_simulator.log').read_text()
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-    said = [status for topic, _, data, _, _ in read_messages(tmp_path / 'run.mcap')
+    said = [status for topic, _, data, _, _ in read_messages(tmp_path / 'run')
             if topic == '/diagnostics'
             for status in deserialize_message(data, DiagnosticArray).status
             if status.name == 'plant_simulator']

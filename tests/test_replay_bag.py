@@ -19,7 +19,7 @@ def test_replay_republishes_the_recorded_messages(tmp_path):
                           '0.2', '--report', str(tmp_path)], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
-    bag = tmp_path / 'run.mcap'
+    bag = tmp_path / 'run'
     recorded = [deserialize_message(data, LeaderTracking)
                 for topic, _, data, _, _ in read_messages(bag) if topic == '/leader/tracking']
     assert len(recorded) >= 200
@@ -52,13 +52,13 @@ def test_latched_topics_replay_latched_with_the_simulation_s_clock(tmp_path):
                           '0.2', '--report', str(tmp_path)], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
-    bag = tmp_path / 'run.mcap'
+    bag = tmp_path / 'run'
     # the publishers' own QoS is in the bag, and in metadata.yaml
     topics = read_topics(bag)
     assert offered_qos(topics['/load_estimate'][1])[1] == TRANSIENT_LOCAL
     assert offered_qos(topics['/sim/load_parameters'][1])[1] == TRANSIENT_LOCAL
     assert offered_qos(topics['/leader/joint_states'][1])[1] != TRANSIENT_LOCAL
-    assert '  durability: 1' in (tmp_path / 'metadata.yaml').read_text()
+    assert '  durability: 1' in (bag / 'metadata.yaml').read_text()
     # a name the bag does not have is refused, with what it has
     wrong = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'replay_bag.py'),
                             '--topics', '/load_estimat', str(bag)], capture_output=True,

@@ -29,7 +29,7 @@ def test_the_recorded_strategy_replays_to_the_bit_and_every_other_answers(tmp_pa
     scenario.write_text(text)
     replay = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'replay_strategies.py'),
-         str(tmp_path / 'run.mcap'), '--params-file', str(scenario), '--json',
+         str(tmp_path / 'run'), '--params-file', str(scenario), '--json',
          str(tmp_path / 'replay.json')], capture_output=True, text=True, timeout=300)
     assert replay.returncode == 0, replay.stdout + replay.stderr
     report = json.loads((tmp_path / 'replay.json').read_text())

@@ -74,7 +74,7 @@ def test_the_run_says_what_each_node_ran_with_in_the_report_and_in_the_bag(run):
     assert parameters['load_estimator']['wrench_delay_periods'] == 0.5          # the scenario
     assert parameters['leader_position_controller']['control_period'] == \
         report['control_period_s']
-    recorded = read_run(folder / 'run.mcap')
+    recorded = read_run(folder / 'run')
     assert recorded['parameters'] == parameters
     assert recorded['scenario'] == report['scenario'] and recorded['strategy'] == \
         report['strategy']
@@ -86,7 +86,7 @@ def test_the_bag_scripts_take_the_recorded_parameters_by_default(run):
     if mode != 'lockstep':
         pytest.skip('one run is enough')
     result = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
-                             str(folder / 'run.mcap'), '--json', str(folder / 'e.json')],
+                             str(folder / 'run'), '--json', str(folder / 'e.json')],
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "the live node's parameters, from the bag" in result.stderr
@@ -94,7 +94,7 @@ def test_the_bag_scripts_take_the_recorded_parameters_by_default(run):
     assert offline['live']['offline_at_same_stamp']
     assert offline['live']['max_parameter_difference'] == 0.0
     result = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'replay_strategies.py'),
-                             str(folder / 'run.mcap'), '--json', str(folder / 'r.json')],
+                             str(folder / 'run'), '--json', str(folder / 'r.json')],
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "the live supervisor's parameters, from the bag" in result.stderr

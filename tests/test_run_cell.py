@@ -5,6 +5,8 @@ from pathlib import Path
 import subprocess
 import sys
 
+from dualarm_control.bag import bag_file
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 
@@ -38,7 +40,7 @@ def test_a_short_default_run_reports_what_happened(tmp_path):
     assert report['load_truth']['mass_kg'] == 8.0
     assert report['load_estimate']['frame_id'] == report['load_truth']['frame_id']
     assert report['load_estimate']['samples'] >= 190    # the 0.2 s publish, or a later one
-    check_the_bag(tmp_path / 'run.mcap', report, steps=300)
+    check_the_bag(bag_file(tmp_path / 'run'), report, steps=300)
 
 
 def check_the_bag(path, report, steps):
@@ -117,9 +119,9 @@ def test_composed_gives_the_same_run_in_one_process(tmp_path):
         k: v for k, v in processes.items() if k not in varying}
     # the estimator took the same samples in both: the same estimates, to the bit (from the
     # bags: the report holds the last one heard, which may be the shutdown's or not)
-    both = [estimates_in_bag(tmp_path / mode / 'run.mcap') for mode in ('processes',
+    both = [estimates_in_bag(tmp_path / mode / 'run') for mode in ('processes',
                                                                         'composed')]
     common = set(both[0]) & set(both[1])
     assert len(common) >= 2
     assert all(both[0][stamp] == both[1][stamp] for stamp in common)
-    check_the_bag(tmp_path / 'composed' / 'run.mcap', composed, steps=300)
+    check_the_bag(bag_file(tmp_path / 'composed' / 'run'), composed, steps=300)

@@ -140,4 +140,4 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
         # the recorder is stopped last: the bag it leaves is whole and readable
         from dualarm_control.bag import read_messages
 
-        assert sum(1 for _ in read_messages(report / 'run.mcap')) > 0
+        assert sum(1 for _ in read_messages(report / 'run')) > 0

@@ -66,7 +66,7 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     # of 4 ms before, 0.988 s), in flight when the plant stopped and published once the
     # inputs paused
     offline = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
-                              str(tmp_path / 'run.mcap'), '--params-file', str(SCENARIO),
+                              str(tmp_path / 'run'), '--params-file', str(SCENARIO),
                               '-p', 'spread_estimate:=true', '-p', 'control_period:=0.004',
                               '--json', str(tmp_path / 'offline.json')],
                              capture_output=True, text=True, timeout=120)

@@ -15,6 +15,7 @@ import sys
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from dualarm_control.bag import bag_file
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,7 +42,7 @@ def test_the_graph_estimates_the_load_then_shares_it(tmp_path):
 
     # the supervisor's status tells when the load became known and how it was shared
     known, handover, leader_lift = None, [], []
-    with open(tmp_path / 'run.mcap', 'rb') as stream:
+    with open(bag_file(tmp_path / 'run'), 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, _, _, status in reader.iter_decoded_messages(topics=['/compensation/status']):
             t = status.header.stamp.sec + status.header.stamp.nanosec * 1e-9
@@ -94,7 +95,7 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
 
     # every converged estimate the graph published knows its mass's error (issue 19, item 5)
     converged = []
-    with open(tmp_path / 'run.mcap', 'rb') as stream:
+    with open(bag_file(tmp_path / 'run'), 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, _, _, estimate in reader.iter_decoded_messages(topics=['/load_estimate']):
             if estimate.status == 1:                       # STATUS_CONVERGED

@@ -23,6 +23,10 @@ What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
   last ``flush_period``. A finished file also has its summary and footer, and a
   ``metadata.yaml`` beside it.
 
+A bag is a folder as rosbag2 writes it (``run/`` holding ``run_0.mcap`` and
+``metadata.yaml``: :func:`bag_layout`), or for a path ending in ``.mcap`` that one file
+with metadata.yaml beside it; the readers take either (:func:`bag_file`).
+
 The .msg texts come from the installed packages (``share/<pkg>/msg/<Name>.msg`` on
 AMENT_PREFIX_PATH), as the ROS 2 wheels and a system ROS install them.
 """
@@ -77,6 +81,37 @@ def offered_qos(qos_text: str) -> tuple[int, int]:
         if key in ('reliability', 'durability') and key not in values and value.strip():
             values[key] = int(value)
     return values.get('reliability', RELIABLE), values.get('durability', VOLATILE)
+
+
+def bag_layout(path: str | Path) -> Path:
+    """Return the MCAP file to write for a bag at ``path``.
+
+    A folder as rosbag2 writes one (``NAME/NAME_0.mcap``, metadata.yaml in it), or a path
+    ending in ``.mcap`` as that file.
+    """
+    path = Path(path)
+    return path if path.suffix == '.mcap' else path / f'{path.name}_0.mcap'
+
+
+def bag_file(path: str | Path) -> Path:
+    """Return the MCAP file of a bag: a folder's (its metadata.yaml's, else its one .mcap).
+
+    FileNotFoundError when there is none.
+    """
+    path = Path(path)
+    if path.is_file():
+        return path
+    if path.is_dir():
+        metadata = path / 'metadata.yaml'
+        if metadata.is_file():
+            match = re.search(r'relative_file_paths:\s*\n\s*-\s*(\S+)', metadata.read_text())
+            if match and (path / match.group(1)).is_file():
+                return path / match.group(1)
+        files = sorted(path.glob('*.mcap'))
+        if len(files) == 1:
+            return files[0]
+        raise FileNotFoundError(f'{path}: a folder without one .mcap file in it')
+    raise FileNotFoundError(f'no such bag: {path}')
 
 
 def _msg_file(package: str, name: str) -> Path:
@@ -173,7 +208,7 @@ class BagWriter:
 
     def __init__(self, path: str | Path, chunk_size: int = 64 * 1024,
                  flush_period: float = 0.5, fsync: bool = True) -> None:
-        """Open ``path`` (its folder is made) and start the file.
+        """Open the bag at ``path`` (:func:`bag_layout`; folders are made), start the file.
 
         :param chunk_size: close a chunk once it holds this much [bytes]
         :param flush_period: close the open chunk once its oldest message not written out is
@@ -183,7 +218,7 @@ class BagWriter:
         """
         if not flush_period > 0:
             raise ValueError(f'flush_period must be > 0 s, got {flush_period!r}')
-        self.path = Path(path)
+        self.path = bag_layout(path)                  # the .mcap file
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.flush_period = float(flush_period)
         self._fsync = fsync
@@ -312,7 +347,7 @@ def read_run(path: str | Path) -> dict | None:
     import json
 
     run, text = None, None
-    with open(path, 'rb') as stream:
+    with open(bag_file(path), 'rb') as stream:
         try:
             for record in StreamReader(stream).records:
                 if isinstance(record, Metadata) and record.name == RUN_METADATA:
@@ -330,7 +365,7 @@ def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:
     """Return each topic of a bag with its type and offered QoS YAML, as far as readable."""
     schemas: dict[int, str] = {}
     topics: dict[str, tuple[str, str]] = {}
-    with open(path, 'rb') as stream:
+    with open(bag_file(path), 'rb') as stream:
         try:
             for record in StreamReader(stream).records:
                 if isinstance(record, Schema):
@@ -352,7 +387,7 @@ def read_messages(path: str | Path) -> Iterator[tuple[str, str, bytes, int, int]
     """
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
-    with open(path, 'rb') as stream:
+    with open(bag_file(path), 'rb') as stream:
         try:
             for record in StreamReader(stream).records:
                 if isinstance(record, Schema):

@@ -296,6 +296,10 @@ class LockstepGate:
             return []
         return [role for role in self.roles if role not in self._pending]
 
+    def missing(self) -> list[str]:
+        """Return the arms whose command for the step has not come yet."""
+        return [role for role in self.roles if role not in self._pending]
+
     def take(self, now: float) -> dict[str, Any]:
         """Return the commands of the step (None where missing) and wait for the next."""
         commands = {role: self._pending.get(role) for role in self.roles}

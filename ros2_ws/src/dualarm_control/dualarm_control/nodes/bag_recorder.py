@@ -38,12 +38,15 @@ from dualarm_control.bag import (
     qos_yaml,
 )
 from dualarm_control.config import ParameterSpec
+from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 
 RECORDER_PARAMETERS = (
-    ParameterSpec('path', 'bags/run.mcap', 'the MCAP file to write (its folder is made)'),
+    ParameterSpec('path', 'bags/run',
+                  'the bag to write: a folder as rosbag2 writes one (PATH/NAME_0.mcap and '
+                  'metadata.yaml), or a file ending in .mcap (metadata.yaml beside it)'),
     ParameterSpec('topics', [''], 'topics to record; [""] or empty: every topic seen'),
     ParameterSpec('discovery_period', 0.2, 'how often to look for new topics [s]', 0.01,
                   10.0),
@@ -90,10 +93,10 @@ class BagRecorder(Node):
         self._subs = {}
         self._newest: dict[str, int] = {}
         self._status_pub = self.create_publisher(String, '/recorder/status', LATCHED_QOS)
-        self._discovery_timer = self.create_timer(values['discovery_period'],
+        self._discovery_timer = wall_timer(self, values['discovery_period'],
                                                   self.discovery_callback)
-        self._status_timer = self.create_timer(values['status_period'], self.status_callback)
-        self._flush_timer = self.create_timer(values['flush_period'], self.flush_callback)
+        self._status_timer = wall_timer(self, values['status_period'], self.status_callback)
+        self._flush_timer = wall_timer(self, values['flush_period'], self.flush_callback)
         self.get_logger().info(f"recording {sorted(self._wanted) or 'every topic'} to "
                                f"{values['path']}")
 

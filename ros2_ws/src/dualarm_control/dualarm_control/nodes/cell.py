@@ -839,8 +839,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     if bad_exits and failure is None:
         failure = f'nodes exited with errors: {bad_exits}'
     recorded = None
-    if options.bag is not None and Path(options.bag).is_file():
-        from dualarm_control.bag import read_messages
+    from dualarm_control.bag import bag_layout, read_messages
+
+    if options.bag is not None and bag_layout(options.bag).is_file():
 
         recorded = {}
         for topic, _, data, *_ in read_messages(options.bag):

@@ -39,7 +39,7 @@ from dualarm_control.force_control import (
     hold_torque,
 )
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import NodeHealth, log_function
+from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
@@ -93,7 +93,7 @@ class FollowerForceController(Node):
             self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
                                      self.compensation_wrench_callback, inputs),
         ]
-        self._wait_timer = self.create_timer(0.05, self.wait_timer_callback)
+        self._wait_timer = wall_timer(self, 0.05, self.wait_timer_callback)
         self.health.on_restart = self.restart
         self.health.extra = self._compensations.diagnostics
         self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "

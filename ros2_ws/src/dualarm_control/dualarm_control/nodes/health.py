@@ -28,6 +28,18 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from dualarm_control.config import ParameterSpec
 
+
+def wall_timer(node, period: float, callback):
+    """Return a timer of ``node`` on the steady clock: wall time with or without use_sim_time.
+
+    The cell's timers (diagnostics, watchdogs, resends, the realtime plant's step) measure
+    the machine's time; on the node's own clock with use_sim_time they would wait for a
+    /clock that the plant only publishes once it steps.
+    """
+    from rclpy.clock import Clock, ClockType
+
+    return node.create_timer(period, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
 DIAGNOSTICS_PERIOD = 1.0   # [s] wall time between /diagnostics messages
 RESTART_AFTER = 10         # non-decreasing stamps in a row behind the newest: a new run
 HARDWARE_ID = 'dualarm_cell'
@@ -88,10 +100,11 @@ class NodeHealth:
         self.extra = None          # a function returning more key-values (dict) for the node
         self.on_restart = None     # called when time starts again at 0
         self.fault: str | None = None   # a fault the node is in (ERROR until cleared)
+        self.waiting: str | None = None  # what the node waits for (WARN until cleared)
         self.restarts = 0
         self._group_timers = []    # of watch_together
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._timer = node.create_timer(period, self.publish)
+        self._timer = wall_timer(node, period, self.publish)
 
     @property
     def rejected_total(self) -> int:
@@ -150,7 +163,7 @@ class NodeHealth:
             for watchdog in group:
                 self.check(watchdog.name, armed)
 
-        self._group_timers.append(self._node.create_timer(min(0.1, timeout / 2), check_group))
+        self._group_timers.append(wall_timer(self._node, min(0.1, timeout / 2), check_group))
 
     def check(self, name: str, armed: bool = True) -> bool:
         """Update one watchdog, log its transition; return whether it is stale now."""
@@ -178,6 +191,9 @@ class NodeHealth:
         elif new:
             status.level = DiagnosticStatus.WARN
             status.message = f'{new} messages rejected in the last period'
+        elif self.waiting is not None:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'waiting for {self.waiting}'
         else:
             status.level = DiagnosticStatus.OK
             status.message = 'ok'

@@ -30,7 +30,7 @@ from sensor_msgs.msg import JointState
 from dualarm_control.config import ConfigError, arm_from_parameters, resolve
 from dualarm_control.exchange import PreviousStepInput
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import NodeHealth, log_function
+from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
@@ -78,7 +78,7 @@ class LeaderPositionController(Node):
         self._feedforward_sub = self.create_subscription(
             WrenchStamped, '/leader/feedforward_wrench', self.feedforward_callback, inputs)
         if self._feedforward.wait:
-            self._wait_timer = self.create_timer(0.05, self._answer_pending)
+            self._wait_timer = wall_timer(self, 0.05, self._answer_pending)
         self.health.on_restart = self._feedforward.forget
         self.health.extra = self._feedforward.diagnostics
         self.add_on_set_parameters_callback(self.parameters_callback)

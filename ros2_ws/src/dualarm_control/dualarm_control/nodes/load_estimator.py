@@ -28,7 +28,7 @@ from dualarm_control.load_estimator import (
     estimator_parameters,
 )
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
+from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
@@ -76,7 +76,7 @@ class LoadEstimatorNode(Node):
                                         spread=bool(values['spread_estimate']))
         self._last_input = time.monotonic()
         if self._stream.spread:
-            self._flush_timer = self.create_timer(FLUSH_AFTER, self._flush_when_idle)
+            self._flush_timer = wall_timer(self, FLUSH_AFTER, self._flush_when_idle)
         self.health = NodeHealth(self)
         self.health.watch_together([topic for _, topic in INPUTS.values()],
                                    float(values['input_timeout']),

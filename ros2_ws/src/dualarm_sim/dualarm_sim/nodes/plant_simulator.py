@@ -60,7 +60,7 @@ from std_srvs.srv import Trigger
 from dualarm_control.config import ConfigError
 from dualarm_control.exchange import CommandChoice, LockstepGate
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import NodeHealth
+from dualarm_control.nodes.health import NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
@@ -125,6 +125,10 @@ class PlantSimulator(Node):
         self.counters = {f'{role}_{kind}': 0 for role in ARM_ROLES
                          for kind in ('rejected', 'stale', 'late', 'missed', 'at_limit')}
         self._running = params.autostart  # false until /sim/start when not autostart
+        if not self._running:                 # /diagnostics WARN and a log line until then
+            self.health.waiting = ('/sim/start (autostart is false): the starter calls it; '
+                                   'by hand: call the service /sim/start '
+                                   '(std_srvs/Trigger) or set autostart:=true')
         self._finished = False
         self._last_step_wall = time.monotonic()
         self._start_wall = self._last_step_wall
@@ -161,13 +165,12 @@ class PlantSimulator(Node):
                                               ('supervisor', WrenchStamped,
                                                '/follower/compensation_wrench'))]
         if params.clock_mode == 'lockstep':
-            self._resend_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
+            self._resend_timer = wall_timer(self, RESEND_PERIOD, self.resend_callback)
         else:
-            self._step_timer = self.create_timer(params.control_period,
-                                                 self.realtime_callback)
+            self._step_timer = wall_timer(self, params.control_period, self.realtime_callback)
         self._start_srv = self.create_service(Trigger, '/sim/start', self.start_callback)
         if params.clock_mode == 'realtime' and not params.autostart:
-            self._prime_timer = self.create_timer(RESEND_PERIOD, self.resend_callback)
+            self._prime_timer = wall_timer(self, RESEND_PERIOD, self.resend_callback)
         self._publish_truth()
         self._publish_state()
         self.get_logger().info(
@@ -199,6 +202,7 @@ class PlantSimulator(Node):
             response.success, response.message = True, 'already running'
             return response
         self._running = True
+        self.health.waiting = None
         self._last_step_wall = self._start_wall = time.monotonic()
         self._gate.restart(self._start_wall)
         self._choice.reset()
@@ -271,8 +275,13 @@ class PlantSimulator(Node):
             return
         if not self._running:
             self._publish_state()
+            self.get_logger().info(f'waiting for {self.health.waiting}',
+                                   throttle_duration_sec=10.0)
             return
         now = time.monotonic()
+        if not self._gate.started:               # step 0 waits for both arms' first answer
+            self.health.waiting = (f'effort commands from {", ".join(self._gate.missing())} '
+                                   '(lockstep: step 0 is taken once both arms answer it)')
         missing = self._gate.overdue(now)
         if missing:
             self.get_logger().warning(
@@ -280,6 +289,8 @@ class PlantSimulator(Node):
                 'their drives hold', throttle_duration_sec=5.0)
             for role in missing:
                 self.counters[f'{role}_missed'] += 1
+            self.health.waiting = (f'effort commands from {", ".join(missing)} (lockstep: a '
+                                   'step waits lockstep_timeout for both, then holds)')
             self._advance(self._gate.take(now))
         elif now - self._last_step_wall > RESEND_PERIOD:
             self._publish_state()
@@ -304,6 +315,8 @@ class PlantSimulator(Node):
         The protective stop checks the state and these commands first; once tripped, both
         arms hold whatever came.
         """
+        if all(command is not None for command in commands.values()) and self._running:
+            self.health.waiting = None
         state = self._plant.state
         stamp = self._state_stamp()
         tripped = self._safety.check(stamp * 1e-9, self.step, state, commands,
