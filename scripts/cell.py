@@ -24,7 +24,7 @@ from pathlib import Path
 import sys
 import time
 
-DISCOVERY = 1.0        # [s] to let the graph's discovery settle before listing
+DISCOVERY = 2.0        # [s] quiet (no new topic) that ends discovery before listing
 
 
 def _node(name: str = 'cell_cli'):
@@ -104,10 +104,29 @@ def _qos_for(node, topic: str):
                                   else DurabilityPolicy.VOLATILE))
 
 
+def _discover(node, quiet: float = DISCOVERY, longest: float = 10.0) -> None:
+    """Spin until the graph's topics stop changing for ``quiet`` s (at most ``longest``).
+
+    Discovery without a daemon: another participant may take seconds to announce itself,
+    so a list that is still our own node's alone (/parameter_events, /rosout) waits on.
+    """
+    own = {'/parameter_events', '/rosout'}
+    start = time.monotonic()
+    seen, changed = set(), start
+    while time.monotonic() - start < longest:
+        _spin_for(node, 0.1)
+        topics = {topic for topic, _ in node.get_topic_names_and_types()}
+        if topics != seen:
+            seen, changed = topics, time.monotonic()
+        elif time.monotonic() - changed >= quiet and (seen - own or
+                                                      time.monotonic() - start >= 3 * quiet):
+            return
+
+
 def topic_list(args) -> int:
     """ros2 topic list [-t]."""
     node = _node()
-    _spin_for(node, DISCOVERY)
+    _discover(node)
     for topic, types in sorted(node.get_topic_names_and_types()):
         print(f'{topic} [{", ".join(types)}]' if args.show_types else topic)
     return 0

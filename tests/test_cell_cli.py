@@ -29,6 +29,12 @@ def graph():
         leader = start_node('dualarm_control', 'leader_position_controller', env,
                             [scenario_path('paper_section4')], ['clock_mode:=realtime'])
         try:
+            # both up: the plant's latched truth is out, the leader answers its services
+            assert cli(env, 'topic', 'echo', '/sim/load_parameters', '--once', '--timeout',
+                       '60', timeout=90).returncode == 0
+            for _ in range(6):
+                if cli(env, 'param', 'list', 'leader_position_controller').returncode == 0:
+                    break
             yield env
         finally:
             stop(leader)

@@ -6,6 +6,7 @@ The test process plays both controllers: it answers every state with effort comm
 import subprocess
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from numpy.testing import assert_array_equal
@@ -152,17 +153,26 @@ def test_bad_commands_are_rejected_and_never_applied(env):
     follower_names = [f'follower_joint_{j}' for j in range(1, 7)]
     stamp0 = conversions.nanoseconds_to_stamp(0)
     try:
-        # the plant's states reaching us say nothing of our commands reaching it: wait for
-        # its command subscriptions to match, or the first (reliable, volatile) ones are lost
         controllers.wait(lambda: all(0 in controllers.states[r] for r in ROLES)
-                         and controllers.truth and all(
-                             pub.get_subscription_count() > 0
-                             for pub in controllers.pubs.values()),
-                         30.0, 'the first state, the truth and the command subscriptions')
+                         and controllers.truth, 30.0, 'the first state and the truth')
         truth = controllers.truth[0]
         assert truth.status == LoadEstimate.STATUS_GROUND_TRUTH
         assert truth.mass == 8.0 and truth.header.frame_id == 'follower_ft_sensor'
         assert truth.center_of_mass.z == pytest.approx(0.25)
+        # our commands reach the plant once its reader has matched our writer too, which
+        # nothing we see says: resend one bad command until /diagnostics counts it
+        rejected = []
+        controllers.node.create_subscription(
+            DiagnosticArray, '/diagnostics', lambda msg: rejected.extend(
+                int(v.value) for st in msg.status if st.name == 'plant_simulator'
+                for v in st.values if v.key == 'rejected_total'), 10)
+        give_up = time.monotonic() + 30.0
+        while not any(rejected):
+            assert time.monotonic() < give_up, 'the plant never heard our commands'
+            controllers.send('leader', names, [np.nan] + [0.0] * 5, stamp0)
+            until = time.monotonic() + 0.25
+            controllers.wait(lambda until=until: any(rejected) or time.monotonic() >= until,
+                             5.0, 'the plant to hear our commands')
         hold = holding_policy(10)
         follower_effort = hold('follower', 0, follower_names)
         bad_commands = [

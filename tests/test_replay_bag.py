@@ -14,12 +14,17 @@ from dualarm_msgs.msg import LeaderTracking
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_replay_republishes_the_recorded_messages(tmp_path):
+def recorded_run(folder):
+    """Record a 0.2 s default run into ``folder``; return its bag."""
     run = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--duration',
-                          '0.2', '--report', str(tmp_path)], capture_output=True, text=True,
+                          '0.2', '--report', str(folder)], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
-    bag = tmp_path / 'run'
+    return folder / 'run'
+
+
+def test_replay_republishes_the_recorded_messages(tmp_path):
+    bag = recorded_run(tmp_path)
     recorded = [deserialize_message(data, LeaderTracking)
                 for topic, _, data, _, _ in read_messages(bag) if topic == '/leader/tracking']
     assert len(recorded) >= 200
@@ -48,11 +53,7 @@ def test_latched_topics_replay_latched_with_the_simulation_s_clock(tmp_path):
     from dualarm_control.bag import TRANSIENT_LOCAL, offered_qos, read_topics
     from dualarm_msgs.msg import LoadEstimate
 
-    run = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--duration',
-                          '0.2', '--report', str(tmp_path)], capture_output=True, text=True,
-                         timeout=300)
-    assert run.returncode == 0, run.stdout + run.stderr
-    bag = tmp_path / 'run'
+    bag = recorded_run(tmp_path)
     # the publishers' own QoS is in the bag, and in metadata.yaml
     topics = read_topics(bag)
     assert offered_qos(topics['/load_estimate'][1])[1] == TRANSIENT_LOCAL

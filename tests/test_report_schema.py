@@ -85,19 +85,18 @@ def test_the_bag_scripts_take_the_recorded_parameters_by_default(run):
     mode, folder, report = run
     if mode != 'lockstep':
         pytest.skip('one run is enough')
-    result = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
-                             str(folder / 'run'), '--json', str(folder / 'e.json')],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "the live node's parameters, from the bag" in result.stderr
-    offline = json.loads((folder / 'e.json').read_text())
+    def script(name, output):
+        result = subprocess.run([sys.executable, str(ROOT / 'scripts' / name),
+                                 str(folder / 'run'), '--json', str(folder / output)],
+                                capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stdout + result.stderr
+        return result.stderr, json.loads((folder / output).read_text())
+
+    said, offline = script('estimate_from_bag.py', 'e.json')
+    assert "the live node's parameters, from the bag" in said
     assert offline['live']['offline_at_same_stamp']
     assert offline['live']['max_parameter_difference'] == 0.0
-    result = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'replay_strategies.py'),
-                             str(folder / 'run'), '--json', str(folder / 'r.json')],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "the live supervisor's parameters, from the bag" in result.stderr
-    replayed = json.loads((folder / 'r.json').read_text())
+    said, replayed = script('replay_strategies.py', 'r.json')
+    assert "the live supervisor's parameters, from the bag" in said
     assert replayed['recorded_strategy'] == report['strategy']
     assert replayed['recorded_strategy_agreement']['max_difference'] == 0.0

@@ -338,6 +338,19 @@ def write_metadata(path: Path, topics: dict[str, tuple[str, int, str]], first_ns
     return target
 
 
+def _records(path: str | Path) -> Iterator[object]:
+    """Yield a bag's MCAP records in file order, as far as they are whole.
+
+    A stream of records, chunk by chunk, without the summary: a finished file whole, and
+    one cut short (a killed recorder) up to its last complete chunk.
+    """
+    with open(bag_file(path), 'rb') as stream:
+        try:
+            yield from StreamReader(stream).records
+        except (McapError, EOFError, struct.error):
+            return                      # the tail of a file cut short: all before it read
+
+
 def read_run(path: str | Path) -> dict | None:
     """Return a bag's ``dualarm_run`` metadata (JSON values decoded) and its scenario text.
 
@@ -347,15 +360,11 @@ def read_run(path: str | Path) -> dict | None:
     import json
 
     run, text = None, None
-    with open(bag_file(path), 'rb') as stream:
-        try:
-            for record in StreamReader(stream).records:
-                if isinstance(record, Metadata) and record.name == RUN_METADATA:
-                    run = {key: json.loads(value) for key, value in record.metadata.items()}
-                elif isinstance(record, Attachment) and record.name == 'scenario.yaml':
-                    text = record.data.decode(errors='replace')
-        except (McapError, EOFError, struct.error):
-            pass
+    for record in _records(path):
+        if isinstance(record, Metadata) and record.name == RUN_METADATA:
+            run = {key: json.loads(value) for key, value in record.metadata.items()}
+        elif isinstance(record, Attachment) and record.name == 'scenario.yaml':
+            text = record.data.decode(errors='replace')
     if run is not None and text is not None:
         run['scenario_text'] = text
     return run
@@ -365,17 +374,13 @@ def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:
     """Return each topic of a bag with its type and offered QoS YAML, as far as readable."""
     schemas: dict[int, str] = {}
     topics: dict[str, tuple[str, str]] = {}
-    with open(bag_file(path), 'rb') as stream:
-        try:
-            for record in StreamReader(stream).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record.name
-                elif isinstance(record, Channel):
-                    topics.setdefault(record.topic, (
-                        schemas.get(record.schema_id, ''),
-                        record.metadata.get('offered_qos_profiles', DEFAULT_QOS)))
-        except (McapError, EOFError, struct.error):
-            pass
+    for record in _records(path):
+        if isinstance(record, Schema):
+            schemas[record.id] = record.name
+        elif isinstance(record, Channel):
+            topics.setdefault(record.topic, (
+                schemas.get(record.schema_id, ''),
+                record.metadata.get('offered_qos_profiles', DEFAULT_QOS)))
     return topics
 
 
@@ -387,16 +392,12 @@ def read_messages(path: str | Path) -> Iterator[tuple[str, str, bytes, int, int]
     """
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
-    with open(bag_file(path), 'rb') as stream:
-        try:
-            for record in StreamReader(stream).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record.name
-                elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, record.schema_id)
-                elif isinstance(record, Message):
-                    topic, schema_id = channels[record.channel_id]
-                    yield (topic, schemas.get(schema_id, ''), record.data, record.log_time,
-                           record.publish_time)
-        except (McapError, EOFError, struct.error):
-            return                      # the tail of a file cut short: all before it read
+    for record in _records(path):
+        if isinstance(record, Schema):
+            schemas[record.id] = record.name
+        elif isinstance(record, Channel):
+            channels[record.id] = (record.topic, record.schema_id)
+        elif isinstance(record, Message):
+            topic, schema_id = channels[record.channel_id]
+            yield (topic, schemas.get(schema_id, ''), record.data, record.log_time,
+                   record.publish_time)
