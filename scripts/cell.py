@@ -255,12 +255,11 @@ def param_set(args) -> int:
     """ros2 param set NODE NAME VALUE (VALUE as YAML)."""
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
-    import yaml
 
-    from dualarm_control.config import RosYamlLoader
+    from dualarm_control.scenario_check import assignment_value
 
     node = _node()
-    value = yaml.load(args.value, Loader=RosYamlLoader)       # noqa: S506 - a SafeLoader
+    value = assignment_value(args.value)
     parameter = Parameter(args.name, value=value).to_parameter_msg()
     result = _call(node, SetParameters, f'{_node_name(args.node)}/set_parameters',
                    SetParameters.Request(parameters=[parameter]))

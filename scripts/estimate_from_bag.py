@@ -27,14 +27,19 @@ import numpy as np
 import yaml
 
 from dualarm_control.bag import bag_file, read_messages, read_run
-from dualarm_control.config import ConfigError, RosYamlLoader, resolve
+from dualarm_control.config import ConfigError, resolve
 from dualarm_control.load_estimator import (
     STATUS_NAMES,
     EstimationStream,
     estimator_from_parameters,
     estimator_parameters,
 )
-from dualarm_control.scenario_check import check_values, node_parameters, scenario_sections
+from dualarm_control.scenario_check import (
+    assignment_value,
+    check_values,
+    node_parameters,
+    scenario_sections,
+)
 
 TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
@@ -58,7 +63,7 @@ def _values(files: list[Path], overrides: list[str], bag: Path) -> dict:
         name, separator, text = override.partition(':=')
         if not separator:
             raise ConfigError(f'-p needs NAME:=VALUE, got {override!r}')
-        value = {name: yaml.load(text, Loader=RosYamlLoader)}     # noqa: S506 - safe
+        value = {name: assignment_value(text)}
         problems = check_values('load_estimator', value, node_parameters()['load_estimator'],
                                 '-p ')
         if problems:

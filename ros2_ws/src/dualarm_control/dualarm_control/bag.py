@@ -371,7 +371,22 @@ def read_run(path: str | Path) -> dict | None:
 
 
 def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:
-    """Return each topic of a bag with its type and offered QoS YAML, as far as readable."""
+    """Return each topic of a bag with its type and offered QoS YAML, as far as readable.
+
+    From a finished file's summary (its end only); a file cut short is read through.
+    """
+    from mcap.reader import make_reader
+
+    with open(bag_file(path), 'rb') as stream:
+        try:
+            summary = make_reader(stream).get_summary()
+        except (McapError, EOFError, struct.error):
+            summary = None
+    if summary is not None:
+        return {channel.topic: (summary.schemas[channel.schema_id].name
+                                if channel.schema_id in summary.schemas else '',
+                                channel.metadata.get('offered_qos_profiles', DEFAULT_QOS))
+                for channel in sorted(summary.channels.values(), key=lambda c: c.id)}
     schemas: dict[int, str] = {}
     topics: dict[str, tuple[str, str]] = {}
     for record in _records(path):

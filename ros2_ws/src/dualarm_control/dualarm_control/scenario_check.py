@@ -214,10 +214,7 @@ def parse_assignment(text: str) -> tuple[str, str, Any]:
     if not sep or not dot or not node or not name:
         raise ScenarioError(f'-p {text}: expected NODE.NAME:=VALUE, e.g. '
                             'plant_simulator.load_mass:=3.0')
-    try:
-        value = yaml.load(raw, Loader=RosYamlLoader) if raw.strip() else ''   # noqa: S506
-    except yaml.YAMLError:
-        value = raw
+    value = assignment_value(raw)
     nodes = node_parameters()
     if node not in nodes:
         raise ScenarioError(f'-p {text}: unknown node {node!r}{closest(node, nodes)}')
@@ -239,11 +236,12 @@ def resolved_parameters(files: Mapping[str, list[Path]], given: Mapping[str, Map
     :param given: by node, the run's -p values; ``starter`` the starter's own, last.
     """
     nodes = node_parameters()
+    read = {path: scenario_sections(path) for paths in files.values() for path in set(paths)}
     result = {}
     for node, specs in nodes.items():
         values = {spec.name: spec.default for spec in specs}
         for path in files.get(node, ()):
-            values.update(scenario_sections(path).get(node, {}))
+            values.update(read[path].get(node, {}))
         values.update(given.get(node, {}))
         values.update(starter.get(node, {}))
         result[node] = {name: (list(value) if isinstance(value, tuple) else value)
@@ -251,10 +249,17 @@ def resolved_parameters(files: Mapping[str, list[Path]], given: Mapping[str, Map
     return result
 
 
+def assignment_value(raw: str) -> Any:
+    """Return the value of a ``name:=value``'s right side as ros2 reads it (YAML; else text)."""
+    if not raw.strip():
+        return ''
+    try:
+        return yaml.load(raw, Loader=RosYamlLoader)         # noqa: S506 - a SafeLoader
+    except yaml.YAMLError:
+        return raw
+
+
 def assignment_values(assignments: list[str]) -> dict[str, Any]:
     """Return the values of ``name:=value`` strings (as ros2 reads them: YAML)."""
-    values = {}
-    for text in assignments:
-        name, _, raw = text.partition(':=')
-        values[name] = yaml.load(raw, Loader=RosYamlLoader) if raw.strip() else ''  # noqa: S506
-    return values
+    return {name: assignment_value(raw)
+            for name, _, raw in (text.partition(':=') for text in assignments)}
