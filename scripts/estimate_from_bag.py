@@ -26,7 +26,7 @@ import sys
 import numpy as np
 import yaml
 
-from dualarm_control.bag import bag_file, read_messages, read_run
+from dualarm_control.bag import bag_file, read_messages, read_run, run_namespace
 from dualarm_control.config import ConfigError, resolve
 from dualarm_control.load_estimator import (
     STATUS_NAMES,
@@ -89,7 +89,8 @@ def run(bag: Path, values: dict):
              'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
     estimates, live, rejected, inputs = [], [], 0, []
     order = {name: i for i, name in enumerate(EstimationStream.INPUTS)}
-    for index, (topic, _type, data, _log, _publish) in enumerate(read_messages(bag)):
+    messages = read_messages(bag, run_namespace(bag))
+    for index, (topic, _type, data, _log, _publish) in enumerate(messages):
         if topic == '/load_estimate':
             live.append(deserialize(data, LoadEstimate))
             continue

@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from dualarm_control.bag import bag_file, read_messages, read_run
+from dualarm_control.bag import bag_file, read_messages, read_run, run_namespace
 from dualarm_control.config import (
     ConfigError,
     arm_from_parameters,
@@ -73,7 +73,7 @@ def replay(bag: Path, values: dict, strategies: list[str]) -> dict:
     join = StampJoin(INPUTS.values())
     steps = {s: [] for s in strategies}
     recorded = {'follower': {}, 'leader': {}}
-    for topic, _type, data, _log, _publish in read_messages(bag):
+    for topic, _type, data, _log, _publish in read_messages(bag, run_namespace(bag)):
         if topic in SENT:
             msg = deserialize(data, WrenchStamped)
             recorded[SENT[topic]][conversions.stamp_to_nanoseconds(msg.header.stamp)] = (

@@ -3,6 +3,7 @@
 
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
+                               [--namespace /NS]
                                [--bag PATH | --no-record] [--realtime] [--rate HZ]
                                [-p NODE.NAME:=VALUE ...]
 
@@ -61,6 +62,10 @@ def main() -> int:
                         help='every node in this one process, on one executor')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID (default: a free private one, 100-199)')
+    parser.add_argument('--namespace', default='/', metavar='/NS',
+                        help="the cell's namespace: every node, topic and service under it "
+                             "(as -r __ns:=/NS would), so that cells on one --domain-id do not "
+                             "meet (default: /)")
     parser.add_argument('--realtime', action='store_true',
                         help='the plant steps on a wall-clock timer with whatever commands '
                              'came (clock_mode realtime); nobody waits in lockstep')
@@ -79,7 +84,8 @@ def main() -> int:
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 parameters=parameters,
                                 duration=args.duration, report=args.report,
-                                domain_id=args.domain_id, progress=True,
+                                domain_id=args.domain_id, namespace=args.namespace,
+                                progress=True,
                                 bag=bag, composed=args.composed, realtime=args.realtime,
                                 control_period=None if args.rate is None else 1.0 / args.rate))
     except KeyboardInterrupt as interrupt:        # before any node was started

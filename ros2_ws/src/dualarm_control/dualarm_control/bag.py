@@ -370,6 +370,11 @@ def read_run(path: str | Path) -> dict | None:
     return run
 
 
+def run_namespace(path: str | Path) -> str:
+    """Return the namespace of the cell a bag recorded ('/' for a bag that does not say)."""
+    return (read_run(path) or {}).get('namespace', '/')
+
+
 def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:
     """Return each topic of a bag with its type and offered QoS YAML, as far as readable.
 
@@ -399,20 +404,35 @@ def read_topics(path: str | Path) -> dict[str, tuple[str, str]]:
     return topics
 
 
-def read_messages(path: str | Path) -> Iterator[tuple[str, str, bytes, int, int]]:
+def cell_topic(topic: str, namespace: str = '/') -> str | None:
+    """Return a recorded topic's name in its cell ('/cell1/leader/x' -> '/leader/x').
+
+    None for a topic outside ``namespace`` (the cell's, as its run recorded it); in the
+    root namespace every topic is the cell's, as it is.
+    """
+    if namespace in ('', '/'):
+        return topic
+    prefix = namespace.rstrip('/') + '/'
+    return topic[len(prefix) - 1:] if topic.startswith(prefix) else None
+
+
+def read_messages(path: str | Path, namespace: str = '/'
+                  ) -> Iterator[tuple[str, str, bytes, int, int]]:
     """Yield (topic, type, cdr bytes, log time, publish time) in file order.
 
     Reads the file as a stream of records, chunk by chunk, without its summary: a finished
-    file whole, and one cut short (a killed recorder) up to its last complete chunk.
+    file whole, and one cut short (a killed recorder) up to its last complete chunk. With a
+    cell's ``namespace`` only its topics, named as in the cell (:func:`cell_topic`).
     """
     schemas: dict[int, str] = {}
-    channels: dict[int, tuple[str, int]] = {}
+    channels: dict[int, tuple[str | None, int]] = {}
     for record in _records(path):
         if isinstance(record, Schema):
             schemas[record.id] = record.name
         elif isinstance(record, Channel):
-            channels[record.id] = (record.topic, record.schema_id)
+            channels[record.id] = (cell_topic(record.topic, namespace), record.schema_id)
         elif isinstance(record, Message):
             topic, schema_id = channels[record.channel_id]
-            yield (topic, schemas.get(schema_id, ''), record.data, record.log_time,
-                   record.publish_time)
+            if topic is not None:
+                yield (topic, schemas.get(schema_id, ''), record.data, record.log_time,
+                       record.publish_time)

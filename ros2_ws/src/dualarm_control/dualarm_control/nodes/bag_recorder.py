@@ -1,11 +1,12 @@
 """bag_recorder: record topics, serialized as they come, to an MCAP bag (rosbag2 profile).
 
-Subscribes raw (no deserialization) to every topic it discovers, or to ``topics`` only, and
-writes each message with its reception time as log time and, for types that start with a
-header or a time stamp, that stamp as publish time (read from the CDR bytes). A topic whose
+Subscribes raw (no deserialization) to every topic it discovers under its namespace (in the
+root namespace: every topic), or to ``topics`` only (resolved in its namespace), and writes
+each message with its reception time as log time and, for types that start with a header or
+a time stamp, that stamp as publish time (read from the CDR bytes). A topic whose
 publishers are transient local is subscribed transient local, so latched values are kept,
 and its publishers' QoS (reliability, durability, depth) is what the bag says they offered.
-Five times a second it publishes ``/recorder/status`` (std_msgs/String, JSON:
+Five times a second it publishes ``recorder/status`` (std_msgs/String, JSON:
 ``{"messages": {topic: count}, "newest_stamp_ns": {topic: stamp}}``, the stamp being the
 newest header stamp written), so that whoever stops it can first wait for the last message of
 a run to be on disk; on SIGINT it finishes the file and writes metadata.yaml beside it.
@@ -84,7 +85,10 @@ class BagRecorder(Node):
         """Open the bag and start looking for topics (kwargs go to Node)."""
         super().__init__('bag_recorder', **kwargs)
         values = declare_all(self, RECORDER_PARAMETERS)
-        self._wanted = {t for t in values['topics'] if t}
+        self._wanted = {self.resolve_topic_name(t) for t in values['topics'] if t}
+        # in a namespace (a cell of several on one domain) only that cell's topics
+        namespace = self.get_namespace()
+        self._prefix = '' if namespace == '/' else namespace + '/'
         self._writer = BagWriter(values['path'], flush_period=values['flush_period'])
         if values['run_file']:
             described = json.loads(Path(values['run_file']).read_text())
@@ -92,7 +96,7 @@ class BagRecorder(Node):
         self._stamped: dict[str, bool] = {}
         self._subs = {}
         self._newest: dict[str, int] = {}
-        self._status_pub = self.create_publisher(String, '/recorder/status', LATCHED_QOS)
+        self._status_pub = self.create_publisher(String, 'recorder/status', LATCHED_QOS)
         self._discovery_timer = wall_timer(self, values['discovery_period'],
                                                   self.discovery_callback)
         self._status_timer = wall_timer(self, values['status_period'], self.status_callback)
@@ -103,7 +107,8 @@ class BagRecorder(Node):
     def discovery_callback(self) -> None:
         """Subscribe to topics not recorded yet (one type per topic)."""
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._subs or topic == '/recorder/status' or len(types) != 1:
+            if (topic in self._subs or topic == self._status_pub.topic_name or len(types) != 1
+                    or not topic.startswith(self._prefix)):
                 continue
             if self._wanted and topic not in self._wanted:
                 continue

@@ -128,14 +128,20 @@ def scenario_path(name: str) -> Path:
 
 
 class DomainLock:
-    """Hold a ROS_DOMAIN_ID no other cell or test on this machine holds (100-199)."""
+    """Hold a ROS_DOMAIN_ID no other cell or test on this machine holds (100-199).
 
-    def __init__(self, requested: int | None = None) -> None:
+    A cell in a namespace of its own on a ``requested`` id holds only that namespace of it:
+    cells in other namespaces may share the domain (their names do not meet).
+    """
+
+    def __init__(self, requested: int | None = None, namespace: str = '/') -> None:
         """Take ``requested`` (if given and free) or the lowest free id."""
         ids = [requested] if requested is not None else list(range(100, 200))
+        shared = requested is not None and namespace != '/'
+        suffix = namespace.replace('/', '-') if shared else ''
         for domain_id in ids:
-            handle = open(Path(tempfile.gettempdir()) / f'dualarm-ros-domain-{domain_id}.lock',
-                          'w')
+            handle = open(Path(tempfile.gettempdir()) /
+                          f'dualarm-ros-domain-{domain_id}{suffix}.lock', 'w')
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
@@ -143,7 +149,8 @@ class DomainLock:
                 continue
             self.domain_id, self._handle = domain_id, handle
             return
-        raise RuntimeError(f'no free ROS domain id among {ids}')
+        held = f' (namespace {namespace})' if shared else ''
+        raise RuntimeError(f'no free ROS domain id among {ids}{held}')
 
     def release(self) -> None:
         """Let the id go."""
@@ -167,6 +174,7 @@ class RunOptions:
     realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
     control_period: float | None = None   # [s] the exchange; None: the scenario's
     priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
+    namespace: str = '/'             # the cell's: its nodes, topics and service under it
     extra: dict[str, list[str]] = field(default_factory=dict)
     # run_cell.py -p NODE.NAME:=VALUE, checked (scenario_check.parse_assignment): by node
     parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -334,8 +342,12 @@ class Monitor:
         '/follower/effort_command': ('sensor_msgs.msg', 'JointState'),
     }
 
-    def __init__(self, depth: int, raw: bool = True) -> None:
-        """Create the node and its subscriptions (rclpy already initialised)."""
+    def __init__(self, depth: int, raw: bool = True, namespace: str = '/') -> None:
+        """Create the node and its subscriptions (rclpy already initialised).
+
+        In the cell's ``namespace``: the topics are kept under their names in the cell
+        (``TOPICS``), subscribed to relative, so resolved in it.
+        """
         import importlib
 
         import rclpy
@@ -343,7 +355,7 @@ class Monitor:
 
         from dualarm_control.nodes.runner import make_executor
 
-        self.node = rclpy.create_node('cell_monitor')
+        self.node = rclpy.create_node('cell_monitor', namespace=namespace)
         self.executor = make_executor()
         self.bus = None        # composed: the IntraProcessBus of the nodes (see _compose)
         self.interruption: Interruption | None = None   # stop signals held while it spins
@@ -359,10 +371,10 @@ class Monitor:
         from std_msgs.msg import String
 
         from dualarm_control.nodes.qos import LATCHED_QOS
-        self.node.create_subscription(String, '/recorder/status', self._recorder_callback,
+        self.node.create_subscription(String, 'recorder/status', self._recorder_callback,
                                       LATCHED_QOS)
         self._plant_status: dict = {}
-        self.node.create_subscription(String, '/sim/status', self._plant_status_callback,
+        self.node.create_subscription(String, 'sim/status', self._plant_status_callback,
                                       LATCHED_QOS)
         from rclpy.qos import DurabilityPolicy
 
@@ -372,14 +384,14 @@ class Monitor:
         self.truth: list = []
         kept = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.node.create_subscription(LoadEstimate, '/load_estimate', self.estimates.append,
+        self.node.create_subscription(LoadEstimate, 'load_estimate', self.estimates.append,
                                       kept)
-        self.node.create_subscription(LoadEstimate, '/sim/load_parameters', self.truth.append,
+        self.node.create_subscription(LoadEstimate, 'sim/load_parameters', self.truth.append,
                                       kept)
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
         for topic in self.listened:
             self._subscriptions[topic] = self.node.create_subscription(
-                self._types[topic], topic, lambda data, t=topic: self._keep(t, data), qos,
+                self._types[topic], topic[1:], lambda data, t=topic: self._keep(t, data), qos,
                 raw=raw)
 
     def _recorder_callback(self, msg) -> None:
@@ -393,10 +405,17 @@ class Monitor:
         return dict(self._plant_status)
 
     def recorder_status(self) -> dict:
-        """Return the recorder's last word: messages and newest stamp written, per topic."""
+        """Return the recorder's last word: messages and newest stamp written, per topic.
+
+        The topics by their names in the cell (as ``TOPICS``).
+        """
+        from dualarm_control.bag import cell_topic
+
         status = json.loads(self._recorder_status)
-        return {'messages': status.get('messages', {}),
-                'newest_stamp_ns': status.get('newest_stamp_ns', {})}
+        namespace = self.node.get_namespace()
+        return {key: {cell_topic(topic, namespace): value
+                      for topic, value in status.get(key, {}).items()}
+                for key in ('messages', 'newest_stamp_ns')}
 
     def _keep(self, topic: str, data) -> None:
         """Keep a loop message (CDR bytes or the message) by its stamp, the first of each."""
@@ -493,8 +512,9 @@ class Monitor:
         """Call /sim/start and wait for its answer."""
         from std_srvs.srv import Trigger
 
-        client = self.node.create_client(Trigger, '/sim/start')
-        self.spin_until(client.service_is_ready, timeout, 'the /sim/start service')
+        client = self.node.create_client(Trigger, 'sim/start')
+        self.spin_until(client.service_is_ready, timeout,
+                        f"the {self.node.resolve_service_name('sim/start')} service")
         future = client.call_async(Trigger.Request())
         self.spin_until(future.done, timeout, 'the answer of /sim/start')
         if not future.result().success:
@@ -546,6 +566,7 @@ def run(options: RunOptions) -> dict:
     interruption = Interruption()
     interruption.install()
     try:
+        _check_namespace(options.namespace)
         if options.strategy is not None and options.strategy not in STRATEGIES:
             raise ValueError(f'strategy must be one of {STRATEGIES}, got {options.strategy!r}')
         scenario = scenario_path(options.scenario)
@@ -571,10 +592,11 @@ def run(options: RunOptions) -> dict:
                           duration)
         period = run_control_period(options, plant)
         options.report.mkdir(parents=True, exist_ok=True)
-        lock = DomainLock(options.domain_id)
+        lock = DomainLock(options.domain_id, options.namespace)
         if options.progress:
-            print(f'run_cell: ROS_DOMAIN_ID={lock.domain_id}, discovery localhost only (to '
-                  f'listen in: source scripts/env.sh; export ROS_DOMAIN_ID={lock.domain_id})',
+            where = '' if options.namespace == '/' else f', namespace {options.namespace}'
+            print(f'run_cell: ROS_DOMAIN_ID={lock.domain_id}{where}, discovery localhost only '
+                  f'(to listen in: source scripts/env.sh; export ROS_DOMAIN_ID={lock.domain_id})',
                   file=sys.stderr, flush=True)
         try:
             return _run(options, scenario, duration, period, lock.domain_id, interruption)
@@ -582,6 +604,18 @@ def run(options: RunOptions) -> dict:
             lock.release()
     finally:
         interruption.restore()
+
+
+def _check_namespace(namespace: str) -> None:
+    """Refuse a namespace ROS would not take, saying why (rclpy's own check)."""
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+
+    try:
+        validate_namespace(namespace)
+    except InvalidNamespaceException as error:
+        reason = str(error).splitlines()[0].rstrip(':')
+        raise ValueError(f'--namespace {namespace!r}: {reason}') from None
 
 
 def _check_trajectory(section: Mapping[str, Any], duration: float) -> None:
@@ -609,6 +643,37 @@ def run_control_period(options: RunOptions, plant: Mapping) -> float:
     if options.realtime and not options.composed:
         return REALTIME_PROCESSES_PERIOD
     return DEFAULT_CONTROL_PERIOD
+
+
+def _remaps(options: RunOptions) -> list[str]:
+    """Return the remapping arguments that put every node into the cell's namespace.
+
+    ``__ns`` moves the nodes and their relative names (every topic and service of the
+    cell); ``/clock`` goes along (its plant's sim time, not another cell's). /diagnostics
+    stays the graph's one topic, as diagnostic aggregators expect; each status is named by
+    its node's full name.
+    """
+    if options.namespace == '/':
+        return []
+    return ['-r', f'__ns:={options.namespace}', '-r', '/clock:=clock']
+
+
+def _in_namespace(path: Path, options: RunOptions) -> Path:
+    """Return a params file whose node sections reach the nodes in the cell's namespace.
+
+    A section ``plant_simulator:`` is for the node /plant_simulator (rcl matches the fully
+    qualified name): in /cell1 the copy in the report folder says
+    ``/cell1/plant_simulator:``, every other line as it was. In the root namespace: the file.
+    """
+    if options.namespace == '/':
+        return path
+    import re
+
+    target = options.report / 'namespaced' / Path(path).name
+    target.parent.mkdir(exist_ok=True)
+    target.write_text(re.sub(r'^([A-Za-z_][A-Za-z0-9_]*):', rf'{options.namespace}/\1:',
+                             Path(path).read_text(), flags=re.MULTILINE))
+    return target
 
 
 def _overrides(options: RunOptions, duration: float, period: float) -> dict[str, list[str]]:
@@ -647,6 +712,7 @@ def _describe_run(options: RunOptions, scenario: Path,
         starter.setdefault(node, {}).update(assignment_values(values))
     run = {'scenario': str(scenario), 'strategy': options.strategy,
            'clock_mode': 'realtime' if options.realtime else 'lockstep',
+           'namespace': options.namespace,
            'parameters': resolved_parameters(files, options.parameters, starter)}
     path = options.report / 'run_parameters.json'
     path.write_text(json.dumps({'run': run, 'scenario_text': Path(scenario).read_text()},
@@ -678,6 +744,11 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     overrides = _overrides(options, duration, period)
     given = _parameters_file(options)              # -p NODE.NAME:=VALUE, after the scenario
     described = _describe_run(options, scenario, overrides)   # into the bag and the report
+    # the params files as the nodes read them: in a namespace, addressed to its nodes
+    plant_defaults = _in_namespace(share('dualarm_sim', 'config', 'plant_simulator.yaml'),
+                                   options)
+    scenario_file = _in_namespace(scenario, options)
+    given = _in_namespace(given, options) if given is not None else None
     processes: list[tuple[str, subprocess.Popen]] = []
     in_process: list = []
     use_dds_environment(env)
@@ -685,10 +756,9 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     if options.composed:
         # one process: the params files and overrides go to every node of the context;
         # each node picks its own section and the parameters it declares
-        args = ['--ros-args', '--params-file',
-                str(share('dualarm_sim', 'config', 'plant_simulator.yaml')),
-                '--params-file', str(scenario)] + (
-                    ['--params-file', str(given)] if given else [])
+        args = ['--ros-args', '--params-file', str(plant_defaults),
+                '--params-file', str(scenario_file)] + (
+                    ['--params-file', str(given)] if given else []) + _remaps(options)
         for override in sum(overrides.values(), []):
             args += ['-p', override]
     # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
@@ -698,7 +768,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     # (its progress, and the lockstep's last step), the rest comes from the bag
     from_bag = options.bag is not None and not options.composed
     prioritized = options.realtime and options.priorities and not options.composed
-    monitor = Monitor(depth=2 * steps + 100, raw=not options.composed)
+    monitor = Monitor(depth=2 * steps + 100, raw=not options.composed,
+                      namespace=options.namespace)
     monitor.interruption = interruption
     wall_start = time.monotonic()
     failure = None
@@ -712,19 +783,19 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
         if options.bag is not None and not options.composed:
             args = [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' /
                         'bag_recorder'), '--ros-args', '-p', f'path:={options.bag}',
-                    '-p', f'run_file:={described}']
+                    '-p', f'run_file:={described}'] + _remaps(options)
             with interruption.deferred():
                 log = open(options.report / 'bag_recorder.log', 'w')
                 recorder = subprocess.Popen(
                     args, env=env, stdout=log, stderr=subprocess.STDOUT,
                     preexec_fn=scheduling.preexec('bag_recorder') if prioritized else None)
         for package, node in NODES if not options.composed else ():
-            files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
-                if node == 'plant_simulator' else []
-            files.append(scenario)
+            files = [plant_defaults] if node == 'plant_simulator' else []
+            files.append(scenario_file)
             if given is not None and node in options.parameters:
                 files.append(given)
-            args = [str(INSTALL / package / 'lib' / package / node), '--ros-args']
+            args = [str(INSTALL / package / 'lib' / package / node), '--ros-args',
+                    *_remaps(options)]
             for path in files:
                 args += ['--params-file', str(path)]
             for override in overrides.get(f'{package}/{node}', []) + options.extra.get(
@@ -844,7 +915,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     if options.bag is not None and bag_layout(options.bag).is_file():
 
         recorded = {}
-        for topic, _, data, *_ in read_messages(options.bag):
+        for topic, _, data, *_ in read_messages(options.bag, options.namespace):
             recorded[topic] = recorded.get(topic, 0) + 1
             monitor.take_from_bag(topic, data)
     if options.composed:
@@ -1028,6 +1099,7 @@ def _report(options, scenario, monitor, steps, period, sim_wall, wall, exits, fa
         'scenario': str(scenario),
         'strategy': options.strategy,
         'clock_mode': 'realtime' if options.realtime else 'lockstep',
+        'namespace': options.namespace,
         'ok': failure is None,
         'failure': failure,
         # within_bounds | degraded | protective_stop | failed, and what it rests on

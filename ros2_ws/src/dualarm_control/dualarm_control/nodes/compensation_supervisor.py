@@ -61,12 +61,12 @@ from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
 
 # the step's inputs: name -> (type, topic); a step is computed once all six share a stamp
 INPUTS = {
-    'leader_state': (JointState, '/leader/joint_states'),
-    'leader_reference': (JointState, '/leader/joint_reference'),
-    'tracking': (LeaderTracking, '/leader/tracking'),
-    'follower_state': (JointState, '/follower/joint_states'),
-    'follower_wrench': (WrenchStamped, '/follower/wrench'),
-    'leader_wrench': (WrenchStamped, '/leader/wrench'),
+    'leader_state': (JointState, 'leader/joint_states'),
+    'leader_reference': (JointState, 'leader/joint_reference'),
+    'tracking': (LeaderTracking, 'leader/tracking'),
+    'follower_state': (JointState, 'follower/joint_states'),
+    'follower_wrench': (WrenchStamped, 'follower/wrench'),
+    'leader_wrench': (WrenchStamped, 'leader/wrench'),
 }
 
 
@@ -99,18 +99,18 @@ class CompensationSupervisor(Node):
             'load_known': self._supervisor.load is not None,
             'load_mass_kg': 0.0 if self._supervisor.load is None else self._supervisor.load.mass,
             'steps skipped (a newer one came)': self._join.skipped}
-        self._wrench_pub = self.create_publisher(WrenchStamped, '/follower/compensation_wrench',
+        self._wrench_pub = self.create_publisher(WrenchStamped, 'follower/compensation_wrench',
                                                  LOOP_QOS)
         self._feedforward_pub = self.create_publisher(WrenchStamped,
-                                                      '/leader/feedforward_wrench', LOOP_QOS)
-        self._status_pub = self.create_publisher(CompensationStatus, '/compensation/status',
+                                                      'leader/feedforward_wrench', LOOP_QOS)
+        self._status_pub = self.create_publisher(CompensationStatus, 'compensation/status',
                                                  LOOP_QOS)
         self._subs = [
             self.create_subscription(msg_type, topic,
                                      lambda m, name=name: self.input_callback(name, m),
                                      loop_input_qos(values['clock_mode'], SUPERVISOR_INPUT_DEPTH))
             for name, (msg_type, topic) in INPUTS.items()]
-        self._estimate_sub = self.create_subscription(LoadEstimate, '/load_estimate',
+        self._estimate_sub = self.create_subscription(LoadEstimate, 'load_estimate',
                                                       self.estimate_callback, LATCHED_QOS)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(f"strategy {values['strategy']}, direction "
@@ -133,7 +133,7 @@ class CompensationSupervisor(Node):
         """Take a converged, physically consistent estimate as the known load."""
         frame = self._follower.sensor_frame
         if msg.header.frame_id != frame:
-            self.health.reject('/load_estimate', f'frame_id {msg.header.frame_id!r}, expected '
+            self.health.reject('load_estimate', f'frame_id {msg.header.frame_id!r}, expected '
                          f'{frame!r}')
             return
         if msg.status != CONVERGED or not msg.physically_consistent:
@@ -146,7 +146,7 @@ class CompensationSupervisor(Node):
             mass = float(conversions.checked(np.array([msg.mass]), 'mass')[0])
             load = KnownLoad(mass, com, inertia)
         except ValueError as error:
-            self.health.reject('/load_estimate', str(error))
+            self.health.reject('load_estimate', str(error))
             return
         if self._supervisor.load is None:
             self.get_logger().info(f'load known: {load.mass:.4f} kg (converged estimate of '
@@ -203,7 +203,7 @@ class CompensationSupervisor(Node):
         try:
             self._step(msg.header.stamp, stamp, inputs)
         except (ValueError, np.linalg.LinAlgError) as error:
-            self.health.reject('step', f'{stamp} ns: {error}')
+            self.health.reject('the step', f'{stamp} ns: {error}')
 
     def _step(self, header_stamp, stamp: int, inputs: dict[str, object]) -> None:
         (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']

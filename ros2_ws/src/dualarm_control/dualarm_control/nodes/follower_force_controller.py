@@ -69,28 +69,28 @@ class FollowerForceController(Node):
         self._compensations = PreviousStepInput(
             self._step_ns, float(values['compensation_timeout']),
             lockstep and bool(values['wait_for_compensation']),
-            '/follower/compensation_wrench',
+            'follower/compensation_wrench',
             log_function(self.get_logger()))
         self._answered: tuple[int, JointState] | None = None
         self.health = NodeHealth(self)
         self._wrench_watchdog = self.health.watch(
-            '/follower/wrench', float(values['wrench_timeout']),
+            'follower/wrench', float(values['wrench_timeout']),
             'holding position with gravity torques, force control off')
         self._hold_q: np.ndarray | None = None     # where the arm holds while it is stale
         # states (resent ones too) arm the wrench's watchdog: a paused plant stales nothing
         self._state_watchdog = self.health.watch(
-            '/follower/joint_states', float(values['wrench_timeout']), 'nothing to answer')
-        self._command_pub = self.create_publisher(JointState, '/follower/effort_command', LOOP_QOS)
-        self._error_pub = self.create_publisher(WrenchStamped, '/follower/wrench_error', LOOP_QOS)
+            'follower/joint_states', float(values['wrench_timeout']), 'nothing to answer')
+        self._command_pub = self.create_publisher(JointState, 'follower/effort_command', LOOP_QOS)
+        self._error_pub = self.create_publisher(WrenchStamped, 'follower/wrench_error', LOOP_QOS)
         inputs = loop_input_qos(values['clock_mode'])
         self._subs = [
-            self.create_subscription(JointState, '/follower/joint_states',
+            self.create_subscription(JointState, 'follower/joint_states',
                                      self.joint_state_callback, inputs),
-            self.create_subscription(WrenchStamped, '/follower/wrench', self.wrench_callback,
+            self.create_subscription(WrenchStamped, 'follower/wrench', self.wrench_callback,
                                      inputs),
-            self.create_subscription(WrenchStamped, '/follower/desired_wrench',
+            self.create_subscription(WrenchStamped, 'follower/desired_wrench',
                                      self.desired_wrench_callback, LATCHED_QOS),
-            self.create_subscription(WrenchStamped, '/follower/compensation_wrench',
+            self.create_subscription(WrenchStamped, 'follower/compensation_wrench',
                                      self.compensation_wrench_callback, inputs),
         ]
         self._wait_timer = wall_timer(self, 0.05, self.wait_timer_callback)
@@ -125,10 +125,10 @@ class FollowerForceController(Node):
             q = conversions.joint_values(msg, 'position', self._names)
             qd = conversions.joint_values(msg, 'velocity', self._names)
         except conversions.MessageError as error:
-            self.health.reject('/follower/joint_states', str(error))
+            self.health.reject('follower/joint_states', str(error))
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        if not self.health.in_order('/follower/joint_states', stamp):
+        if not self.health.in_order('follower/joint_states', stamp):
             return
         self._states = {stamp: (q, qd, msg.header.stamp)}
         self._state_watchdog.feed()
@@ -139,15 +139,15 @@ class FollowerForceController(Node):
 
     def wrench_callback(self, msg: WrenchStamped) -> None:
         """Keep state k's sensor wrench; answer when its joints are in too."""
-        wrench = self._check_frame(msg, '/follower/wrench', (self._sensor_frame,))
+        wrench = self._check_frame(msg, 'follower/wrench', (self._sensor_frame,))
         if wrench is None:
             return
         stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        if not self.health.in_order('/follower/wrench', stamp):
+        if not self.health.in_order('follower/wrench', stamp):
             return
         self._wrenches = {stamp: wrench}
         self._wrench_watchdog.feed()
-        if self._wrench_watchdog.stale and not self.health.check('/follower/wrench'):
+        if self._wrench_watchdog.stale and not self.health.check('follower/wrench'):
             self._hold_q = None                  # readings are back: force control again
             self._controller.reset()
             self._period.reset()
@@ -155,13 +155,13 @@ class FollowerForceController(Node):
 
     def desired_wrench_callback(self, msg: WrenchStamped) -> None:
         """Take a new desired wrench F_d (kept until the next one)."""
-        if self._check_frame(msg, '/follower/desired_wrench',
+        if self._check_frame(msg, 'follower/desired_wrench',
                              (self._sensor_frame, 'world')) is not None:
             self._desired = msg
 
     def compensation_wrench_callback(self, msg: WrenchStamped) -> None:
         """Take the supervisor's compensating wrench dF1 (Eq. 28)."""
-        if self._check_frame(msg, '/follower/compensation_wrench',
+        if self._check_frame(msg, 'follower/compensation_wrench',
                              (self._sensor_frame, 'world')) is not None:
             self._compensations.add(conversions.stamp_to_nanoseconds(msg.header.stamp), msg,
                                     time.monotonic())
@@ -178,7 +178,7 @@ class FollowerForceController(Node):
     def _hold_if_stale(self) -> None:
         """Without wrist readings, answer the newest state by holding position (safe state)."""
         armed = self._state_watchdog.age() <= self._state_watchdog.timeout
-        if not self._states or not self.health.check('/follower/wrench', armed):
+        if not self._states or not self.health.check('follower/wrench', armed):
             return
         stamp, (q, qd, header_stamp) = next(iter(self._states.items()))
         if stamp in self._wrenches or (self._answered is not None

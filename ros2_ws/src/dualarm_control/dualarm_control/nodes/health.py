@@ -15,9 +15,12 @@ an input a :class:`Watchdog`; its transitions (stale, back) are logged once each
 
 Once a second (wall time) the node publishes ``/diagnostics`` (diagnostic_msgs/
 DiagnosticArray, the ROS convention that rqt_robot_monitor and Foxglove show): one
-DiagnosticStatus named after the node, level ERROR while the node is in a fault (its
+DiagnosticStatus named after the node (its full name, without the root's slash:
+``plant_simulator``, ``cell1/plant_simulator``), level ERROR while the node is in a fault (its
 ``fault``: the plant's protective stop) or an input is stale, WARN when
 messages were rejected since the last report, else OK, with the counts as key-values.
+Inputs are given by their names in the node (``leader/joint_states``); what it logs and
+reports names them resolved (``/cell1/leader/joint_states``).
 """
 
 from __future__ import annotations
@@ -111,8 +114,16 @@ class NodeHealth:
         """Messages rejected since the start, all topics."""
         return sum(self.rejected.values())
 
+    def resolved(self, name: str) -> str:
+        """Return an input's name as the graph knows it: a topic resolved in the node.
+
+        A name with a space is not a topic ('the step'): as it is.
+        """
+        return name if ' ' in name else self._node.resolve_topic_name(name)
+
     def reject(self, topic: str, reason: str) -> None:
         """Count a rejected message of ``topic`` and warn (throttled per topic)."""
+        topic = self.resolved(topic)
         self.rejected[topic] = self.rejected.get(topic, 0) + 1
         self.reasons[topic] = reason
         self._node.get_logger().warning(f'{topic} rejected: {reason}',
@@ -131,7 +142,7 @@ class NodeHealth:
                 return False
             self.restarts += 1
             self._node.get_logger().warning(
-                f'{topic}: time started again at {behind[0] * 1e-9:.3f} s after '
+                f'{self.resolved(topic)}: time started again at {behind[0] * 1e-9:.3f} s after '
                 f'{newest * 1e-9:.3f} s (a restarted plant): a new run, what was kept of the '
                 'old one is dropped')
             self._newest.clear()
@@ -148,7 +159,7 @@ class NodeHealth:
 
     def watch(self, name: str, timeout: float, action: str) -> Watchdog:
         """Give input ``name`` a watchdog of ``timeout`` wall seconds."""
-        watchdog = self.watchdogs[name] = Watchdog(name, timeout, action)
+        watchdog = self.watchdogs[name] = Watchdog(self.resolved(name), timeout, action)
         return watchdog
 
     def watch_together(self, names, timeout: float, action: str) -> None:
@@ -156,12 +167,13 @@ class NodeHealth:
 
         A paused cell (none comes) stales none of them; one silent among the others does.
         """
+        names = list(names)
         group = [self.watch(name, timeout, action) for name in names]
 
         def check_group() -> None:
             armed = any(w.age() <= w.timeout for w in group)
-            for watchdog in group:
-                self.check(watchdog.name, armed)
+            for name in names:
+                self.check(name, armed)
 
         self._group_timers.append(wall_timer(self._node, min(0.1, timeout / 2), check_group))
 
@@ -171,17 +183,18 @@ class NodeHealth:
         change = watchdog.update(armed)
         logger = self._node.get_logger()
         if change is True:
-            logger.error(f'{name}: nothing for {watchdog.age():.2f} s (timeout '
+            logger.error(f'{watchdog.name}: nothing for {watchdog.age():.2f} s (timeout '
                          f'{watchdog.timeout:g} s): {watchdog.action}')
         elif change is False:
-            logger.info(f'{name}: back after a stale period; normal operation')
+            logger.info(f'{watchdog.name}: back after a stale period; normal operation')
         return watchdog.stale
 
     def status(self) -> DiagnosticStatus:
         """Return this node's DiagnosticStatus now."""
         stale = [w.name for w in self.watchdogs.values() if w.stale]
         new = self.rejected_total - self._reported
-        status = DiagnosticStatus(name=self._node.get_name(), hardware_id=HARDWARE_ID)
+        status = DiagnosticStatus(name=self._node.get_fully_qualified_name().lstrip('/'),
+                                  hardware_id=HARDWARE_ID)
         if self.fault is not None:
             status.level = DiagnosticStatus.ERROR
             status.message = self.fault

@@ -60,23 +60,23 @@ class LeaderPositionController(Node):
         self._bound = float(values['position_error_bound'])
         self._torque_limits = self._arm.torque_limits.tolist()
         self.health = NodeHealth(self)
-        self._command_pub = self.create_publisher(JointState, '/leader/effort_command', LOOP_QOS)
-        self._reference_pub = self.create_publisher(JointState, '/leader/joint_reference',
+        self._command_pub = self.create_publisher(JointState, 'leader/effort_command', LOOP_QOS)
+        self._reference_pub = self.create_publisher(JointState, 'leader/joint_reference',
                                                     LOOP_QOS)
-        self._tracking_pub = self.create_publisher(LeaderTracking, '/leader/tracking', LOOP_QOS)
+        self._tracking_pub = self.create_publisher(LeaderTracking, 'leader/tracking', LOOP_QOS)
         lockstep = values['clock_mode'] == 'lockstep'
         self._realtime = not lockstep
         inputs = loop_input_qos(values['clock_mode'])
-        self._state_sub = self.create_subscription(JointState, '/leader/joint_states',
+        self._state_sub = self.create_subscription(JointState, 'leader/joint_states',
                                                    self.joint_state_callback, inputs)
         self._feedforward = PreviousStepInput(
             int(round(float(values['control_period']) * conversions.NANOSECONDS)),
             float(values['feedforward_timeout']),
-            lockstep and bool(values['wait_for_feedforward']), '/leader/feedforward_wrench',
+            lockstep and bool(values['wait_for_feedforward']), 'leader/feedforward_wrench',
             log_function(self.get_logger()))
         self._pending: tuple[JointState, object, object] | None = None   # waits for F1
         self._feedforward_sub = self.create_subscription(
-            WrenchStamped, '/leader/feedforward_wrench', self.feedforward_callback, inputs)
+            WrenchStamped, 'leader/feedforward_wrench', self.feedforward_callback, inputs)
         if self._feedforward.wait:
             self._wait_timer = wall_timer(self, 0.05, self._answer_pending)
         self.health.on_restart = self._feedforward.forget
@@ -103,13 +103,13 @@ class LeaderPositionController(Node):
         """Take the supervisor's feed-forward share F1; answer a state that waited for it."""
         allowed = ('world', self._arm.sensor_frame)
         if msg.header.frame_id not in allowed:
-            self.health.reject('/leader/feedforward_wrench',
+            self.health.reject('leader/feedforward_wrench',
                          f'frame_id {msg.header.frame_id!r} is not one of {allowed}')
             return
         try:
             conversions.wrench_to_array(msg.wrench)
         except conversions.MessageError as error:
-            self.health.reject('/leader/feedforward_wrench', str(error))
+            self.health.reject('leader/feedforward_wrench', str(error))
             return
         self._feedforward.add(conversions.stamp_to_nanoseconds(msg.header.stamp), msg,
                               time.monotonic())
@@ -121,9 +121,9 @@ class LeaderPositionController(Node):
             q = conversions.joint_values(msg, 'position', self._names)
             qd = conversions.joint_values(msg, 'velocity', self._names)
         except conversions.MessageError as error:
-            self.health.reject('/leader/joint_states', str(error))
+            self.health.reject('leader/joint_states', str(error))
             return
-        if not self.health.in_order('/leader/joint_states',
+        if not self.health.in_order('leader/joint_states',
                                     conversions.stamp_to_nanoseconds(msg.header.stamp)):
             return
         self._pending = (msg, q, qd)

@@ -38,10 +38,10 @@ FLUSH_AFTER = 0.05   # [s] spread_estimate: an estimate in flight is published a
                      # stopped this long (the end of a run, a paused bag)
 # one sample: name -> (type, topic); a sample is taken once all four share a stamp
 INPUTS = {
-    'leader_state': (JointState, '/leader/joint_states'),
-    'follower_state': (JointState, '/follower/joint_states'),
-    'leader_wrench': (WrenchStamped, '/leader/wrench'),
-    'follower_wrench': (WrenchStamped, '/follower/wrench'),
+    'leader_state': (JointState, 'leader/joint_states'),
+    'follower_state': (JointState, 'follower/joint_states'),
+    'leader_wrench': (WrenchStamped, 'leader/wrench'),
+    'follower_wrench': (WrenchStamped, 'follower/wrench'),
 }
 
 
@@ -82,7 +82,7 @@ class LoadEstimatorNode(Node):
                                    float(values['input_timeout']),
                                    'no samples: the estimate is held')
         self.health.on_restart = self._stream.reset
-        self._estimate_pub = self.create_publisher(LoadEstimate, '/load_estimate', LATCHED_QOS)
+        self._estimate_pub = self.create_publisher(LoadEstimate, 'load_estimate', LATCHED_QOS)
         self._subs = [
             self.create_subscription(msg_type, topic,
                                      lambda m, name=name: self.input_callback(name, m),

@@ -120,14 +120,15 @@ class PlantSimulator(Node):
         self.health.extra = lambda: {'step': self.step, **self.counters,
                                      'protective_stop': self._stop_text()}
         # shown on /diagnostics: stale while that arm's drives hold for want of a command
-        self._holding = {role: self.health.watch(f'/{role}/effort_command', math.inf,
+        self._holding = {role: self.health.watch(f'{role}/effort_command', math.inf,
                                                  'drives hold') for role in ARM_ROLES}
         self.counters = {f'{role}_{kind}': 0 for role in ARM_ROLES
                          for kind in ('rejected', 'stale', 'late', 'missed', 'at_limit')}
         self._running = params.autostart  # false until /sim/start when not autostart
         if not self._running:                 # /diagnostics WARN and a log line until then
-            self.health.waiting = ('/sim/start (autostart is false): the starter calls it; '
-                                   'by hand: call the service /sim/start '
+            start = self.resolve_service_name('sim/start')
+            self.health.waiting = (f'{start} (autostart is false): the starter calls it; '
+                                   f'by hand: call the service {start} '
                                    '(std_srvs/Trigger) or set autostart:=true')
         self._finished = False
         self._last_step_wall = time.monotonic()
@@ -139,36 +140,36 @@ class PlantSimulator(Node):
 
         # the order the controllers need them in: each arm's joints, the follower's wrist
         self._joint_state_pubs = {role: self.create_publisher(
-            JointState, f'/{role}/joint_states', LOOP_QOS) for role in ARM_ROLES}
+            JointState, f'{role}/joint_states', LOOP_QOS) for role in ARM_ROLES}
         self._wrench_pubs = {role: self.create_publisher(
-            WrenchStamped, f'/{role}/wrench', LOOP_QOS) for role in ('follower', 'leader')}
+            WrenchStamped, f'{role}/wrench', LOOP_QOS) for role in ('follower', 'leader')}
         self._clock_pub = self.create_publisher(Clock, '/clock', LOOP_QOS)
-        self._load_pose_pub = self.create_publisher(PoseStamped, '/sim/load_pose', LOOP_QOS)
-        self._load_twist_pub = self.create_publisher(TwistStamped, '/sim/load_twist',
+        self._load_pose_pub = self.create_publisher(PoseStamped, 'sim/load_pose', LOOP_QOS)
+        self._load_twist_pub = self.create_publisher(TwistStamped, 'sim/load_twist',
                                                      LOOP_QOS)
-        self._truth_pub = self.create_publisher(LoadEstimate, '/sim/load_parameters',
+        self._truth_pub = self.create_publisher(LoadEstimate, 'sim/load_parameters',
                                                 LATCHED_QOS)
-        self._status_pub = self.create_publisher(String, '/sim/status', LATCHED_QOS)
+        self._status_pub = self.create_publisher(String, 'sim/status', LATCHED_QOS)
         inputs = loop_input_qos(params.clock_mode)
         self._command_subs = [
-            self.create_subscription(JointState, f'/{role}/effort_command',
+            self.create_subscription(JointState, f'{role}/effort_command',
                                      lambda msg, role=role: self.command_callback(role, msg),
                                      inputs)
             for role in ARM_ROLES]
         self._reference_sub = self.create_subscription(
-            JointState, '/leader/joint_reference', self.reference_callback, inputs)
+            JointState, 'leader/joint_reference', self.reference_callback, inputs)
         if params.timing_probe:
             self._probe_subs = [self.create_subscription(
                 msg_type, topic, lambda data, name=name: self.probe_callback(name, data),
                 inputs, raw=True)
-                for name, msg_type, topic in (('tracking', LeaderTracking, '/leader/tracking'),
+                for name, msg_type, topic in (('tracking', LeaderTracking, 'leader/tracking'),
                                               ('supervisor', WrenchStamped,
-                                               '/follower/compensation_wrench'))]
+                                               'follower/compensation_wrench'))]
         if params.clock_mode == 'lockstep':
             self._resend_timer = wall_timer(self, RESEND_PERIOD, self.resend_callback)
         else:
             self._step_timer = wall_timer(self, params.control_period, self.realtime_callback)
-        self._start_srv = self.create_service(Trigger, '/sim/start', self.start_callback)
+        self._start_srv = self.create_service(Trigger, 'sim/start', self.start_callback)
         if params.clock_mode == 'realtime' and not params.autostart:
             self._prime_timer = wall_timer(self, RESEND_PERIOD, self.resend_callback)
         self._publish_truth()
@@ -208,7 +209,7 @@ class PlantSimulator(Node):
         self._choice.reset()
         self._publish_state()                 # state 0 again, for everyone now listening
         self._publish_status()
-        self.get_logger().info('started by /sim/start')
+        self.get_logger().info(f"started by {self.resolve_service_name('sim/start')}")
         response.success, response.message = True, 'started'
         return response
 
@@ -249,7 +250,7 @@ class PlantSimulator(Node):
             q = conversions.joint_values(msg, 'position', self._names['leader'])
             qd = conversions.joint_values(msg, 'velocity', self._names['leader'])
         except conversions.MessageError as error:
-            self.health.reject('/leader/joint_reference', str(error))
+            self.health.reject('leader/joint_reference', str(error))
             return
         self._references.add(conversions.stamp_to_nanoseconds(msg.header.stamp), q, qd)
 
@@ -262,7 +263,7 @@ class PlantSimulator(Node):
 
     def _reject(self, role: str, reason: str) -> None:
         self.counters[f'{role}_rejected'] += 1
-        self.health.reject(f'/{role}/effort_command', reason)
+        self.health.reject(f'{role}/effort_command', reason)
 
     # --- stepping ----------------------------------------------------------------------
     def resend_callback(self) -> None:
