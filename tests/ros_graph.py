@@ -124,6 +124,15 @@ def share(package: str, *parts: str) -> Path:
     return INSTALL.joinpath(package, 'share', package, *parts)
 
 
+def recorded_run(folder: Path, duration: float = 0.2) -> Path:
+    """Record a default run of ``duration`` s (lockstep) with run_cell.py; return its bag."""
+    run = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--duration',
+                          str(duration), '--report', str(folder)], capture_output=True,
+                         text=True, timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    return folder / 'run'
+
+
 def start_node(package: str, node: str, env: dict[str, str], params_files=(),
                overrides=()) -> subprocess.Popen:
     """Start a node as `ros2 run package node --ros-args --params-file ... -p ...` would."""

@@ -6,21 +6,12 @@ import sys
 import time
 
 from rclpy.serialization import deserialize_message
-from ros_graph import Listener, graph_environment, private_domain
+from ros_graph import Listener, graph_environment, private_domain, recorded_run
 
 from dualarm_control.bag import read_messages
 from dualarm_msgs.msg import LeaderTracking
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def recorded_run(folder):
-    """Record a 0.2 s default run into ``folder``; return its bag."""
-    run = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--duration',
-                          '0.2', '--report', str(folder)], capture_output=True, text=True,
-                         timeout=300)
-    assert run.returncode == 0, run.stdout + run.stderr
-    return folder / 'run'
 
 
 def test_replay_republishes_the_recorded_messages(tmp_path):
