@@ -30,6 +30,7 @@ setup(
             'compensation_supervisor = '
             'dualarm_control.nodes.compensation_supervisor:main',
             'load_estimator = dualarm_control.nodes.load_estimator:main',
+            'ros2_control_adapter = dualarm_control.nodes.ros2_control_adapter:main',
             'bag_recorder = dualarm_control.nodes.bag_recorder:main',
         ],
     },

@@ -9,8 +9,8 @@ gives each process it starts a class, as a hardware cell does with its real-time
   cycle): SCHED_RR CLOCK_PRIORITY where the process may (root, CAP_SYS_NICE, an rtprio
   limit), else nice -10 where it may, else as it was;
 - ``critical``: the path from a state to its commands (leader_position_controller,
-  follower_force_controller): SCHED_RR CRITICAL_PRIORITY, else nice -10, else as it
-  was;
+  follower_force_controller, and on a real cell ros2_control_adapter): SCHED_RR
+  CRITICAL_PRIORITY, else nice -10, else as it was;
 - ``supervisor``: compensation_supervisor, whose output the arms use one period later:
   SCHED_RR SUPERVISOR_PRIORITY, else nice -5, else as it was;
 - ``recorder``: bag_recorder, left as it was: niced, its reliable readers fell behind for
@@ -42,6 +42,7 @@ CLASSES = {
     'plant_simulator': 'clock',
     'leader_position_controller': 'critical',
     'follower_force_controller': 'critical',
+    'ros2_control_adapter': 'critical',
     'compensation_supervisor': 'supervisor',
     'load_estimator': 'estimator',
     'bag_recorder': 'recorder',
