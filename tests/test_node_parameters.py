@@ -1,4 +1,4 @@
-"""Bad parameters, at start and at run time, for each of the five nodes (real processes).
+"""Bad parameters, at start and at run time, for each of the cell's nodes (real processes).
 
 At start a bad value makes the executable exit 2 with a message naming the parameter and
 what it accepts. At run time (the rcl_interfaces SetParameters service, as `ros2 param set`
@@ -18,6 +18,7 @@ NODES = {   # node -> (package, params files)
     'follower_force_controller': ('dualarm_control', []),
     'compensation_supervisor': ('dualarm_control', []),
     'load_estimator': ('dualarm_control', []),
+    'ros2_control_adapter': ('dualarm_control', []),
 }
 BAD_AT_START = {   # node -> (override, words the message must hold)
     'plant_simulator': ('dt:=-0.001', ('dt',)),
@@ -25,6 +26,8 @@ BAD_AT_START = {   # node -> (override, words the message must hold)
     'follower_force_controller': ('force_kp:=1.5', ('force_kp',)),
     'compensation_supervisor': ('strategy:=bogus', ('strategy', 'none', 'load_estimation')),
     'load_estimator': ('forgetting:=2.0', ('forgetting',)),
+    'ros2_control_adapter': ('leader_wrench_reports:=tool_side',
+                             ('leader_wrench_reports', 'arm_on_tool')),
 }
 
 

@@ -14,7 +14,7 @@ import sys
 import pytest
 
 from dualarm_control.bag import read_run
-from dualarm_control.scenario_check import node_parameters
+from dualarm_control.scenario_check import REAL_CELL_NODES, node_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / 'docs' / 'report.md'
@@ -65,8 +65,9 @@ def test_enums_are_names(run):
 def test_the_run_says_what_each_node_ran_with_in_the_report_and_in_the_bag(run):
     mode, folder, report = run
     parameters = report['parameters']
-    assert set(parameters) == set(node_parameters())
-    for node, specs in node_parameters().items():
+    run_nodes = {n: s for n, s in node_parameters().items() if n not in REAL_CELL_NODES}
+    assert set(parameters) == set(run_nodes)
+    for node, specs in run_nodes.items():
         assert set(parameters[node]) == {spec.name for spec in specs}, node
     assert parameters['plant_simulator']['load_mass'] == 7.5                    # the -p
     assert parameters['plant_simulator']['clock_mode'] == mode                  # the starter

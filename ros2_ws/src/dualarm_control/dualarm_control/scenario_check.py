@@ -30,6 +30,11 @@ STARTER_PARAMETERS = {'duration': '--duration', 'control_period': '--rate',
                       'clock_mode': '--realtime', 'autostart': None, 'strategy': '--strategy'}
 
 
+# nodes of a real cell that the starter does not run (it runs the simulator instead): their
+# sections are checked in a parameters file, not set by -p, not in a run's parameters
+REAL_CELL_NODES = ('ros2_control_adapter',)
+
+
 class ScenarioError(ConfigError):
     """A parameters file the cell cannot run: one line per problem."""
 
@@ -40,6 +45,7 @@ def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
     from dualarm_control.load_estimator import estimator_parameters
     from dualarm_control.nodes.health import WATCHDOG_PARAMETERS
     from dualarm_control.position_control import LEADER_PARAMETERS
+    from dualarm_control.ros2_control_mapping import ADAPTER_PARAMETERS
     from dualarm_control.supervisor import supervisor_parameters
     from dualarm_sim.config import SIMULATOR_PARAMETERS
 
@@ -49,6 +55,7 @@ def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
         'follower_force_controller': FOLLOWER_PARAMETERS,
         'compensation_supervisor': supervisor_parameters() + WATCHDOG_PARAMETERS,
         'load_estimator': estimator_parameters() + WATCHDOG_PARAMETERS,
+        'ros2_control_adapter': ADAPTER_PARAMETERS,
     }
 
 
@@ -218,6 +225,9 @@ def parse_assignment(text: str) -> tuple[str, str, Any]:
     nodes = node_parameters()
     if node not in nodes:
         raise ScenarioError(f'-p {text}: unknown node {node!r}{closest(node, nodes)}')
+    if node in REAL_CELL_NODES:
+        raise ScenarioError(f'-p {text}: the starter does not run {node} (a real cell '
+                            'does, in place of the simulator)')
     if name in STARTER_PARAMETERS:
         option = STARTER_PARAMETERS[name]
         raise ScenarioError(f'-p {text}: the starter sets {name}'
@@ -239,6 +249,8 @@ def resolved_parameters(files: Mapping[str, list[Path]], given: Mapping[str, Map
     read = {path: scenario_sections(path) for paths in files.values() for path in set(paths)}
     result = {}
     for node, specs in nodes.items():
+        if node in REAL_CELL_NODES:
+            continue
         values = {spec.name: spec.default for spec in specs}
         for path in files.get(node, ()):
             values.update(read[path].get(node, {}))
