@@ -2,8 +2,8 @@
 
 One controller manager for both arms, as a URDF with prefixed joints gives: every period
 of wall time (``--period``) it publishes ``/joint_states`` (sensor_msgs/JointState, both
-arms in one message in a scrambled order, stamped with the wall clock as a manager's ROS
-time is), ``/leader_ft_broadcaster/wrench`` and ``/follower_ft_broadcaster/wrench``
+arms in one message in a scrambled order, stamped with an epoch-based clock as a manager's
+ROS time is), ``/leader_ft_broadcaster/wrench`` and ``/follower_ft_broadcaster/wrench``
 (WrenchStamped, frame_id ``<role>_ft_link``, the wrench the arm exerts on the tool: the
 cell's sign negated), and takes ``/<role>_effort_controller/commands``
 (std_msgs/Float64MultiArray in its controller's joint order, COMMAND_JOINTS, which is not
@@ -12,10 +12,12 @@ the cell's), as JointGroupEffortController does: a message of the wrong length i
 The arms are braked (the plant does not step, its state goes out with fresh stamps) until
 both have a command, as drives that are enabled when their controllers start; then the
 plant (dualarm_sim.plant.DualArmPlant, the default cell with ``--lift`` s of fixture) steps
-once a period with each arm's newest command, or holds an arm (HoldingDrives) that had
-none for ``--command-timeout`` s. On SIGINT it writes what it counted to ``--status``
-(JSON): steps, wall time, period statistics, per arm the commands taken, the steps that applied
-a new one, the last again, or held; the refused ones.
+one period each tick of a wall-clock timer, as plant_simulator does in realtime (stamps:
+the wall clock at the release plus the plant's time), with each arm's newest command, or
+holds an arm (HoldingDrives) that had none for ``--command-timeout`` s. On SIGINT it
+writes what it counted to ``--status`` (JSON): steps, wall time, period statistics, per
+arm the commands taken, the steps that applied a new one, the last again, or held; the
+refused ones.
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ class Ros2ControlStandIn(Node):
         self._plant = DualArmPlant(settings.plant)
         self._plant.reset(np.asarray(settings.leader_initial_q))
         self._substeps = settings.substeps
+        self._dt_ns = round(settings.plant.dt * 1e9)
+        self._epoch: int | None = None     # the clock's reading [ns] at the release
         self._drives = HoldingDrives(self._plant.arms, settings.hold)
         self._names = {role: self._plant.arms[role].joint_names for role in ARM_ROLES}
         names = self._names['leader'] + self._names['follower']
@@ -101,7 +105,7 @@ class Ros2ControlStandIn(Node):
         """Step once with the newest commands (once both arms had one), then publish."""
         now = time.monotonic()
         if self._released is None and all(self._commands.values()):
-            self._released = now
+            self._released, self._epoch = now, time.time_ns()
         if self._released is not None:
             commands = {}
             for role, kept in self._commands.items():
@@ -115,7 +119,10 @@ class Ros2ControlStandIn(Node):
             if self._last is not None:
                 self._periods.append(now - self._last)
             self._last = now
-        self._publish(time.time_ns())
+        # the manager's clock: the wall clock's, which from the release on advances with
+        # the plant's time (a late tick is a slow clock, as the simulator's realtime is)
+        self._publish(time.time_ns() if self._epoch is None
+                      else self._epoch + self._plant.state.step * self._dt_ns)
 
     def _publish(self, stamp_ns: int) -> None:
         state = self._plant.state

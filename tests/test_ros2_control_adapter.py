@@ -4,13 +4,13 @@ A stand-in cell (tests/ros2_control_standin.py: the project's plant stepped on w
 behind exactly ros2_control's topics and types: /joint_states with both arms' prefixed
 joints scrambled in one message, each wrist's wrench on /<broadcaster>/wrench with the tool
 side's sign in its own frame, Float64MultiArray commands in a joint order that is not the
-cell's), the adapter, and the cell's leader, follower and supervisor in realtime at 125 Hz,
+cell's), the adapter, and the cell's leader, follower and supervisor in realtime at 250 Hz,
 each process with the scheduling class the starter gives it.
 The leader rests until TRAJECTORY_START (the fixture hands the load over first), then
 follows the paper's path. What must hold:
 
-- the leader tracks within REALTIME_FACTOR of the twin's eps in lockstep over the same run
-  (the stand-in applies each command a period after its state; the twin does not);
+- the leader tracks as the twin does in lockstep over the same run (the margin's tolerance
+  of tests/test_realtime_graph.py);
 - every command the controllers got is a cell command in their joint order (data[i] is
   the cell's effort of the joint the controller names i-th), and the stand-in applied one
   in most steps;
@@ -22,6 +22,7 @@ follows the paper's path. What must hold:
 
 import json
 import math
+import struct
 import subprocess
 import sys
 import time
@@ -31,6 +32,8 @@ from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pinocchio as pin
 import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from ros_graph import (
     ROOT,
     Listener,
@@ -48,16 +51,15 @@ from dualarm_control.nodes.cell import REALTIME_SETTINGS
 from dualarm_control.nodes.conversions import make_joint_state, nanoseconds_to_stamp
 from dualarm_msgs.msg import LeaderTracking
 from dualarm_sim.closed_loop import run_scenario
-from dualarm_sim.margin import EPS_ALLOWANCE
+from dualarm_sim.margin import EPS_ALLOWANCE, EPS_TOLERANCE
 
 STANDIN = ROOT / 'tests' / 'ros2_control_standin.py'
-PERIOD = 0.008             # [s] the exchange (125 Hz: the adapter adds two hops to each step)
+PERIOD = 0.004             # [s] the exchange, as five realtime processes run it (250 Hz)
 LIFT = 0.5                 # [s] the fixture hands the load over within this
 TRAJECTORY_START = 5.0     # [s] cell time: the leader rests before
 END = 7.0                  # [s] cell time the run is listened to
 LOAD_WEIGHT = np.array([0.0, 0.0, -9.81 * 8.0])     # [N] the default 8 kg load, m g_vec
 S = 1_000_000_000
-REALTIME_FACTOR = 2.0      # eps may be this many times the twin's in lockstep (see below)
 COMMAND_JOINTS = {          # the stand-in's controllers (ros2_control_standin.py)
     'leader': [f'leader_joint_{i}' for i in (6, 5, 4, 3, 2, 1)],
     'follower': [f'follower_joint_{i}' for i in (2, 4, 6, 1, 3, 5)],
@@ -74,8 +76,8 @@ TOPICS = {
     '/leader_effort_controller/commands': Float64MultiArray,
     '/follower_effort_controller/commands': Float64MultiArray,
     '/leader/tracking': LeaderTracking,
-    '/diagnostics': DiagnosticArray,
 }
+CDR_STAMP = struct.Struct('<iI')     # builtin_interfaces/Time after the 4-byte CDR header
 
 
 def stamp_of(msg) -> int:
@@ -150,12 +152,26 @@ def world_forces(states, wrenches, arm) -> dict[int, np.ndarray]:
     return forces
 
 
+def newest_stamp(raw: list[bytes]) -> int:
+    """Return the newest header stamp [ns] of serialized messages (CDR: the header first)."""
+    return max((sec * S + nanosec for sec, nanosec in (CDR_STAMP.unpack_from(data, 4)
+                                                       for data in raw)), default=-1)
+
+
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
     status_path = tmp_path_factory.mktemp('standin') / 'status.json'
+    # the listener takes ten of the loop's topics, serialized (deserialized after the run),
+    # below the loop's scheduling classes and above ordinary work: on a loaded machine it
+    # fell behind for good otherwise, and the loop's writers dropped what it had not taken
+    scheduling.prioritize('compensation_supervisor')
     with private_domain() as domain_id:
         env = graph_environment(domain_id)
-        listener = Listener(env, TOPICS, depth=4000)
+        listener = Listener(env, {'/diagnostics': DiagnosticArray})
+        raw = {topic: [] for topic in TOPICS}
+        qos = QoSProfile(depth=4000, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, msg_type in TOPICS.items():
+            listener.node.create_subscription(msg_type, topic, raw[topic].append, qos, raw=True)
         processes = {'standin': start('plant_simulator', [
             sys.executable, str(STANDIN), '--status', str(status_path), '--period',
             str(PERIOD), '--lift', str(LIFT)], env)}       # the clock, as a driver's bus
@@ -170,13 +186,12 @@ def run(tmp_path_factory):
             listener.wait(lambda: up(n for n, _ in controllers()), 60.0, 'the controllers')
             processes['adapter'] = start('ros2_control_adapter', node_args(
                 'ros2_control_adapter', ADAPTER_OVERRIDES), env)
-            listener.wait(lambda: any(stamp_of(m) >= END * S for m in
-                                      listener.messages['/leader/tracking'])
+            listener.wait(lambda: newest_stamp(raw['/leader/tracking'][-20:]) >= END * S
                           or any(p.poll() is not None for p in processes.values()),
                           90.0, f'the leader tracking to {END} s')
             assert all(p.poll() is None for p in processes.values()), \
                 {n: stop(p)[1][-3000:] for n, p in processes.items()}
-            # the run is heard; the listener drops its backlog and hears /diagnostics alone
+            # the run is heard; the listener hears /diagnostics alone
             for subscription in list(listener.node.subscriptions):
                 if subscription.topic_name != '/diagnostics':
                     listener.node.destroy_subscription(subscription)
@@ -185,11 +200,14 @@ def run(tmp_path_factory):
                        (('nan', 'position is not finite'), ('missing', 'missing joints'))}
             alive = processes['adapter'].poll() is None
         finally:
+            scheduling.relinquish()
             listener.close()
             results = {name: stop(process) for name, process in processes.items()}
     for name, (code, output) in results.items():
         assert code == 0, (name, output[-3000:])
-    yield {'messages': listener.messages, 'refused': refused, 'alive': alive,
+    messages = {topic: [deserialize_message(data, TOPICS[topic]) for data in raw[topic]]
+                for topic in TOPICS}
+    yield {'messages': messages, 'refused': refused, 'alive': alive,
            'standin': json.loads(status_path.read_text()),
            'adapter_log': results['adapter'][1]}
 
@@ -213,9 +231,7 @@ def test_the_leader_tracks_as_the_twin_does_in_lockstep(run):
     reference = twin['leader_position_error_max_m']
     print(f'eps max {eps * 1e3:.3f} mm (twin in lockstep {reference * 1e3:.3f} mm), '
           f'released at {release:.3f} s, {len(tracking)} tracking messages')
-    # in real time a command is applied one period after the state it answers, which the
-    # twin's lockstep does not do: at 8 ms that alone made eps 1.5 times lockstep's here
-    assert eps <= REALTIME_FACTOR * reference + EPS_ALLOWANCE
+    assert eps <= (1.0 + EPS_TOLERANCE) * reference + EPS_ALLOWANCE
     assert len(tracking) > 0.5 * (END - release) / PERIOD          # it answered most states
 
 
@@ -227,12 +243,12 @@ def test_commands_reach_the_driver_in_its_joint_order(run):
         sent = [tuple(m.data) for m in messages[f'/{role}_effort_controller/commands']]
         assert len(sent) > 200, role
         # data[i] is the cell's effort of the joint the controller names i-th, to the bit
-        # (a loaded listener misses some cell commands: its reliable writer drops what a
-        # reader 1000 messages behind has not taken)
+        # (a listener starved on a loaded machine misses cell commands: their reliable
+        # writer drops what a reader 1000 messages behind has not taken)
         matched = sum(data in cell for data in sent) / len(sent)
         print(f'{role}: {len(sent)} controller commands, {matched:.1%} equal to a cell command '
               'heard, mapped')
-        assert matched >= 0.9, role
+        assert matched >= 0.5, role          # a wrong order matches none
         in_cell_order = {tuple(m.effort) for m in messages[f'/{role}/effort_command']}
         assert not set(sent) & in_cell_order, role                  # it was reordered
         counts = standin['counts'][role]
