@@ -31,6 +31,7 @@ setup(
             'dualarm_control.nodes.compensation_supervisor:main',
             'load_estimator = dualarm_control.nodes.load_estimator:main',
             'bag_recorder = dualarm_control.nodes.bag_recorder:main',
+            'live_view = dualarm_control.nodes.live_view:main',
         ],
     },
 )
