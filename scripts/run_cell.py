@@ -4,7 +4,7 @@
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
                                [--bag PATH | --no-record] [--realtime] [--rate HZ]
-                               [-p NODE.NAME:=VALUE ...]
+                               [--live [PORT]] [-p NODE.NAME:=VALUE ...]
 
 Starts plant_simulator, leader_position_controller, follower_force_controller,
 compensation_supervisor and load_estimator from their installed executables (as `ros2 run`
@@ -22,6 +22,8 @@ within delta, 10 % tolerance, no drive at its torque limit), 3 degraded (it left
 bounds: by how much and how long), 4 protective_stop (the plant stopped the arms: why and
 when), 1 failed (a node died, a timeout, an exit code not 0); 130 when Ctrl-C (SIGINT),
 SIGTERM or SIGHUP stopped it, after every node it started is gone.
+With --live [PORT], a Foxglove bridge (live_view) serves every topic while the cell runs,
+on ws://127.0.0.1:PORT (8765 by default).
 """
 
 import argparse
@@ -30,6 +32,7 @@ import sys
 
 from dualarm_control.load_estimator import STATUS_NAMES
 from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
+from dualarm_control.nodes.live_view import DEFAULT_PORT, connection_hint
 from dualarm_control.scenario_check import parse_assignment
 from dualarm_control.verdict import EXIT_CODES
 
@@ -67,7 +70,13 @@ def main() -> int:
     parser.add_argument('--rate', type=float, default=None,
                         help="the exchange rate [Hz]: control_period = 1 / rate on every "
                              "node (default: the scenario's, 1000 Hz)")
+    parser.add_argument('--live', type=int, nargs='?', const=DEFAULT_PORT, default=None,
+                        metavar='PORT',
+                        help='serve every topic to Foxglove while the cell runs, on '
+                             f'ws://127.0.0.1:PORT (default {DEFAULT_PORT})')
     args = parser.parse_args()
+    if args.live is not None and not 0 < args.live < 65536:
+        parser.error(f'--live takes a TCP port, 1-65535, got {args.live}')
     if args.rate is not None and not args.rate > 0:
         parser.error(f'--rate must be > 0 Hz, got {args.rate:g}')
     try:
@@ -76,12 +85,15 @@ def main() -> int:
             node, name, value = parse_assignment(text)
             parameters.setdefault(node, {})[name] = value
         bag = None if args.no_record else _bag_folder(args.bag or args.report / 'run')
+        if args.live is not None:
+            print(f'run_cell: {connection_hint(port=args.live)}', file=sys.stderr, flush=True)
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
                                 parameters=parameters,
                                 duration=args.duration, report=args.report,
                                 domain_id=args.domain_id, progress=True,
                                 bag=bag, composed=args.composed, realtime=args.realtime,
-                                control_period=None if args.rate is None else 1.0 / args.rate))
+                                control_period=None if args.rate is None else 1.0 / args.rate,
+                                live=args.live))
     except KeyboardInterrupt as interrupt:        # before any node was started
         print(f'run_cell: interrupted by {str(interrupt) or "SIGINT"} before the graph '
               'started', file=sys.stderr)

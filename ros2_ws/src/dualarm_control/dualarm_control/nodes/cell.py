@@ -167,6 +167,7 @@ class RunOptions:
     realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
     control_period: float | None = None   # [s] the exchange; None: the scenario's
     priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
+    live: int | None = None          # the Foxglove live view's port (nodes/live_view.py)
     extra: dict[str, list[str]] = field(default_factory=dict)
     # run_cell.py -p NODE.NAME:=VALUE, checked (scenario_check.parse_assignment): by node
     parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -718,6 +719,14 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
                 recorder = subprocess.Popen(
                     args, env=env, stdout=log, stderr=subprocess.STDOUT,
                     preexec_fn=scheduling.preexec('bag_recorder') if prioritized else None)
+        if options.live is not None:          # an observer, beside the graph (live_view.py)
+            with interruption.deferred():
+                log = open(options.report / 'live_view.log', 'w')
+                processes.append(('live_view', subprocess.Popen(
+                    [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' / 'live_view'),
+                     '--ros-args', '-p', f'port:={options.live}'], env=env, stdout=log,
+                    stderr=subprocess.STDOUT,
+                    preexec_fn=scheduling.preexec('live_view') if prioritized else None)))
         for package, node in NODES if not options.composed else ():
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
