@@ -1,0 +1,174 @@
+"""run_cell.py --live serves the running cell to Foxglove over its WebSocket protocol.
+
+A lockstep run of the default scenario with ``--live PORT`` (its own private ROS_DOMAIN_ID,
+localhost discovery); a client in this test speaks the protocol as Foxglove does: it reads
+the server's advertisements, subscribes to the leader's joint states and wrench, and
+decodes the binary messageData frames (opcode 1, subscription id, timestamp, payload) with
+rclpy's own deserializer. The run is then stopped by SIGINT, as Ctrl-C would.
+"""
+
+import asyncio
+import json
+import math
+import os
+from pathlib import Path
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+
+from geometry_msgs.msg import WrenchStamped
+import pytest
+from rclpy.serialization import deserialize_message
+from ros_graph import executable, graph_environment, private_domain
+from sensor_msgs.msg import JointState
+import websockets
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'run_cell.py'
+SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
+MESSAGE_DATA = 1                # the server's binary opcode of a message
+INTERRUPTED = 130
+JOINTS = [f'leader_joint_{i}' for i in range(1, 7)]
+SERVED = {'/leader/joint_states': JointState, '/leader/wrench': WrenchStamped}
+SIM_TIME = 0.1                  # [s] a message stamped this late: the plant has stepped
+
+
+def free_port() -> int:
+    """Return a TCP port of 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as probe:
+        probe.bind(('127.0.0.1', 0))
+        return probe.getsockname()[1]
+
+
+async def connect(port: int, process: subprocess.Popen, timeout: float):
+    """Open the live view's WebSocket once it listens (the bridge starts with the graph)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return await websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS,
+                                            max_size=None)
+        except OSError:
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise
+            await asyncio.sleep(0.2)
+
+
+async def take(port: int, process: subprocess.Popen, timeout: float) -> dict:
+    """Subscribe to SERVED; return the channels advertised and a payload per topic.
+
+    The payload of the first message stamped SIM_TIME or later (the sensors' filters start
+    at zero): its bytes as served, and the frame's timestamp.
+    """
+    deadline = time.monotonic() + timeout
+    socket_ = await connect(port, process, timeout)
+    channels: dict[str, dict] = {}
+    payloads: dict[str, tuple[int, bytes]] = {}
+    subscribed: dict[int, str] = {}
+    try:
+        while len(payloads) < len(SERVED):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                pytest.fail(f'no message in {timeout} s on {sorted(set(SERVED) - set(payloads))}'
+                            f' (advertised: {sorted(channels)})')
+            frame = await asyncio.wait_for(socket_.recv(), left)
+            if isinstance(frame, str):
+                message = json.loads(frame)
+                if message.get('op') == 'advertise':
+                    channels.update({c['topic']: c for c in message['channels']})
+                    wanted = [topic for topic in SERVED if topic in channels
+                              and topic not in subscribed.values()]
+                    for topic in wanted:
+                        subscribed[len(subscribed) + 1] = topic
+                    if wanted:
+                        await socket_.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                            {'id': sid, 'channelId': channels[topic]['id']}
+                            for sid, topic in subscribed.items() if topic in wanted]}))
+                continue
+            assert frame[0] == MESSAGE_DATA, f'unexpected binary opcode {frame[0]}'
+            subscription, stamp = struct.unpack_from('<IQ', frame, 1)
+            topic = subscribed[subscription]
+            header = deserialize_message(bytes(frame[13:]), SERVED[topic]).header
+            if header.stamp.sec + header.stamp.nanosec * 1e-9 >= SIM_TIME:
+                payloads.setdefault(topic, (stamp, bytes(frame[13:])))
+        return {'channels': channels, 'payloads': payloads,
+                'subprotocol': socket_.subprotocol}
+    finally:
+        await socket_.close()
+
+
+def test_live_view_serves_joint_states_and_wrenches(tmp_path):
+    """A client subscribes over the WebSocket and decodes a JointState and a WrenchStamped."""
+    port = free_port()
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    env.pop('ROS_STATIC_PEERS', None)
+    output = tmp_path / 'run_cell.txt'
+    with open(output, 'w') as out:
+        # the starter takes a free private ROS_DOMAIN_ID (100-199) under a lock
+        process = subprocess.Popen(
+            [sys.executable, str(SCRIPT), '--report', str(tmp_path), '--no-record',
+             '--live', str(port)], env=env, stdout=out, stderr=subprocess.STDOUT,
+            start_new_session=True)
+    try:
+        taken = asyncio.run(take(port, process, 45.0))
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGINT)
+        try:
+            code = process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            raise
+    text = output.read_text()
+    assert f'ws://127.0.0.1:{port}' in text and 'Foxglove WebSocket' in text, text
+    assert code in (0, INTERRUPTED), text
+    assert taken['subprotocol'] in SUBPROTOCOLS
+
+    channels = taken['channels']
+    assert '/diagnostics' in channels, sorted(channels)
+    schemas = {'/leader/joint_states': ('sensor_msgs/msg/JointState', [
+                   'MSG: std_msgs/Header', 'MSG: builtin_interfaces/Time']),
+               '/leader/wrench': ('geometry_msgs/msg/WrenchStamped', [
+                   'MSG: std_msgs/Header', 'MSG: geometry_msgs/Wrench',
+                   'MSG: geometry_msgs/Vector3']),
+               '/diagnostics': ('diagnostic_msgs/msg/DiagnosticArray', [
+                   'MSG: diagnostic_msgs/DiagnosticStatus', 'MSG: diagnostic_msgs/KeyValue'])}
+    for topic, (name, dependencies) in schemas.items():
+        channel = channels[topic]
+        assert (channel['encoding'], channel['schemaName'], channel['schemaEncoding']) == (
+            'cdr', name, 'ros2msg')
+        for dependency in dependencies:
+            assert dependency in channel['schema'], (topic, dependency)
+
+    now = time.time_ns()
+    for topic, (stamp, _) in taken['payloads'].items():
+        assert abs(stamp - now) < 120e9, (topic, stamp, now)     # reception time, wall clock
+    state = deserialize_message(taken['payloads']['/leader/joint_states'][1], JointState)
+    assert list(state.name) == JOINTS
+    assert len(state.position) == 6 and all(map(math.isfinite, state.position))
+    assert len(state.velocity) == 6 and all(map(math.isfinite, state.velocity))
+    wrench = deserialize_message(taken['payloads']['/leader/wrench'][1], WrenchStamped)
+    assert wrench.header.frame_id == 'leader_ft_sensor'
+    values = [wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z,
+              wrench.wrench.torque.x, wrench.wrench.torque.y, wrench.wrench.torque.z]
+    assert all(map(math.isfinite, values)), values
+    assert any(values), values                         # the sensor measures, stepped
+    assert json.loads((tmp_path / 'report.json').read_text())['exit_codes']['live_view'] == 0
+    log = (tmp_path / 'live_view.log').read_text()
+    assert 'served' in log, log
+
+
+def test_live_view_refuses_a_port_in_use():
+    """A port already taken: the bridge exits 2 with a FATAL line that names it."""
+    with socket.socket() as taken, private_domain() as domain_id:
+        taken.bind(('127.0.0.1', 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        process = subprocess.run(
+            [str(executable('dualarm_control', 'live_view')), '--ros-args', '-p',
+             f'port:={port}'], env=graph_environment(domain_id), capture_output=True,
+            text=True, timeout=30)
+    assert process.returncode == 2, process.stdout + process.stderr
+    assert f'127.0.0.1:{port}' in process.stdout + process.stderr
