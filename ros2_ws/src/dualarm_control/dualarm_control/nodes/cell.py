@@ -719,14 +719,13 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
                 recorder = subprocess.Popen(
                     args, env=env, stdout=log, stderr=subprocess.STDOUT,
                     preexec_fn=scheduling.preexec('bag_recorder') if prioritized else None)
-        if options.live is not None:          # an observer, beside the graph (live_view.py)
+        if options.live is not None:      # an observer (live_view.py): nice 10 in any mode
             with interruption.deferred():
                 log = open(options.report / 'live_view.log', 'w')
                 processes.append(('live_view', subprocess.Popen(
                     [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' / 'live_view'),
                      '--ros-args', '-p', f'port:={options.live}'], env=env, stdout=log,
-                    stderr=subprocess.STDOUT,
-                    preexec_fn=scheduling.preexec('live_view') if prioritized else None)))
+                    stderr=subprocess.STDOUT, preexec_fn=scheduling.preexec('live_view'))))
         for package, node in NODES if not options.composed else ():
             files = [share('dualarm_sim', 'config', 'plant_simulator.yaml')] \
                 if node == 'plant_simulator' else []
