@@ -22,9 +22,20 @@ import time
 from geometry_msgs.msg import WrenchStamped
 import pytest
 from rclpy.serialization import deserialize_message
-from ros_graph import executable, graph_environment, private_domain
+from ros_graph import (
+    executable,
+    graph_context,
+    graph_environment,
+    graph_nodes,
+    private_domain,
+    start_node,
+    stop,
+)
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 import websockets
+
+from dualarm_control.nodes.qos import LATCHED_QOS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
@@ -33,6 +44,8 @@ MESSAGE_DATA = 1                # the server's binary opcode of a message
 INTERRUPTED = 130
 JOINTS = [f'leader_joint_{i}' for i in range(1, 7)]
 SERVED = {'/leader/joint_states': JointState, '/leader/wrench': WrenchStamped}
+TIMEOUT = 150.0                 # [s] for the cell to start and the first messages to come
+STOP_TIMEOUT = 90.0             # [s] for the starter to stop the graph and write its report
 SIM_TIME = 0.1                  # [s] a message stamped this late: the plant has stepped
 
 
@@ -112,14 +125,20 @@ def test_live_view_serves_joint_states_and_wrenches(tmp_path):
              '--live', str(port)], env=env, stdout=out, stderr=subprocess.STDOUT,
             start_new_session=True)
     try:
-        taken = asyncio.run(take(port, process, 45.0))
+        try:
+            # ~3 s once the cell is up (~9 s in all); minutes on a machine loaded 10 deep
+            taken = asyncio.run(take(port, process, TIMEOUT))
+        except (OSError, AssertionError, pytest.fail.Exception):
+            print(output.read_text())           # the starter's lines, with the failure
+            raise
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGINT)
         try:
-            code = process.wait(timeout=30)
+            code = process.wait(timeout=STOP_TIMEOUT)
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
+            print(output.read_text())
             raise
     text = output.read_text()
     assert f'ws://127.0.0.1:{port}' in text and 'Foxglove WebSocket' in text, text
@@ -158,6 +177,61 @@ def test_live_view_serves_joint_states_and_wrenches(tmp_path):
     assert json.loads((tmp_path / 'report.json').read_text())['exit_codes']['live_view'] == 0
     log = (tmp_path / 'live_view.log').read_text()
     assert 'served' in log, log
+
+
+async def first_message(port: int, topic: str, timeout: float):
+    """Connect, subscribe to ``topic`` once advertised; return (socket, first payload)."""
+    deadline = time.monotonic() + timeout
+    socket_ = await websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS)
+    while True:
+        frame = await asyncio.wait_for(socket_.recv(), deadline - time.monotonic())
+        if isinstance(frame, bytes):
+            return socket_, bytes(frame[13:])
+        message = json.loads(frame)
+        for channel in message.get('channels', []) if message['op'] == 'advertise' else []:
+            if channel['topic'] == topic:
+                await socket_.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 7, 'channelId': channel['id']}]}))
+
+
+async def two_clients(port: int, topic: str, timeout: float) -> list[bytes]:
+    """Return what a client, then a second one while the first stays, first get on topic."""
+    first, payload = await first_message(port, topic, timeout)
+    try:
+        second, later = await first_message(port, topic, timeout)
+        await second.close()
+    finally:
+        await first.close()
+    return [payload, later]
+
+
+def test_a_latched_value_reaches_every_client():
+    """A transient-local topic's value, published once, reaches a client that comes later.
+
+    The first client's subscription makes the bridge subscribe (transient local: it gets
+    the value published before); a second client joins a topic already subscribed, and
+    gets the value the bridge kept.
+    """
+    with graph_context() as context, graph_nodes(context, 'latched_publisher') as (node,):
+        publisher = node.create_publisher(String, '/live_view_test/latched', LATCHED_QOS)
+        publisher.publish(String(data='load 8.0 kg'))
+        port = free_port()
+        bridge = start_node('dualarm_control', 'live_view',
+                            graph_environment(int(os.environ['ROS_DOMAIN_ID'])),
+                            overrides=[f'port:={port}'])
+        try:
+            deadline = time.monotonic() + 30.0
+            while True:
+                try:
+                    payloads = asyncio.run(two_clients(port, '/live_view_test/latched', 30.0))
+                    break
+                except OSError:                 # not listening yet
+                    assert bridge.poll() is None and time.monotonic() < deadline
+                    time.sleep(0.2)
+        finally:
+            code, output = stop(bridge)
+    assert code == 0, output
+    assert [deserialize_message(p, String).data for p in payloads] == ['load 8.0 kg'] * 2
 
 
 def test_live_view_refuses_a_port_in_use():

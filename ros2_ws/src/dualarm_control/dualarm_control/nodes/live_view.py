@@ -39,7 +39,9 @@ LIVE_VIEW_PARAMETERS = (
     ParameterSpec('port', DEFAULT_PORT,
                   "the WebSocket server's TCP port (8765: Foxglove's default; 0: a free one, "
                   'logged)', 0, 65535),
-    ParameterSpec('topics', [''], 'topics to serve; [""] or empty: every topic seen'),
+    ParameterSpec('topics', [''],
+                  "topics to serve (relative ones in the node's namespace); [''] or empty: "
+                  'every topic seen'),
     ParameterSpec('discovery_period', 0.5, 'how often to look for new or gone topics [s]',
                   0.05, 10.0),
     ParameterSpec('subscribe_period', 0.1,
@@ -84,10 +86,10 @@ class _Subscribers:
             else:
                 self._counts.pop(channel.id, None)
 
-    def channels(self) -> set[int]:
-        """Return the ids of the channels at least one client subscribes to."""
+    def counts(self) -> dict[int, int]:
+        """Return, by channel id, how many clients subscribe to it (those with one or more)."""
         with self._lock:
-            return set(self._counts)
+            return dict(self._counts)
 
 
 class LiveView(Node):
@@ -97,7 +99,8 @@ class LiveView(Node):
         """Start the server and look for topics (kwargs go to Node)."""
         super().__init__('live_view', **kwargs)
         values = declare_all(self, LIVE_VIEW_PARAMETERS)
-        self._wanted = {t for t in values['topics'] if t}
+        # a relative name is the node's namespace's, as a subscription would take it
+        self._wanted = {self.resolve_topic_name(t) for t in values['topics'] if t}
         self._subscribers = _Subscribers()
         self._foxglove = foxglove.Context()
         try:
@@ -111,6 +114,8 @@ class LiveView(Node):
         self._channels: dict[str, foxglove.Channel] = {}
         self._latched: dict[str, bool] = {}
         self._subs = {}
+        self._last: dict[str, bytes] = {}     # the last message of each latched topic
+        self._client_counts: dict[int, int] = {}    # the clients of each channel, at the last look
         self._skipped: set[str] = set()     # topics whose schema text is not to be had
         self.served: dict[str, int] = {}
         self._discovery_timer = wall_timer(self, values['discovery_period'],
@@ -151,24 +156,36 @@ class LiveView(Node):
             self._channels.pop(topic).close()
 
     def subscribe_callback(self) -> None:
-        """Subscribe the topics clients subscribe to; unsubscribe the others."""
-        wanted = self._subscribers.channels()
+        """Subscribe the topics clients subscribe to; unsubscribe the others.
+
+        A client that joins a latched topic already subscribed gets its last value again
+        (every client of the channel does: a latched value twice is the same value).
+        """
+        counts, before = self._subscribers.counts(), self._client_counts
+        self._client_counts = counts
         for topic, channel in self._channels.items():
-            if channel.id() in wanted and topic not in self._subs:
+            wanted = channel.id() in counts
+            if wanted and topic not in self._subs:
                 self._subs[topic] = self.create_subscription(
                     _message_class(channel.schema_name()), topic,
                     lambda data, c=channel, t=topic: self.message_callback(c, t, data),
                     LATCHED if self._latched[topic] else OBSERVER, raw=True)
-            elif channel.id() not in wanted:
+            elif wanted and topic in self._last and counts[channel.id()] > before.get(
+                    channel.id(), 0):
+                channel.log(self._last[topic], log_time=time.time_ns())
+            elif not wanted:
                 self._unsubscribe(topic)
 
     def message_callback(self, channel: foxglove.Channel, topic: str, data: bytes) -> None:
         """Hand one serialized message to the server, stamped with its reception time."""
         channel.log(data, log_time=time.time_ns())
         self.served[topic] += 1
+        if self._latched[topic]:
+            self._last[topic] = data
 
     def _unsubscribe(self, topic: str) -> None:
         subscription = self._subs.pop(topic, None)
+        self._last.pop(topic, None)
         if subscription is not None:
             self.destroy_subscription(subscription)
 
