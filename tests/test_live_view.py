@@ -89,16 +89,16 @@ async def take(port: int, process: subprocess.Popen, timeout: float) -> dict:
             frame = await asyncio.wait_for(socket_.recv(), left)
             if isinstance(frame, str):
                 message = json.loads(frame)
-                if message.get('op') == 'advertise':
+                if message.get('op') == 'advertise':      # a topic seen again: a new id
+                    wanted = [c for c in message['channels'] if c['topic'] in SERVED]
                     channels.update({c['topic']: c for c in message['channels']})
-                    wanted = [topic for topic in SERVED if topic in channels
-                              and topic not in subscribed.values()]
-                    for topic in wanted:
-                        subscribed[len(subscribed) + 1] = topic
-                    if wanted:
-                        await socket_.send(json.dumps({'op': 'subscribe', 'subscriptions': [
-                            {'id': sid, 'channelId': channels[topic]['id']}
-                            for sid, topic in subscribed.items() if topic in wanted]}))
+                    requests = []
+                    for channel in wanted:
+                        subscribed[len(subscribed) + 1] = channel['topic']
+                        requests.append({'id': len(subscribed), 'channelId': channel['id']})
+                    if requests:
+                        await socket_.send(json.dumps({'op': 'subscribe',
+                                                       'subscriptions': requests}))
                 continue
             assert frame[0] == MESSAGE_DATA, f'unexpected binary opcode {frame[0]}'
             subscription, stamp = struct.unpack_from('<IQ', frame, 1)
@@ -128,7 +128,7 @@ def test_live_view_serves_joint_states_and_wrenches(tmp_path):
         try:
             # ~3 s once the cell is up (~9 s in all); minutes on a machine loaded 10 deep
             taken = asyncio.run(take(port, process, TIMEOUT))
-        except (OSError, AssertionError, pytest.fail.Exception):
+        except (OSError, AssertionError, pytest.fail.Exception, websockets.ConnectionClosed):
             print(output.read_text())           # the starter's lines, with the failure
             raise
     finally:

@@ -49,6 +49,7 @@ LIVE_VIEW_PARAMETERS = (
                   'late a channel starts after a client subscribed, at most [s]', 0.01, 10.0),
 )
 DEPTH = 10                 # messages a volatile subscription holds for the server
+GONE = 3.0                 # [s] a topic absent from the graph this long: its channel closes
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 OBSERVER = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -114,9 +115,10 @@ class LiveView(Node):
         self._channels: dict[str, foxglove.Channel] = {}
         self._latched: dict[str, bool] = {}
         self._subs = {}
-        self._last: dict[str, bytes] = {}     # the last message of each latched topic
-        self._client_counts: dict[int, int] = {}    # the clients of each channel, at the last look
-        self._skipped: set[str] = set()     # topics whose schema text is not to be had
+        self._last: dict[str, bytes] = {}         # the last message of each latched topic
+        self._client_counts: dict[int, int] = {}  # each channel's clients, at the last look
+        self._skipped: set[str] = set()           # topics whose schema text is not to be had
+        self._missing_since: dict[str, float] = {}  # served topics not seen in the graph
         self.served: dict[str, int] = {}
         self._discovery_timer = wall_timer(self, values['discovery_period'],
                                            self.discovery_callback)
@@ -151,9 +153,17 @@ class LiveView(Node):
                 schema=foxglove.Schema(name=types[0], encoding='ros2msg',
                                        data=schema.encode()))
             self.served[topic] = 0
-        for topic in [t for t in self._channels if t not in seen]:
+        now = time.monotonic()
+        for topic in self._channels:
+            if topic in seen:
+                self._missing_since.pop(topic, None)
+            else:
+                self._missing_since.setdefault(topic, now)
+        for topic in [t for t, since in self._missing_since.items() if now - since >= GONE]:
+            del self._missing_since[topic]
             self._unsubscribe(topic)
             self._channels.pop(topic).close()
+            self.get_logger().info(f'{topic} left the graph: its channel is closed')
 
     def subscribe_callback(self) -> None:
         """Subscribe the topics clients subscribe to; unsubscribe the others.
