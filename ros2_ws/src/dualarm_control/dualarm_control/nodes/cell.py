@@ -175,6 +175,7 @@ class RunOptions:
     control_period: float | None = None   # [s] the exchange; None: the scenario's
     priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
     namespace: str = '/'             # the cell's: its nodes, topics and service under it
+    live: int | None = None          # the Foxglove live view's port (nodes/live_view.py)
     extra: dict[str, list[str]] = field(default_factory=dict)
     # run_cell.py -p NODE.NAME:=VALUE, checked (scenario_check.parse_assignment): by node
     parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -789,6 +790,14 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
                 recorder = subprocess.Popen(
                     args, env=env, stdout=log, stderr=subprocess.STDOUT,
                     preexec_fn=scheduling.preexec('bag_recorder') if prioritized else None)
+        if options.live is not None:      # an observer (live_view.py): nice 10 in any mode
+            with interruption.deferred():
+                log = open(options.report / 'live_view.log', 'w')
+                processes.append(('live_view', subprocess.Popen(
+                    [str(INSTALL / 'dualarm_control' / 'lib' / 'dualarm_control' / 'live_view'),
+                     '--ros-args', '-p', f'port:={options.live}', *_remaps(options)],
+                    env=env, stdout=log,
+                    stderr=subprocess.STDOUT, preexec_fn=scheduling.preexec('live_view'))))
         for package, node in NODES if not options.composed else ():
             files = [plant_defaults] if node == 'plant_simulator' else []
             files.append(scenario_file)
