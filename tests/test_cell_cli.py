@@ -78,7 +78,7 @@ def test_param_list_get_describe_and_set(graph):
 
 
 def test_bag_info_reads_a_bag_as_ros2_bag_info_prints_it():
-    info = cli(None, 'bag', 'info', ROOT / 'bags' / 'sample.mcap')
+    info = cli(None, 'bag', 'info', ROOT / 'bags' / 'sample')
     assert info.returncode == 0, info.stderr
     assert 'Storage id:        mcap' in info.stdout and 'Messages:' in info.stdout
     assert 'Topic: /leader/joint_states | Type: sensor_msgs/msg/JointState | Count: ' \

@@ -46,7 +46,7 @@ def test_a_missing_bag_and_a_bad_parameter_are_named(tmp_path):
     missing = subprocess.run([sys.executable, script, str(tmp_path / 'none.mcap')],
                              capture_output=True, text=True, timeout=60)
     assert missing.returncode == 1 and 'no such bag' in missing.stderr
-    bag = ROOT / 'bags' / 'sample.mcap'
+    bag = ROOT / 'bags' / 'sample'
     bad = subprocess.run([sys.executable, script, str(bag), '-p', 'forgetting:=2.0'],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'forgetting' in bad.stderr
