@@ -18,11 +18,12 @@ ROS 2 in /opt/ros/jazzy, use the real `ros2` instead.
 """
 
 import argparse
-import importlib
 import math
 from pathlib import Path
 import sys
 import time
+
+from dualarm_control.nodes.conversions import message_class
 
 DISCOVERY = 2.0        # [s] quiet (no new topic) that ends discovery before listing
 
@@ -40,11 +41,6 @@ def _spin_for(node, seconds: float) -> None:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=min(0.05, max(end - time.monotonic(), 0.0)))
-
-
-def _message_class(type_name: str):
-    package, _, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def _types_of(node, topic: str, wait: float) -> list[str]:
@@ -149,7 +145,7 @@ def topic_echo(args) -> int:
             print(message_yaml(message))
             print('---', flush=True)
 
-    node.create_subscription(_message_class(types[0]), args.topic, show,
+    node.create_subscription(message_class(types[0]), args.topic, show,
                              _qos_for(node, args.topic))
     end = time.monotonic() + args.timeout if count is not None else math.inf
     while (count is None or len(received) < count) and time.monotonic() < end:
@@ -165,7 +161,7 @@ def topic_hz(args) -> int:
         print(f'cell.py: no publisher of {args.topic}', file=sys.stderr)
         return 1
     arrivals: list[float] = []
-    node.create_subscription(_message_class(types[0]), args.topic,
+    node.create_subscription(message_class(types[0]), args.topic,
                              lambda _: arrivals.append(time.monotonic()),
                              _qos_for(node, args.topic))
     end = time.monotonic() + args.duration

@@ -39,6 +39,7 @@ from dualarm_control.bag import (
     qos_yaml,
 )
 from dualarm_control.config import ParameterSpec
+from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
@@ -113,7 +114,7 @@ class BagRecorder(Node):
             if self._wanted and topic not in self._wanted:
                 continue
             type_name = types[0]
-            msg_type = _message_class(type_name)
+            msg_type = message_class(type_name)
             offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
             if not offered:
                 continue        # seen by a subscriber only: its QoS is the publisher's to say
@@ -165,14 +166,6 @@ def _offered_yaml(offered: list, latched: bool) -> str:
     return qos_yaml(RELIABLE if reliable else BEST_EFFORT,
                     TRANSIENT_LOCAL if latched else VOLATILE,
                     depth=offered[0].depth if offered else 0)
-
-
-def _message_class(type_name: str):
-    """Return the Python class of 'pkg/msg/Name'."""
-    import importlib
-
-    package, _, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def main(args=None):

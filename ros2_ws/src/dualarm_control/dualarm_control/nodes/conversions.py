@@ -27,6 +27,17 @@ NANOSECONDS = 1_000_000_000
 MAX_MAGNITUDE = 1e6
 
 
+def message_class(type_name: str):
+    """Return the Python class of a message type 'pkg/msg/Name'.
+
+    What rosidl_runtime_py.utilities.get_message does (that package is not among the wheels).
+    """
+    import importlib
+
+    package, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
 class MessageError(ValueError):
     """An incoming message that must not reach a command; the text says why."""
 

@@ -28,6 +28,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from dualarm_control.bag import msg_definition
 from dualarm_control.config import ConfigError, ParameterSpec
+from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.runner import run_node
@@ -177,7 +178,7 @@ class LiveView(Node):
             wanted = channel.id() in counts
             if wanted and topic not in self._subs:
                 self._subs[topic] = self.create_subscription(
-                    _message_class(channel.schema_name()), topic,
+                    message_class(channel.schema_name()), topic,
                     lambda data, c=channel, t=topic: self.message_callback(c, t, data),
                     LATCHED if self._latched[topic] else OBSERVER, raw=True)
             elif wanted and topic in self._last and counts[channel.id()] > before.get(
@@ -204,14 +205,6 @@ class LiveView(Node):
         self._server.stop()
         self.get_logger().info(f'served {sum(self.served.values())} messages on '
                                f'{sum(1 for n in self.served.values() if n)} topics')
-
-
-def _message_class(type_name: str):
-    """Return the Python class of 'pkg/msg/Name'."""
-    import importlib
-
-    package, _, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def main(args=None):
