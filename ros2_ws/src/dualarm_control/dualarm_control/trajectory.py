@@ -240,6 +240,87 @@ class ExcitationTrajectory:
         return JointSample(q, qd, qdd)
 
 
+class FourierTrajectory:
+    """Identification motion: a finite Fourier series per joint about q0 (Swevers et al. 1997).
+
+    q_j(t) = q0_j + sum_k a_jk sin(k w_f t) + b_jk cos(k w_f t), k = 1..K, w_f = 2 pi f_f,
+    for 0 <= t <= T (a whole number of periods 1 / f_f), at rest at q0 before and after.
+    The coefficients must satisfy, per joint, the three linear conditions
+
+        sum_k b_jk = 0,    sum_k k a_jk = 0,    sum_k k^2 b_jk = 0,
+
+    which make the deviation, its velocity and its acceleration zero at t = 0, and so (the
+    series being periodic) at every whole period: position, velocity and acceleration are
+    continuous everywhere, from rest and back to it, with no window that would waste the
+    first fraction of a second. Unlike :class:`ExcitationTrajectory` the coefficients are
+    meant to be designed (:mod:`dualarm_control.excitation_design`), not set by hand.
+    """
+
+    def __init__(self, q0: Sequence[float], sine: Sequence[Sequence[float]],
+                 cosine: Sequence[Sequence[float]], base_frequency: float,
+                 duration: float, tolerance: float = 1e-9) -> None:
+        """Set q0 [rad], the (n, K) coefficients a, b [rad], f_f [Hz], T [s].
+
+        :raises ValueError: shapes that disagree, a start not at rest (beyond ``tolerance``
+            [rad, rad/s, rad/s^2]) or a duration that is not a whole number of periods.
+        """
+        self.q0 = np.asarray(q0, dtype=float)
+        self.sine = np.asarray(sine, dtype=float)
+        self.cosine = np.asarray(cosine, dtype=float)
+        n = self.q0.shape[0]
+        if (self.sine.ndim != 2 or self.sine.shape[0] != n or self.sine.shape[1] < 1
+                or self.cosine.shape != self.sine.shape):
+            raise ValueError(f'fourier coefficients need ({n}, K) sine and cosine arrays, '
+                             f'got {self.sine.shape} and {self.cosine.shape}')
+        if not (np.all(np.isfinite(self.sine)) and np.all(np.isfinite(self.cosine))):
+            raise ValueError('fourier coefficients must be finite')
+        if not (np.isfinite(base_frequency) and base_frequency > 0):
+            raise ValueError(f'fourier base frequency must be > 0 Hz, got {base_frequency}')
+        self.base_frequency = float(base_frequency)
+        periods = float(duration) * self.base_frequency
+        if not (periods >= 1.0 - 1e-9 and abs(periods - round(periods)) < 1e-6):
+            raise ValueError(f'fourier duration must be a whole number (>= 1) of periods '
+                             f'1 / f_f = {1.0 / self.base_frequency:g} s, got {duration}')
+        self.duration = round(periods) / self.base_frequency
+        residual = rest_residual(self.sine, self.cosine, self.base_frequency)
+        if residual > tolerance:
+            raise ValueError('fourier coefficients must start at rest (sum b = 0, '
+                             f'sum k a = 0, sum k^2 b = 0 per joint): off by {residual:.3g}')
+        self._harmonics = np.arange(1, self.sine.shape[1] + 1, dtype=float)
+
+    @property
+    def stop_time(self) -> float:
+        """Return the time the motion ends [s]."""
+        return self.duration
+
+    def sample(self, t: float) -> JointSample:
+        """Return the desired motion at time t [s]."""
+        t = float(t)
+        if t <= 0.0 or t >= self.duration:
+            zero = np.zeros_like(self.q0)
+            return JointSample(self.q0.copy(), zero, zero.copy())
+        omega = 2.0 * np.pi * self.base_frequency * self._harmonics      # (K,)
+        sin, cos = np.sin(omega * t), np.cos(omega * t)
+        a, b = self.sine, self.cosine
+        q = self.q0 + a @ sin + b @ cos
+        qd = a @ (omega * cos) - b @ (omega * sin)
+        qdd = -(a @ (omega * omega * sin) + b @ (omega * omega * cos))
+        return JointSample(q, qd, qdd)
+
+
+def rest_residual(sine: NDArray[np.float64], cosine: NDArray[np.float64],
+                  base_frequency: float) -> float:
+    """Return the largest |deviation|, |velocity|, |acceleration| of a series at t = 0.
+
+    [rad, rad/s, rad/s^2]: sum_k b_jk, w_f sum_k k a_jk and w_f^2 sum_k k^2 b_jk.
+    """
+    k = np.arange(1, np.shape(sine)[1] + 1, dtype=float)
+    omega = 2.0 * np.pi * base_frequency
+    return float(max(np.abs(np.sum(cosine, axis=1)).max(),
+                     np.abs(omega * (np.asarray(sine) @ k)).max(),
+                     np.abs(omega * omega * (np.asarray(cosine) @ (k * k))).max()))
+
+
 class TrajectorySequence:
     """One trajectory after another: each from its start time on, in its own time."""
 
