@@ -127,9 +127,10 @@ LEADER_PARAMETERS = arm_parameters() + (
                   "'paper' (Eqs. 47-48, decelerating into the bounds of Eq. 47 and holding), "
                   "'paper_printed' (Eqs. 47-50 as printed: a velocity step at the bounds), "
                   "'spline' (spline_times, spline_positions), 'hold', 'excitation' "
-                  "(excitation_*, about q_i) or 'excitation_then_paper'",
+                  "(excitation_*, about q_i), 'excitation_then_paper' or 'fourier' "
+                  '(fourier_*, about q_i: a designed identification path)',
                   choices=('paper', 'paper_printed', 'spline', 'hold', 'excitation',
-                           'excitation_then_paper')),
+                           'excitation_then_paper', 'fourier')),
     ParameterSpec('trajectory_start', 0.0, 'time the trajectory starts [s]', 0.0, 1e9),
     ParameterSpec('q_i', np.deg2rad(PAPER_Q_I_DEG).tolist(),
                   'paper trajectory: start, and the pose held by hold [rad]'),
@@ -146,6 +147,16 @@ LEADER_PARAMETERS = arm_parameters() + (
                   'excitation: phase per joint [rad]'),
     ParameterSpec('excitation_duration', 10.0, 'excitation: how long [s]', 1e-3, 1e4),
     ParameterSpec('excitation_ramp', 1.0, 'excitation: fade in and out over [s]', 1e-3, 1e3),
+    ParameterSpec('fourier_sine', [],
+                  'fourier: sine coefficients a_jk, K per joint, joint by joint [rad]; '
+                  "empty: the package's optimised design (config/fourier_excitation.yaml)"),
+    ParameterSpec('fourier_cosine', [],
+                  'fourier: cosine coefficients b_jk, as fourier_sine [rad]'),
+    ParameterSpec('fourier_base_frequency', 0.0,
+                  "fourier: base frequency f_f [Hz]; 0: the design's (with empty "
+                  'coefficients)', 0.0, 100.0),
+    ParameterSpec('fourier_duration', 10.0,
+                  'fourier: how long, a whole number of periods 1 / f_f [s]', 1e-3, 1e4),
     control_period_parameter(),
     clock_mode_parameter(),
     ParameterSpec('wait_for_feedforward', False,

@@ -360,6 +360,28 @@ def _paper(values, q_i: Vector, profile: str = 'decelerate') -> PaperTrajectory:
     return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']), profile)
 
 
+def _fourier(values, q_i: Vector) -> FourierTrajectory:
+    """Build the fourier kind: the given coefficients, or the package's stored design."""
+    sine, cosine = floats(values['fourier_sine']), floats(values['fourier_cosine'])
+    frequency, duration = float(values['fourier_base_frequency']), float(
+        values['fourier_duration'])
+    if not sine and not cosine:
+        from dualarm_control.excitation_design import load_design  # reads a data file
+        design = load_design()
+        if frequency not in (0.0, design.base_frequency):
+            raise ValueError(f'fourier_base_frequency {frequency} with the stored design, '
+                             f'made for {design.base_frequency} Hz: give 0 or coefficients')
+        return design.trajectory(duration, q_i)
+    n = q_i.size
+    if len(sine) != len(cosine) or len(sine) % n or not sine:
+        raise ValueError(f'fourier_sine and fourier_cosine need K x {n} values each (K >= 1), '
+                         f'got {len(sine)} and {len(cosine)}')
+    if frequency <= 0.0:
+        raise ValueError('fourier_base_frequency must be > 0 Hz with coefficients given')
+    return FourierTrajectory(q_i, np.reshape(sine, (n, -1)), np.reshape(cosine, (n, -1)),
+                             frequency, duration)
+
+
 def check_duration(trajectory, start: float, duration: float) -> None:
     """Refuse a run that would take the printed paper profile past its velocity step.
 
@@ -394,6 +416,8 @@ def trajectory_from_parameters(values):
                 return excitation
             return TrajectorySequence([(0.0, excitation),
                                        (excitation.stop_time, _paper(values, q_i))])
+        if kind == 'fourier':
+            return _fourier(values, q_i)
         if kind == 'hold':
             return JointSpline([0.0, 1.0], [q_i, q_i])
         times = floats(values['spline_times'])
