@@ -479,3 +479,31 @@ def optimise(cell: DesignCell, q0: Sequence[float], settings: DesignSettings | N
     if best is None:
         raise RuntimeError('no start met the limits: lower start_scale or raise iterations')
     return problem.design(best[1]), best[2]
+
+
+def predicted_errors(information: Matrix, parameters: Vector) -> dict[str, float]:
+    """Return the RMS errors that sensor noise alone leaves in an estimate of ``parameters``.
+
+    The covariance of L is the inverse of the (16, 16) ``information`` (offsets included),
+    mapped to the mass, the CoM and the inertia about the CoM by the Jacobian of
+    split_parameter_vector (central differences): mass_rel [1], com_mm [mm] (RMS of the
+    distance), inertia_rel [1] (RMS Frobenius norm over that of the true inertia).
+    """
+    from dualarm_control.estimation import split_parameter_vector
+
+    covariance = np.linalg.inv(information)[:10, :10]
+    parameters = np.asarray(parameters, dtype=float)
+
+    def split(values: Vector) -> Vector:
+        mass, com, inertia = split_parameter_vector(values)
+        return np.concatenate([[mass], com, inertia.ravel()])
+
+    steps = 1e-6 * np.maximum(np.abs(parameters), 1e-3)
+    jacobian = np.stack([(split(parameters + np.eye(10)[i] * steps[i])
+                          - split(parameters - np.eye(10)[i] * steps[i])) / (2 * steps[i])
+                         for i in range(10)], axis=1)
+    spread = jacobian @ covariance @ jacobian.T
+    mass, _, inertia = split_parameter_vector(parameters)
+    return {'mass_rel': float(np.sqrt(spread[0, 0]) / mass),
+            'com_mm': 1e3 * float(np.sqrt(np.trace(spread[1:4, 1:4]))),
+            'inertia_rel': float(np.sqrt(np.trace(spread[4:, 4:])) / np.linalg.norm(inertia))}
