@@ -92,12 +92,12 @@ def save_design(design: Design, path: str | Path, comment: str = '') -> None:
 
 
 def rest_basis(harmonics: int) -> Matrix:
-    """Return a (2K, 2K - 3) basis B: [a; b] = B z start at rest for every z (one joint).
+    """Return a (2K, 2K - 3) basis B: [a; b] = B z starts at rest for every z (one joint).
 
-    [a; b] = D N z with D = diag(1 / k^2) (each column of z then moves the acceleration by
-    about as much, which the optimiser's steps like) and N an orthonormal basis of the
-    null space of the rest conditions on D [a; b]: sum_k b_k = 0, sum_k k a_k = 0,
-    sum_k k^2 b_k = 0.
+    B = D N with D = diag(1 / k^2) (each entry of z then moves the acceleration by about as
+    much, which suits the optimiser's steps) and N an orthonormal basis of the null space
+    of C D, C the rest conditions sum_k b_k = 0, sum_k k a_k = 0, sum_k k^2 b_k = 0: so
+    C B z = 0.
     """
     k = np.arange(1, harmonics + 1, dtype=float)
     zero = np.zeros(harmonics)
@@ -413,11 +413,10 @@ class DesignProblem:
         cell, settings, limits = self.cell, self.settings, self.settings.limits
         q, qd, qdd = self.path(z)
         rows, wrenches, torques = cell.rows(q, qd, qdd)
-        flat = rows.reshape(rows.shape[0], 6, 16)
         parts: dict[str, float] = {}
         value = 0.0
         for window, end in zip(settings.windows, self._ends, strict=True):
-            block = flat[:end + 1].reshape(-1, 16)
+            block = rows[:end + 1].reshape(-1, 16)
             information = settings.grid_step * (block.T @ block)
             parts[f'log_det_{window:g}s'] = log_det(parameter_information(information))
             value -= parts[f'log_det_{window:g}s'] / 10.0
