@@ -240,6 +240,87 @@ class ExcitationTrajectory:
         return JointSample(q, qd, qdd)
 
 
+class FourierTrajectory:
+    """Identification motion: a finite Fourier series per joint about q0 (Swevers et al. 1997).
+
+    q_j(t) = q0_j + sum_k a_jk sin(k w_f t) + b_jk cos(k w_f t), k = 1..K, w_f = 2 pi f_f,
+    for 0 <= t <= T (a whole number of periods 1 / f_f), at rest at q0 before and after.
+    The coefficients must satisfy, per joint, the three linear conditions
+
+        sum_k b_jk = 0,    sum_k k a_jk = 0,    sum_k k^2 b_jk = 0,
+
+    which make the deviation, its velocity and its acceleration zero at t = 0, and so (the
+    series being periodic) at every whole period: position, velocity and acceleration are
+    continuous everywhere, from rest and back to it, with no window that would waste the
+    first fraction of a second. Unlike :class:`ExcitationTrajectory` the coefficients are
+    meant to be designed (:mod:`dualarm_control.excitation_design`), not set by hand.
+    """
+
+    def __init__(self, q0: Sequence[float], sine: Sequence[Sequence[float]],
+                 cosine: Sequence[Sequence[float]], base_frequency: float,
+                 duration: float, tolerance: float = 1e-9) -> None:
+        """Set q0 [rad], the (n, K) coefficients a, b [rad], f_f [Hz], T [s].
+
+        :raises ValueError: shapes that disagree, a start not at rest (beyond ``tolerance``
+            [rad, rad/s, rad/s^2]) or a duration that is not a whole number of periods.
+        """
+        self.q0 = np.asarray(q0, dtype=float)
+        self.sine = np.asarray(sine, dtype=float)
+        self.cosine = np.asarray(cosine, dtype=float)
+        n = self.q0.shape[0]
+        if (self.sine.ndim != 2 or self.sine.shape[0] != n or self.sine.shape[1] < 1
+                or self.cosine.shape != self.sine.shape):
+            raise ValueError(f'fourier coefficients need ({n}, K) sine and cosine arrays, '
+                             f'got {self.sine.shape} and {self.cosine.shape}')
+        if not (np.all(np.isfinite(self.sine)) and np.all(np.isfinite(self.cosine))):
+            raise ValueError('fourier coefficients must be finite')
+        if not (np.isfinite(base_frequency) and base_frequency > 0):
+            raise ValueError(f'fourier base frequency must be > 0 Hz, got {base_frequency}')
+        self.base_frequency = float(base_frequency)
+        periods = float(duration) * self.base_frequency
+        if not (periods >= 1.0 - 1e-9 and abs(periods - round(periods)) < 1e-6):
+            raise ValueError(f'fourier duration must be a whole number (>= 1) of periods '
+                             f'1 / f_f = {1.0 / self.base_frequency:g} s, got {duration}')
+        self.duration = round(periods) / self.base_frequency
+        residual = rest_residual(self.sine, self.cosine, self.base_frequency)
+        if residual > tolerance:
+            raise ValueError('fourier coefficients must start at rest (sum b = 0, '
+                             f'sum k a = 0, sum k^2 b = 0 per joint): off by {residual:.3g}')
+        self._harmonics = np.arange(1, self.sine.shape[1] + 1, dtype=float)
+
+    @property
+    def stop_time(self) -> float:
+        """Return the time the motion ends [s]."""
+        return self.duration
+
+    def sample(self, t: float) -> JointSample:
+        """Return the desired motion at time t [s]."""
+        t = float(t)
+        if t <= 0.0 or t >= self.duration:
+            zero = np.zeros_like(self.q0)
+            return JointSample(self.q0.copy(), zero, zero.copy())
+        omega = 2.0 * np.pi * self.base_frequency * self._harmonics      # (K,)
+        sin, cos = np.sin(omega * t), np.cos(omega * t)
+        a, b = self.sine, self.cosine
+        q = self.q0 + a @ sin + b @ cos
+        qd = a @ (omega * cos) - b @ (omega * sin)
+        qdd = -(a @ (omega * omega * sin) + b @ (omega * omega * cos))
+        return JointSample(q, qd, qdd)
+
+
+def rest_residual(sine: NDArray[np.float64], cosine: NDArray[np.float64],
+                  base_frequency: float) -> float:
+    """Return the largest |deviation|, |velocity|, |acceleration| of a series at t = 0.
+
+    [rad, rad/s, rad/s^2]: sum_k b_jk, w_f sum_k k a_jk and w_f^2 sum_k k^2 b_jk.
+    """
+    k = np.arange(1, np.shape(sine)[1] + 1, dtype=float)
+    omega = 2.0 * np.pi * base_frequency
+    return float(max(np.abs(np.sum(cosine, axis=1)).max(),
+                     np.abs(omega * (np.asarray(sine) @ k)).max(),
+                     np.abs(omega * omega * (np.asarray(cosine) @ (k * k))).max()))
+
+
 class TrajectorySequence:
     """One trajectory after another: each from its start time on, in its own time."""
 
@@ -279,6 +360,28 @@ def _paper(values, q_i: Vector, profile: str = 'decelerate') -> PaperTrajectory:
     return PaperTrajectory(q_i, floats(values['q_f']), floats(values['qdd']), profile)
 
 
+def _fourier(values, q_i: Vector) -> FourierTrajectory:
+    """Build the fourier kind: the given coefficients, or the package's stored design."""
+    sine, cosine = floats(values['fourier_sine']), floats(values['fourier_cosine'])
+    frequency, duration = float(values['fourier_base_frequency']), float(
+        values['fourier_duration'])
+    if not sine and not cosine:
+        from dualarm_control.excitation_design import load_design  # reads a data file
+        design = load_design()
+        if frequency not in (0.0, design.base_frequency):
+            raise ValueError(f'fourier_base_frequency {frequency} with the stored design, '
+                             f'made for {design.base_frequency} Hz: give 0 or coefficients')
+        return design.trajectory(duration, q_i)
+    n = q_i.size
+    if len(sine) != len(cosine) or len(sine) % n or not sine:
+        raise ValueError(f'fourier_sine and fourier_cosine need K x {n} values each (K >= 1), '
+                         f'got {len(sine)} and {len(cosine)}')
+    if frequency <= 0.0:
+        raise ValueError('fourier_base_frequency must be > 0 Hz with coefficients given')
+    return FourierTrajectory(q_i, np.reshape(sine, (n, -1)), np.reshape(cosine, (n, -1)),
+                             frequency, duration)
+
+
 def check_duration(trajectory, start: float, duration: float) -> None:
     """Refuse a run that would take the printed paper profile past its velocity step.
 
@@ -313,6 +416,8 @@ def trajectory_from_parameters(values):
                 return excitation
             return TrajectorySequence([(0.0, excitation),
                                        (excitation.stop_time, _paper(values, q_i))])
+        if kind == 'fourier':
+            return _fourier(values, q_i)
         if kind == 'hold':
             return JointSpline([0.0, 1.0], [q_i, q_i])
         times = floats(values['spline_times'])
