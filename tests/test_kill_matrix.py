@@ -7,7 +7,7 @@ must have resumed its task (the steps go on at the normal rate, the restarted no
 answers). Over the whole run: no applied torque beyond a joint's limit, no NaN in any
 message, the grasp wrenches bounded (the bar neither dropped nor crushed).
 
-What the others do meanwhile (the README's table): a dead controller's drives hold after
+What the others do meanwhile (docs/faults.md's table): a dead controller's drives hold after
 ``lockstep_timeout`` (the plant steps once per timeout, counting it missed); a dead
 supervisor is waited for once (``compensation_timeout``, ``feedforward_timeout``), then
 the arms run without it (zero compensation and feed-forward) until it is back; a dead

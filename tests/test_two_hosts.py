@@ -402,7 +402,7 @@ def env():
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'     # the other host, by multicast
         env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
         # under SUBNET rmw_fastrtps leaves the transports to Fast DDS: UDP only, no shared
-        # memory between the nodes of one host either (README, "DDS transport")
+        # memory between the nodes of one host either (docs/multi-host.md, "DDS transport")
         env['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
         yield env
 

@@ -4,7 +4,7 @@ The arm comes from the project's PUMA 560 URDF (``urdf/puma560.urdf`` with its d
 ``urdf/puma560.yaml``), from any URDF file, or from example-robot-data by name (``ur5``,
 ``panda``). pinocchio does the work; this module only loads, names and wraps.
 
-Frames and conventions (the README's hardware contract):
+Frames and conventions (the hardware contract, docs/hardware.md):
 
 - The model's root is the cell's ``world`` frame: ``base_placement`` puts the arm's base in
   it, and ``gravity`` is a vector in it ([0, 0, -9.81] m/s^2 by default).

@@ -101,7 +101,7 @@ def combined_wrench(leader_reading: Vector, follower_reading: Vector,
                     followerMleader_rotation: Matrix3) -> Vector:
     """Eqs. 7-8 in this project's signs: the arms' total wrench on the load, follower frame.
 
-    Each sensor reads the wrench the load exerts on its arm (the README's contract), so the
+    Each sensor reads the wrench the load exerts on its arm (docs/hardware.md), so the
     arms exert the opposite on the load. The leader's, at the leader's sensor, is moved to
     the follower's: rotated into its axes, plus r x f for the moment (r from the follower's
     origin to the leader's). The paper's f = f1 - f2 and N = N1 - N2 - r12 x f1 are this

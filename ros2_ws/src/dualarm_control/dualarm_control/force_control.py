@@ -1,6 +1,6 @@
 """The follower's force control (the paper's Fig. 2, Eqs. 27-28).
 
-Signs (the README's hardware contract): the wrist sensor reads F_c, the wrench the load
+Signs (the hardware contract, docs/hardware.md): the wrist sensor reads F_c, the wrench the load
 exerts on the follower, at the sensor origin in the sensor frame. The follower exerts
 w2 = -F_c on the load. Its desired wrench on the load is F_d, and the compensating wrench
 dF1 of the supervisor is added to it (Eq. 28: F2' = F2 + dF1), both in the sensor frame.

@@ -7,7 +7,7 @@ T1 = B1 - J1^T F1 (Eq. 31, Fig. 10 d). Where joint 6 passes its 3 N m, the compe
 Eqs. 25, 42-46 changes it to T1' = T1 + dT1 (Eq. 41) and the forces to F1' = F1 - dF1,
 F2' = F2 + dF1 (Eqs. 28-29, Fig. 11).
 
-Choices where the paper is silent (also in the README):
+Choices where the paper is silent (also in docs/strategies.md):
 
 - Eq. 48's accelerations are in rad/s^2 (in deg/s^2 the 90 deg moves would take 30 s and
   no joint would come near 3 N m); Eq. 50's velocity is the previous step's (see

@@ -4,7 +4,7 @@ A real cell runs each arm under a controller manager with a ``joint_state_broadc
 ``force_torque_sensor_broadcaster`` and an ``effort_controllers/JointGroupEffortController``
 (one manager for both arms, their joints prefixed ``leader_`` and ``follower_`` in its
 URDF, or one manager per arm with unprefixed names). What differs from the cell's contract
-(README, "Hardware contract"), and what :class:`Ros2ControlMapping` does about it:
+(docs/hardware.md), and what :class:`Ros2ControlMapping` does about it:
 
 - joint states: the broadcaster publishes whatever joints its manager has, in its own
   order, named as in its URDF, on ``joint_states`` (one topic may carry both arms, one

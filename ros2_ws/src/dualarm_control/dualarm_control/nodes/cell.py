@@ -92,7 +92,7 @@ REALTIME_PROCESSES_PERIOD = 0.004    # [s]
 # cannot avoid it: rmw_fastrtps then adds its own shared-memory and UDP transports to
 # whatever is configured (FASTDDS_BUILTIN_TRANSPORTS and XML profiles alike). Under
 # SYSTEM_DEFAULT it leaves the participant to the XML profile, which confines it to
-# 127.0.0.1 (config/fastdds_localhost.xml says how; README "DDS transport": measured).
+# 127.0.0.1 (config/fastdds_localhost.xml says how; docs/multi-host.md, "DDS transport": measured).
 DDS_PROFILE = ('dualarm_control', 'config', 'fastdds_localhost.xml')
 PROFILE_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'     # Fast DDS 2.14 (Jazzy) reads this one
 # what decides a process's DDS set-up (rcl, rmw_fastrtps, Fast DDS)
