@@ -225,7 +225,7 @@ def test_a_latched_value_reaches_every_client():
                 try:
                     payloads = asyncio.run(two_clients(port, '/live_view_test/latched', 30.0))
                     break
-                except OSError:                 # not listening yet
+                except ConnectionRefusedError:  # not listening yet
                     assert bridge.poll() is None and time.monotonic() < deadline
                     time.sleep(0.2)
         finally:

@@ -18,6 +18,7 @@ of :func:`url`.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -51,6 +52,7 @@ LIVE_VIEW_PARAMETERS = (
 )
 DEPTH = 10                 # messages a volatile subscription holds for the server
 GONE = 3.0                 # [s] a topic absent from the graph this long: its channel closes
+WELCOME = 1.0              # [s] a latched value is sent again this long after a client joins
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 OBSERVER = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -117,6 +119,7 @@ class LiveView(Node):
         self._latched: dict[str, bool] = {}
         self._subs = {}
         self._last: dict[str, bytes] = {}         # the last message of each latched topic
+        self._welcome: dict[str, float] = {}      # latched: send _last again until then
         self._client_counts: dict[int, int] = {}  # each channel's clients, at the last look
         self._skipped: set[str] = set()           # topics whose schema text is not to be had
         self._missing_since: dict[str, float] = {}  # served topics not seen in the graph
@@ -169,23 +172,28 @@ class LiveView(Node):
     def subscribe_callback(self) -> None:
         """Subscribe the topics clients subscribe to; unsubscribe the others.
 
-        A client that joins a latched topic already subscribed gets its last value again
-        (every client of the channel does: a latched value twice is the same value).
+        A client that joins a latched topic gets its last value again at every tick for
+        WELCOME s (every client of the channel does: a latched value twice is the same
+        value). Once was not enough: the server calls ``on_subscribe`` from its own thread,
+        and at nice 10 on a busy machine the value logged at once could come before the
+        server had the client's subscription, and was lost for good.
         """
         counts, before = self._subscribers.counts(), self._client_counts
         self._client_counts = counts
+        now = time.monotonic()
         for topic, channel in self._channels.items():
-            wanted = channel.id() in counts
-            if wanted and topic not in self._subs:
+            if channel.id() not in counts:
+                self._unsubscribe(topic)
+                continue
+            if topic not in self._subs:
                 self._subs[topic] = self.create_subscription(
                     message_class(channel.schema_name()), topic,
                     lambda data, c=channel, t=topic: self.message_callback(c, t, data),
                     LATCHED if self._latched[topic] else OBSERVER, raw=True)
-            elif wanted and topic in self._last and counts[channel.id()] > before.get(
-                    channel.id(), 0):
+            if self._latched[topic] and counts[channel.id()] > before.get(channel.id(), 0):
+                self._welcome[topic] = now + WELCOME
+            if topic in self._last and self._welcome.get(topic, -math.inf) >= now:
                 channel.log(self._last[topic], log_time=time.time_ns())
-            elif not wanted:
-                self._unsubscribe(topic)
 
     def message_callback(self, channel: foxglove.Channel, topic: str, data: bytes) -> None:
         """Hand one serialized message to the server, stamped with its reception time."""
@@ -197,6 +205,7 @@ class LiveView(Node):
     def _unsubscribe(self, topic: str) -> None:
         subscription = self._subs.pop(topic, None)
         self._last.pop(topic, None)
+        self._welcome.pop(topic, None)
         if subscription is not None:
             self.destroy_subscription(subscription)
 

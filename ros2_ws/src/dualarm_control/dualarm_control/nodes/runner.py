@@ -165,3 +165,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         node.destroy_node()
         rclpy.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
+        # torn down: the interpreter's finalization puts SIGINT and SIGTERM back to their
+        # default, so a second signal now (a Ctrl-C of the process group, then the
+        # starter's own SIGINT) killed a node that was exiting cleanly (exit -2, seen under
+        # load); ignored, the process ends on its own with its own code
+        for number in StopRequest.SIGNALS:
+            signal.signal(number, signal.SIG_IGN)
