@@ -69,14 +69,24 @@ class MeasuredGravity:
         """Whether there is a gravity to fit (without one nothing is fed forward)."""
         return bool(np.any(self.gravity))
 
-    def update(self, measured: Vector, worldMsensor: pin.SE3, period: float) -> Vector:
-        """Take one step's F0 (6,) and the leader sensor's placement; return A theta (6,)."""
+    def update(self, measured: Vector, worldMsensor: pin.SE3, period: float,
+               acceleration: Vector | None = None) -> Vector:
+        """Take one step's F0 (6,) and the leader sensor's placement; return A theta (6,).
+
+        ``acceleration``: the sensor origin's linear acceleration (world axes) [m/s^2] when
+        the step measured it. The load then needs f = m (a - g) and its moment: the fit's
+        regressor has g - a for g, so what the arms push beyond the weight (their feedback
+        accelerating the load) is seen as acceleration, not as weight. What is returned is
+        the weight alone, A(g) theta.
+        """
         if not self.active:
             return np.zeros(6)
         regressor = static_regressor(self.gravity, worldMsensor)
+        fitted = regressor if acceleration is None else static_regressor(
+            self.gravity - np.asarray(acceleration, dtype=float), worldMsensor)
         keep = math.exp(-period / self.time_constant)
-        self._normal = keep * self._normal + regressor.T @ regressor
-        self._rhs = keep * self._rhs + regressor.T @ np.asarray(measured, dtype=float)
+        self._normal = keep * self._normal + fitted.T @ fitted
+        self._rhs = keep * self._rhs + fitted.T @ np.asarray(measured, dtype=float)
         scale = max(float(np.trace(self._normal)), 1.0)
         theta = np.linalg.solve(self._normal + _RIDGE * scale * np.eye(4), self._rhs)
         return regressor @ theta

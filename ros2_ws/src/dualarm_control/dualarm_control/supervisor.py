@@ -90,6 +90,7 @@ class SupervisorSettings:
     feedforward_filter: float = 0.05
     measured_gravity: bool = False
     measured_gravity_time: float = 0.02
+    measured_gravity_acceleration: bool = False
     internal_wrench: tuple[float, ...] = (0.0,) * 6
 
     def __post_init__(self) -> None:
@@ -143,6 +144,7 @@ class Supervisor:
                         internal_wrench=np.asarray(settings.internal_wrench, dtype=float)),
             fallback, max(1, int(round(settings.handover_time / settings.dt))))
         self._previous_qd_reference: Vector | None = None
+        self._previous_qd1: Vector | None = None
         self._measured = LowPass(settings.feedforward_filter)
         self._gravity = MeasuredGravity(leader.gravity, settings.measured_gravity_time)
         self._period = StepPeriod(settings.dt)
@@ -170,6 +172,7 @@ class Supervisor:
         self._saturation.reset()
         self._measured = LowPass(self.settings.feedforward_filter)
         self._gravity.reset()
+        self._previous_qd1 = None
         self._strategy1.restart()
 
     def step(self, stamp_ns: int, q1: Vector, qd1: Vector, q1_ref: Vector, qd1_ref: Vector,
@@ -203,7 +206,7 @@ class Supervisor:
             return SupervisorOutput(share * total, (1.0 - share) * total, error, None, None)
         jacobian = kinematics[0].jacobian()
         point = kinematics[0].placement().translation
-        weight = self._weight(kinematics, leader_reading, follower_reading, period)
+        weight = self._weight(kinematics, leader_reading, follower_reading, period, q1, qd1)
         if self.strategy == 'load_estimation':
             step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
                                         qd2, jacobian, error, tracking.torque_required,
@@ -227,13 +230,20 @@ class Supervisor:
         return SupervisorOutput(about_origin(result.follower_wrench, point) + share * weight,
                                 (1.0 - share) * weight, error, result, None)
 
-    def _weight(self, kinematics, leader_reading, follower_reading, period) -> Vector:
+    def _weight(self, kinematics, leader_reading, follower_reading, period, q1, qd1
+                ) -> Vector:
         """Return the load's weight measured by the wrists now (measured_gravity), or zero."""
         if not (self.settings.measured_gravity and self._gravity.active):
             return np.zeros(6)
+        acceleration = None
+        if self.settings.measured_gravity_acceleration and self._previous_qd1 is not None:
+            qdd1 = (np.asarray(qd1, dtype=float) - self._previous_qd1) / period
+            acceleration = self.leader.frame_acceleration(
+                q1, qd1, qdd1, self.leader.sensor_frame)[:3]
+        self._previous_qd1 = np.array(qd1, dtype=float)
         return self._gravity.update(
             self._measured_total(kinematics, leader_reading, follower_reading),
-            kinematics[0].placement(self.leader.sensor_frame), period)
+            kinematics[0].placement(self.leader.sensor_frame), period, acceleration)
 
     def _measured_total(self, kinematics, leader_reading, follower_reading) -> Vector:
         """Return F0 = w1 + w2: what both wrists measure the arms exert on the load."""
@@ -324,6 +334,10 @@ def supervisor_parameters():
         ParameterSpec('measured_gravity_time', d.measured_gravity_time,
                       'measured_gravity: time constant of its weighted least squares [s]',
                       1e-3, 100.0),
+        ParameterSpec('measured_gravity_acceleration', d.measured_gravity_acceleration,
+                      "measured_gravity: fit the weight to the wrists' F0 less what the "
+                      "leader's sensor acceleration (its measured joint velocities' "
+                      'difference) explains [bool]'),
         ParameterSpec('internal_wrench', [0.0] * 6,
                       'load_estimation: internal wrench z the leader exerts on the load at its '
                       'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),
@@ -364,4 +378,5 @@ def supervisor_settings(values) -> SupervisorSettings:
         feedforward_filter=float(values['feedforward_filter']),
         measured_gravity=bool(values['measured_gravity']),
         measured_gravity_time=float(values['measured_gravity_time']),
+        measured_gravity_acceleration=bool(values['measured_gravity_acceleration']),
         internal_wrench=tuple(float(v) for v in values['internal_wrench']))

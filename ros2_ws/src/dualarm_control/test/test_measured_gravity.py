@@ -82,3 +82,42 @@ def test_without_the_measured_weight_strategy_2_holds_the_lifted_bar_at_14_delta
     summary = run_scenario(_lift(False), strategy='force_compensation')
     assert summary['leader_position_error_max_m'] > 10 * DELTA_PAPER
     assert summary['follower_torque_over_limit_max'] > 0.89
+
+
+def test_with_the_sensor_s_acceleration_an_accelerating_load_gives_its_weight_alone():
+    """F0 = m (a - g) and its moment: given a, the fit finds the weight, not the push."""
+    mass, com = 8.0, np.array([0.1, -0.25, 0.05])
+    plain, measured = MeasuredGravity(GRAVITY, 0.02), MeasuredGravity(GRAVITY, 0.02)
+    for k in range(200):
+        placement = pin.SE3(pin.exp3(np.array([0.3, 0.2, 0.1]) * k * 1e-3),
+                            np.array([0.5, 0.1, 0.4]))
+        a = np.array([1.5 * np.sin(20e-3 * k), 0.0, 2.0])     # the arms push it up, 2 m/s^2
+        force = mass * (a - GRAVITY)
+        pushed = np.concatenate([force, np.cross(placement.act(com), force)])
+        biased = plain.update(pushed, placement, 1e-3)
+        weight = measured.update(pushed, placement, 1e-3, acceleration=a)
+    assert_allclose(weight, held_wrench(mass, com, placement), rtol=1e-6, atol=1e-6)
+    assert biased[2] > 1.15 * mass * 9.81           # without a: the push taken for weight
+
+
+def test_with_the_acceleration_the_lift_holds_three_times_the_graph_s_latencies():
+    """Under the 250 Hz graph's timing model with every latency tripled (the realtime
+    margin's test), the measured weight without the acceleration diverged at 3x (a 12.5 Hz
+    oscillation from 4 s, protective stop); with it, the lifted bar stays within 3 delta."""
+    from dualarm_sim.timing import fitted_model
+
+    model = fitted_model()
+    values = _lift(True)
+    values['compensation_supervisor'].update(measured_gravity_time=0.05,
+                                             measured_gravity_acceleration=True)
+    summary = run_scenario(values, strategy='force_compensation',
+                           control_period=model.control_period, timing=model.scaled(3.0),
+                           seed=0)
+    assert summary['protective_stop'] is None
+    assert summary['leader_position_error_max_m'] <= 3 * DELTA_PAPER
+    assert summary['leader_torque_over_limit_max'] <= 1.0
+    values['compensation_supervisor']['measured_gravity_acceleration'] = False
+    without = run_scenario(values, strategy='force_compensation',
+                           control_period=model.control_period, timing=model.scaled(3.0),
+                           seed=0)
+    assert without['protective_stop'] is not None
