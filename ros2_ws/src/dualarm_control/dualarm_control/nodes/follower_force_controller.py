@@ -69,7 +69,7 @@ class FollowerForceController(Node):
         self._compensations = PreviousStepInput(
             self._step_ns, float(values['compensation_timeout']),
             lockstep and bool(values['wait_for_compensation']),
-            'follower/compensation_wrench',
+            self.resolve_topic_name('follower/compensation_wrench'),
             log_function(self.get_logger()))
         self._answered: tuple[int, JointState] | None = None
         self.health = NodeHealth(self)

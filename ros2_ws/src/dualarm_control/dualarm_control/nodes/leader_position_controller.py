@@ -72,8 +72,8 @@ class LeaderPositionController(Node):
         self._feedforward = PreviousStepInput(
             int(round(float(values['control_period']) * conversions.NANOSECONDS)),
             float(values['feedforward_timeout']),
-            lockstep and bool(values['wait_for_feedforward']), 'leader/feedforward_wrench',
-            log_function(self.get_logger()))
+            lockstep and bool(values['wait_for_feedforward']),
+            self.resolve_topic_name('leader/feedforward_wrench'), log_function(self.get_logger()))
         self._pending: tuple[JointState, object, object] | None = None   # waits for F1
         self._feedforward_sub = self.create_subscription(
             WrenchStamped, 'leader/feedforward_wrench', self.feedforward_callback, inputs)
