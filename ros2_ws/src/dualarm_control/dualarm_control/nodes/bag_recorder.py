@@ -35,6 +35,7 @@ from dualarm_control.bag import (
     TRANSIENT_LOCAL,
     VOLATILE,
     BagWriter,
+    cell_topic,
     msg_definition,
     qos_yaml,
 )
@@ -88,8 +89,7 @@ class BagRecorder(Node):
         values = declare_all(self, RECORDER_PARAMETERS)
         self._wanted = {self.resolve_topic_name(t) for t in values['topics'] if t}
         # in a namespace (a cell of several on one domain) only that cell's topics
-        namespace = self.get_namespace()
-        self._prefix = '' if namespace == '/' else namespace + '/'
+        self._namespace = self.get_namespace()
         self._writer = BagWriter(values['path'], flush_period=values['flush_period'])
         if values['run_file']:
             described = json.loads(Path(values['run_file']).read_text())
@@ -109,7 +109,7 @@ class BagRecorder(Node):
         """Subscribe to topics not recorded yet (one type per topic)."""
         for topic, types in self.get_topic_names_and_types():
             if (topic in self._subs or topic == self._status_pub.topic_name or len(types) != 1
-                    or not topic.startswith(self._prefix)):
+                    or cell_topic(topic, self._namespace) is None):
                 continue
             if self._wanted and topic not in self._wanted:
                 continue

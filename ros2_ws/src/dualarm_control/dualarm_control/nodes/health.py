@@ -106,6 +106,7 @@ class NodeHealth:
         self.waiting: str | None = None  # what the node waits for (WARN until cleared)
         self.restarts = 0
         self._group_timers = []    # of watch_together
+        self._resolved: dict[str, str] = {}   # input name -> its name in the graph
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._timer = wall_timer(node, period, self.publish)
 
@@ -119,7 +120,11 @@ class NodeHealth:
 
         A name with a space is not a topic ('the step'): as it is.
         """
-        return name if ' ' in name else self._node.resolve_topic_name(name)
+        resolved = self._resolved.get(name)
+        if resolved is None:
+            resolved = self._resolved[name] = (
+                name if ' ' in name else self._node.resolve_topic_name(name))
+        return resolved
 
     def reject(self, topic: str, reason: str) -> None:
         """Count a rejected message of ``topic`` and warn (throttled per topic)."""
