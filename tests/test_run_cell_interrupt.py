@@ -141,3 +141,30 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
         from dualarm_control.bag import read_messages
 
         assert sum(1 for _ in read_messages(report / 'run')) > 0
+
+
+SLOW_STOP = """
+import signal, sys, time
+signal.signal(signal.SIGINT, lambda *_: (time.sleep(0.5), sys.exit(0)))
+print('ready', flush=True)
+time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize('signals, code', [(1, 0), (2, -signal.SIGKILL)])
+def test_a_first_signal_in_the_clean_up_joins_the_stop_a_second_hurries_it(signals, code):
+    """A Ctrl-C that comes as a run ends (its processes already being stopped) lets them end
+    as they do; only a second one kills them at once (a run that ended cleanly was reported
+    failed, every node -9, when the first one already did)."""
+    from dualarm_control.nodes.cell import Interruption, _stop
+
+    child = subprocess.Popen([sys.executable, '-c', SLOW_STOP], stdout=subprocess.PIPE,
+                             text=True)
+    assert child.stdout.readline().strip() == 'ready'
+    interruption = Interruption()
+    interruption.hold()                       # the clean-up: signals are only noted
+    for _ in range(signals):
+        interruption._handler(signal.SIGINT, None)
+    assert interruption.pending and interruption.received == 'SIGINT'
+    exits = _stop([('slow', child)], interruption)
+    assert exits == {'slow': code}

@@ -192,6 +192,7 @@ class Interruption:
     def __init__(self) -> None:
         """Note no signal yet; nothing installed."""
         self.received: str | None = None     # the first signal's name
+        self.count = 0                       # the stop signals received
         self.pending = False
         self.held = False
         self._previous: dict[int, object] = {}
@@ -212,6 +213,7 @@ class Interruption:
     def _handler(self, number, frame) -> None:
         del frame
         self.received = self.received or signal.Signals(number).name
+        self.count += 1
         if self.held:
             self.pending = True
             return
@@ -893,7 +895,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
         failure = str(error)
         sim_wall = time.monotonic() - wall_start
     finally:
-        # from here on a stop signal only hurries the clean-up: SIGKILL instead of waiting
+        # from here on signals are only noted; a second one hurries the clean-up (SIGKILL)
         interruption.hold()
         # a terminal's Ctrl-C (or a kill of the process group) reached every node too
         grace_until = time.monotonic() + STOP_GRACE if interruption.received else None
@@ -1042,12 +1044,14 @@ def _stop(processes, interruption: Interruption | None = None,
 
     Until ``grace_until`` (monotonic time) the processes are first given the chance to end
     on their own: a terminal's Ctrl-C reached them already, and a second SIGINT would cut
-    their own shutdown short (the recorder's closing of its bag). A stop signal noted by
-    ``interruption`` meanwhile (a second Ctrl-C) kills at once. Just before its SIGINT,
+    their own shutdown short (the recorder's closing of its bag). A second stop signal noted
+    by ``interruption`` (a second Ctrl-C) kills at once; a first one that comes while the
+    processes stop (a run that ended as a Ctrl-C came) only joins the stop: killed at once,
+    the nodes that stopped cleanly were reported failed. Just before its SIGINT,
     each process's peak memory and CPU time go into ``usage`` (by name).
     """
     def hurry() -> bool:
-        return interruption is not None and interruption.pending
+        return interruption is not None and interruption.count > 1
 
     def wait(process, until: float) -> None:
         while process.poll() is None and time.monotonic() < until and not hurry():
