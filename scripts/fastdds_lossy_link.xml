@@ -7,7 +7,7 @@
   Fast DDS sends a periodic heartbeat every 3 s by default, and in lockstep every step
   waits for its messages, so one lost frame stalls the loop for up to 3 s (and the plant's
   drives hold after lockstep_timeout). A 20 ms heartbeat repairs it within a few round
-  trips. Measured in tests/test_two_hosts.py (README, "Across machines"). The ROS QoS of
+  trips. Measured in tests/network/test_two_hosts.py (README, "Across machines"). The ROS QoS of
   each topic (reliability, durability, depth) still comes from the nodes.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

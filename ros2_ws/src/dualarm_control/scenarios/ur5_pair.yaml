@@ -23,7 +23,7 @@
 #   it over; eps <= 0.11 mm after 1 s); leader 0.32, follower 0.23 with strategy none
 #   (eps 2.5 mm throughout);
 # - the estimate (estimate_bias, noisy and offset sensors) at 10 s: mass 0.014 %, CoM
-#   0.07 mm, inertia 0.39 %; after 2 s (tests/test_ur5_scenario.py, the graph): see there.
+#   0.07 mm, inertia 0.39 %; after 2 s (tests/graph/test_ur5_scenario.py, the graph): see there.
 plant_simulator:
   ros__parameters:
     duration: 10.0                    # [s] the excitation

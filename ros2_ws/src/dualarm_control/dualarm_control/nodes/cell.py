@@ -88,7 +88,7 @@ REALTIME_PROCESSES_PERIOD = 0.004    # [s]
 # The graph's DDS: Fast DDS over UDP on the loopback only, no shared memory (dds_environment).
 # Fast DDS's shared-memory transport stalls every writer of a topic for seconds when a
 # reader's process is SIGKILLed, and a restarted reader then gets nothing (Fast-DDS issue
-# 5053; measured in tests/test_kill_matrix.py). ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# 5053; measured in tests/faults/test_kill_matrix.py). ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # cannot avoid it: rmw_fastrtps then adds its own shared-memory and UDP transports to
 # whatever is configured (FASTDDS_BUILTIN_TRANSPORTS and XML profiles alike). Under
 # SYSTEM_DEFAULT it leaves the participant to the XML profile, which confines it to

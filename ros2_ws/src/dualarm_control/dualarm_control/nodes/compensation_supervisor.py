@@ -25,7 +25,7 @@ a step is computed only for the newest stamp it has heard of (a backlog is dropp
 answered late: its inputs keep the newest few messages), in lockstep for every stamp in
 order. Each stamp is stepped once. A state the plant sends again (lockstep: unanswered for its
 resend period) is not stepped again (the laws integrate: a second step of the same state
-changed what followed, and the run differed from its twin; tests/test_lockstep_resend.py);
+changed what followed, and the run differed from its twin; tests/graph/test_lockstep_resend.py);
 its arrival republishes the messages of the step before, which the arms answer it with,
 and of its own step if computed: one of them lost (a reader that matched late at the
 start, say) is sent again within the plant's resend period.

@@ -5,7 +5,7 @@ What it must keep from DDS: every message, in order, to every subscription of th
 given nodes still served over DDS; and what it changes: no DDS reception in the process,
 an outside publisher on a taken-over topic named; what the nodes create later taken over
 as it is created. The whole cell composed gives the run the processes give, to the bit:
-tests/test_run_cell.py.
+tests/scripts/test_run_cell.py.
 """
 
 import time

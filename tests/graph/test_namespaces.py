@@ -17,7 +17,7 @@ from ros_graph import graph_environment, private_domain
 from dualarm_control.bag import bag_file, read_messages, read_run, read_topics
 from dualarm_control.nodes.cell import DomainLock
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 LOOP = ('/leader/joint_states', '/follower/joint_states', '/leader/wrench', '/follower/wrench',
         '/leader/effort_command', '/follower/effort_command', '/leader/tracking',

@@ -18,7 +18,7 @@ from mcap_ros2.decoder import DecoderFactory
 from dualarm_control.bag import bag_file
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'paper_section4.yaml'
 DURATION = 1.5   # [s]: the estimate is taken at 1.05 s, the handover ends 0.2 s later
 

@@ -27,7 +27,7 @@ from dualarm_control.nodes import conversions
 from dualarm_control.nodes.cell import _CDR_STAMP
 from dualarm_control.nodes.runner import EXECUTOR_VARIABLE, executor_kind
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NAMES = [f'leader_joint_{j}' for j in range(1, 7)]
 
 

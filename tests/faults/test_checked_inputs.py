@@ -15,7 +15,7 @@ import pytest
 from dualarm_control.config import load_parameters_file
 from dualarm_control.scenario_check import ScenarioError, parse_assignment, scenario_sections
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios'
 

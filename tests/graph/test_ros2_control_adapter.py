@@ -1,6 +1,6 @@
 """ros2_control_adapter between a ros2_control cell and the cell's controllers, in real time.
 
-A stand-in cell (tests/ros2_control_standin.py: the project's plant stepped on wall time
+A stand-in cell (tests/support/ros2_control_standin.py: the project's plant stepped on wall time
 behind exactly ros2_control's topics and types: /joint_states with both arms' prefixed
 joints scrambled in one message, each wrist's wrench on /<broadcaster>/wrench with the tool
 side's sign in its own frame, Float64MultiArray commands in a joint order that is not the
@@ -52,7 +52,7 @@ from dualarm_msgs.msg import LeaderTracking
 from dualarm_sim.closed_loop import run_scenario
 from dualarm_sim.margin import EPS_ALLOWANCE
 
-STANDIN = ROOT / 'tests' / 'ros2_control_standin.py'
+STANDIN = ROOT / 'tests' / 'support' / 'ros2_control_standin.py'
 PERIOD = 0.004             # [s] the exchange, as five realtime processes run it (250 Hz)
 LIFT = 0.5                 # [s] the fixture hands the load over within this
 TRAJECTORY_START = 5.0     # [s] cell time: the leader rests before

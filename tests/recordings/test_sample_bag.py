@@ -6,7 +6,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import yaml
 
-BAG = Path(__file__).resolve().parents[1] / 'bags' / 'sample'
+BAG = Path(__file__).resolve().parents[2] / 'bags' / 'sample'
 
 
 def test_sample_bag_decodes_and_matches_its_metadata():

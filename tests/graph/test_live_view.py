@@ -37,7 +37,7 @@ import websockets
 
 from dualarm_control.nodes.qos import LATCHED_QOS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
 MESSAGE_DATA = 1                # the server's binary opcode of a message

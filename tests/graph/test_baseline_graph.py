@@ -12,7 +12,7 @@ import sys
 
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIFT = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'lift_and_carry.yaml'
 DURATION = 1.0   # [s]: the fixture hands the bar over in the first 0.5 s
 

@@ -16,7 +16,7 @@ import pytest
 from dualarm_control.bag import read_run
 from dualarm_control.scenario_check import REAL_CELL_NODES, node_parameters
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / 'docs' / 'report.md'
 OBJECTS = ('verdict', 'load_estimate', 'load_estimate_error', 'realtime')
 

@@ -9,7 +9,7 @@ from ros_graph import graph_environment, private_domain, share, start_node, stop
 
 from dualarm_control.nodes.cell import scenario_path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'cell.py'
 
 

@@ -11,7 +11,7 @@ from ros_graph import Listener, graph_environment, private_domain, recorded_run
 from dualarm_control.bag import read_messages
 from dualarm_msgs.msg import LeaderTracking
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_replay_republishes_the_recorded_messages(tmp_path):

@@ -110,7 +110,7 @@ def spin_until(executor, done: Callable[[], bool], timeout: float, what: str) ->
         executor.spin_once(timeout_sec=0.05)
 
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 INSTALL = ROOT / 'ros2_ws' / 'install'
 
 

@@ -8,7 +8,7 @@ codec; other encodings and broken bytes go to rclpy. Then the nodes' side: insta
 real DDS, typed and raw endpoints talking to each other both ways, DUALARM_CDR=rclpy
 turning it off, and the intra-process bus giving a subscription made raw its messages
 themselves. The cell over five processes runs on these codecs and gives the composed run
-to the bit (tests/test_run_cell.py).
+to the bit (tests/scripts/test_run_cell.py).
 """
 
 import array

@@ -7,7 +7,7 @@ import sys
 
 from dualarm_control.bag import bag_file
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 
 

@@ -13,7 +13,7 @@ import pytest
 from dualarm_control.nodes.cell import scenario_path
 from dualarm_sim.comparison import SCENARIOS, STRATEGIES, Row, compare, table
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 JSON = ROOT / 'docs' / 'strategies.json'
 BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'
 # the cheapest row of each kind: a strategy with gravity, and the paper's Strategy 2

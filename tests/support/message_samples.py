@@ -1,6 +1,6 @@
 """Sample dualarm_msgs messages with every field set; run as a script it publishes them.
 
-    python tests/message_samples.py    # publishes both on /samples/* at 10 Hz until SIGINT
+    python tests/support/message_samples.py    # publishes both on /samples/* at 10 Hz until SIGINT
 """
 
 import math

@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 NODES = 5                       # started by run_cell.py (the recorder is a sixth)
 INTERRUPTED = 130               # run_cell.py's exit code when a stop signal ended it

@@ -34,7 +34,7 @@ from dualarm_control.bag import (
     read_topics,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 READER = ROOT / 'tests' / 'foxglove_reader'
 LATCHED = ('/sim/load_parameters', '/load_estimate', '/sim/status')
 DURABILITY = {TRANSIENT_LOCAL: 'transient_local', VOLATILE: 'volatile'}
