@@ -20,20 +20,12 @@ estimate replaces the load; one that is not converged leaves the last converged 
 feeds forward its wrist reading, the follower is asked for ``feedforward_share`` of both
 readings' total on the load. The laws: dualarm_control/supervisor.py.
 
-Which inputs make a step is the exchange protocol's StampJoin: in ``clock_mode: realtime``
-a step is computed only for the newest stamp it has heard of (a backlog is dropped, not
-answered late: its inputs keep the newest few messages), in lockstep for every stamp in
-order. Each stamp is stepped once. A state the plant sends again (lockstep: unanswered for its
-resend period) is not stepped again (the laws integrate: a second step of the same state
-changed what followed, and the run differed from its twin; tests/test_lockstep_resend.py);
-its arrival republishes the messages of the step before, which the arms answer it with,
-and of its own step if computed: one of them lost (a reader that matched late at the
-start, say) is sent again within the plant's resend period.
+Which inputs make a step (each stamp stepped once; in realtime the newest only) and what a
+state the plant sends again makes it send again:
+:class:`dualarm_control.supervisor_exchange.SupervisorExchange`, which this node wraps.
 """
 
 from __future__ import annotations
-
-from collections import deque
 
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -42,7 +34,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters, role_arm_values
-from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH, StampJoin
+from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH
 from dualarm_control.load_distribution import KnownLoad
 from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.nodes import conversions
@@ -52,14 +44,15 @@ from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
 from dualarm_control.supervisor import (
     STRATEGIES,
-    Supervisor,
     TrackingInput,
     supervisor_parameters,
     supervisor_settings,
 )
+from dualarm_control.supervisor_exchange import SupervisorExchange
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
 
-# the step's inputs: name -> (type, topic); a step is computed once all six share a stamp
+# the step's inputs (supervisor_exchange.STEP_INPUTS): name -> (type, topic); a step is
+# computed once all six share a stamp
 INPUTS = {
     'leader_state': (JointState, 'leader/joint_states'),
     'leader_reference': (JointState, 'leader/joint_reference'),
@@ -71,7 +64,7 @@ INPUTS = {
 
 
 class CompensationSupervisor(Node):
-    """ROS shell around :class:`dualarm_control.supervisor.Supervisor`."""
+    """ROS shell around :class:`dualarm_control.supervisor_exchange.SupervisorExchange`."""
 
     def __init__(self) -> None:
         """Declare parameters, load both arms' models, subscribe the step's inputs."""
@@ -82,23 +75,16 @@ class CompensationSupervisor(Node):
                                            'leader_')
         self._follower = arm_from_parameters(role_arm_values(values, 'follower', defaults),
                                              'follower_')
-        self._settings = supervisor_settings(values)
-        self._supervisor = Supervisor(self._leader, self._follower, self._settings)
-        self._join = StampJoin(INPUTS, newest_only=values['clock_mode'] == 'realtime',
-                               lead='tracking')
-        self._state_stamp: int | None = None                  # the newest state's stamp
-        self._sent: deque[tuple] = deque(maxlen=2)   # the messages of the last two steps
+        self._exchange = SupervisorExchange(self._leader, self._follower,
+                                            supervisor_settings(values),
+                                            realtime=values['clock_mode'] == 'realtime')
         self.health = NodeHealth(self)
-        self.health.on_restart = self.restart
+        self.health.on_restart = self._exchange.restart
         self.health.watch_together(
             [topic for _, topic in INPUTS.values()], float(values['input_timeout']),
             'no step computed: both arms fall back to zero compensation and feed-forward '
             'after their own timeouts')
-        self.health.extra = lambda: {
-            'strategy': self._supervisor.strategy,
-            'load_known': self._supervisor.load is not None,
-            'load_mass_kg': 0.0 if self._supervisor.load is None else self._supervisor.load.mass,
-            'steps skipped (a newer one came)': self._join.skipped}
+        self.health.extra = self._exchange.diagnostics
         self._wrench_pub = self.create_publisher(WrenchStamped, 'follower/compensation_wrench',
                                                  LOOP_QOS)
         self._feedforward_pub = self.create_publisher(WrenchStamped,
@@ -125,7 +111,7 @@ class CompensationSupervisor(Node):
                     return SetParametersResult(
                         successful=False,
                         reason=f'strategy must be one of {list(STRATEGIES)}')
-                self._supervisor.set_strategy(parameter.value)
+                self._exchange.supervisor.set_strategy(parameter.value)
                 self.get_logger().info(f'strategy switched to {parameter.value}')
         return SetParametersResult(successful=True)
 
@@ -148,19 +134,11 @@ class CompensationSupervisor(Node):
         except ValueError as error:
             self.health.reject('load_estimate', str(error))
             return
-        if self._supervisor.load is None:
+        supervisor = self._exchange.supervisor
+        if supervisor.load is None:
             self.get_logger().info(f'load known: {load.mass:.4f} kg (converged estimate of '
                                    f'{msg.sample_count} samples)', once=True)
-        self._supervisor.offer_load(conversions.stamp_to_nanoseconds(msg.header.stamp), load)
-
-    def restart(self) -> None:
-        """Start afresh (time started again): nothing integrated, no known load."""
-        strategy = self._supervisor.strategy
-        self._supervisor = Supervisor(self._leader, self._follower, self._settings)
-        self._supervisor.set_strategy(strategy)
-        self._join.reset()
-        self._state_stamp = None
-        self._sent.clear()
+        supervisor.offer_load(conversions.stamp_to_nanoseconds(msg.header.stamp), load)
 
     def _convert(self, name: str, msg):
         """Return one input's checked values (MessageError when it is malformed)."""
@@ -193,11 +171,9 @@ class CompensationSupervisor(Node):
         if not self.health.in_order(topic, stamp):
             return
         self.health.watchdogs[topic].feed()
-        if name == 'leader_state':
-            if stamp == self._state_stamp:     # the plant sent state ``stamp`` again
-                self._resend()
-            self._state_stamp = stamp
-        inputs = self._join.offer(stamp, name, value)
+        resend, inputs = self._exchange.offer(stamp, name, value)
+        for sent in resend:                    # the plant sent state ``stamp`` again
+            self._publish(sent)
         if inputs is None:
             return
         try:
@@ -206,15 +182,15 @@ class CompensationSupervisor(Node):
             self.health.reject('the step', f'{stamp} ns: {error}')
 
     def _step(self, header_stamp, stamp: int, inputs: dict[str, object]) -> None:
-        (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
-        q2, qd2 = inputs['follower_state']
-        tracking = inputs['tracking']
-        output = self._supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, tracking, q2, qd2,
-                                       inputs['follower_wrench'], inputs['leader_wrench'])
+        output = self._exchange.step(stamp, inputs)
         sent = (conversions.make_wrench_stamped(output.follower_wrench, header_stamp, 'world'),
                 conversions.make_wrench_stamped(output.leader_wrench, header_stamp, 'world'),
-                self._status(header_stamp, output, tracking))
-        self._sent.append(sent)                # stamps stepped only increase
+                conversions.build_message(
+                    CompensationStatus, header=conversions.make_header(header_stamp, 'world'),
+                    compensation_wrench=conversions.array_to_wrench(output.follower_wrench),
+                    leader_feedforward_wrench=conversions.array_to_wrench(output.leader_wrench),
+                    **self._exchange.status(output, inputs['tracking'])))
+        self._exchange.sent.append(sent)       # stamps stepped only increase
         self._publish(sent)
 
     def _publish(self, sent: tuple) -> None:
@@ -222,45 +198,6 @@ class CompensationSupervisor(Node):
         self._wrench_pub.publish(wrench)
         self._feedforward_pub.publish(feedforward)
         self._status_pub.publish(status)
-
-    def _resend(self) -> None:
-        """Republish the last two steps' messages, oldest first (the newest state resent).
-
-        The arms answer state k with the messages of step k - 1: those go out again whether
-        or not step k was computed yet (it waits for the leader's answer, which may wait
-        for them); no step newer than the newest state is ever computed.
-        """
-        for sent in self._sent:
-            self._publish(sent)
-
-    def _status(self, stamp, output, tracking: TrackingInput) -> CompensationStatus:
-        supervisor, result = self._supervisor, output.compensation
-        load = supervisor.load
-        load_known = supervisor.strategy == 'load_estimation' and load is not None
-        fields = {}
-        if result is not None:
-            fields.update(torque_correction_norm=result.torque_correction_norm,
-                          torque_correction=result.torque_correction,
-                          b1=result.split.b1, b2=result.split.b2)
-        else:
-            fields['torque_correction'] = [0.0] * self._leader.nv
-        step = output.strategy1
-        if step is not None and step.share is not None:
-            fields.update(handover=step.handover,
-                          distribution_min_margin=step.share.distribution.min_margin,
-                          distribution_feasible=step.share.distribution.feasible)
-        return conversions.build_message(
-            CompensationStatus, header=conversions.make_header(stamp, 'world'),
-            strategy=supervisor.strategy,
-            compensation_active=bool(result is not None and result.active),
-            position_error=float(np.linalg.norm(output.error)),
-            position_error_bound=supervisor.settings.bound,
-            joint_names=self._leader.joint_names,
-            joint_at_torque_limit=[bool(v) for v in tracking.at_limit],
-            compensation_wrench=conversions.array_to_wrench(output.follower_wrench),
-            leader_feedforward_wrench=conversions.array_to_wrench(output.leader_wrench),
-            load_known=load_known, load_mass=float(load.mass) if load_known else 0.0,
-            **fields)
 
 
 def main(args=None):
