@@ -170,7 +170,7 @@ def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
     import numpy as np
 
     from dualarm_control.arm_model import load_arm
-    from dualarm_control.load_distribution import KnownLoad
+    from dualarm_control.distribution.load_sharing import KnownLoad
     from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
 
     plant = DualArmPlant()

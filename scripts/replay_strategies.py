@@ -31,8 +31,8 @@ from dualarm_control.config import (
     resolve,
     role_arm_values,
 )
+from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.exchange import StampJoin
-from dualarm_control.load_distribution import KnownLoad
 from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.scenario_check import scenario_sections
 from dualarm_control.supervisor import (

@@ -49,16 +49,14 @@ from dualarm_control.compensation import (
     SaturationCompensation,
 )
 from dualarm_control.config import ParameterSpec, role_arm_parameters
-from dualarm_control.exchange import StepPeriod, clock_mode_parameter, control_period_parameter
-from dualarm_control.load_distribution import (
-    KnownLoad,
+from dualarm_control.distribution.known_load_strategy import (
     KnownLoadStrategy,
-    LoadSharing,
     StrategyOneStep,
-    about_origin,
-    cross,
     follower_capacity_at,
 )
+from dualarm_control.distribution.load_sharing import KnownLoad, LoadSharing
+from dualarm_control.distribution.spatial import about_origin, cross
+from dualarm_control.exchange import StepPeriod, clock_mode_parameter, control_period_parameter
 from dualarm_control.measured_gravity import MeasuredGravity
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.trajectory import JointSample, end_effector_motion

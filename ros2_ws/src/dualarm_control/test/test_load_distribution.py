@@ -1,13 +1,12 @@
-"""Strategy 1's known-load distribution (load_distribution.py): Eqs. 30-34, 53-54."""
+"""Strategy 1's known-load distribution (the distribution/ subpackage): Eqs. 30-34, 53-54."""
 
 import numpy as np
 from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.load_distribution import (
-    distribute,
-    distribute_for_motion,
+from dualarm_control.distribution.optimal_distribution import distribute, distribute_for_motion
+from dualarm_control.distribution.spatial import (
     grasp_matrix,
     internal_wrench_basis,
     object_wrench,

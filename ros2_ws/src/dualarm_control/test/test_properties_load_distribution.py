@@ -1,4 +1,4 @@
-"""Properties of dualarm_control.load_distribution (Eqs. 33-34, 53-54) over random problems.
+"""Properties of dualarm_control.distribution (Eqs. 33-34, 53-54) over random problems.
 
 Random grasps, Jacobians, biases and limits: the split always sums to F0 through W, the
 internal wrenches cancel on the load, the torques and margins reported are those of the
@@ -15,9 +15,9 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from dualarm_control.load_distribution import (
-    KnownLoad,
-    distribute,
+from dualarm_control.distribution.load_sharing import KnownLoad
+from dualarm_control.distribution.optimal_distribution import distribute
+from dualarm_control.distribution.spatial import (
     grasp_matrix,
     internal_wrench_basis,
     object_wrench,

@@ -1,5 +1,6 @@
-"""Strategy 1 in the loop: the known load shared along the plan (load_distribution.py,
-supervisor.py), the leader's feed-forward, and the whole graph's laws in one loop."""
+"""Strategy 1 in the loop: the known load shared along the plan (distribution/load_sharing.py,
+known_load_strategy.py; supervisor.py), the leader's feed-forward, and the whole graph's
+laws in one loop."""
 
 from pathlib import Path
 
@@ -10,13 +11,9 @@ import pytest
 
 from dualarm_control.arm_model import load_arm
 from dualarm_control.compensation import SaturationCompensation
-from dualarm_control.load_distribution import (
-    KnownLoad,
-    KnownLoadStrategy,
-    LoadSharing,
-    about_origin,
-    in_frame,
-)
+from dualarm_control.distribution.known_load_strategy import KnownLoadStrategy
+from dualarm_control.distribution.load_sharing import KnownLoad, LoadSharing
+from dualarm_control.distribution.spatial import about_origin, in_frame
 from dualarm_control.position_control import DELTA_PAPER, LeaderController
 from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
 from dualarm_control.trajectory import JointSample

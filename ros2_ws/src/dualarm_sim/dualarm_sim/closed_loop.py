@@ -22,6 +22,8 @@ from dualarm_control.config import (
     resolve,
     role_arm_values,
 )
+from dualarm_control.distribution.load_sharing import KnownLoad
+from dualarm_control.distribution.spatial import in_frame
 from dualarm_control.exchange import (
     DEFAULT_CONTROL_PERIOD,
     SUPERVISOR_INPUT_DEPTH,
@@ -31,7 +33,6 @@ from dualarm_control.exchange import (
     to_nanoseconds,
 )
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
-from dualarm_control.load_distribution import KnownLoad, in_frame
 from dualarm_control.load_estimator import (
     CONVERGED,
     STATUS_NAMES,

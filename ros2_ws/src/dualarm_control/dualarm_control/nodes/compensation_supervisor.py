@@ -42,8 +42,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters, role_arm_values
+from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH, StampJoin
-from dualarm_control.load_distribution import KnownLoad
 from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth

@@ -16,8 +16,8 @@ from numpy.typing import NDArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from dualarm_control.distribution.spatial import in_frame
 from dualarm_control.estimation import standard_deviations
-from dualarm_control.load_distribution import in_frame
 from dualarm_msgs.msg import LoadEstimate
 
 Vector = NDArray[np.float64]
