@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from dualarm_control.config import resolve
-from dualarm_control.excitation_design import (
+from dualarm_control.excitation.design_cell import design_cell
+from dualarm_control.excitation.information import (
     condition_number,
-    design_cell,
     log_det,
     parameter_information,
     predicted_errors,

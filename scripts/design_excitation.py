@@ -7,7 +7,7 @@
 The default cell (two PUMA 560s, the bar's grasps 0.5 m apart, the estimation scenario's
 sensor noise) and its 4 kg bar as the design load (torques only): the coefficients that
 maximise the information on L over the first 0.5 s and 1 s within both arms' limits
-(dualarm_control.excitation_design). Prints each start's objective; writes the design.
+(dualarm_control.excitation). Prints each start's objective; writes the design.
 """
 
 import argparse
@@ -15,12 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarm_control.excitation_design import (
-    DesignSettings,
-    design_cell,
-    optimise,
-    save_design,
-)
+from dualarm_control.excitation.design_cell import design_cell
+from dualarm_control.excitation.design_file import save_design
+from dualarm_control.excitation.optimiser import DesignSettings, optimise
 from dualarm_control.trajectory import PAPER_Q_I_DEG
 from dualarm_sim.plant import PlantConfig
 

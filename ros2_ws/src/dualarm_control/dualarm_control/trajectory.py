@@ -253,7 +253,7 @@ class FourierTrajectory:
     series being periodic) at every whole period: position, velocity and acceleration are
     continuous everywhere, from rest and back to it, with no window that would waste the
     first fraction of a second. Unlike :class:`ExcitationTrajectory` the coefficients are
-    meant to be designed (:mod:`dualarm_control.excitation_design`), not set by hand.
+    meant to be designed (:mod:`dualarm_control.excitation.optimiser`), not set by hand.
     """
 
     def __init__(self, q0: Sequence[float], sine: Sequence[Sequence[float]],
@@ -366,7 +366,7 @@ def _fourier(values, q_i: Vector) -> FourierTrajectory:
     frequency, duration = float(values['fourier_base_frequency']), float(
         values['fourier_duration'])
     if not sine and not cosine:
-        from dualarm_control.excitation_design import load_design  # reads a data file
+        from dualarm_control.excitation.design_file import load_design  # reads a data file
         design = load_design()
         if frequency not in (0.0, design.base_frequency):
             raise ValueError(f'fourier_base_frequency {frequency} with the stored design, '

@@ -11,7 +11,8 @@ from numpy.testing import assert_allclose
 import pytest
 
 from dualarm_control.config import ConfigError, resolve
-from dualarm_control.excitation_design import load_design, rest_basis
+from dualarm_control.excitation.design_file import load_design
+from dualarm_control.excitation.optimiser import rest_basis
 from dualarm_control.position_control import LEADER_PARAMETERS
 from dualarm_control.trajectory import (
     PAPER_Q_I_DEG,

@@ -11,10 +11,10 @@ lockstep, one seed) it identifies the bar within the targets by 1 s.
 import numpy as np
 import pytest
 
-from dualarm_control.excitation_design import (
+from dualarm_control.excitation.design_cell import design_cell
+from dualarm_control.excitation.design_file import load_design
+from dualarm_control.excitation.information import (
     condition_number,
-    design_cell,
-    load_design,
     log_det,
     parameter_information,
     predicted_errors,

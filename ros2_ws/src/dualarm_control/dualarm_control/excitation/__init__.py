@@ -1,0 +1,1 @@
+"""The Fourier excitation's design: a leader path whose load regressor identifies L fast."""
