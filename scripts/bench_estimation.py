@@ -21,32 +21,9 @@ CoM <= 2 mm, inertia <= 5 %.
 import argparse
 import json
 from pathlib import Path
-import statistics
-import time
 
-import numpy as np
-
-from dualarm_control.arm_model import load_arm
-from dualarm_control.load_estimator import (
-    STATUS_NAMES,
-    EstimatorSettings,
-    LoadEstimator,
-    Sample,
-    estimate_errors,
-)
-from dualarm_control.trajectory import (
-    EXCITATION_AMPLITUDES,
-    EXCITATION_FREQUENCIES,
-    EXCITATION_PHASES,
-    PAPER_Q_I_DEG,
-    ExcitationTrajectory,
-)
-from dualarm_sim.closed_loop import run_closed_loop
-from dualarm_sim.plant import DualArmPlant, LoadSpec, PlantConfig
-from dualarm_sim.sensors import SensorSpec
-
-NOISE = (0.05, 0.05, 0.05, 0.002, 0.002, 0.002)      # [N, N m] per axis
-SPIKE = 200.0                                          # [N]
+from dualarm_control.load_estimator import EstimatorSettings
+from dualarm_sim.benchmarks.estimation_accuracy import accuracy_figures
 
 
 def main() -> None:
@@ -62,67 +39,8 @@ def main() -> None:
                         help='chi-square gate of the estimator; inf: off [1]')
     args = parser.parse_args()
 
-    scale = args.mass / LoadSpec().mass
-    load = LoadSpec(mass=args.mass, inertia=tuple(tuple(scale * v for v in row)
-                                                   for row in LoadSpec().inertia))
-    config = PlantConfig(load=load, leader_sensor=SensorSpec(noise_sigma=NOISE),
-                         follower_sensor=SensorSpec(noise_sigma=NOISE), seed=args.seed)
-    trajectory = ExcitationTrajectory(np.deg2rad(PAPER_Q_I_DEG), EXCITATION_AMPLITUDES,
-                                      EXCITATION_FREQUENCIES, EXCITATION_PHASES,
-                                      args.duration, min(1.0, args.duration / 4))
-    estimator = LoadEstimator(
-        load_arm(config.leader_arm, 'leader_', base_placement=config.leader_base,
-                 gravity=config.gravity),
-        load_arm(config.follower_arm, 'follower_', base_placement=config.follower_base,
-                 gravity=config.gravity),
-        EstimatorSettings(dt=config.dt, wrench_delay=config.dt / 2, leader_noise_sigma=NOISE,
-                          follower_noise_sigma=NOISE, outlier_gate=args.outlier_gate))
-    mass, com, inertia, _ = DualArmPlant(config).true_load_parameters('follower')
-    costs, cpu_costs, history = [], [], []
-    spikes = np.random.default_rng([args.seed, 5])
-
-    def take(state) -> None:
-        leader, follower = state.arms['leader'], state.arms['follower']
-        readings = leader.wrench.copy(), follower.wrench.copy()
-        if state.step >= 100 and spikes.random() < args.spikes:
-            readings[spikes.integers(2)][spikes.integers(3)] += spikes.choice([-SPIKE, SPIKE])
-        sample = Sample(int(round(state.time * 1e9)), leader.q, leader.qd, follower.q,
-                        follower.qd, *readings)
-        start, cpu_start = time.perf_counter(), time.thread_time()
-        if estimator.add(sample):
-            estimator.latest_parameters()
-            cpu_costs.append(time.thread_time() - cpu_start)
-            costs.append(time.perf_counter() - start)
-            if state.step % 10 == 0:
-                history.append((state.time, estimator.latest_parameters()[0]))
-
-    loop = run_closed_loop(config, trajectory, args.duration, take)
-    estimate = estimator.estimate()
-    errors = estimate_errors(estimate.mass, estimate.com, estimate.inertia, mass, com, inertia)
-    outside = [t for t, m in history if not abs(m - mass) <= 0.01 * mass]
-    figures = {
-        'mass_true_kg': mass,
-        'mass_kg': estimate.mass,
-        'mass_error_rel': errors['mass_rel'],
-        'mass_std_kg': float(estimate.std[0]),
-        'mass_error_over_std': (estimate.mass - mass) / float(estimate.std[0]),
-        'covariance_inflation': estimate.covariance_inflation,
-        'com_error_mm': errors['com_mm'],
-        'inertia_error_rel': errors['inertia_rel'],
-        'projected': estimate.projected,
-        'time_to_mass_within_1pct_s': (max(outside) + 0.01) if outside else history[0][0],
-        'condition_number': estimate.condition_number,
-        'samples': estimate.samples,
-        'rejected_outliers': estimate.rejected_outliers,
-        'rejected_saturated': estimate.rejected_saturated,
-        'status': STATUS_NAMES[estimate.status],
-        'residual_rms': estimate.residual_rms.tolist(),
-        'estimator_sample_us_median': 1e6 * statistics.median(costs),
-        'estimator_sample_cpu_us_median': 1e6 * statistics.median(cpu_costs),
-        'leader_torque_over_limit_max': loop['leader_torque_over_limit_max'],
-        'excitation_s': args.duration,
-        'noise_sigma': list(NOISE),
-    }
+    figures = accuracy_figures(args.mass, args.duration, args.seed, args.spikes,
+                               args.outlier_gate)
     for name, value in figures.items():
         shown = f'{value:.6g}' if isinstance(value, float) else str(value)
         print(f'{name:<30} {shown}')
