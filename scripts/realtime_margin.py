@@ -23,7 +23,7 @@ import sys
 from dualarm_control.nodes.cell import scenario_path
 from dualarm_control.supervisor import STRATEGIES
 from dualarm_sim.closed_loop import scenario_values
-from dualarm_sim.margin import EPS_ALLOWANCE, EPS_TOLERANCE, RATIO_TOLERANCE, SCALES, sweep
+from dualarm_sim.margin import SCALES, sweep, table
 from dualarm_sim.timing import fitted_model
 
 SCENARIOS = ('paper_section4', 'lift_and_carry', 'heavy_gravity', 'ur5_pair')
@@ -35,31 +35,6 @@ def _one(job):
     values = scenario_values(scenario_path(scenario))
     result = sweep(values, strategy, fitted_model(model_name), SCALES, duration=duration)
     return {'scenario': scenario, **result}
-
-
-def table(results: list[dict], model) -> str:
-    """Return the markdown table of the sweeps."""
-    p99 = model.leader.percentile(99) * 1e3
-    lines = [f"Timing model: {model.source}; the leader's latency p99 at 1x: {p99:.2f} ms. "
-             f'Holds: ratio within {RATIO_TOLERANCE:.0%}, eps within {EPS_TOLERANCE:.0%} + '
-             f"{EPS_ALLOWANCE * 1e3:g} mm, and lockstep's verdict, for both seeds.", '',
-             '| scenario | strategy | lockstep: ratio; eps; verdict | at 1x: ratio; eps; late '
-             '(L/F) | holds to | first fails at |', '|---|---|---|---|---|---|']
-    for r in results:
-        lock = r['lockstep']
-        one = next(row for row in r['runs'] if row['scale'] == 1.0)
-        held, fails = r['holds_to'], r['fails_at']
-        held_text = ('-' if held is None else
-                     f"x{held['scale']:g} (p99 {held['leader_latency_p99_s'] * 1e3:.1f} ms)")
-        fail_text = (f'beyond x{SCALES[-1]:g}' if fails is None else
-                     f"x{fails['scale']:g} (p99 {fails['leader_latency_p99_s'] * 1e3:.1f} ms):"
-                     f" {fails['ratio']:.3f}; {fails['eps_m'] * 1e3:.3f} mm; {fails['verdict']}")
-        lines.append(
-            f"| {r['scenario']} | {r['strategy']} | {lock['ratio']:.3f}; "
-            f"{lock['eps_m'] * 1e3:.3f} mm; {lock['verdict']} | {one['ratio']:.3f}; "
-            f"{one['eps_m'] * 1e3:.3f} mm; {one['late']['leader']}/{one['late']['follower']}"
-            f" {'' if one['holds'] else '(fails)'} | {held_text} | {fail_text} |")
-    return '\n'.join(lines) + '\n'
 
 
 def main() -> int:

@@ -5,7 +5,8 @@ timing model (dualarm_sim/timing.py) with every latency scaled by 0, 0.5, 1, 2, 
 what the graph showed). A run holds when its leader torque ratio is within RATIO_TOLERANCE
 of lockstep's, its eps within EPS_TOLERANCE of lockstep's plus EPS_ALLOWANCE, and its
 verdict (dualarm_control/verdict.py) is lockstep's. The margin is the largest scale below
-the first that fails, and what that means: the p99 of the leader's latency there.
+the first that fails, and what that means: the p99 of the leader's latency there;
+:func:`table` renders the sweeps as markdown.
 """
 
 from __future__ import annotations
@@ -58,3 +59,28 @@ def sweep(values: Mapping, strategy: str, model: TimingModel,
             fails = row
     return {'strategy': strategy, 'control_period': period, 'lockstep': reference,
             'runs': rows, 'holds_to': margin, 'fails_at': fails}
+
+
+def table(results: list[dict], model: TimingModel) -> str:
+    """Return the markdown table of the sweeps."""
+    p99 = model.leader.percentile(99) * 1e3
+    lines = [f"Timing model: {model.source}; the leader's latency p99 at 1x: {p99:.2f} ms. "
+             f'Holds: ratio within {RATIO_TOLERANCE:.0%}, eps within {EPS_TOLERANCE:.0%} + '
+             f"{EPS_ALLOWANCE * 1e3:g} mm, and lockstep's verdict, for both seeds.", '',
+             '| scenario | strategy | lockstep: ratio; eps; verdict | at 1x: ratio; eps; late '
+             '(L/F) | holds to | first fails at |', '|---|---|---|---|---|---|']
+    for r in results:
+        lock = r['lockstep']
+        one = next(row for row in r['runs'] if row['scale'] == 1.0)
+        held, fails = r['holds_to'], r['fails_at']
+        held_text = ('-' if held is None else
+                     f"x{held['scale']:g} (p99 {held['leader_latency_p99_s'] * 1e3:.1f} ms)")
+        fail_text = (f'beyond x{SCALES[-1]:g}' if fails is None else
+                     f"x{fails['scale']:g} (p99 {fails['leader_latency_p99_s'] * 1e3:.1f} ms):"
+                     f" {fails['ratio']:.3f}; {fails['eps_m'] * 1e3:.3f} mm; {fails['verdict']}")
+        lines.append(
+            f"| {r['scenario']} | {r['strategy']} | {lock['ratio']:.3f}; "
+            f"{lock['eps_m'] * 1e3:.3f} mm; {lock['verdict']} | {one['ratio']:.3f}; "
+            f"{one['eps_m'] * 1e3:.3f} mm; {one['late']['leader']}/{one['late']['follower']}"
+            f" {'' if one['holds'] else '(fails)'} | {held_text} | {fail_text} |")
+    return '\n'.join(lines) + '\n'
