@@ -23,26 +23,18 @@ import json
 from pathlib import Path
 import sys
 
-import numpy as np
 import yaml
 
-from dualarm_control.bag import bag_file, read_messages, read_run, run_namespace
+from dualarm_control.bag import bag_file, read_run
 from dualarm_control.config import ConfigError, resolve
-from dualarm_control.load_estimator import (
-    STATUS_NAMES,
-    EstimationStream,
-    estimator_from_parameters,
-    estimator_parameters,
-)
+from dualarm_control.load_estimator import estimator_from_parameters, estimator_parameters
+from dualarm_control.offline.estimator_replay import live_comparison, replay, summary
 from dualarm_control.scenario_check import (
     assignment_value,
     check_values,
     node_parameters,
     scenario_sections,
 )
-
-TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
-          '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
 
 
 def _values(files: list[Path], overrides: list[str], bag: Path) -> dict:
@@ -72,69 +64,6 @@ def _values(files: list[Path], overrides: list[str], bag: Path) -> dict:
     return resolve(estimator_parameters(), given)
 
 
-def run(bag: Path, values: dict):
-    """Return every estimate the node would have published, and the bag's live ones."""
-    from geometry_msgs.msg import WrenchStamped
-    from sensor_msgs.msg import JointState
-
-    from dualarm_control.nodes import conversions
-    from dualarm_control.nodes.cdr import deserialize
-    from dualarm_control.nodes.load_estimator import estimator_input
-    from dualarm_msgs.msg import LoadEstimate
-
-    estimator = estimator_from_parameters(values)
-    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)),
-                              spread=bool(values['spread_estimate']))
-    types = {'leader_state': JointState, 'follower_state': JointState,
-             'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
-    estimates, live, rejected, inputs = [], [], 0, []
-    order = {name: i for i, name in enumerate(EstimationStream.INPUTS)}
-    messages = read_messages(bag, run_namespace(bag))
-    for index, (topic, _type, data, _log, _publish) in enumerate(messages):
-        if topic == '/load_estimate':
-            live.append(deserialize(data, LoadEstimate))
-            continue
-        name = TOPICS.get(topic)
-        if name is None:
-            continue
-        msg = deserialize(data, types[name])
-        try:
-            value = estimator_input(estimator, name, msg)
-        except conversions.MessageError:
-            rejected += 1
-            continue
-        inputs.append((conversions.stamp_to_nanoseconds(msg.header.stamp), order[name], index,
-                       name, value))
-    for stamp, _, _, name, value in sorted(inputs, key=lambda item: item[:3]):
-        estimate = stream.offer(stamp, name, value)
-        if estimate is not None:
-            estimates.append(estimate)
-    estimates += stream.close()              # the live node's once its inputs stop
-    return estimates, live, rejected
-
-
-def summary(estimate, frame: str) -> dict:
-    """Return the JSON of one estimate."""
-    std = estimate.std
-    mass = estimate.mass
-    return {
-        'mass_kg': mass,
-        'com_m': np.asarray(estimate.com).tolist(),
-        'com_frame': frame,
-        'inertia_kgm2': np.asarray(estimate.inertia).tolist(),
-        'std': {'mass_kg': float(std[0]),
-                'com_m': (std[1:4] / mass).tolist() if mass > 0 else None,
-                'parameters': std.tolist()},
-        'parameters': estimate.parameters.tolist(),
-        'wrench_offset': np.asarray(estimate.bias).tolist(),
-        'condition_number': estimate.condition_number,
-        'samples': estimate.samples,
-        'status': STATUS_NAMES[estimate.status],
-        'status_message': estimate.message,
-        'stamp_ns': estimate.stamp_ns,
-    }
-
-
 def main() -> int:
     """Parse the options, estimate, print, write."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -155,20 +84,12 @@ def main() -> int:
     except (ConfigError, OSError, yaml.YAMLError) as error:
         print(f'estimate_from_bag: {error}', file=sys.stderr)
         return 2
-    estimates, live, rejected = run(args.bag, values)
+    estimates, live, rejected = replay(args.bag, values)
     frame = estimator_from_parameters(values).follower.sensor_frame
     result = summary(estimates[-1], frame)
     result['rejected_messages'] = rejected
     if live:
-        last = live[-1]
-        stamp = last.header.stamp.sec * 1_000_000_000 + last.header.stamp.nanosec
-        same = [e for e in estimates if e.stamp_ns == stamp and e.samples == last.sample_count]
-        result['live'] = {'stamp_ns': stamp, 'mass_kg': last.mass,
-                          'samples': last.sample_count,
-                          'offline_at_same_stamp': bool(same)}
-        if same:
-            result['live']['max_parameter_difference'] = float(np.max(np.abs(
-                same[-1].parameters - np.asarray(last.parameters))))
+        result['live'] = live_comparison(estimates, live[-1])
     std = result['std']
     print(f"status      {result['status']} ({result['status_message']})")
     print(f"samples     {result['samples']}   condition number {result['condition_number']:.4g}")

@@ -24,115 +24,11 @@ import sys
 
 import numpy as np
 
-from dualarm_control.bag import bag_file, read_messages, read_run, run_namespace
-from dualarm_control.config import (
-    ConfigError,
-    arm_from_parameters,
-    resolve,
-    role_arm_values,
-)
-from dualarm_control.exchange import StampJoin
-from dualarm_control.load_distribution import KnownLoad
-from dualarm_control.load_estimator import CONVERGED
+from dualarm_control.bag import bag_file, read_run
+from dualarm_control.config import ConfigError, resolve
+from dualarm_control.offline.supervisor_replay import agreement, figures, replay
 from dualarm_control.scenario_check import scenario_sections
-from dualarm_control.supervisor import (
-    STRATEGIES,
-    Supervisor,
-    TrackingInput,
-    supervisor_parameters,
-    supervisor_settings,
-)
-
-INPUTS = {'/leader/joint_states': 'leader_state', '/leader/joint_reference': 'leader_reference',
-          '/leader/tracking': 'tracking', '/follower/joint_states': 'follower_state',
-          '/follower/wrench': 'follower_wrench', '/leader/wrench': 'leader_wrench'}
-SENT = {'/follower/compensation_wrench': 'follower', '/leader/feedforward_wrench': 'leader'}
-
-
-def _supervisors(values: dict, strategies: list[str]):
-    defaults = {'gravity': values['leader_gravity'], 'torque_limits': []}
-    leader = arm_from_parameters(role_arm_values(values, 'leader', defaults), 'leader_')
-    follower = arm_from_parameters(role_arm_values(values, 'follower', defaults), 'follower_')
-    return leader, follower, {s: Supervisor(leader, follower, supervisor_settings(
-        {**values, 'strategy': s})) for s in strategies}
-
-
-def replay(bag: Path, values: dict, strategies: list[str]) -> dict:
-    """Return, per strategy, each step's (stamp, follower wrench, leader wrench), and the bag's."""
-    from geometry_msgs.msg import WrenchStamped
-    from sensor_msgs.msg import JointState
-
-    from dualarm_control.nodes import conversions
-    from dualarm_control.nodes.cdr import deserialize
-    from dualarm_msgs.msg import LeaderTracking, LoadEstimate
-
-    leader, follower, supervisors = _supervisors(values, strategies)
-    types = {'leader_state': JointState, 'leader_reference': JointState,
-             'tracking': LeaderTracking, 'follower_state': JointState,
-             'follower_wrench': WrenchStamped, 'leader_wrench': WrenchStamped}
-    join = StampJoin(INPUTS.values())
-    steps = {s: [] for s in strategies}
-    recorded = {'follower': {}, 'leader': {}}
-    for topic, _type, data, _log, _publish in read_messages(bag, run_namespace(bag)):
-        if topic in SENT:
-            msg = deserialize(data, WrenchStamped)
-            recorded[SENT[topic]][conversions.stamp_to_nanoseconds(msg.header.stamp)] = (
-                conversions.wrench_to_array(msg.wrench))
-            continue
-        if topic == '/load_estimate':
-            msg = deserialize(data, LoadEstimate)
-            if msg.status == CONVERGED and msg.physically_consistent:
-                c = msg.center_of_mass
-                load = KnownLoad(msg.mass, np.array([c.x, c.y, c.z]),
-                                 np.asarray(msg.inertia, dtype=float).reshape(3, 3))
-                for supervisor in supervisors.values():
-                    supervisor.offer_load(conversions.stamp_to_nanoseconds(msg.header.stamp),
-                                          load)
-            continue
-        name = INPUTS.get(topic)
-        if name is None:
-            continue
-        msg = deserialize(data, types[name])
-        if name == 'tracking':
-            value = TrackingInput(*conversions.tracking_values(msg, leader.joint_names))
-        elif name.endswith('wrench'):
-            value = conversions.wrench_to_array(msg.wrench)
-        else:
-            names = (follower if name == 'follower_state' else leader).joint_names
-            value = (conversions.joint_values(msg, 'position', names),
-                     conversions.joint_values(msg, 'velocity', names))
-        stamp = conversions.stamp_to_nanoseconds(msg.header.stamp)
-        inputs = join.offer(stamp, name, value)
-        if inputs is None:
-            continue
-        (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
-        q2, qd2 = inputs['follower_state']
-        for strategy, supervisor in supervisors.items():
-            out = supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, inputs['tracking'], q2,
-                                  qd2, inputs['follower_wrench'], inputs['leader_wrench'])
-            steps[strategy].append((stamp, out.follower_wrench, out.leader_wrench))
-    return {'steps': steps, 'recorded': recorded}
-
-
-def agreement(steps: list, recorded: dict) -> dict:
-    """Return how a strategy's replayed wrenches compare with the bag's, stamp by stamp."""
-    diffs = [max(float(np.max(np.abs(f - recorded['follower'][t]))),
-                 float(np.max(np.abs(ff - recorded['leader'][t]))))
-             for t, f, ff in steps if t in recorded['follower'] and t in recorded['leader']]
-    return {'steps_compared': len(diffs), 'max_difference': max(diffs) if diffs else None}
-
-
-def figures(steps: list) -> dict:
-    """Return a strategy's largest asked forces and moments [N, N m] (world, about origin)."""
-    if not steps:
-        return {'steps': 0}
-    follower = np.array([f for _, f, _ in steps])
-    leader = np.array([ff for _, _, ff in steps])
-    return {'steps': len(steps),
-            'follower_force_max_n': float(np.max(np.linalg.norm(follower[:, :3], axis=1))),
-            'follower_moment_max_nm': float(np.max(np.linalg.norm(follower[:, 3:], axis=1))),
-            'leader_force_max_n': float(np.max(np.linalg.norm(leader[:, :3], axis=1))),
-            'leader_moment_max_nm': float(np.max(np.linalg.norm(leader[:, 3:], axis=1)))}
+from dualarm_control.supervisor import STRATEGIES, supervisor_parameters
 
 
 def _plot(result: dict, path: Path) -> None:

@@ -1,0 +1,1 @@
+"""The nodes' code run offline over a recorded bag."""
