@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import array
 from collections.abc import Sequence
+import os
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3, Wrench, WrenchStamped
@@ -405,4 +406,7 @@ def _fast_builders_agree() -> bool:
         return False
 
 
-_FAST = _fast_builders_agree()
+# DUALARM_FAST_MESSAGES=off: the constructors always (to measure what the builders buy:
+# scripts/bench_infrastructure.py)
+FAST_MESSAGES_VARIABLE = 'DUALARM_FAST_MESSAGES'
+_FAST = os.environ.get(FAST_MESSAGES_VARIABLE, '') != 'off' and _fast_builders_agree()
