@@ -22,7 +22,7 @@ import argparse
 import json
 from pathlib import Path
 
-from dualarm_control.load_estimator import EstimatorSettings
+from dualarm_control.estimation.estimator_settings import EstimatorSettings
 from dualarm_sim.benchmarks.estimation_accuracy import accuracy_figures
 
 

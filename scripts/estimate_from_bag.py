@@ -4,18 +4,18 @@
     python scripts/estimate_from_bag.py BAG [--params-file FILE ...] [-p NAME:=VALUE ...]
                                         [--json OUT]
 
-Runs the load_estimator node's own code (dualarm_control.load_estimator.EstimationStream,
-fed through the node's message conversions) over the bag's /leader/joint_states,
-/follower/joint_states, /leader/wrench and /follower/wrench, in the order of their stamps
-(each stamp's four in the stream's order): the order the recorder received them across
-topics is its own, not the live estimator's, and a stamp completed after a newer one is
-skipped by the stream. Parameters as the node takes them: the load_estimator section of each
---params-file (e.g. the run's scenario), then -p overrides; without --params-file, those the
-bag says the live node ran with (its dualarm_run metadata: run_cell.py's bags), which it
-says it uses. Prints the estimate with its
-standard deviations; with --json writes mass_kg, com_m, com_frame, inertia_kgm2 (about the
-centre of mass), std, condition_number, samples, status. When the bag also holds the live
-node's /load_estimate, the estimate at the stamp of its last one is compared with it.
+Runs the load_estimator node's own code (dualarm_control.estimation.estimate_stream's
+EstimationStream, fed through the node's message conversions) over the bag's
+/leader/joint_states, /follower/joint_states, /leader/wrench and /follower/wrench, in the
+order of their stamps (each stamp's four in the stream's order): the order the recorder
+received them across topics is its own, not the live estimator's, and a stamp completed
+after a newer one is skipped by the stream. Parameters as the node takes them: the
+load_estimator section of each --params-file (e.g. the run's scenario), then -p overrides;
+without --params-file, those the bag says the live node ran with (its dualarm_run metadata:
+run_cell.py's bags), which it says it uses. Prints the estimate with its standard
+deviations; with --json writes mass_kg, com_m, com_frame, inertia_kgm2 (about the centre of
+mass), std, condition_number, samples, status. When the bag also holds the live node's
+/load_estimate, the estimate at the stamp of its last one is compared with it.
 """
 
 import argparse
@@ -27,7 +27,8 @@ import yaml
 
 from dualarm_control.bag import bag_file, read_run
 from dualarm_control.config import ConfigError, resolve
-from dualarm_control.load_estimator import estimator_from_parameters, estimator_parameters
+from dualarm_control.estimation.estimator_settings import estimator_parameters
+from dualarm_control.estimation.online_estimator import estimator_from_parameters
 from dualarm_control.offline.estimator_replay import live_comparison, replay, summary
 from dualarm_control.scenario_check import (
     assignment_value,

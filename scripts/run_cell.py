@@ -31,7 +31,7 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.load_estimator import STATUS_NAMES
+from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
 from dualarm_control.nodes.live_view import DEFAULT_PORT, connection_hint
 from dualarm_control.scenario_check import parse_assignment

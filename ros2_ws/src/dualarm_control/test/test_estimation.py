@@ -5,11 +5,26 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.estimation import (
+from dualarm_control.estimation.consistency import (
+    _UNIT_PSEUDO_INERTIAS,
+    _boundary_pieces,
+    clip_to_consistent,
+    is_physically_consistent,
+    project_to_consistent,
+    pseudo_inertia,
+)
+from dualarm_control.estimation.least_squares import RecursiveEstimator, batch_estimate
+from dualarm_control.estimation.pieces import run_pieces
+from dualarm_control.estimation.regressor import (
+    centroid_to_leader,
+    combined_wrench,
     inertia_about_origin,
     parameter_vector,
+    regressor,
+    skew,
     split_parameter_vector,
 )
+from dualarm_control.estimation.uncertainty import serial_correlation_factor
 
 
 def test_parallel_axis_matches_a_point_mass_by_hand():
@@ -37,23 +52,6 @@ def test_split_refuses_a_massless_vector():
     with pytest.raises(ValueError, match='mass'):
         split_parameter_vector(np.zeros(10))
 
-
-from dualarm_control.estimation import (  # noqa: E402
-    _UNIT_PSEUDO_INERTIAS,
-    RecursiveEstimator,
-    _boundary_pieces,
-    batch_estimate,
-    centroid_to_leader,
-    clip_to_consistent,
-    combined_wrench,
-    is_physically_consistent,
-    project_to_consistent,
-    pseudo_inertia,
-    regressor,
-    run_pieces,
-    serial_correlation_factor,
-    skew,
-)
 
 RNG = np.random.default_rng(19)
 GRAVITY = np.array([0.0, 0.0, -9.81])

@@ -9,26 +9,27 @@ import pytest
 
 from dualarm_control.arm_model import load_arm
 from dualarm_control.config import resolve
-from dualarm_control.estimation import (
-    combined_wrench,
-    is_physically_consistent,
-    parameter_vector,
-    regressor,
-    skew,
-)
-from dualarm_control.load_estimator import (
+from dualarm_control.estimation.consistency import is_physically_consistent
+from dualarm_control.estimation.differentiation import savitzky_golay_coefficients
+from dualarm_control.estimation.estimate import Sample, estimate_errors
+from dualarm_control.estimation.estimate_status import (
     CONVERGED,
     FROZEN,
     ILL_CONDITIONED,
     INCONSISTENT,
-    EstimationStream,
+)
+from dualarm_control.estimation.estimate_stream import EstimationStream
+from dualarm_control.estimation.estimator_settings import (
     EstimatorSettings,
-    LoadEstimator,
-    Sample,
-    estimate_errors,
     estimator_parameters,
-    savitzky_golay_coefficients,
     settings_from_parameters,
+)
+from dualarm_control.estimation.online_estimator import LoadEstimator
+from dualarm_control.estimation.regressor import (
+    combined_wrench,
+    parameter_vector,
+    regressor,
+    skew,
     wrench_noise_covariance,
 )
 from dualarm_control.trajectory import (

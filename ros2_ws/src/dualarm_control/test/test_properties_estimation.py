@@ -13,15 +13,16 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.estimation import (
-    RecursiveEstimator,
-    batch_estimate,
+from dualarm_control.estimation.consistency import (
     clip_to_consistent,
-    combined_wrench,
     is_physically_consistent,
-    parameter_vector,
     project_to_consistent,
     pseudo_inertia,
+)
+from dualarm_control.estimation.least_squares import RecursiveEstimator, batch_estimate
+from dualarm_control.estimation.regressor import (
+    combined_wrench,
+    parameter_vector,
     regressor,
     split_parameter_vector,
 )

@@ -12,7 +12,8 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.estimation import is_physically_consistent, parameter_vector
+from dualarm_control.estimation.consistency import is_physically_consistent
+from dualarm_control.estimation.regressor import parameter_vector
 from dualarm_sim.plant import LoadSpec
 
 PROPERTY = settings(max_examples=60, deadline=None, derandomize=True, database=None)

@@ -24,6 +24,11 @@ from dualarm_control.config import (
 )
 from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.distribution.spatial import in_frame
+from dualarm_control.estimation.estimate import estimate_errors
+from dualarm_control.estimation.estimate_status import CONVERGED, STATUS_NAMES
+from dualarm_control.estimation.estimate_stream import EstimationStream
+from dualarm_control.estimation.estimator_settings import estimator_parameters
+from dualarm_control.estimation.online_estimator import estimator_from_parameters
 from dualarm_control.exchange import (
     DEFAULT_CONTROL_PERIOD,
     SUPERVISOR_INPUT_DEPTH,
@@ -33,14 +38,6 @@ from dualarm_control.exchange import (
     to_nanoseconds,
 )
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
-from dualarm_control.load_estimator import (
-    CONVERGED,
-    STATUS_NAMES,
-    EstimationStream,
-    estimate_errors,
-    estimator_from_parameters,
-    estimator_parameters,
-)
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
 from dualarm_control.supervisor import (
     Supervisor,

@@ -5,7 +5,7 @@ One run per (load, excitation, seed) of :func:`dualarm_sim.closed_loop.run_scena
 grasps and noise seed and the leader's trajectory replaced, and the estimator publishing
 every ``publish_period`` (publishing does not change the estimate: the estimator reads R
 without folding). Per run: the errors of mass, centre of mass and inertia (those of
-:func:`~dualarm_control.load_estimator.estimate_errors`) of the estimate published at
+:func:`~dualarm_control.estimation.estimate.estimate_errors`) of the estimate published at
 each time, the figures at chosen times, and when each target is first met and from when
 it stays met (to the run's end). ``scripts/bench_identification.py`` runs them all and
 writes docs/identification.json.
@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from dualarm_control.config import resolve
-from dualarm_control.load_estimator import estimate_errors
+from dualarm_control.estimation.estimate import estimate_errors
 from dualarm_control.nodes.cell import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel, load_arm
-from dualarm_control.estimation import parameter_vector
+from dualarm_control.estimation.regressor import parameter_vector
 from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
 
 Vector = NDArray[np.float64]

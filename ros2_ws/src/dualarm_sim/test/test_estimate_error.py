@@ -10,7 +10,7 @@ sensor noise of the noisy ones.
 import numpy as np
 import pytest
 
-from dualarm_control.load_estimator import CONVERGED
+from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.nodes.cell import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.config import simulator_settings

@@ -4,7 +4,7 @@ import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
-from dualarm_control.estimation import split_parameter_vector
+from dualarm_control.estimation.regressor import split_parameter_vector
 from dualarm_sim.drives import HoldSpec, hold_torque
 from dualarm_sim.plant import DualArmPlant, LoadSpec, PlantConfig
 from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
@@ -218,7 +218,7 @@ def test_the_estimation_model_explains_the_simulated_sensors():
     """
     import pinocchio as pin
 
-    from dualarm_control.estimation import combined_wrench, regressor
+    from dualarm_control.estimation.regressor import combined_wrench, regressor
 
     plant = DualArmPlant()
     plant.reset(leader_qd=0.3 * np.random.default_rng(3).normal(size=6))

@@ -16,7 +16,7 @@ from dualarm_control.distribution.load_sharing import (
     _step_kinematics,
 )
 from dualarm_control.distribution.spatial import about_origin
-from dualarm_control.estimation import skew
+from dualarm_control.estimation.regressor import skew
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dualarm_control.arm_model import STANDARD_GRAVITY
 from dualarm_control.distribution.arguments import _array
-from dualarm_control.estimation import parameter_vector, regressor, skew
+from dualarm_control.estimation.regressor import parameter_vector, regressor, skew
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -1,9 +1,9 @@
 """The cell as the excitation design sees it: both arms' kinematics and torques along a path.
 
-What the estimator (:mod:`dualarm_control.load_estimator`) will see of a leader path is
-known before the path runs: the load moves with the leader's wrist, so the follower sensor
-frame's twist, acceleration and orientation, hence every regressor W_i of Eq. 19 (and the
-offsets' identity block), follow from the leader's kinematics alone. Here, without the
+What the estimator (:mod:`dualarm_control.estimation.online_estimator`) will see of a leader
+path is known before the path runs: the load moves with the leader's wrist, so the follower
+sensor frame's twist, acceleration and orientation, hence every regressor W_i of Eq. 19 (and
+the offsets' identity block), follow from the leader's kinematics alone. Here, without the
 simulator, the cell's kinematics (:class:`DesignCell`): the leader's model with one more
 frame, the follower's sensor as it sits on the grasped load (constant in the leader's sensor
 frame); pinocchio gives its placement, twist and classical acceleration per sample, and the
@@ -22,8 +22,11 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel, load_arm
-from dualarm_control.estimation import parameter_vector, regressor
-from dualarm_control.load_estimator import wrench_noise_covariance
+from dualarm_control.estimation.regressor import (
+    parameter_vector,
+    regressor,
+    wrench_noise_covariance,
+)
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -67,7 +67,7 @@ def predicted_errors(information: Matrix, parameters: Vector) -> dict[str, float
     split_parameter_vector (central differences): mass_rel [1], com_mm [mm] (RMS of the
     distance), inertia_rel [1] (RMS Frobenius norm over that of the true inertia).
     """
-    from dualarm_control.estimation import split_parameter_vector
+    from dualarm_control.estimation.regressor import split_parameter_vector
 
     covariance = np.linalg.inv(information)[:10, :10]
     parameters = np.asarray(parameters, dtype=float)

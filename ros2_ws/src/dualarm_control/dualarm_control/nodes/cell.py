@@ -1197,7 +1197,7 @@ def _realtime_report(status: dict, control_period: float) -> dict | None:
 
 
 def _reported_status() -> dict[int, str]:
-    from dualarm_control.load_estimator import STATUS_NAMES
+    from dualarm_control.estimation.estimate_status import STATUS_NAMES
 
     return {**STATUS_NAMES, 5: 'ground_truth'}     # LoadEstimate.STATUS_GROUND_TRUTH
 
@@ -1207,7 +1207,7 @@ REPORTED_STATUS = _reported_status()
 
 def _estimate_report(monitor: Monitor) -> dict:
     """Return the final estimate (the node's last word), the truth, and the errors."""
-    from dualarm_control.load_estimator import estimate_errors
+    from dualarm_control.estimation.estimate import estimate_errors
     from dualarm_control.nodes.conversions import message_to_estimate_fields
 
     estimate = message_to_estimate_fields(monitor.estimates[-1]) if monitor.estimates else None
@@ -1306,7 +1306,7 @@ def _mark_events(monitor: Monitor, steps: int, axes) -> None:
 
 def _plot_estimate(monitor: Monitor, axes) -> None:
     """Mass and centre of mass of the estimate with +-1 std bands, against the truth."""
-    from dualarm_control.estimation import standard_deviations
+    from dualarm_control.estimation.uncertainty import standard_deviations
 
     estimates = [m for m in monitor.estimates if m.sample_count > 0 and m.mass > 0]
     truth = monitor.truth[-1] if monitor.truth else None

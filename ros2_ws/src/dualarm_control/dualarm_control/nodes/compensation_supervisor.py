@@ -35,8 +35,8 @@ from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters, role_arm_values
 from dualarm_control.distribution.load_sharing import KnownLoad
+from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH
-from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
 from dualarm_control.nodes.parameters import declare_all

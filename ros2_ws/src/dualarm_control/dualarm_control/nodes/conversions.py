@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from dualarm_control.distribution.spatial import in_frame
-from dualarm_control.estimation import standard_deviations
+from dualarm_control.estimation.uncertainty import standard_deviations
 from dualarm_msgs.msg import LoadEstimate
 
 Vector = NDArray[np.float64]
@@ -348,7 +348,7 @@ def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64
 
 
 def estimate_to_message(estimate, frame_id: str) -> LoadEstimate:
-    """Return a LoadEstimate from a :class:`dualarm_control.load_estimator.Estimate`."""
+    """Return a LoadEstimate from a :class:`dualarm_control.estimation.estimate.Estimate`."""
     msg = make_load_estimate(
         estimate.mass, estimate.com, estimate.inertia, estimate.parameters,
         nanoseconds_to_stamp(max(estimate.stamp_ns, 0)), frame_id, estimate.status,

@@ -2,8 +2,8 @@
 
 Subscribes ``/leader/joint_states``, ``/follower/joint_states``, ``/leader/wrench`` and
 ``/follower/wrench``; once all four of a stamp are in, they are one sample of the core
-estimator (dualarm_control/load_estimator.py: differentiation, Eqs. 7-8 and 19, recursive
-least squares in square-root form). At its first sample, and then at every multiple of
+estimator (dualarm_control/estimation/: differentiation, Eqs. 7-8 and 19, recursive least
+squares in square-root form). At its first sample, and then at every multiple of
 ``publish_period`` in data time (so that a replayed bag gives the same messages; with
 ``spread_estimate`` 3 to ~70 samples later, or once the inputs pause), it publishes
 ``/load_estimate`` (dualarm_msgs/LoadEstimate, latched: the newest estimate with its
@@ -21,12 +21,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from dualarm_control.load_estimator import (
-    STATUS_NAMES,
-    EstimationStream,
-    estimator_from_parameters,
-    estimator_parameters,
-)
+from dualarm_control.estimation.estimate_status import STATUS_NAMES
+from dualarm_control.estimation.estimate_stream import EstimationStream
+from dualarm_control.estimation.estimator_settings import estimator_parameters
+from dualarm_control.estimation.online_estimator import estimator_from_parameters
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
@@ -63,7 +61,7 @@ def estimator_input(estimator, name: str, msg):
 
 
 class LoadEstimatorNode(Node):
-    """ROS shell around dualarm_control.load_estimator.LoadEstimator."""
+    """ROS shell around dualarm_control.estimation.online_estimator.LoadEstimator."""
 
     def __init__(self, **kwargs) -> None:
         """Declare parameters, build both arms' models, subscribe, offer the services."""

@@ -13,11 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from dualarm_control.bag import read_messages, run_namespace
-from dualarm_control.load_estimator import (
-    STATUS_NAMES,
-    EstimationStream,
-    estimator_from_parameters,
-)
+from dualarm_control.estimation.estimate_status import STATUS_NAMES
+from dualarm_control.estimation.estimate_stream import EstimationStream
+from dualarm_control.estimation.online_estimator import estimator_from_parameters
 
 TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}

@@ -15,8 +15,8 @@ import numpy as np
 from dualarm_control.bag import read_messages, run_namespace
 from dualarm_control.config import arm_from_parameters, role_arm_values
 from dualarm_control.distribution.load_sharing import KnownLoad
+from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import StampJoin
-from dualarm_control.load_estimator import CONVERGED
 from dualarm_control.supervisor import Supervisor, TrackingInput, supervisor_settings
 
 INPUTS = {'/leader/joint_states': 'leader_state', '/leader/joint_reference': 'leader_reference',

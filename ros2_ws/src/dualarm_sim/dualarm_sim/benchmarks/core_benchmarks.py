@@ -8,8 +8,9 @@ Each figure is the median of repeats (:func:`core_figures` names them):
                       unknowns): target <= 50
   estimator_sample_us a whole sample of the load estimator (kinematics, Eqs. 7-8 and 19,
                       whitening, update)
-  estimator_batch_1e6_s batch least squares (estimation.batch_estimate) over 10^6 samples
-                      (6e6 x 10 rows): target <= 2 s; estimator_batch_1e6_one_blas_thread_s
+  estimator_batch_1e6_s batch least squares (estimation.least_squares.batch_estimate) over
+                      10^6 samples (6e6 x 10 rows): target <= 2 s;
+                      estimator_batch_1e6_one_blas_thread_s
                       the same with OPENBLAS_NUM_THREADS=1
   compensation_step_us the supervisor's step (supervisor.Supervisor.step) under Strategy 2
                       (saturation, with the follower's capacity) and, as
@@ -58,7 +59,8 @@ def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
     import pinocchio as pin
 
     from dualarm_control.arm_model import load_arm
-    from dualarm_control.load_estimator import LoadEstimator, Sample
+    from dualarm_control.estimation.estimate import Sample
+    from dualarm_control.estimation.online_estimator import LoadEstimator
 
     rng = np.random.default_rng(0)
     estimator = LoadEstimator(load_arm('puma560', 'leader_'), load_arm(
@@ -86,7 +88,7 @@ def bench_batch(samples: int, repeats: int) -> float:
     """Return the median seconds of batch_estimate over ``samples`` synthetic samples."""
     import numpy as np
 
-    from dualarm_control.estimation import batch_estimate
+    from dualarm_control.estimation.least_squares import batch_estimate
 
     rng = np.random.default_rng(1)
     regressors = rng.normal(size=(samples, 6, 10))

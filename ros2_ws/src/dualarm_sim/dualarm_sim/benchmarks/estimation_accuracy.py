@@ -14,13 +14,10 @@ import time
 import numpy as np
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.load_estimator import (
-    STATUS_NAMES,
-    EstimatorSettings,
-    LoadEstimator,
-    Sample,
-    estimate_errors,
-)
+from dualarm_control.estimation.estimate import Sample, estimate_errors
+from dualarm_control.estimation.estimate_status import STATUS_NAMES
+from dualarm_control.estimation.estimator_settings import EstimatorSettings
+from dualarm_control.estimation.online_estimator import LoadEstimator
 from dualarm_control.trajectory import (
     EXCITATION_AMPLITUDES,
     EXCITATION_FREQUENCIES,
