@@ -33,7 +33,7 @@ load_estimator:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
-                                      # its period (load_estimator.py, Alignment)
+                                      # its period (docs/strategies.md, Alignment)
     estimate_bias: true               # the sensors were zeroed with the load held
     leader_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]    # [N, N m]
     follower_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N m]

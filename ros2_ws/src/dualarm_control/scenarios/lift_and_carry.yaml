@@ -31,5 +31,5 @@ load_estimator:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
-                                      # its period (load_estimator.py, Alignment)
+                                      # its period (docs/strategies.md, Alignment)
     start_time: 0.6                   # [s] after the fixture let go

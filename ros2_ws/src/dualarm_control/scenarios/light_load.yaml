@@ -35,4 +35,4 @@ load_estimator:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
-                                      # its period (load_estimator.py, Alignment)
+                                      # its period (docs/strategies.md, Alignment)
