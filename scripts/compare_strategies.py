@@ -19,7 +19,7 @@ from multiprocessing import Pool
 from pathlib import Path
 import sys
 
-from dualarm_control.nodes.cell import scenario_path
+from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.comparison import SCENARIOS, STRATEGIES, compare, replace_between, table
 
 BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'

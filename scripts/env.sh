@@ -40,7 +40,7 @@ fi
 # shellcheck disable=SC1091
 . "$_dualarm_root/ros2_ws/install/setup.bash"
 export DUALARM_ROOT="$_dualarm_root"
-# The graph's DDS as the starter sets it (nodes/cell.py, dds_environment): Fast DDS over UDP
+# The graph's DDS as the starter sets it (starter/dds_environment.py): Fast DDS over UDP
 # on 127.0.0.1 only, no shared memory, by the profile config/fastdds_localhost.xml under
 # ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT (LOCALHOST would add shared memory). A shell
 # that chose its own profile file or another range (SUBNET, across machines) keeps it.

@@ -32,9 +32,11 @@ from pathlib import Path
 import sys
 
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
-from dualarm_control.nodes.cell import STRATEGIES, RunOptions, run
 from dualarm_control.nodes.live_view import DEFAULT_PORT, connection_hint
 from dualarm_control.scenario_check import parse_assignment
+from dualarm_control.starter.cell_run import run
+from dualarm_control.starter.run_options import RunOptions
+from dualarm_control.supervisor import STRATEGIES
 from dualarm_control.verdict import EXIT_CODES
 
 INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)

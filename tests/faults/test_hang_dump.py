@@ -13,7 +13,8 @@ import time
 
 from ros_graph import graph_environment, private_domain, start_node
 
-from dualarm_control.nodes import cell, runner
+from dualarm_control.nodes import runner
+from dualarm_control.starter import processes
 
 HUNG = """
 import faulthandler, signal, sys, time
@@ -28,16 +29,16 @@ stuck_in_teardown()
 
 
 def test_the_starter_and_the_nodes_agree_on_the_signal():
-    assert cell.HANG_SIGNAL == runner.HANG_SIGNAL == signal.SIGUSR1
+    assert processes.HANG_SIGNAL == runner.HANG_SIGNAL == signal.SIGUSR1
 
 
 def test_a_process_that_ignores_sigint_leaves_its_stack_then_is_killed(monkeypatch):
-    monkeypatch.setattr(cell, 'STOP_TIMEOUT', 1.0)
+    monkeypatch.setattr(processes, 'STOP_TIMEOUT', 1.0)
     process = subprocess.Popen([sys.executable, '-c', HUNG], stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
     assert process.stdout.readline().strip() == 'ready'
     start = time.monotonic()
-    exits = cell._stop([('hung', process)])
+    exits = processes.stop_processes([('hung', process)])
     assert exits == {'hung': -signal.SIGKILL}
     assert time.monotonic() - start < 5.0
     output = process.stdout.read()

@@ -15,7 +15,7 @@ import pytest
 from ros_graph import graph_environment, private_domain
 
 from dualarm_control.bag import bag_file, read_messages, read_run, read_topics
-from dualarm_control.nodes.cell import DomainLock
+from dualarm_control.starter.dds_environment import DomainLock
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'

@@ -3,7 +3,7 @@
 Fast DDS's shared-memory transport stalls every writer of a topic when a reader's process
 is SIGKILLed (Fast-DDS issue 5053), so the graph must not use it; and a graph must not
 reach beyond this machine, nor another graph on another ROS_DOMAIN_ID. The starter and
-the tests set this up with nodes/cell.py's dds_environment (config/fastdds_localhost.xml);
+the tests set this up with starter/dds_environment.py (config/fastdds_localhost.xml);
 scripts/env.sh does the same for a shell.
 
 The signals, per process, while the lockstep loop runs: Fast DDS maps its shared-memory
@@ -27,9 +27,9 @@ from ros_graph import (
 )
 from sensor_msgs.msg import JointState
 
-from dualarm_control.nodes.cell import (
+from dualarm_control.starter.dds_environment import (
     PROFILE_VARIABLE,
-    _environment,
+    cell_environment,
     dds_environment,
 )
 
@@ -90,7 +90,7 @@ def test_the_set_up_is_chosen_unless_the_caller_chose_another(monkeypatch):
     # the starter's nodes, and a shell that sourced scripts/env.sh, get the same
     for key in ('ROS_AUTOMATIC_DISCOVERY_RANGE', PROFILE_VARIABLE, 'ROS_LOCALHOST_ONLY'):
         monkeypatch.delenv(key, raising=False)
-    starter = _environment(123)
+    starter = cell_environment(123)
     assert starter['ROS_DOMAIN_ID'] == '123'
     assert starter['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT'
     assert starter[PROFILE_VARIABLE] == profile

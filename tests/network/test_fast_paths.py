@@ -24,8 +24,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.cell import _CDR_STAMP
 from dualarm_control.nodes.runner import EXECUTOR_VARIABLE, executor_kind
+from dualarm_control.starter.monitor import _CDR_STAMP
 
 ROOT = Path(__file__).resolve().parents[2]
 NAMES = [f'leader_joint_{j}' for j in range(1, 7)]
@@ -182,9 +182,12 @@ def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_pat
 # messages the bag got.
 IMPORTS_DURING_RUN = """
 import sys
-from dualarm_control.nodes import cell
+from pathlib import Path
+from dualarm_control.starter.cell_run import run
+from dualarm_control.starter.monitor import Monitor
+from dualarm_control.starter.run_options import RunOptions
 seen = {}
-start_plant, plant_status = cell.Monitor.start_plant, cell.Monitor.plant_status
+start_plant, plant_status = Monitor.start_plant, Monitor.plant_status
 def started(self, *args):
     result = start_plant(self, *args)
     seen['start'] = set(sys.modules)
@@ -194,10 +197,9 @@ def status(self):
     if result.get('finished') and 'end' not in seen:
         seen['end'] = set(sys.modules)
     return result
-cell.Monitor.start_plant, cell.Monitor.plant_status = started, status
-report = cell.run(cell.RunOptions(strategy=sys.argv[1], duration=1.2, composed=True,
-                                  progress=False, report=cell.Path(sys.argv[2]),
-                                  bag=cell.Path(sys.argv[2]) / 'run.mcap'))
+Monitor.start_plant, Monitor.plant_status = started, status
+report = run(RunOptions(strategy=sys.argv[1], duration=1.2, composed=True, progress=False,
+                        report=Path(sys.argv[2]), bag=Path(sys.argv[2]) / 'run.mcap'))
 assert report['ok'], report['failure']
 print('imported mid-run:', sorted(seen['end'] - seen['start']))
 print('recorded:', report['messages_recorded']['/leader/tracking'])

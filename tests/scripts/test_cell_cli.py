@@ -7,7 +7,7 @@ import sys
 import pytest
 from ros_graph import graph_environment, private_domain, share, start_node, stop
 
-from dualarm_control.nodes.cell import scenario_path
+from dualarm_control.starter.install_paths import scenario_path
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'cell.py'

@@ -156,7 +156,7 @@ def test_a_first_signal_in_the_clean_up_joins_the_stop_a_second_hurries_it(signa
     """A Ctrl-C that comes as a run ends (its processes already being stopped) lets them end
     as they do; only a second one kills them at once (a run that ended cleanly was reported
     failed, every node -9, when the first one already did)."""
-    from dualarm_control.nodes.cell import Interruption, _stop
+    from dualarm_control.starter.processes import Interruption, stop_processes
 
     child = subprocess.Popen([sys.executable, '-c', SLOW_STOP], stdout=subprocess.PIPE,
                              text=True)
@@ -166,5 +166,5 @@ def test_a_first_signal_in_the_clean_up_joins_the_stop_a_second_hurries_it(signa
     for _ in range(signals):
         interruption._handler(signal.SIGINT, None)
     assert interruption.pending and interruption.received == 'SIGINT'
-    exits = _stop([('slow', child)], interruption)
+    exits = stop_processes([('slow', child)], interruption)
     assert exits == {'slow': code}

@@ -2,7 +2,7 @@
 
 What the run achieves on this machine is a benchmark, not a test; the test checks that a
 realtime run ends cleanly and reports what the plant counted. Five processes exchange at
-250 Hz by default (cell.REALTIME_PROCESSES_PERIOD), over the scenario's 1 ms physics.
+250 Hz by default (run_options.REALTIME_PROCESSES_PERIOD), over the scenario's 1 ms physics.
 """
 
 import json

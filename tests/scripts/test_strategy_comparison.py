@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from dualarm_control.nodes.cell import scenario_path
+from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.comparison import SCENARIOS, STRATEGIES, Row, compare, table
 
 ROOT = Path(__file__).resolve().parents[2]

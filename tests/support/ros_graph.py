@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from dualarm_control.nodes.cell import localhost_environment, use_dds_environment
+from dualarm_control.starter.dds_environment import localhost_environment, use_dds_environment
 
 # Fast DDS maps a domain id to UDP ports; ids up to 232 fit on Linux. Tests take 100-199 and
 # leave the low ids to people's own graphs.
@@ -45,8 +45,8 @@ def private_domain():
 def graph_environment(domain_id: int) -> dict[str, str]:
     """Return os.environ for a process of a private graph: its domain, localhost only.
 
-    The starter's DDS set-up (nodes/cell.py, localhost_environment): UDP on 127.0.0.1, no
-    shared memory, whatever the shell chose.
+    The starter's DDS set-up (starter/dds_environment.py, localhost_environment): UDP on
+    127.0.0.1, no shared memory, whatever the shell chose.
     """
     env = localhost_environment(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain_id)
@@ -277,10 +277,11 @@ def run_lockstep_graph(env: dict[str, str], nodes: list[tuple[str, str, list, li
 def lockstep_cell(scenario: Path, *plant_overrides: str) -> dict[str, tuple[str, list, list]]:
     """Return the five nodes of a lockstep cell as (package, params files, overrides) by name.
 
-    As the starter runs them (nodes/cell.py): the plant waits for /sim/start and runs long
-    (a test stops it), both arms wait for the supervisor's wrenches of the step before.
+    As the starter runs them (starter/node_arguments.py): the plant waits for /sim/start and
+    runs long (a test stops it), both arms wait for the supervisor's wrenches of the step
+    before.
     """
-    from dualarm_control.nodes.cell import LOCKSTEP_WAITS
+    from dualarm_control.starter.node_arguments import LOCKSTEP_WAITS
 
     plant_defaults = share('dualarm_sim', 'config', 'plant_simulator.yaml')
     nodes = {'plant_simulator': ('dualarm_sim', [plant_defaults, scenario],

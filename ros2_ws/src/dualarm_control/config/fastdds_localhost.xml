@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS (2.14, ROS 2 Jazzy) profile: the cell's graph over UDP on the loopback only, no
-  shared memory. The starter (dualarm_control/nodes/cell.py, dds_environment) and
+  shared memory. The starter (dualarm_control/starter/dds_environment.py) and
   scripts/env.sh load it with FASTRTPS_DEFAULT_PROFILES_FILE and
   ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT.
 

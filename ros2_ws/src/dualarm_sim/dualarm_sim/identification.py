@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate import estimate_errors
-from dualarm_control.nodes.cell import scenario_path
+from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
 from dualarm_sim.plant import DualArmPlant

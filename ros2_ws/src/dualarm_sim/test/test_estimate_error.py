@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from dualarm_control.estimation.estimate_status import CONVERGED
-from dualarm_control.nodes.cell import scenario_path
+from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.config import simulator_settings
 from dualarm_sim.plant import DualArmPlant

@@ -1,7 +1,7 @@
 """Process priorities of a realtime cell: whose work the cores do first.
 
 In real time nothing waits, so what counts is that a state's commands are back within a
-control period while every other process shares the same cores. The starter (cell.py)
+control period while every other process shares the same cores. The starter (starter/)
 gives each process it starts a class, as a hardware cell does with its real-time threads
 (ros2_control's controller manager runs its loop under SCHED_FIFO where it may):
 

@@ -1,0 +1,1 @@
+"""The starter: the whole cell started, run through one scenario, stopped and reported."""
