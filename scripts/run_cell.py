@@ -31,19 +31,13 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.estimation.estimate_status import STATUS_NAMES
-from dualarm_control.nodes.live_view import DEFAULT_PORT, connection_hint
-from dualarm_control.scenario_check import parse_assignment
-from dualarm_control.starter.cell_run import run
-from dualarm_control.starter.run_options import RunOptions
+from dualarm_control.nodes.live_view import DEFAULT_PORT
+from dualarm_control.starter.run_command import run_command
 from dualarm_control.supervisor import STRATEGIES
-from dualarm_control.verdict import EXIT_CODES
-
-INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)
 
 
 def main() -> int:
-    """Parse the options, run, print the summary table."""
+    """Parse the options; run the cell (starter.run_command); return its exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--scenario', default='paper_section4',
                         help='scenario name (scenarios/NAME.yaml) or a YAML path')
@@ -86,124 +80,7 @@ def main() -> int:
         parser.error(f'--live takes a TCP port, 1-65535, got {args.live}')
     if args.rate is not None and not args.rate > 0:
         parser.error(f'--rate must be > 0 Hz, got {args.rate:g}')
-    try:
-        parameters: dict[str, dict] = {}
-        for text in args.param:
-            node, name, value = parse_assignment(text)
-            parameters.setdefault(node, {})[name] = value
-        bag = None if args.no_record else _bag_folder(args.bag or args.report / 'run')
-        if args.live is not None:
-            print(f'run_cell: {connection_hint(port=args.live)}', file=sys.stderr, flush=True)
-        report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
-                                parameters=parameters,
-                                duration=args.duration, report=args.report,
-                                domain_id=args.domain_id, namespace=args.namespace,
-                                progress=True,
-                                bag=bag, composed=args.composed, realtime=args.realtime,
-                                control_period=None if args.rate is None else 1.0 / args.rate,
-                                live=args.live))
-    except KeyboardInterrupt as interrupt:        # before any node was started
-        print(f'run_cell: interrupted by {str(interrupt) or "SIGINT"} before the graph '
-              'started', file=sys.stderr)
-        return INTERRUPTED
-    except (FileNotFoundError, ValueError, RuntimeError) as error:
-        for line in str(error).splitlines():
-            print(f'run_cell: {line}', file=sys.stderr)
-        return 1
-    if not report['steps'] and report['failure'] and not report['interrupted']:
-        return _failed_at_start(report, args.report)
-    rows = [
-        ('scenario', Path(report['scenario']).stem),
-        ('strategy', report['strategy']),
-        ('clock', report['clock_mode']),
-        ('simulated time', f"{report['sim_time_s']:.3f} s ({report['steps']} steps)"),
-        ('wall time', _wall_text(report)),
-        *_realtime_rows(report['realtime']),
-        ('leader torque / limit, max', f"{report['leader_torque_over_limit_max']:.3f}"),
-        ('leader steps at a limit', str(report['leader_steps_at_torque_limit'])),
-        ('leader error max (eps)', f"{report['leader_position_error_max_m'] * 1e3:.4f} mm "
-                                   f"(delta {report['delta_m'] * 1e3:.4f} mm)"),
-        ('compensation active', f"{report['compensation_active_s']:.3f} s"),
-        *_estimate_rows(report),
-        ('verdict', _verdict_text(report['verdict'])),
-    ]
-    for name, value in rows:
-        print(f'  {name:<28} {value}')
-    if report['bag']:
-        print(f"  bag                          {report['bag']} "
-              f"({sum((report['messages_recorded'] or {}).values())} messages)")
-    print(f'  written: {args.report}/report.json, run.png, <node>.log')
-    if report['interrupted']:
-        print(f"run_cell: interrupted by {report['interrupted']}: every node stopped",
-              file=sys.stderr)
-        return INTERRUPTED
-    return EXIT_CODES[report['verdict']['verdict']]
-
-
-def _bag_folder(path: Path) -> Path:
-    """Return the bag folder for --bag (a name ending in .mcap: the folder of its stem)."""
-    return path.with_suffix('') if path.suffix == '.mcap' else path
-
-
-def _wall_text(report: dict) -> str:
-    """Return the run's wall time in all and the simulation's rate while it stepped."""
-    factor = report['real_time_factor']
-    stepping = report['sim_time_s'] / factor if factor > 0 else float('nan')
-    return (f"{report['wall_time_s']:.1f} s in all (start, run, stop); stepping "
-            f"{stepping:.1f} s: x{factor:.2f} real time")
-
-
-def _failed_at_start(report: dict, folder: Path) -> int:
-    """Print why no step ran, with the FATAL lines of the nodes' logs; return 1."""
-    print(f"run_cell: FAILED: {report['failure']}", file=sys.stderr)
-    for log in sorted(folder.glob('*.log')):
-        for line in log.read_text(errors='replace').splitlines():
-            if line.startswith('[FATAL]'):
-                print(f'run_cell: {log.stem}: {line}', file=sys.stderr)
-    written = ', '.join(sorted(p.name for p in folder.iterdir()
-                               if p.name in ('report.json', 'run.png')))
-    print(f'  written: {folder}/{written or "nothing"} and the nodes\' logs')
-    return EXIT_CODES['failed']
-
-
-def _verdict_text(verdict: dict) -> str:
-    reasons = '; '.join(verdict['reasons'])
-    return verdict['verdict'] + (f': {reasons}' if reasons else '')
-
-
-def _realtime_rows(realtime: dict | None) -> list[tuple[str, str]]:
-    if realtime is None:
-        return []
-    fractions = ', '.join(f"{role} {realtime['late_fraction'][role] * 100:.1f} %"
-                          for role in realtime['late_fraction']
-                          if realtime['late_fraction'][role] is not None)
-    missing = ', '.join(f'{role} {count}' for role, count in realtime['missing'].items())
-    period = realtime['step_period_s']
-    return [
-        ('achieved rate', f"{realtime['achieved_rate_hz']:.0f} Hz of "
-                          f"{realtime['target_rate_hz']:.0f} Hz ({realtime['steps']} steps)"),
-        ('step period', f"{period['mean'] * 1e3:.3f} ms, jitter (std) "
-                        f"{period['std'] * 1e3:.3f} ms, max {period['max'] * 1e3:.2f} ms"),
-        ('late commands', fractions or 'none measured'),
-        ('missing commands (held)', missing),
-    ]
-
-
-def _estimate_rows(report: dict) -> list[tuple[str, str]]:
-    estimate, truth = report['load_estimate'], report['load_truth']
-    if estimate is None:
-        return [('load estimate', 'none published')]
-    rows = [('load estimate', f"{estimate['mass_kg']:.4f} kg +- {estimate['std'][0]:.1g} "
-                              f"({estimate['samples']} samples, "
-                              f"{STATUS_NAMES.get(estimate['status'], estimate['status'])})")]
-    if truth is not None:
-        rows.append(('load true', f"{truth['mass_kg']:.4f} kg"))
-    errors = report['load_estimate_error']
-    if errors is not None:
-        rows.append(('estimate error', f"mass {errors['mass_rel'] * 100:.3f} %, CoM "
-                                       f"{errors['com_mm']:.3f} mm, inertia "
-                                       f"{errors['inertia_rel'] * 100:.2f} %"))
-    return rows
+    return run_command(args)
 
 
 if __name__ == '__main__':
