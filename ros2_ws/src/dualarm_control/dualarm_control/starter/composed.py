@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 import time
 
 from dualarm_control.starter.monitor import Monitor
 
+# DUALARM_INTRA_PROCESS=off: the composed nodes talk over DDS as separate processes do (to
+# measure what the bus buys: scripts/bench_infrastructure.py)
+INTRA_PROCESS_VARIABLE = 'DUALARM_INTRA_PROCESS'
+
 
 def compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
     """Create every node in this process, on the monitor's executor (recorder last).
 
-    The topics between them (and the monitor) go over an IntraProcessBus, not DDS.
+    The topics between them (and the monitor) go over an IntraProcessBus, not DDS (unless
+    ``$DUALARM_INTRA_PROCESS`` is off).
     """
     import rclpy
 
@@ -34,8 +40,9 @@ def compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
                                       str(described))]))
     for node in nodes:
         cdr.install(node)       # what stays on DDS (readers in other processes, latched)
-    monitor.bus = IntraProcessBus()
-    monitor.bus.take_over([monitor.node] + nodes)
+    if os.environ.get(INTRA_PROCESS_VARIABLE, '') != 'off':
+        monitor.bus = IntraProcessBus()
+        monitor.bus.take_over([monitor.node] + nodes)
     for node in nodes:
         monitor.executor.add_node(node)
     return nodes
