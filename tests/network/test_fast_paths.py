@@ -11,7 +11,6 @@ report.json (their values are benchmarks, not tests: scripts/bench.py).
 
 import json
 import math
-import os
 from pathlib import Path
 import subprocess
 import sys
@@ -64,8 +63,7 @@ def test_plausible_values_pass_unchanged_at_the_bound():
     assert conversions.checked(np.zeros(0), 'empty').size == 0
 
 
-def test_built_messages_equal_the_constructors_and_survive_cdr():
-    assert conversions._FAST            # this rosidl: the slots are filled directly
+def test_built_messages_equal_hand_built_ones_and_survive_cdr():
     rng = np.random.default_rng(8)
     for k in range(50):
         ns = int(rng.integers(0, 2 ** 31 * 10 ** 9))       # Time.sec is an int32
@@ -88,52 +86,6 @@ def test_built_messages_equal_the_constructors_and_survive_cdr():
             assert msg == expected
             assert deserialize_message(serialize_message(msg), type(msg)) == expected
         assert isinstance(conversions.array_to_wrench(wrench, Wrench()), Wrench)
-
-
-def test_build_message_equals_the_constructor_for_any_field_subset():
-    from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
-
-    rng = np.random.default_rng(9)
-    for cls in (CompensationStatus, LeaderTracking, LoadEstimate, JointState, WrenchStamped):
-        assert conversions.build_message(cls) == cls()
-        names = list(cls.get_fields_and_field_types())
-        for _ in range(20):
-            fields = {}
-            for name in rng.choice(names, size=rng.integers(1, len(names) + 1), replace=False):
-                value = getattr(cls(), name)
-                if isinstance(value, bool):
-                    value = bool(rng.integers(2))
-                elif isinstance(value, (int, float)):
-                    value = type(value)(rng.integers(100))
-                elif isinstance(value, str):
-                    value = f'text{rng.integers(100)}'
-                elif isinstance(value, np.ndarray):
-                    value = rng.normal(size=value.shape)
-                elif hasattr(value, 'typecode'):
-                    value = rng.normal(size=rng.integers(0, 7))        # an ndarray
-                elif 'boolean' in cls.get_fields_and_field_types()[name]:
-                    value = [bool(v) for v in rng.integers(2, size=rng.integers(0, 4))]
-                elif isinstance(value, list):
-                    value = [f'n{k}' for k in range(rng.integers(0, 4))]
-                fields[str(name)] = value
-            expected = cls(**{k: v.tolist() if isinstance(v, np.ndarray) and
-                              hasattr(getattr(cls(), k), 'typecode') else v
-                              for k, v in fields.items()})
-            built = conversions.build_message(cls, **fields)
-            assert built == expected
-            assert deserialize_message(serialize_message(built), cls) == expected
-    with pytest.raises(TypeError, match='no fields'):
-        conversions.build_message(LeaderTracking, speed=1.0)
-
-
-def test_with_field_checks_the_messages_come_from_their_constructors():
-    code = ('from dualarm_control.nodes import conversions as c; import numpy as np; '
-            'm = c.make_joint_state(["a"], c.nanoseconds_to_stamp(5), np.ones(1)); '
-            'print(c._FAST, m._check_fields, list(m.position))')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         check=True, env={**os.environ,
-                                          'ROS_PYTHON_CHECK_FIELDS': '1'}).stdout
-    assert out.split() == ['False', 'True', '[1.0]']
 
 
 def test_the_monitor_reads_the_header_stamp_from_raw_cdr():

@@ -185,8 +185,8 @@ class CompensationSupervisor(Node):
         output = self._exchange.step(stamp, inputs)
         sent = (conversions.make_wrench_stamped(output.follower_wrench, header_stamp, 'world'),
                 conversions.make_wrench_stamped(output.leader_wrench, header_stamp, 'world'),
-                conversions.build_message(
-                    CompensationStatus, header=conversions.make_header(header_stamp, 'world'),
+                CompensationStatus(
+                    header=conversions.make_header(header_stamp, 'world'),
                     compensation_wrench=conversions.array_to_wrench(output.follower_wrench),
                     leader_feedforward_wrench=conversions.array_to_wrench(output.leader_wrench),
                     **self._exchange.status(output, inputs['tracking'])))

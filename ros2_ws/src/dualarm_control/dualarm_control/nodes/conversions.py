@@ -6,9 +6,7 @@ input in the same words: :class:`MessageError` says what is wrong with a message
 
 from __future__ import annotations
 
-import array
 from collections.abc import Sequence
-import os
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3, Wrench, WrenchStamped
@@ -49,151 +47,13 @@ def stamp_to_nanoseconds(stamp: Time) -> int:
 
 
 # --- building the loop's messages -----------------------------------------------------
-# A generated message's __init__ reads its keyword arguments, imports its field types and
-# sets each field through its property: 7 us a JointState, 10 us a WrenchStamped, some
-# 70 us of every 1 ms step of a composed cell. The builders below fill the fields' slots
-# (rosidl names them '_' + field, plus '_check_fields') with values of the exact types the
-# properties store (int, float, str, list of str, array('d'), the nested messages): 2.1 and
-# 1.4 us. With ROS_PYTHON_CHECK_FIELDS=1 (the properties then check every value), or if a
-# message built so differs from its constructor's (checked once, at import), they use the
-# constructors.
-_new = object.__new__
-
-
-def _bare(cls):
-    """Return a message of ``cls`` without its fields (each must be set)."""
-    msg = _new(cls)
-    msg._check_fields = False
-    return msg
-
-
-def _fast_stamp(nanoseconds: int) -> Time:
-    stamp = _bare(Time)
-    stamp._sec, stamp._nanosec = divmod(nanoseconds, NANOSECONDS)
-    return stamp
-
-
-def _fast_header(stamp: Time, frame_id: str) -> Header:
-    header = _bare(Header)
-    header._stamp, header._frame_id = stamp, frame_id
-    return header
-
-
-def _fast_joint_state(names, stamp, position, velocity, effort, frame_id) -> JointState:
-    msg = _bare(JointState)
-    msg._header = _fast_header(stamp, frame_id)
-    msg._name = list(names)
-    msg._position = _doubles(position)
-    msg._velocity = _doubles(velocity)
-    msg._effort = _doubles(effort)
-    return msg
-
-
-def _doubles(values) -> array.array:
-    if values is None:
-        return array.array('d')
-    return array.array('d', np.asarray(values, dtype=float).tobytes())   # native float64
-
-
-def _fast_wrench(values: Vector) -> Wrench:
-    wrench, force, torque = _bare(Wrench), _bare(Vector3), _bare(Vector3)
-    (force._x, force._y, force._z, torque._x, torque._y,
-     torque._z) = np.asarray(values, dtype=float).tolist()
-    wrench._force, wrench._torque = force, torque
-    return wrench
-
-
-def _fast_wrench_stamped(values: Vector, stamp: Time, frame_id: str) -> WrenchStamped:
-    msg = _bare(WrenchStamped)
-    msg._header = _fast_header(stamp, frame_id)
-    msg._wrench = _fast_wrench(values)
-    return msg
-
-
-class _Plan:
-    """How :func:`build_message` fills a class's slots, read from one default instance.
-
-    Per field, what its property stores with the checks off: an array.array of the field's
-    typecode (sequences of numbers), a numpy array of its dtype (fixed-size arrays), or the
-    value itself (numbers, strings, lists, nested messages); and the default of a field not
-    given (a fresh empty container, a new default nested message, the number or string).
-    """
-
-    def __init__(self, cls) -> None:
-        prototype = cls()
-        self.names = frozenset(cls.get_fields_and_field_types())
-        self.fields = []        # (name, slot, kind, detail)
-        for name in cls.get_fields_and_field_types():
-            value = getattr(prototype, name)
-            if isinstance(value, array.array):
-                kind, detail = 'array', value.typecode
-            elif isinstance(value, np.ndarray):
-                kind, detail = 'numpy', value
-            elif isinstance(value, (bool, int, float, str)):
-                kind, detail = 'value', value
-            elif isinstance(value, list):
-                kind, detail = 'list', None
-            else:
-                kind, detail = 'message', type(value)
-            self.fields.append((name, '_' + name, kind, detail))
-
-
-_PLANS: dict[type, _Plan] = {}
-
-
-def build_message(cls, **fields):
-    """Return ``cls(**fields)``, built by filling its slots (see above; 1.5-3x faster).
-
-    The loop's four commonest messages have builders of their own above, 1-3 us faster each
-    than this generic one (make_joint_state, make_wrench_stamped, make_header, stamps).
-
-    A field takes what its property would store: a sequence of numbers as an array.array
-    (from any sequence or ndarray), a fixed-size array as a numpy array of its dtype,
-    anything else as given (a list is not copied). An unknown field raises TypeError.
-    """
-    return _build(cls, fields) if _FAST else cls(**fields)
-
-
-def _build(cls, fields: dict):
-    plan = _PLANS.get(cls)
-    if plan is None:
-        plan = _PLANS[cls] = _Plan(cls)
-    if not plan.names.issuperset(fields):
-        raise TypeError(f'{cls.__name__} has no fields {sorted(set(fields) - plan.names)}')
-    msg = _bare(cls)
-    for name, slot, kind, detail in plan.fields:
-        if name in fields:
-            value = fields[name]
-            if kind == 'array':
-                value = array.array(detail, value.tolist() if isinstance(value, np.ndarray)
-                                    else value)
-            elif kind == 'numpy':
-                value = np.array(value, dtype=detail.dtype)
-        elif kind == 'value':
-            value = detail
-        elif kind == 'list':
-            value = []
-        elif kind == 'array':
-            value = array.array(detail)
-        elif kind == 'numpy':
-            value = detail.copy()
-        else:
-            value = _build(detail, {})
-        setattr(msg, slot, value)
-    return msg
-
-
 def make_header(stamp: Time, frame_id: str) -> Header:
     """Return a Header of ``stamp`` in ``frame_id``."""
-    if _FAST:
-        return _fast_header(stamp, frame_id)
     return Header(stamp=stamp, frame_id=frame_id)
 
 
 def nanoseconds_to_stamp(nanoseconds: int) -> Time:
     """Return integer nanoseconds as a header stamp."""
-    if _FAST:
-        return _fast_stamp(int(nanoseconds))
     return Time(sec=nanoseconds // NANOSECONDS, nanosec=nanoseconds % NANOSECONDS)
 
 
@@ -265,8 +125,6 @@ def make_joint_state(names: Sequence[str], stamp: Time, position: Vector | None 
                      velocity: Vector | None = None, effort: Vector | None = None,
                      frame_id: str = '') -> JointState:
     """Return a JointState with the given fields (empty where None)."""
-    if _FAST:
-        return _fast_joint_state(names, stamp, position, velocity, effort, frame_id)
     msg = JointState()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -288,8 +146,6 @@ def wrench_to_array(wrench: Wrench) -> Vector:
 
 def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
     """Fill (or make) a Wrench from [fx, fy, fz, tx, ty, tz] [N, N m]."""
-    if wrench is None and _FAST:
-        return _fast_wrench(array)
     wrench = wrench if wrench is not None else Wrench()
     force, torque = wrench.force, wrench.torque
     force.x, force.y, force.z, torque.x, torque.y, torque.z = np.asarray(
@@ -299,8 +155,6 @@ def array_to_wrench(array: Vector, wrench: Wrench | None = None) -> Wrench:
 
 def make_wrench_stamped(array: Vector, stamp: Time, frame_id: str) -> WrenchStamped:
     """Return a WrenchStamped of [fx, fy, fz, tx, ty, tz] in ``frame_id``."""
-    if _FAST:
-        return _fast_wrench_stamped(array, stamp, frame_id)
     msg = WrenchStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -327,20 +181,17 @@ def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64
                        condition_number: float = 0.0, sample_count: int = 0,
                        residual_rms: Vector | None = None,
                        physically_consistent: bool = True) -> LoadEstimate:
-    """Return a LoadEstimate (see its .msg for the frames and the parameter order).
-
-    By :func:`build_message` (an estimate's message with its covariance: 15 -> 7.7 us).
-    """
+    """Return a LoadEstimate (see its .msg for the frames and the parameter order)."""
     x, y, z = (float(v) for v in com)
     fields = {}
     if covariance is not None:
         fields['parameter_covariance'] = np.asarray(covariance, dtype=float).ravel()
     if residual_rms is not None:
         fields['residual_rms'] = np.asarray(residual_rms, dtype=float)
-    return build_message(
-        LoadEstimate, header=make_header(stamp, frame_id), status=int(status),
+    return LoadEstimate(
+        header=make_header(stamp, frame_id), status=int(status),
         status_message=str(status_message), mass=float(mass),
-        center_of_mass=build_message(Vector3, x=x, y=y, z=z),
+        center_of_mass=Vector3(x=x, y=y, z=z),
         inertia=np.asarray(inertia_com, dtype=float).ravel(),
         parameters=np.asarray(parameters, dtype=float), condition_number=float(condition_number),
         sample_count=int(sample_count), physically_consistent=bool(physically_consistent),
@@ -373,40 +224,3 @@ def message_to_estimate_fields(msg: LoadEstimate) -> dict:
         'residual_rms': list(msg.residual_rms), 'wrench_offset': list(msg.wrench_offset),
         'physically_consistent': bool(msg.physically_consistent),
     }
-
-
-def _fast_builders_agree() -> bool:
-    """Whether the slot-filling builders give what the constructors give (see above)."""
-    from dualarm_msgs.msg import CompensationStatus, LeaderTracking
-
-    if Time()._check_fields:
-        return False                        # ROS_PYTHON_CHECK_FIELDS=1: check every value
-    stamp = Time(sec=12, nanosec=345)
-    header = Header(stamp=stamp, frame_id='f')
-    values = [0.5, -1.25, 3.0, 1e-3, -7.0, 2.0]
-    wrench = Wrench(force=Vector3(x=0.5, y=-1.25, z=3.0), torque=Vector3(x=1e-3, y=-7.0, z=2.0))
-    built = {
-        CompensationStatus: {'header': header, 'joint_names': ['a'],
-                             'joint_at_torque_limit': [True], 'torque_correction': [0.5],
-                             'b1': 0.25, 'strategy': 's', 'compensation_active': True},
-        LeaderTracking: {'position_error': Vector3(x=1.0), 'torque_limit': [2.0],
-                         'error_exceeds_bound': True},
-        LoadEstimate: {'inertia': np.arange(9.0), 'parameters': [1.0, 2.0]},
-    }
-    try:
-        return (_fast_stamp(12 * NANOSECONDS + 345) == stamp
-                and _fast_joint_state(['a', 'b'], stamp, [1.0, 2.0], [3.0, 4.0], None, 'f')
-                == JointState(header=header, name=['a', 'b'], position=[1.0, 2.0],
-                              velocity=[3.0, 4.0])
-                and _fast_wrench_stamped(np.array(values), stamp, 'f')
-                == WrenchStamped(header=header, wrench=wrench)
-                and all(_build(cls, fields) == cls(**fields) and _build(cls, {}) == cls()
-                        for cls, fields in built.items()))
-    except (AttributeError, TypeError):     # another rosidl's slots
-        return False
-
-
-# DUALARM_FAST_MESSAGES=off: the constructors always (to measure what the builders buy:
-# scripts/bench_infrastructure.py)
-FAST_MESSAGES_VARIABLE = 'DUALARM_FAST_MESSAGES'
-_FAST = os.environ.get(FAST_MESSAGES_VARIABLE, '') != 'off' and _fast_builders_agree()

@@ -153,9 +153,9 @@ class LeaderPositionController(Node):
         self._reference_pub.publish(conversions.make_joint_state(
             self._names, stamp, position=desired.q, velocity=desired.qd))
         x, y, z = (float(v) for v in output.position_error)
-        self._tracking_pub.publish(conversions.build_message(
-            LeaderTracking, header=conversions.make_header(stamp, 'world'),
-            position_error=conversions.build_message(Vector3, x=x, y=y, z=z),
+        self._tracking_pub.publish(LeaderTracking(
+            header=conversions.make_header(stamp, 'world'),
+            position_error=Vector3(x=x, y=y, z=z),
             position_error_norm=output.error_norm, position_error_bound=self._bound,
             error_exceeds_bound=output.error_norm > self._bound,
             joint_names=list(self._names), joint_position_error=desired.q - q,

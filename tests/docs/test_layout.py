@@ -1,0 +1,44 @@
+"""The layout docs/development.md shows is the tree: every file it names exists, and every
+module of the packages and every script is named in it."""
+
+from pathlib import Path
+import re
+import subprocess
+
+ROOT = Path(__file__).resolve().parents[2]
+NAMED = re.compile(r'[\w./-]*\w\.(?:py|yaml|json|md|msg|xml|sh|mjs|urdf|png|txt)\b')
+
+
+def layout_block() -> str:
+    text = (ROOT / 'docs' / 'development.md').read_text(encoding='utf-8')
+    section = text.split('## Layout', 1)[1]
+    return section.split('```', 2)[1]
+
+
+def tracked() -> list[str]:
+    return subprocess.run(['git', 'ls-files'], cwd=ROOT, capture_output=True, text=True,
+                          check=True).stdout.split()
+
+
+def test_every_file_the_layout_names_exists():
+    files = tracked()
+    missing = [name for name in NAMED.findall(layout_block())
+               if not name.startswith('out/')          # what a run writes
+               and not any(f == name or f.endswith('/' + name) for f in files)]
+    assert not missing, f'docs/development.md names files that are not in the tree: {missing}'
+
+
+def test_every_module_and_script_is_in_the_layout():
+    block = layout_block()
+    named = set(NAMED.findall(block))
+    basenames = {Path(name).name for name in named}
+    unlisted = []
+    for path in tracked():
+        parts = Path(path).parts
+        in_package = (len(parts) >= 5 and parts[:2] == ('ros2_ws', 'src')
+                      and parts[3] == parts[2] and path.endswith('.py')
+                      and not path.endswith('__init__.py'))
+        script = len(parts) == 2 and parts[0] == 'scripts'
+        if (in_package or script) and Path(path).name not in basenames:
+            unlisted.append(path)
+    assert not unlisted, f'docs/development.md does not show: {unlisted}'
