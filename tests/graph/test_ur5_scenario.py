@@ -39,8 +39,8 @@ def test_every_key_of_the_scenario_is_one_its_node_declares():
 def test_the_ur5_pair_closes_its_chain_far_from_singularities():
     """The plant's start: the follower's inverse kinematics closes the chain at q_i."""
     from dualarm_control.config import load_parameters_file
-    from dualarm_sim.config import simulator_settings
     from dualarm_sim.plant import DualArmPlant
+    from dualarm_sim.simulator_parameters import simulator_settings
 
     values = load_parameters_file(SCENARIO, 'plant_simulator')
     settings = simulator_settings(values)

@@ -47,7 +47,7 @@ def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
     from dualarm_control.position_control import LEADER_PARAMETERS
     from dualarm_control.ros2_control_mapping import ADAPTER_PARAMETERS
     from dualarm_control.supervisor import supervisor_parameters
-    from dualarm_sim.config import SIMULATOR_PARAMETERS
+    from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS
 
     return {
         'plant_simulator': SIMULATOR_PARAMETERS,

@@ -47,10 +47,10 @@ from dualarm_control.supervisor import (
 )
 from dualarm_control.trajectory import check_duration, trajectory_from_parameters
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
-from dualarm_sim.config import simulator_settings
 from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import DualArmPlant, PlantConfig, PlantState
 from dualarm_sim.safety import References, SafetyMonitor
+from dualarm_sim.simulator_parameters import simulator_settings
 from dualarm_sim.timing import TimingModel
 
 

@@ -24,8 +24,8 @@ from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate import estimate_errors
 from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
-from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
 from dualarm_sim.plant import DualArmPlant
+from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS, simulator_settings
 
 SCENARIO = 'estimation'
 TARGETS = {'mass_rel': 0.005, 'com_mm': 2.0, 'inertia_rel': 0.05}   # issue 19, item 6

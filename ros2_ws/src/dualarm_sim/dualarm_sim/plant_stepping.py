@@ -37,10 +37,10 @@ import numpy as np
 
 from dualarm_control.config import ConfigError
 from dualarm_control.exchange import NANOSECONDS, CommandChoice, LockstepGate
-from dualarm_sim.config import SimulatorSettings
 from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import ARM_ROLES, DualArmPlant
 from dualarm_sim.safety import ProtectiveStop, References, SafetyMonitor
+from dualarm_sim.simulator_parameters import SimulatorSettings
 from dualarm_sim.timing import TimingRecord
 
 RESEND_PERIOD = 0.25   # [s] wall time between resends of an unanswered lockstep state

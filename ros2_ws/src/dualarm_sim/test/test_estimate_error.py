@@ -13,8 +13,8 @@ import pytest
 from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
-from dualarm_sim.config import simulator_settings
 from dualarm_sim.plant import DualArmPlant
+from dualarm_sim.simulator_parameters import simulator_settings
 
 RUNS = (('paper_section4', 0), ('light_load', 0), ('lift_and_carry', 0),
         ('heavy_gravity', 0), ('ur5_pair', 0), ('ur5_pair', 1), ('estimation', 0),

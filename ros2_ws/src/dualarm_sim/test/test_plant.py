@@ -193,7 +193,7 @@ def test_the_shipped_parameters_file_is_the_default_cell():
     from pathlib import Path
 
     from dualarm_control.config import load_parameters_file
-    from dualarm_sim.config import simulator_settings
+    from dualarm_sim.simulator_parameters import simulator_settings
 
     path = Path(__file__).resolve().parents[1] / 'config' / 'plant_simulator.yaml'
     shipped = simulator_settings(load_parameters_file(path, 'plant_simulator'))

@@ -7,8 +7,8 @@ from numpy.testing import assert_allclose
 import pytest
 
 from dualarm_control.config import ConfigError
-from dualarm_sim.config import simulator_settings
 from dualarm_sim.plant_stepping import RESEND_PERIOD, PlantStepping
+from dualarm_sim.simulator_parameters import simulator_settings
 
 PERIOD_NS = 1_000_000      # the default control period, 1 ms
 

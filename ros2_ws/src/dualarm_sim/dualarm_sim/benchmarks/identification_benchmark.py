@@ -20,7 +20,7 @@ from dualarm_control.excitation.information import (
 from dualarm_control.position_control import LEADER_PARAMETERS
 from dualarm_control.trajectory import trajectory_from_parameters
 from dualarm_sim import identification
-from dualarm_sim.config import simulator_settings
+from dualarm_sim.simulator_parameters import simulator_settings
 
 EXCITATIONS = {
     'excitation': {},                                            # the scenario's own

@@ -32,10 +32,10 @@ from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
 from dualarm_msgs.msg import LeaderTracking
-from dualarm_sim.config import SIMULATOR_PARAMETERS, simulator_settings
 from dualarm_sim.nodes.simulator_topics import SimulatorTopics
 from dualarm_sim.plant import ARM_ROLES
 from dualarm_sim.plant_stepping import RESEND_PERIOD, Commands, PlantStepping
+from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS, simulator_settings
 
 _CDR_STAMP = struct.Struct('<iI')   # builtin_interfaces/Time in little-endian CDR
 
