@@ -38,14 +38,14 @@ from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
+from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
+from dualarm_control.scenario_check import node_parameters
 from dualarm_control.supervisor import (
     STRATEGIES,
     TrackingInput,
-    supervisor_parameters,
     supervisor_settings,
 )
 from dualarm_control.supervisor_exchange import SupervisorExchange
@@ -69,7 +69,7 @@ class CompensationSupervisor(Node):
     def __init__(self) -> None:
         """Declare parameters, load both arms' models, subscribe the step's inputs."""
         super().__init__('compensation_supervisor')
-        values = declare_all(self, supervisor_parameters() + WATCHDOG_PARAMETERS)
+        values = declare_all(self, node_parameters()['compensation_supervisor'])
         defaults = {'gravity': values['leader_gravity'], 'torque_limits': []}
         self._leader = arm_from_parameters(role_arm_values(values, 'leader', defaults),
                                            'leader_')
