@@ -60,14 +60,12 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert 'achieved rate' in result.stdout and 'late commands' in result.stdout
     # the recorder kept up with what the monitor heard
     assert report['messages_recorded']['/leader/joint_states'] >= steps
-    # the estimator spread each estimate's work over three samples (spread_estimate):
-    # what it published is what its code gives offline over the recorded inputs, to the
-    # bit, up to the estimate due at the last state (1 s: of the kinematics three samples
-    # of 4 ms before, 0.988 s), in flight when the plant stopped and published once the
-    # inputs paused
+    # what the estimator published is what its code gives offline over the recorded
+    # inputs, to the bit, up to the estimate due at the last state (1 s: of the kinematics
+    # three samples of 4 ms before, 0.988 s)
     offline = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'estimate_from_bag.py'),
                               str(tmp_path / 'run'), '--params-file', str(SCENARIO),
-                              '-p', 'spread_estimate:=true', '-p', 'control_period:=0.004',
+                              '-p', 'control_period:=0.004',
                               '--json', str(tmp_path / 'offline.json')],
                              capture_output=True, text=True, timeout=120)
     assert offline.returncode == 0, offline.stdout + offline.stderr

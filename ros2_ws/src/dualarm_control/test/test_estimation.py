@@ -7,14 +7,13 @@ import pytest
 
 from dualarm_control.estimation.consistency import (
     _UNIT_PSEUDO_INERTIAS,
-    _boundary_pieces,
+    _boundary_projection,
     clip_to_consistent,
     is_physically_consistent,
     project_to_consistent,
     pseudo_inertia,
 )
 from dualarm_control.estimation.least_squares import RecursiveEstimator, batch_estimate
-from dualarm_control.estimation.pieces import run_pieces
 from dualarm_control.estimation.regressor import (
     centroid_to_leader,
     combined_wrench,
@@ -270,9 +269,9 @@ def test_projection_from_the_previous_one_is_the_same_point_by_a_certified_short
             scale = np.sqrt(np.diag(covariance))
             eigenvalues, vectors = np.linalg.eigh(covariance / np.outer(scale, scale))
             metric = (vectors / eigenvalues) @ vectors.T
-            z = run_pieces(_boundary_pieces(
+            z = _boundary_projection(
                 metric, _UNIT_PSEUDO_INERTIAS * scale[:, None, None],
-                pseudo_inertia(parameters).reshape(16), (guess - parameters) / scale))
+                pseudo_inertia(parameters).reshape(16), (guess - parameters) / scale)
             assert z is not None
             assert_allclose(parameters + scale * z, warm, rtol=0, atol=1e-12)
         guess = warm

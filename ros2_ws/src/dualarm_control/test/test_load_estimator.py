@@ -343,11 +343,10 @@ def test_a_flat_panel_is_projected_onto_the_consistent_set_and_converges():
     assert_allclose(strict.parameters, estimate.raw_parameters, rtol=0, atol=0)
 
 
-def stream_estimates(samples, spread, period_ns=100_000_000):
-    """Feed ``samples`` to an EstimationStream input by input: [(sample index, estimate)]."""
+def stream_estimates(samples):
+    """Feed ``samples`` to an EstimationStream (0.1 s) input by input: [(index, estimate)]."""
     stream = EstimationStream(LoadEstimator(*arms(), EstimatorSettings(
-        leader_noise_sigma=(1e-9,) * 6, follower_noise_sigma=tuple(SIGMA))), period_ns,
-        spread=spread)
+        leader_noise_sigma=(1e-9,) * 6, follower_noise_sigma=tuple(SIGMA))), 100_000_000)
     returned = []
     for k, sample in enumerate(samples):
         for name, value in (('leader_state', (sample.leader_q, sample.leader_qd)),
@@ -360,62 +359,20 @@ def stream_estimates(samples, spread, period_ns=100_000_000):
     return returned, stream
 
 
-def assert_same_estimate(a, b):
-    assert (a.stamp_ns, a.status, a.message, a.samples, a.projected) == \
-        (b.stamp_ns, b.status, b.message, b.samples, b.projected)
-    for name in ('parameters', 'covariance', 'raw_parameters', 'residual_rms', 'bias'):
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
-
-
-@pytest.mark.parametrize('period_ns', [100_000_000, 2_000_000, 1_000_000])
-def test_a_spread_stream_gives_the_same_estimates_a_piece_a_sample_later(period_ns):
-    # a flat panel: most estimates are projected, the work the spread is for; the last
-    # sample (0.7 s) is one an estimate is due at, still in flight at the end
+def test_closing_a_stream_estimates_again_only_when_samples_came_after_the_last():
     motion = sine_motion(701, MASS, tuple(COM), to_tuple(flat_panel()))
     samples = noisy_samples(motion, np.random.default_rng(3).normal(size=(701, 6)) * SIGMA)
-    at_once, _ = stream_estimates(samples, spread=False, period_ns=period_ns)
-    spread, stream = stream_estimates(samples, spread=True, period_ns=period_ns)
-    assert stream.in_flight
-    tail = stream.flush()
-    assert tail and not stream.in_flight and stream.flush() == []
-    assert len(spread) + len(tail) == len(at_once) > 5
-    assert any(estimate.projected for _, estimate in at_once)
-    for (k, expected), (j, got) in zip(at_once, spread, strict=False):
-        assert_same_estimate(got, expected)
-        # one with nothing more to it (too few samples) at once; the others at the sample
-        # after their last piece: least squares, serial correlation, [the projection's
-        # steps,] status (later when estimates fall due every sample or two and queue;
-        # and with many in flight, as many pieces a sample as are in flight, oldest first)
-        if expected.samples * 6 < 17:
-            assert j == k
-        elif period_ns != 100_000_000:
-            assert j >= k + 2
-        elif is_physically_consistent(expected.raw_parameters):
-            assert j - k == 3
-        else:
-            assert j - k >= 4              # (3 more pieces, or more: its Newton steps)
-    # spread out, estimates due every sample still come out about one a sample
-    assert spread[-1][0] - at_once[len(spread) - 1][0] < 150
-    for (_, expected), got in zip(at_once[len(spread):], tail, strict=True):
-        assert_same_estimate(got, expected)
-
-
-@pytest.mark.parametrize('spread', [False, True])
-def test_closing_a_stream_estimates_again_only_when_samples_came_after_the_last(spread):
-    motion = sine_motion(701, MASS, tuple(COM), to_tuple(flat_panel()))
-    samples = noisy_samples(motion, np.random.default_rng(3).normal(size=(701, 6)) * SIGMA)
-    # the last sample (0.7 s) is due: what close() gives is what was in flight, nothing more
+    # the last sample (0.7 s) is due: its estimate was returned, close() gives nothing more
     # (estimating again would project again from another guess: other bits)
-    returned, stream = stream_estimates(samples, spread=spread)
-    tail = stream.close()
-    assert len(tail) == (1 if spread else 0) and stream.close() == []
-    last = (returned + [(None, e) for e in tail])[-1][1]
-    assert last.samples == stream.estimator.samples
+    returned, stream = stream_estimates(samples)
+    assert returned[-1][0] == len(samples) - 1
+    assert stream.close() == [] and stream.close() == []
+    assert returned[-1][1].samples == stream.estimator.samples
     # five samples after the due one: one more estimate, of all of them, once
-    returned, stream = stream_estimates(samples[:696], spread=spread)
+    returned, stream = stream_estimates(samples[:696])
     tail = stream.close()
-    assert [e.samples for e in tail][-1] == stream.estimator.samples
-    assert tail[-1].samples > (returned + [(None, e) for e in tail[:-1]])[-1][1].samples
+    assert [e.samples for e in tail] == [stream.estimator.samples]
+    assert tail[-1].samples > returned[-1][1].samples
     assert stream.close() == []
 
 

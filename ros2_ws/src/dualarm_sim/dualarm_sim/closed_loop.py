@@ -135,8 +135,7 @@ def run_values(values: Mapping[str, Mapping[str, Any]],
 class _Cell:
     """Every node's core object of one scenario, built as the nodes build them."""
 
-    def __init__(self, values: Mapping[str, Mapping[str, Any]], strategy: str | None,
-                 spread: bool) -> None:
+    def __init__(self, values: Mapping[str, Mapping[str, Any]], strategy: str | None) -> None:
         plant_settings = simulator_settings(values['plant_simulator'])
         self.plant_settings = plant_settings
         self.period = plant_settings.control_period
@@ -147,10 +146,7 @@ class _Cell:
         if strategy is not None:
             supervisor_values['strategy'] = strategy
         supervisor_values = resolve(supervisor_parameters(), supervisor_values)
-        estimator_values = dict(values['load_estimator'])
-        if spread:
-            estimator_values['spread_estimate'] = True
-        estimator_values = resolve(estimator_parameters(), estimator_values)
+        estimator_values = resolve(estimator_parameters(), dict(values['load_estimator']))
         self.leader = arm_from_parameters(leader_values, 'leader_')
         self.follower = arm_from_parameters(follower_values, 'follower_')
         defaults = {'gravity': supervisor_values['leader_gravity'], 'torque_limits': []}
@@ -161,8 +157,7 @@ class _Cell:
                                 'follower_'),
             supervisor_settings(supervisor_values))
         self.stream = EstimationStream(estimator_from_parameters(estimator_values),
-                                       int(round(estimator_values['publish_period'] * 1e9)),
-                                       spread=bool(estimator_values['spread_estimate']))
+                                       int(round(estimator_values['publish_period'] * 1e9)))
         self.bound = float(leader_values['position_error_bound'])     # delta [m]
         self.trajectory = trajectory_from_parameters(leader_values)
         self.start = float(leader_values['trajectory_start'])
@@ -202,15 +197,14 @@ def run_scenario(values: Mapping[str, Mapping[str, Any]], duration: float | None
     graph to the bit: per state k the leader answers with the supervisor's feed-forward of
     step k-1, the follower with its wrench of step k-1, the supervisor computes step k, the
     estimator takes sample k and publishes when due (the supervisor uses a converged
-    estimate after its latency), and the plant steps. Under a realtime model the estimator
-    spreads its estimates as in the graph (``spread_estimate``), and an estimate reaches
-    the supervisor at the state it was returned at. No rclpy.
+    estimate after its latency), and the plant steps. Under a realtime model an estimate
+    is returned at the sample it is due at, as in the graph, and reaches the supervisor
+    at the state it was returned at. No rclpy.
 
     :return: summary figures (see the keys) of the run, its verdict included.
     """
     values = run_values(values, control_period)
-    realtime = timing is not None
-    cell = _Cell(values, strategy, spread=realtime)
+    cell = _Cell(values, strategy)
     if timing is None:
         timing = TimingModel.zero(cell.period)
     duration = cell.plant_settings.duration if duration is None else duration

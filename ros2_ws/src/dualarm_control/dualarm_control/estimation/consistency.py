@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Generator
 import math
 
 import numpy as np
 from numpy.typing import NDArray
 
-from dualarm_control.estimation.pieces import run_pieces
 from dualarm_control.estimation.regressor import (
     _symmetric,
     parameter_vector,
@@ -83,26 +81,13 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
 
     With a ``guess`` (the projection of a nearby estimate: the previous one of a stream),
     the optimality conditions on the boundary are solved from it instead
-    (:func:`_boundary_pieces`, a few Newton steps); if they do not converge to a certified
+    (:func:`_boundary_projection`, a few Newton steps); if they do not converge to a certified
     optimum, the barrier method runs as without a guess.
 
     :param covariance: (10, 10) positive definite, of ``parameters``.
     :param guess: a consistent L (10,) near the answer, or None.
     :return: the projected L (10,) and the Mahalanobis distance d of the move [1].
     :raises ValueError: for m <= 0 or a covariance that is not positive definite.
-    """
-    return run_pieces(projection_pieces(parameters, covariance, tolerance, guess))
-
-
-def projection_pieces(parameters: Vector, covariance: NDArray[np.float64],
-                      tolerance: float = 1e-9, guess: Vector | None = None
-                      ) -> Generator[None, None, tuple[Vector, float]]:
-    """Make :func:`project_to_consistent` piece by piece: yield between Newton steps.
-
-    A generator that returns (L, d): the same operations in the same order, so the same
-    bits, with a yield after the set-up, after each Newton step of the boundary's
-    conditions and of the barrier, and after each centring, so that a loop can run one
-    piece at a time (EstimationStream(spread=True)); ValueError as project_to_consistent.
     """
     estimate = np.asarray(parameters, dtype=float)
     if is_physically_consistent(estimate):
@@ -121,10 +106,9 @@ def projection_pieces(parameters: Vector, covariance: NDArray[np.float64],
     metric = (eigenvectors / eigenvalues) @ eigenvectors.T
     basis = _UNIT_PSEUDO_INERTIAS * scale[:, None, None]
     flat, origin = basis.reshape(10, 16), pseudo_inertia(estimate).reshape(16)
-    yield
     if guess is not None and np.all(np.isfinite(guess)):
-        z = yield from _boundary_pieces(metric, basis, origin,
-                                        (np.asarray(guess, dtype=float) - estimate) / scale)
+        z = _boundary_projection(metric, basis, origin,
+                                 (np.asarray(guess, dtype=float) - estimate) / scale)
         nearest = None if z is None else estimate + scale * z
         if nearest is not None and is_physically_consistent(nearest):
             return nearest, float(np.sqrt(z @ metric @ z))
@@ -172,7 +156,6 @@ def projection_pieces(parameters: Vector, covariance: NDArray[np.float64],
             if t <= 1e-12:
                 break
             z, current, value = trial, trial_factor, trial_value
-            yield
         if 4.0 * mu < threshold:
             break
         margin = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
@@ -188,16 +171,12 @@ def projection_pieces(parameters: Vector, covariance: NDArray[np.float64],
                 break
             t *= 0.5
         mu *= 0.1
-        yield
     return estimate + scale * z, float(np.sqrt(z @ metric @ z))
 
 
-def _boundary_pieces(metric: NDArray[np.float64], basis: NDArray[np.float64],
-                     origin: Vector, z: Vector,
-                     iterations: int = 12) -> Generator[None, None, Vector | None]:
+def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64],
+                         origin: Vector, z: Vector, iterations: int = 12) -> Vector | None:
     """Make the projection's z from a nearby ``z`` by its optimality conditions, or None.
-
-    A generator (:func:`run_pieces`) that yields after each Newton step.
 
     In project_to_consistent's coordinates (J(z) = origin + sum_k z_k basis_k, the estimate
     at z = 0, outside): the minimum of z^T metric z / 2 over J(z) >= 0 lies on the boundary.
@@ -250,7 +229,6 @@ def _boundary_pieces(metric: NDArray[np.float64], basis: NDArray[np.float64],
         z -= step[:10]
         v -= step[10:14]
         lam -= step[14]
-        yield
     else:
         return None
     eigenvalues = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))

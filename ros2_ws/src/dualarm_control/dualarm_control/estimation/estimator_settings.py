@@ -138,11 +138,6 @@ def estimator_parameters():
                       1e-6, 1e6),
         ParameterSpec('publish_period', 0.1,
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
-        ParameterSpec('spread_estimate', False,
-                      "spread each estimate's work over the sample it is due at and the "
-                      'next ones, a piece a sample, published 3 (no projection) to about '
-                      '70 (the first projection) samples late (for a 1 kHz loop in the same '
-                      'process: run_cell.py --realtime sets it) [bool]'),
     ))
 
 

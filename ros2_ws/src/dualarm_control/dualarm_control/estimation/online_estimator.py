@@ -13,13 +13,15 @@ was accumulated.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Generator
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.estimation.consistency import is_physically_consistent, projection_pieces
+from dualarm_control.estimation.consistency import (
+    is_physically_consistent,
+    project_to_consistent,
+)
 from dualarm_control.estimation.estimate import Estimate, Sample
 from dualarm_control.estimation.estimate_status import (
     COLLECTING,
@@ -31,7 +33,6 @@ from dualarm_control.estimation.estimator_settings import (
     settings_from_parameters,
 )
 from dualarm_control.estimation.outlier_gate import OutlierGate, screen
-from dualarm_control.estimation.pieces import run_pieces
 from dualarm_control.estimation.regression_rows import RegressionRows
 from dualarm_control.estimation.regressor import split_parameter_vector, wrench_noise_covariance
 from dualarm_control.estimation.square_root_information import (
@@ -62,7 +63,7 @@ def _gram(rows: Matrix) -> Matrix:
 class LoadEstimator:
     """Streaming estimator: :meth:`add` samples in stamp order, :meth:`estimate` any time.
 
-    An estimate (:meth:`estimate_pieces`) is the least squares of every sample taken: L, its
+    An estimate (:meth:`estimate`) is the least squares of every sample taken: L, its
     covariance s^2 (R^T R)^-1 (s^2 the whitened residual's variance, over the weighted
     number of rows less the unknowns) and the condition number of the column-scaled W, from
     R; the residual RMS per axis (unweighted) over every sample since the reset. The
@@ -281,18 +282,14 @@ class LoadEstimator:
         """Return the least-squares estimate over every sample taken (Eqs. 20-22)."""
         if self._cached is not None:
             return self._cached
-        return self._store(run_pieces(self.estimate_pieces()))
+        return self._store(self._estimate())
 
-    def estimate_pieces(self) -> Generator[None, None, Estimate]:
-        """Make :meth:`estimate` piece by piece: a generator that yields between the pieces.
+    def _estimate(self) -> Estimate:
+        """Make :meth:`estimate`'s estimate from every sample taken so far.
 
-        Its first piece (up to the first yield) reads every sample taken so far; what is
-        taken after it changes nothing. The pieces: least squares (the solution, its
-        covariance, the ring's residuals), their serial correlation, each Newton step of
-        the projection onto consistent parameters (only when the solution is not
-        consistent), the status and message; it returns the estimate (StopIteration.value,
-        :func:`~dualarm_control.estimation.pieces.run_pieces`). EstimationStream(spread=True)
-        runs the pieces across the samples of a 1 kHz loop.
+        In order: least squares (the solution, its covariance, the ring's residuals), their
+        serial correlation, the projection onto consistent parameters (only when the
+        solution is not consistent), the status and message.
         """
         self._fold()
         p = self.unknowns
@@ -318,7 +315,6 @@ class LoadEstimator:
         augmented = np.append(solution, -1.0)
         residual_rms = np.sqrt(np.maximum(
             np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / samples)
-        yield
         inflation = serial_correlation_factor(residuals, self.settings.correlation_batch)
         covariance = inflation * variance * inverse
         drift = self._drift.factors(stamp, solution, covariance)
@@ -330,10 +326,8 @@ class LoadEstimator:
         if is_physically_consistent(raw):
             parameters, distance, failure = raw, 0.0, ''
         else:
-            yield
-            parameters, distance, failure = yield from self._projection_pieces(
-                raw, covariance[:10, :10], condition)
-        yield
+            parameters, distance, failure = self._projection(raw, covariance[:10, :10],
+                                                             condition)
         consistent = parameters is not None
         projected = consistent and distance > 0.0
         parameters = raw if parameters is None else parameters
@@ -348,20 +342,20 @@ class LoadEstimator:
                         inertia, raw, projected, distance, inflation, float(drift[0]),
                         **counts)
 
-    def _projection_pieces(self, raw: Vector, covariance: Matrix, condition: float
-                           ) -> Generator[None, None, tuple[Vector | None, float, str]]:
+    def _projection(self, raw: Vector, covariance: Matrix, condition: float
+                    ) -> tuple[Vector | None, float, str]:
         """Make the consistent L to report (None: none), the move's distance, and why not.
 
-        For an inconsistent ``raw``: its projection (from the previous one, piece by piece:
-        :func:`~dualarm_control.estimation.consistency.projection_pieces`) when that moves it
-        by at most ``consistency_gate`` (a Mahalanobis distance); else None with the distance
-        (nan when no projection was found: the reason is given).
+        For an inconsistent ``raw``: its projection (from the previous one,
+        :func:`~dualarm_control.estimation.consistency.project_to_consistent`) when that
+        moves it by at most ``consistency_gate`` (a Mahalanobis distance); else None with
+        the distance (nan when no projection was found: the reason is given).
         """
         if not condition < self.settings.max_condition:
             return None, float('nan'), 'not identified'
         try:
-            nearest, distance = yield from projection_pieces(
-                raw, covariance, guess=self._projection_guess)
+            nearest, distance = project_to_consistent(raw, covariance,
+                                                      guess=self._projection_guess)
         except ValueError as error:
             return None, float('nan'), str(error)
         self._projection_guess = nearest

@@ -4,8 +4,7 @@ Subscribes ``/leader/joint_states``, ``/follower/joint_states``, ``/leader/wrenc
 ``/follower/wrench``; once all four of a stamp are in, they are one sample of the core
 estimator (dualarm_control/estimation/: differentiation, Eqs. 7-8 and 19, recursive least
 squares in square-root form). At its first sample, and then at every multiple of
-``publish_period`` in data time (so that a replayed bag gives the same messages; with
-``spread_estimate`` 3 to ~70 samples later, or once the inputs pause), it publishes
+``publish_period`` in data time (so that a replayed bag gives the same messages), it publishes
 ``/load_estimate`` (dualarm_msgs/LoadEstimate, latched: the newest estimate with its
 covariance, condition number and status, in the follower's sensor frame). Services
 (std_srvs/Trigger): ``~/reset`` forgets every sample, ``~/freeze`` holds the estimate,
@@ -13,8 +12,6 @@ covariance, condition number and status, in the follower's sensor frame). Servic
 """
 
 from __future__ import annotations
-
-import time
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
@@ -26,14 +23,12 @@ from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.estimation.estimator_settings import estimator_parameters
 from dualarm_control.estimation.online_estimator import estimator_from_parameters
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth, wall_timer
+from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
 from dualarm_msgs.msg import LoadEstimate
 
-FLUSH_AFTER = 0.05   # [s] spread_estimate: an estimate in flight is published after inputs
-                     # stopped this long (the end of a run, a paused bag)
 # one sample: name -> (type, topic); a sample is taken once all four share a stamp
 INPUTS = {
     'leader_state': (JointState, 'leader/joint_states'),
@@ -70,11 +65,7 @@ class LoadEstimatorNode(Node):
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
         self._stream = EstimationStream(self._estimator,
-                                        int(round(values['publish_period'] * 1e9)),
-                                        spread=bool(values['spread_estimate']))
-        self._last_input = time.monotonic()
-        if self._stream.spread:
-            self._flush_timer = wall_timer(self, FLUSH_AFTER, self._flush_when_idle)
+                                        int(round(values['publish_period'] * 1e9)))
         self.health = NodeHealth(self)
         self.health.watch_together([topic for _, topic in INPUTS.values()],
                                    float(values['input_timeout']),
@@ -110,16 +101,9 @@ class LoadEstimatorNode(Node):
         if not self.health.in_order(INPUTS[name][1], stamp):
             return
         self.health.watchdogs[INPUTS[name][1]].feed()
-        self._last_input = time.monotonic()
         estimate = self._stream.offer(stamp, name, value)
         if estimate is not None:
             self._publish(estimate)
-
-    def _flush_when_idle(self) -> None:
-        """spread_estimate: publish what is in flight once no input came for FLUSH_AFTER."""
-        if self._stream.in_flight and time.monotonic() - self._last_input > FLUSH_AFTER:
-            for estimate in self._stream.flush():
-                self._publish(estimate)
 
     # --- output -------------------------------------------------------------------------
     def publish(self) -> None:
@@ -158,7 +142,7 @@ class LoadEstimatorNode(Node):
         return response
 
     def on_shutdown(self) -> None:
-        """Publish what is in flight and the estimate of every sample, if new, and go."""
+        """Publish the estimate of every sample, if new, and go."""
         try:
             for estimate in self._stream.close():
                 self._publish(estimate)

@@ -32,8 +32,7 @@ def replay(bag: Path, values: dict):
     from dualarm_msgs.msg import LoadEstimate
 
     estimator = estimator_from_parameters(values)
-    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)),
-                              spread=bool(values['spread_estimate']))
+    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)))
     types = {'leader_state': JointState, 'follower_state': JointState,
              'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
     estimates, live, rejected, inputs = [], [], 0, []

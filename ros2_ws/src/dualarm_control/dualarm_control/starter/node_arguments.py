@@ -37,9 +37,6 @@ REALTIME_SETTINGS = {
     'dualarm_control/leader_position_controller': ['clock_mode:=realtime',
                                                    'wait_for_feedforward:=false'],
     'dualarm_control/compensation_supervisor': ['clock_mode:=realtime'],
-    # each estimate's work over three samples: no one 1 ms step carries it (composed, the
-    # one it was due at took 1.0-1.3 ms with all of it)
-    'dualarm_control/load_estimator': ['spread_estimate:=true'],
 }
 
 

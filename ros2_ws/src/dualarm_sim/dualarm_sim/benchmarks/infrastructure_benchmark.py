@@ -15,8 +15,6 @@ The pieces (:data:`PIECES`):
                    DDS (nodes/intra_process.py; off: DUALARM_INTRA_PROCESS=off)
   fast_messages    the loop's messages built by filling their slots (nodes/conversions.py;
                    off: DUALARM_FAST_MESSAGES=off, the generated constructors)
-  spread_estimate  each estimate's work spread over consecutive samples
-                   (load_estimator.spread_estimate, set by --realtime; off: false)
 """
 
 from __future__ import annotations
@@ -77,8 +75,6 @@ PIECES = (
           off_env={'DUALARM_INTRA_PROCESS': 'off'}),
     Piece('fast_messages', _figures(LOCKSTEP_COMPOSED, LOCKSTEP_PROCESSES, *REALTIME_COMPOSED),
           off_env={'DUALARM_FAST_MESSAGES': 'off'}),
-    Piece('spread_estimate', _figures(*REALTIME_COMPOSED),
-          off_options=('-p', 'load_estimator.spread_estimate:=false')),
 )
 
 
