@@ -20,13 +20,13 @@ from std_srvs.srv import Trigger
 
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
-from dualarm_control.estimation.estimator_settings import estimator_parameters
 from dualarm_control.estimation.online_estimator import estimator_from_parameters
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.health import WATCHDOG_PARAMETERS, NodeHealth
+from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.nodes.runner import run_node
+from dualarm_control.scenario_check import node_parameters
 from dualarm_msgs.msg import LoadEstimate
 
 # one sample: name -> (type, topic); a sample is taken once all four share a stamp
@@ -61,7 +61,7 @@ class LoadEstimatorNode(Node):
     def __init__(self, **kwargs) -> None:
         """Declare parameters, build both arms' models, subscribe, offer the services."""
         super().__init__('load_estimator', **kwargs)
-        values = declare_all(self, estimator_parameters() + WATCHDOG_PARAMETERS)
+        values = declare_all(self, node_parameters()['load_estimator'])
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
         self._stream = EstimationStream(self._estimator,

@@ -13,8 +13,9 @@ The pieces (:data:`PIECES`):
                    (nodes/cdr.py; off: DUALARM_CDR=rclpy)
   intra_process    the composed cell's messages between its nodes by reference, not over
                    DDS (nodes/intra_process.py; off: DUALARM_INTRA_PROCESS=off)
-  fast_messages    the loop's messages built by filling their slots (nodes/conversions.py;
-                   off: DUALARM_FAST_MESSAGES=off, the generated constructors)
+
+The slot-filling message builders and the spread estimate were measured so too, did not
+pay, and were removed (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -73,8 +74,6 @@ PIECES = (
           off_env={'DUALARM_CDR': 'rclpy'}),
     Piece('intra_process', _figures(LOCKSTEP_COMPOSED, *REALTIME_COMPOSED),
           off_env={'DUALARM_INTRA_PROCESS': 'off'}),
-    Piece('fast_messages', _figures(LOCKSTEP_COMPOSED, LOCKSTEP_PROCESSES, *REALTIME_COMPOSED),
-          off_env={'DUALARM_FAST_MESSAGES': 'off'}),
 )
 
 
