@@ -36,7 +36,7 @@ from rosidl_parser.definition import (
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from dualarm_control.nodes import cdr
+from dualarm_control.nodes import cdr, cdr_endpoints
 from dualarm_control.nodes.intra_process import IntraProcessBus
 from dualarm_control.nodes.runner import make_executor
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
@@ -181,14 +181,14 @@ def joint_states(count):
 
 
 def test_installed_and_plain_endpoints_talk_both_ways_over_dds(context, monkeypatch):
-    monkeypatch.delenv(cdr.CDR_VARIABLE, raising=False)
+    monkeypatch.delenv(cdr_endpoints.CDR_VARIABLE, raising=False)
     with graph_nodes(context, 'fast', 'plain') as (fast, plain):
         got_fast, got_plain = [], []
         fast.create_subscription(JointState, '/to_fast', got_fast.append, RELIABLE)
         to_plain = fast.create_publisher(JointState, '/to_plain', RELIABLE)
         plain.create_subscription(JointState, '/to_plain', got_plain.append, RELIABLE)
         to_fast = plain.create_publisher(JointState, '/to_fast', RELIABLE)
-        assert cdr.install(fast) == ['/to_fast', '/to_plain']
+        assert cdr_endpoints.install(fast) == ['/to_fast', '/to_plain']
         assert [s.raw for s in fast.subscriptions] == [True]
         executor = make_executor(context=context)
         for node in (fast, plain):
@@ -209,12 +209,12 @@ def test_installed_and_plain_endpoints_talk_both_ways_over_dds(context, monkeypa
 def test_broken_bytes_are_dropped_with_an_error_and_the_node_goes_on(context, monkeypatch):
     # a typed rclpy subscription drops them silently; the codec's fallback to rclpy raises,
     # which from a callback would end the node's spin
-    monkeypatch.delenv(cdr.CDR_VARIABLE, raising=False)
+    monkeypatch.delenv(cdr_endpoints.CDR_VARIABLE, raising=False)
     with graph_nodes(context, 'fast', 'writer') as (fast, writer):
         got = []
         fast.create_subscription(JointState, '/x', got.append, RELIABLE)
         publisher = writer.create_publisher(JointState, '/x', RELIABLE)
-        assert cdr.install(fast) == ['/x']
+        assert cdr_endpoints.install(fast) == ['/x']
         logged = []
         monkeypatch.setattr(type(fast.get_logger()), 'error',
                             lambda self, text, **kwargs: logged.append(text))
@@ -236,23 +236,23 @@ def test_dualarm_cdr_rclpy_leaves_the_endpoints_to_rclpy(context, monkeypatch):
         node.create_subscription(JointState, '/x', lambda m: None, RELIABLE)
         publisher = node.create_publisher(JointState, '/x', RELIABLE)
         publish = publisher.publish
-        monkeypatch.setenv(cdr.CDR_VARIABLE, 'rclpy')
-        assert cdr.install(node) == []
+        monkeypatch.setenv(cdr_endpoints.CDR_VARIABLE, 'rclpy')
+        assert cdr_endpoints.install(node) == []
         assert [s.raw for s in node.subscriptions] == [False] and publisher.publish == publish
-        monkeypatch.setenv(cdr.CDR_VARIABLE, 'fast')
+        monkeypatch.setenv(cdr_endpoints.CDR_VARIABLE, 'fast')
         with pytest.raises(ValueError, match="'python' or 'rclpy'"):
-            cdr.install(node)
+            cdr_endpoints.install(node)
 
 
 def test_the_bus_gives_an_installed_subscription_the_message_itself(context, monkeypatch):
-    monkeypatch.delenv(cdr.CDR_VARIABLE, raising=False)
+    monkeypatch.delenv(cdr_endpoints.CDR_VARIABLE, raising=False)
     with graph_nodes(context, 'talker', 'listener') as (talker, listener):
         got, recorded = [], []
         listener.create_subscription(JointState, '/x', got.append, RELIABLE)
         listener.create_subscription(JointState, '/x', recorded.append, RELIABLE, raw=True)
         publisher = talker.create_publisher(JointState, '/x', RELIABLE)
         for node in (talker, listener):
-            cdr.install(node)
+            cdr_endpoints.install(node)
         bus = IntraProcessBus()
         assert bus.take_over([talker, listener]) == ['/x']
         sent = joint_states(5)

@@ -1,46 +1,28 @@
-"""The loop's messages to and from CDR bytes in Python, for the nodes' DDS endpoints.
-
-A typed rclpy publication converts the Python message to its C struct and serializes it;
-a typed reception deserializes and builds the Python message through its class's
-constructor and properties. In a ping-pong of two processes over the cell's DDS set-up
-(UDP on the loopback, EventsExecutor), each process spent 155-159 us of CPU a round trip
-(one publication and one reception of a JointState) typed, 115-135 us with the codecs here
-and 60-100 us with prebuilt bytes. :func:`install` moves a node's publishers and
-subscriptions of the types :func:`codec_for` handles to raw CDR (``publish(bytes)``,
-``raw=True``) and encodes and decodes here: a JointState 2.6 us to encode, 4.7 us to
-decode, against 8.5 and 21 us for rclpy's serialize_message and deserialize_message.
-The nodes' code does not change: their callbacks get the same message objects, their
-``publish`` takes them.
+"""The loop's messages to and from CDR bytes in Python: a codec per message type.
 
 A :class:`Codec` is generated per message type from its ``SLOT_TYPES`` (the rosidl type of
 each field) as Python source: runs of fixed-size fields are one ``struct`` each (one per
 alignment phase, since CDR aligns 8-byte fields to the stream), strings and sequences are
-read in place, and a decoded message is built by filling its slots, as
-:mod:`conversions` builds the loop's messages. The encoding is plain little-endian CDR
-(XCDR1, what Fast DDS writes for ROS 2 types; padding bytes zero); a decoder given other
-bytes (a big-endian or XCDR2 writer, a truncated buffer) hands them to rclpy's
-deserialize_message, which reads or rejects them as a typed subscription would. A type
-with a field the generator does not cover (wide strings, bytes, chars, sequences or arrays
-of messages or of strings in arrays) gets no codec and stays on rclpy; so does every type
-whose codec fails its check (a sample with every field set, both ways, against rclpy's own
-serialization) when it is made.
-
-``DUALARM_CDR=rclpy`` turns :func:`install` off (rclpy's conversions everywhere, for
-comparison; see scripts/bench.py).
+read in place, and a decoded message is built by filling its slots. The encoding is plain
+little-endian CDR (XCDR1, what Fast DDS writes for ROS 2 types; padding bytes zero); a
+decoder given other bytes (a big-endian or XCDR2 writer, a truncated buffer) hands them to
+rclpy's deserialize_message, which reads or rejects them as a typed subscription would. A
+type with a field the generator does not cover (wide strings, bytes, chars, sequences or
+arrays of messages or of strings in arrays) gets no codec and stays on rclpy; so does every
+type whose codec fails its check (a sample with every field set, both ways, against rclpy's
+own serialization) when it is made. :mod:`cdr_endpoints` puts a node's DDS endpoints on
+these codecs; what they buy: docs/performance.md.
 """
 
 from __future__ import annotations
 
 import array
 from collections.abc import Callable
-import os
 import struct
 import sys
-import weakref
 
 import numpy as np
 
-CDR_VARIABLE = 'DUALARM_CDR'
 _CDR_LE = b'\x00\x01\x00\x00'     # encapsulation: plain CDR, little endian, no options
 _NAMES_KEPT = 64      # string sequences an encoder remembers per field (names repeat)
 _NAMES_RECENT = 4     # and a decoder: one type serves the topics of both arms in a node
@@ -413,86 +395,6 @@ class _Generator:
                                   '    parts.append(_ZEROS[4]); o += 4']
         self.encode_lines.append('parts.append(b); o += len(b)')
         return variable
-
-
-# --- the nodes' endpoints -------------------------------------------------------------
-_TYPED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def enabled() -> bool:
-    """Whether :func:`install` moves endpoints to these codecs (``$DUALARM_CDR`` not rclpy)."""
-    value = os.environ.get(CDR_VARIABLE, '') or 'python'
-    if value not in ('python', 'rclpy'):
-        raise ValueError(f"{CDR_VARIABLE} must be 'python' or 'rclpy', got {value!r}")
-    return value == 'python'
-
-
-def install(node) -> list[str]:
-    """Move ``node``'s publishers and subscriptions of covered types to CDR bytes.
-
-    Call once the node made its endpoints, before it spins (a subscription is recreated:
-    same topic, QoS and callback group). Its callbacks get the same messages, its
-    publishers take the same messages (and bytes, as before). Returns the topics moved.
-    """
-    if not enabled():
-        return []
-    from rclpy.subscription import Subscription
-
-    moved = []
-    for subscription in list(node.subscriptions):
-        codec = None if subscription.raw or subscription._callback_type != \
-            Subscription.CallbackType.MessageOnly else codec_for(subscription.msg_type)
-        if codec is None:
-            continue
-        callback = subscription.callback
-        replacement = node.create_subscription(
-            subscription.msg_type, subscription.topic_name,
-            _decoding_callback(callback, codec, subscription.topic_name, node.get_logger()),
-            subscription.qos_profile, callback_group=subscription.callback_group, raw=True)
-        _TYPED[replacement] = callback
-        node.destroy_subscription(subscription)
-        moved.append(replacement.topic_name)
-    for publisher in node.publishers:
-        codec = codec_for(publisher.msg_type)
-        if codec is None:
-            continue
-        publisher.publish = _encoding_publish(publisher.publish, codec)
-        moved.append(publisher.topic_name)
-    return sorted(set(moved))
-
-
-def _decoding_callback(callback: Callable, codec: Codec, topic: str, logger) -> Callable:
-    """Return the raw callback that decodes for ``callback``.
-
-    Bytes that do not decode are dropped with an error (throttled), as a typed subscription
-    drops them (silently), so that a writer of broken bytes cannot stop the node.
-    """
-    decode, name = codec.decode, codec.msg_type.__name__
-
-    def decoding_callback(data: bytes) -> None:
-        try:
-            msg = decode(data)
-        except Exception as error:      # noqa: BLE001 - any broken message is dropped
-            logger.error(f'{topic}: dropped {len(data)} bytes that are no {name}: {error}',
-                         throttle_duration_sec=1.0)
-            return
-        callback(msg)
-
-    return decoding_callback
-
-
-def _encoding_publish(publish: Callable, codec: Codec) -> Callable:
-    encode, msg_type = codec.encode, codec.msg_type
-
-    def encoding_publish(msg) -> None:
-        publish(encode(msg) if type(msg) is msg_type else msg)
-
-    return encoding_publish
-
-
-def typed_callback(subscription) -> Callable | None:
-    """Return the message callback of a subscription :func:`install` made raw, else None."""
-    return _TYPED.get(subscription)
 
 
 def serialize(msg) -> bytes:

@@ -14,8 +14,8 @@ among the given nodes, as rclcpp's intra-process manager does:
   process's spin loop, calls their callbacks in publishing order. So a node must not change
   a message after publishing it: the cell's nodes build a new one each time;
 - a raw subscription (a recorder's) gets the message serialized, once per message (by
-  :mod:`cdr` where it has a codec); one that :func:`cdr.install` made raw for DDS gets the
-  message itself, as its node's callback was written to;
+  :mod:`cdr` where it has a codec); one that :func:`cdr_endpoints.install` made raw for
+  DDS gets the message itself, as its node's callback was written to;
 - each subscription keeps at most its QoS depth of messages not yet delivered (KEEP_LAST:
   the oldest is dropped, as DDS would);
 - a subscription or publisher one of these nodes creates later (a recorder subscribes to
@@ -48,7 +48,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.subscription import Subscription
 
-from dualarm_control.nodes import cdr
+from dualarm_control.nodes import cdr, cdr_endpoints
 
 CHECK_EVERY = 16    # deliveries between two looks at the clock in drain()
 MATCH_CHECK_PERIOD = 0.05   # [s] wall time between two looks at a publisher's DDS readers
@@ -141,7 +141,7 @@ class IntraProcessBus:
     @staticmethod
     def _add_sink(topic: _Topic, node: Node, subscription: Subscription) -> None:
         depth = subscription.qos_profile.depth or None
-        typed = cdr.typed_callback(subscription)      # made raw for DDS by cdr.install
+        typed = cdr_endpoints.typed_callback(subscription)     # made raw for DDS by install
         topic.sinks.append(_Sink(typed, False, deque(maxlen=depth)) if typed is not None
                            else _Sink(subscription.callback, bool(subscription.raw),
                                       deque(maxlen=depth)))

@@ -30,7 +30,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from dualarm_control.nodes import cdr, scheduling
+from dualarm_control.nodes import cdr_endpoints, scheduling
 from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
 
 EXECUTORS = ('events', 'single')
@@ -135,7 +135,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
         rclpy.logging.get_logger(name).fatal(str(error))
         rclpy.try_shutdown()
         sys.exit(2)
-    moved = cdr.install(node)
+    moved = cdr_endpoints.install(node)
     node.get_logger().debug(f"CDR in Python on {', '.join(moved) or 'no topic'}")
     executor = make_executor()
     try:

@@ -21,7 +21,7 @@ def compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
     """
     import rclpy
 
-    from dualarm_control.nodes import cdr
+    from dualarm_control.nodes import cdr_endpoints
     from dualarm_control.nodes.compensation_supervisor import CompensationSupervisor
     from dualarm_control.nodes.follower_force_controller import FollowerForceController
     from dualarm_control.nodes.intra_process import IntraProcessBus
@@ -39,7 +39,7 @@ def compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
             rclpy.parameter.Parameter('run_file', rclpy.Parameter.Type.STRING,
                                       str(described))]))
     for node in nodes:
-        cdr.install(node)       # what stays on DDS (readers in other processes, latched)
+        cdr_endpoints.install(node)       # what stays on DDS (readers in other processes, latched)
     if os.environ.get(INTRA_PROCESS_VARIABLE, '') != 'off':
         monitor.bus = IntraProcessBus()
         monitor.bus.take_over([monitor.node] + nodes)
