@@ -20,17 +20,11 @@ SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'ur5_pai
 def test_every_key_of_the_scenario_is_one_its_node_declares():
     """A misspelled key would be dropped by rclpy without a word: check them all here."""
     from dualarm_control.config import load_parameters_file, resolve
-    from dualarm_control.nodes.compensation_supervisor import supervisor_parameters
-    from dualarm_control.nodes.follower_force_controller import FOLLOWER_PARAMETERS
-    from dualarm_control.nodes.leader_position_controller import LEADER_PARAMETERS
-    from dualarm_control.nodes.load_estimator import estimator_parameters
-    from dualarm_sim.nodes.plant_simulator import SIMULATOR_PARAMETERS
+    from dualarm_control.scenario_check import node_parameters
 
-    for node, specs in (('plant_simulator', SIMULATOR_PARAMETERS),
-                        ('leader_position_controller', LEADER_PARAMETERS),
-                        ('follower_force_controller', FOLLOWER_PARAMETERS),
-                        ('compensation_supervisor', supervisor_parameters()),
-                        ('load_estimator', estimator_parameters())):
+    for node in ('plant_simulator', 'leader_position_controller', 'follower_force_controller',
+                 'compensation_supervisor', 'load_estimator'):
+        specs = node_parameters()[node]          # what the node declares
         section = load_parameters_file(SCENARIO, node)
         assert section, node
         resolve(specs, section)           # ConfigError naming an unknown or refused key
