@@ -57,11 +57,9 @@ class EstimationStream:
         (lq, lqd), (fq, fqd) = inputs['leader_state'], inputs['follower_state']
         self.estimator.add(Sample(stamp_ns, lq, lqd, fq, fqd, inputs['leader_wrench'],
                                   inputs['follower_wrench']))
-        due = self._next is None or stamp_ns >= self._next
-        if due:
-            self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
-        if not due:
-            return None
+        if self._next is not None and stamp_ns < self._next:
+            return None                             # not due
+        self._next = (stamp_ns // self.period_ns + 1) * self.period_ns
         ready = self.estimator.estimate()
         self._returned = ready.samples
         return ready
