@@ -1,4 +1,4 @@
-"""MCAP bags in the rosbag2 ``ros2`` profile: write, describe, read (mcap only, no ROS).
+"""MCAP bags in the rosbag2 ``ros2`` profile: write, describe, read (mcap, no rclpy).
 
 What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
 
@@ -28,7 +28,8 @@ A bag is a folder as rosbag2 writes it (``run/`` holding ``run_0.mcap`` and
 with metadata.yaml beside it; the readers take either (:func:`bag_file`).
 
 The .msg texts come from the installed packages (``share/<pkg>/msg/<Name>.msg`` on
-AMENT_PREFIX_PATH), as the ROS 2 wheels and a system ROS install them.
+AMENT_PREFIX_PATH), as the ROS 2 wheels and a system ROS install them; their dependencies
+are found by rosidl_adapter's .msg parser.
 """
 
 from __future__ import annotations
@@ -44,9 +45,8 @@ from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+from rosidl_adapter.parser import parse_message_string
 
-PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
-              'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
 SEPARATOR = '=' * 80
 DEFAULT_QOS = ('- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n'
                '  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n'
@@ -132,21 +132,14 @@ def _split(type_name: str) -> tuple[str, str]:
     raise ValueError(f'not a message type name: {type_name!r}')
 
 
-def _field_types(text: str, package: str) -> list[str]:
-    """Return the complex field types of a .msg text, as 'pkg/Name'."""
-    types = []
-    for line in text.splitlines():
-        line = line.split('#', 1)[0].strip()
-        if not line or '=' in line.split()[0] or len(line.split()) < 2:
-            continue
-        if re.match(r'^\S+\s+[A-Z_0-9]+\s*=', line):      # a constant
-            continue
-        base = re.sub(r'\[.*?\]$', '', line.split()[0])
-        base = re.sub(r'<=\d+$', '', base)
-        if base in PRIMITIVES:
-            continue
-        types.append(base if '/' in base else f'{package}/{base}')
-    return types
+def _field_types(text: str, package: str, name: str) -> list[str]:
+    """Return the complex field types of ``package/name``'s .msg ``text``, as 'pkg/Name'.
+
+    The text is read by rosidl_adapter's parser, the one rosidl's generators use.
+    """
+    spec = parse_message_string(package, name, text)
+    return [f'{field.type.pkg_name}/{field.type.type}' for field in spec.fields
+            if not field.type.is_primitive_type()]
 
 
 def msg_definition(type_name: str) -> str:
@@ -154,7 +147,7 @@ def msg_definition(type_name: str) -> str:
     package, name = _split(type_name)
     root = _msg_file(package, name).read_text()
     parts, seen = [root.rstrip('\n')], {f'{package}/{name}'}
-    queue = _field_types(root, package)
+    queue = _field_types(root, package, name)
     while queue:
         dependency = queue.pop(0)
         if dependency in seen:
@@ -163,7 +156,7 @@ def msg_definition(type_name: str) -> str:
         dep_package, dep_name = _split(dependency)
         text = _msg_file(dep_package, dep_name).read_text()
         parts.append(f'{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{text.rstrip(chr(10))}')
-        queue.extend(_field_types(text, dep_package))
+        queue.extend(_field_types(text, dep_package, dep_name))
     return '\n'.join(parts) + '\n'
 
 
