@@ -16,7 +16,7 @@ def test_gain_is_above_one_when_the_piece_helps_either_way_a_figure_points():
 
 def test_every_piece_can_be_turned_off_and_has_a_figure_a_user_sees():
     for piece in PIECES:
-        assert piece.off_env or piece.off_options, piece.name
+        assert piece.off_env, piece.name
         assert piece.figures, piece.name
         assert all(f.name.startswith(('lockstep_', 'realtime_')) for f in piece.figures)
 

@@ -20,7 +20,7 @@ pay, and were removed (docs/performance.md).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 from dualarm_sim.benchmarks.baseline_checkout import Checkout
@@ -41,12 +41,11 @@ class Figure:
 
 @dataclass(frozen=True)
 class Piece:
-    """A piece of infrastructure, its figures, and how to turn it off."""
+    """A piece of infrastructure, its figures, and the environment that turns it off."""
 
     name: str
     figures: tuple[Figure, ...]
-    off_env: dict[str, str] = field(default_factory=dict)
-    off_options: tuple[str, ...] = ()
+    off_env: dict[str, str]
 
 
 LOCKSTEP_PROCESSES = ('lockstep_processes_rtf', (), 'rtf', True)
@@ -101,7 +100,7 @@ def piece_figures(piece: Piece, duration: float, repeats: int, env: dict[str, st
         kept = reports[options] = {'on': [], 'off': []}
         for _ in range(repeats):
             kept['on'].append(run_cell(base, env, checkout))
-            kept['off'].append(run_cell([*base, *piece.off_options], off_env, checkout))
+            kept['off'].append(run_cell(base, off_env, checkout))
     result: dict = {'figures': {}}
     for figure in piece.figures:
         read = realtime_figures if '--realtime' in figure.options else lockstep_figures
