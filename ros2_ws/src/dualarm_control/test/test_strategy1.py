@@ -9,7 +9,6 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.arm_model import load_arm
 from dualarm_control.compensation import SaturationCompensation
 from dualarm_control.distribution.known_load_strategy import KnownLoadStrategy
 from dualarm_control.distribution.load_sharing import KnownLoad, LoadSharing
@@ -18,24 +17,19 @@ from dualarm_control.position_control import DELTA_PAPER, LeaderController
 from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
 from dualarm_control.trajectory import JointSample
 from dualarm_sim.closed_loop import run_scenario, scenario_values
-from dualarm_sim.plant import DualArmPlant
 
 SCENARIOS = Path(__file__).resolve().parents[1] / 'scenarios'
 
 
-@pytest.fixture(scope='module')
-def cell():
+@pytest.fixture
+def cell(held_cell):
     """The default cell (8 kg bar, gravity) at rest in its start pose, and its true load."""
-    plant = DualArmPlant()
-    plant.reset()
+    plant, leader, follower = held_cell
     config = plant.config
     graspMload = config.loadMfollower_grasp.inverse()
     inertia = graspMload.rotation @ np.asarray(config.load.inertia) @ graspMload.rotation.T
     load = KnownLoad(config.load.mass, graspMload.translation, inertia)
-    arms = [load_arm('puma560', f'{role}_', base_placement=base, gravity=config.gravity)
-            for role, base in (('leader', config.leader_base),
-                               ('follower', config.follower_base))]
-    return plant, load, arms
+    return plant, load, (leader, follower)
 
 
 def test_in_frame_undoes_about_origin_and_matches_pinocchio():

@@ -4,24 +4,16 @@ import numpy as np
 from numpy.testing import assert_array_equal
 import pytest
 
-from dualarm_control.arm_model import load_arm
 from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
 from dualarm_control.supervisor_exchange import STEP_INPUTS, SupervisorExchange
-from dualarm_sim.plant import DualArmPlant
 
 PERIOD_NS = 1_000_000
 
 
-@pytest.fixture(scope='module')
-def cell():
+@pytest.fixture
+def cell(held_cell):
     """Both arms' models and the inputs of a cell held at rest (the default plant)."""
-    plant = DualArmPlant()
-    plant.reset()
-    config = plant.config
-    leader, follower = (load_arm('puma560', f'{role}_', base_placement=base,
-                                 gravity=config.gravity)
-                        for role, base in (('leader', config.leader_base),
-                                           ('follower', config.follower_base)))
+    plant, leader, follower = held_cell
     hold = plant.holding_torques()
     state = plant.step(hold['leader'], hold['follower'])
     l_arm, f_arm = state.arms['leader'], state.arms['follower']

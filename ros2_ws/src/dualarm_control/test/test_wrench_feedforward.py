@@ -8,7 +8,6 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.arm_model import load_arm
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.supervisor import (
     LowPass,
@@ -18,7 +17,6 @@ from dualarm_control.supervisor import (
     on_load,
 )
 from dualarm_sim.closed_loop import run_scenario, scenario_values
-from dualarm_sim.plant import DualArmPlant
 
 SCENARIOS = Path(__file__).resolve().parents[1] / 'scenarios'
 
@@ -33,16 +31,12 @@ def test_a_reading_turns_into_the_opposite_wrench_on_the_load_about_the_world_or
     assert_allclose(wrench, np.concatenate([force, torque]), atol=1e-12)
 
 
-def test_the_two_readings_of_a_held_load_are_its_weight_and_the_follower_gets_its_share():
+def test_the_two_readings_of_a_held_load_are_its_weight_and_the_follower_gets_its_share(
+        held_cell):
     """The default cell held at rest: the arms' wrenches on the bar sum to -m g (up), with
     the moment of the weight about the origin; the follower is asked for its share."""
-    plant = DualArmPlant()
-    plant.reset()
+    plant, leader, follower = held_cell
     config = plant.config
-    leader, follower = (load_arm('puma560', f'{role}_', base_placement=base,
-                                 gravity=config.gravity)
-                        for role, base in (('leader', config.leader_base),
-                                           ('follower', config.follower_base)))
     hold = plant.holding_torques()               # the chain at rest, the bar's weight shared
     for _ in range(50):                          # the sensors' filters settle
         state = plant.step(hold['leader'], hold['follower'])
