@@ -9,7 +9,7 @@ scenario file, the supervisor's strategies and the estimator included.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +32,6 @@ from dualarm_control.estimation.online_estimator import estimator_from_parameter
 from dualarm_control.exchange import (
     DEFAULT_CONTROL_PERIOD,
     SUPERVISOR_INPUT_DEPTH,
-    CommandChoice,
     PreviousStepInput,
     StepPeriod,
     to_nanoseconds,
@@ -47,9 +46,8 @@ from dualarm_control.supervisor import (
 )
 from dualarm_control.trajectory import check_duration, trajectory_from_parameters
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
-from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import DualArmPlant, PlantConfig, PlantState
-from dualarm_sim.safety import References, SafetyMonitor
+from dualarm_sim.plant_stepping import PlantStepping
 from dualarm_sim.simulator_parameters import simulator_settings
 from dualarm_sim.timing import TimingModel
 
@@ -169,12 +167,6 @@ class _Cell:
         self.follower_period = StepPeriod(self.period)
         self.timeouts = {'leader': float(leader_values['feedforward_timeout']),
                          'follower': float(follower_values['compensation_timeout'])}
-        self.plant = DualArmPlant(plant_settings.plant)
-        self.plant.reset(np.asarray(plant_settings.leader_initial_q, dtype=float))
-        arms = self.plant.arms
-        self.drives = HoldingDrives(arms, plant_settings.hold)
-        self.safety = SafetyMonitor(plant_settings.safety, arms['leader'],
-                                    {role: arms[role].torque_limits for role in ROLES})
 
 
 def run_scenario(values: Mapping[str, Mapping[str, Any]], duration: float | None = None,
@@ -214,18 +206,24 @@ def run_scenario(values: Mapping[str, Mapping[str, Any]], duration: float | None
 
 
 class _Run:
-    """One run of a :class:`_Cell`: events in wall-time order (see run_scenario)."""
+    """One run of a :class:`_Cell`: events in wall-time order (see run_scenario).
+
+    The plant is stepped by the plant node's core (:class:`PlantStepping`) at the events'
+    wall times.
+    """
 
     def __init__(self, cell: _Cell, timing: TimingModel, steps: int, seed: int,
                  on_step: Callable[[StepRecord], None] | None) -> None:
         self.cell, self.steps, self.on_step = cell, steps, on_step
         self.schedule = timing.schedule(steps + 1, seed)
-        self.choice = CommandChoice(ROLES, cell.plant_settings.command_timeout)
+        self.now = 0.0                              # the wall time of the present event
+        # the plant node's core, on this run's wall clock
+        self.stepping = PlantStepping(replace(cell.plant_settings, duration=steps * cell.period),
+                                      clock=lambda: self.now)
         self.inputs = {role: PreviousStepInput(cell.period_ns, cell.timeouts[role], False)
                        for role in ROLES}
-        self.states: dict[int, PlantState] = {0: cell.plant.state}
+        self.states: dict[int, PlantState] = {0: self.stepping.plant.state}
         self.tracking: dict[int, tuple] = {}        # the leader's answer to state k
-        self.references = References()
         self.estimates: list = []                   # returned, not yet offered
         self._estimate_now = None                   # returned at the newest sample
         self.stepped = 0                            # the plant's newest state
@@ -286,7 +284,7 @@ class _Run:
                 self._arrive(kind[:-7], k, when, outputs.pop((kind[:-7], k)))
         _verdict_inputs(self.summary, self.cell)
         self.summary['load_estimate_error'] = _estimate_error(self.summary['final_estimate'],
-                                                              self.cell.plant)
+                                                              self.stepping.plant)
         return self.summary
 
     # --- the nodes ------------------------------------------------------------------------
@@ -366,11 +364,11 @@ class _Run:
         if node == 'leader':
             command, desired = output
             self.tracking[k] = output
-            self.references.add(stamp, desired.q, desired.qd)
-            self.choice.offer('leader', stamp, command.torque, now)
+            self.stepping.references.add(stamp, desired.q, desired.qd)
+            self.stepping.choice.offer('leader', stamp, command.torque, now)
             self.summary['answered']['leader'] += 1
         elif node == 'follower':
-            self.choice.offer('follower', stamp, output.torque, now)
+            self.stepping.choice.offer('follower', stamp, output.torque, now)
             self.summary['answered']['follower'] += 1
         elif output is not None:
             for role, wrench in (('leader', output.leader_wrench),
@@ -379,39 +377,29 @@ class _Run:
 
     # --- the plant --------------------------------------------------------------------
     def _tick(self, k: int, now: float) -> None:
-        """Step the plant from state k-1 to state k at wall time ``now``."""
-        cell, summary = self.cell, self.summary
-        previous = (k - 1) * cell.period_ns
-        state = cell.plant.state
-        commands = {}
-        for role in ROLES:
-            commands[role], kind, _ = self.choice.choose(role, previous, now)
-            if kind == CommandChoice.MISSING:
-                summary['missing'][role] += 1
-            elif kind == CommandChoice.LATE:
-                summary['late'][role] += 1
-        tripped = cell.safety.check(previous * 1e-9, k - 1, state, commands,
-                                    self.references.at(previous))
+        """Step the plant from state k-1 to state k at wall time ``now``, as the node does."""
+        plant, summary = self.stepping, self.summary
+        self.now = now
+        tripped, commands = plant.protect(plant.realtime_commands())
         if tripped is not None:
             summary['protective_stop'] = tripped.as_dict()
-        if cell.safety.tripped:
-            commands = dict.fromkeys(ROLES)
-        efforts, _ = cell.drives.efforts(state, commands)
-        summary['steps_at_limit'] = dict(cell.safety.saturated_steps)
-        self.states[k] = cell.plant.advance(efforts['leader'], efforts['follower'],
-                                            cell.plant_settings.substeps)
+        plant.advance(commands)
+        for role in ROLES:
+            summary['missing'][role] = plant.counters[f'{role}_missed']
+            summary['late'][role] = plant.counters[f'{role}_late']
+        summary['steps_at_limit'] = dict(plant.safety.saturated_steps)
+        self.states[k] = plant.plant.state
         self.stepped = k
         for old in [j for j in self.states if j < k - 64]:
             del self.states[old]
-        stop = cell.safety.stop
-        if stop is not None and k * cell.period >= (
-                stop.time + cell.plant_settings.safety.stop_time - 1e-12):
-            self.finished = True
+        if plant.end() is not None and plant.safety.stop is not None:
+            self.finished = True    # the stop's hold is over (at the duration, late answers
+            #                         to earlier states still come: the events run out)
 
     # --- the summary ------------------------------------------------------------------
     def _counts(self, k: int) -> bool:
         """Whether state k counts in the figures: before a protective stop, if any."""
-        stop = self.cell.safety.stop
+        stop = self.stepping.safety.stop
         return stop is None or k < stop.step
 
     def _leader_figures(self, k: int, command) -> None:
