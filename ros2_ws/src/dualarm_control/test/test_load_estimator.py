@@ -10,6 +10,7 @@ from dualarm_control.config import resolve
 from dualarm_control.estimation.differentiation import savitzky_golay_coefficients
 from dualarm_control.estimation.estimate import Sample
 from dualarm_control.estimation.estimate_status import (
+    COLLECTING,
     CONVERGED,
     FROZEN,
     ILL_CONDITIONED,
@@ -48,13 +49,13 @@ def test_noise_covariance_of_the_combined_wrench_by_monte_carlo():
 @pytest.mark.parametrize('estimate_bias', [False, True])
 def test_noise_free_samples_give_the_10_parameters(estimate_bias):
     bias = np.array([1.0, -2.0, 0.5, 0.1, -0.05, 0.2]) if estimate_bias else np.zeros(6)
-    samples, parameters = synthetic_samples(400, bias=bias)
+    samples, parameters = synthetic_samples(800, bias=bias)
     estimator = LoadEstimator(*arms(), EstimatorSettings(estimate_bias=estimate_bias,
                                                          filter_half_window=3))
     for sample in samples:
         estimator.add(sample)
     estimate = estimator.estimate()
-    assert estimate.samples == 400 - 6
+    assert estimate.samples == 800 - 6
     assert_allclose(estimate.parameters, parameters, rtol=1e-9, atol=1e-9)
     assert_allclose(estimate.bias, bias, atol=1e-8)
     assert_allclose(estimate.mass, MASS, rtol=1e-9)
@@ -63,6 +64,25 @@ def test_noise_free_samples_give_the_10_parameters(estimate_bias):
     assert estimate.status == CONVERGED and estimate.consistent
     assert np.all(estimate.residual_rms < 1e-5)     # sums of squares: sqrt(eps) |y| floor
     assert_allclose(estimator.latest_parameters(), parameters, rtol=1e-9, atol=1e-9)
+
+
+def test_an_estimate_is_not_converged_before_the_drift_check_watched_a_whole_window():
+    """The drift check keeps solutions from min_samples on; until it has kept them over
+    drift_window it cannot see how a transient moves the solution, so the estimate says
+    collecting however small its std (with the check off: converged)."""
+    samples, _ = synthetic_samples(600)
+    watched, unwatched = (LoadEstimator(*arms(), EstimatorSettings(drift_window=window))
+                          for window in (0.5, 0.0))
+    for sample in samples:
+        watched.add(sample)
+        unwatched.add(sample)
+    assert unwatched.estimate().status == CONVERGED
+    early = watched.estimate()
+    assert early.status == COLLECTING and 'drift check' in early.message
+    more, _ = synthetic_samples(800)
+    for sample in more[600:]:
+        watched.add(sample)
+    assert watched.estimate().status == CONVERGED
 
 
 def test_the_kinematics_go_with_the_stamp_of_the_window_centre():

@@ -23,7 +23,8 @@ STATUS_NAMES = {COLLECTING: 'collecting', CONVERGED: 'converged',
 def status_and_message(settings: EstimatorSettings, samples: int, frozen: bool,
                        covariance: Matrix, condition: float, inflation: float,
                        vt: Matrix, parameters: Vector, raw: Vector, consistent: bool,
-                       distance: float, failure: str) -> tuple[int, str]:
+                       distance: float, failure: str, drift_watched: bool = True
+                       ) -> tuple[int, str]:
     """Return the status and message; ``vt``: the column-scaled W's right singular vectors.
 
     Frozen on request; collecting below ``min_samples``; ill-conditioned when the
@@ -32,8 +33,10 @@ def status_and_message(settings: EstimatorSettings, samples: int, frozen: bool,
     ``consistent``: no rigid body has ``raw`` and the nearest L that is lies more than
     ``consistency_gate`` standard deviations away (``distance``, Mahalanobis; nan when
     none was found, for ``failure``); collecting while the mass's relative standard
-    deviation is above ``converged_mass_rel_std``; else converged. ``parameters`` is the L
-    reported: ``raw`` or its projection onto the consistent set.
+    deviation is above ``converged_mass_rel_std``, or while the drift check has not yet
+    watched the solution over a whole ``drift_window`` (``drift_watched`` false: how far a
+    transient moves it is not seen yet); else converged. ``parameters`` is the L reported:
+    ``raw`` or its projection onto the consistent set.
     """
     names = PARAMETER_NAMES + (BIAS_NAMES if settings.estimate_bias else ())
     if frozen:
@@ -65,6 +68,10 @@ def status_and_message(settings: EstimatorSettings, samples: int, frozen: bool,
     if relative > settings.converged_mass_rel_std:
         return COLLECTING, (f'std(m)/m = {relative:.3g} > '
                             f'{settings.converged_mass_rel_std:g}{notes}')
+    if not drift_watched:
+        return COLLECTING, (f'std(m)/m = {relative:.3g}, but the drift check has not yet '
+                            f'watched the solution over drift_window '
+                            f'{settings.drift_window:g} s{notes}')
     return CONVERGED, (f'{samples} samples, condition {condition:.3g}, std(m)/m '
                        f'{relative:.2g}{notes}')
 

@@ -333,7 +333,8 @@ class LoadEstimator:
         parameters = raw if parameters is None else parameters
         status, message = status_and_message(self.settings, samples, frozen, covariance,
                                              condition, inflation, vt, parameters, raw,
-                                             consistent, distance, failure)
+                                             consistent, distance, failure,
+                                             self._drift.watched(stamp))
         mass, com, inertia = float('nan'), np.full(3, np.nan), np.full((3, 3), np.nan)
         if parameters[0] > 0:
             mass, com, inertia = split_parameter_vector(parameters)

@@ -77,7 +77,9 @@ class DriftCheck:
     samples, which the residuals' batch means dilute. So the solution is kept every
     ``window`` / DRIFT_SNAPSHOTS of data (:meth:`keep`), and :meth:`factors` says how much
     each unknown's variance is to grow so that the solution moved by at most ``sigmas`` of
-    its standard deviations from each one kept over the last ``window``.
+    its standard deviations from each one kept over the last ``window``. Until it has kept
+    solutions over a whole ``window`` (:meth:`watched`), it has not seen how the solution
+    moves, and an estimate cannot say its error yet.
     """
 
     def __init__(self, window: float, sigmas: float) -> None:
@@ -85,13 +87,22 @@ class DriftCheck:
         self.window, self.sigmas = window, sigmas
         # (stamp, least-squares solution) every window / DRIFT_SNAPSHOTS of data
         self._snapshots: deque[tuple[int, Vector]] = deque()
+        self._first: int | None = None      # the stamp of the first solution kept [ns]
 
     def keep(self, newest: int, solution: Vector) -> None:
         """Keep the solution at stamp ``newest`` [ns], and those of the last ``window``."""
         self._snapshots.append((newest, solution))
+        if self._first is None:
+            self._first = newest
         oldest = newest - self.window * 1e9
         while self._snapshots and self._snapshots[0][0] < oldest:
             self._snapshots.popleft()
+
+    def watched(self, stamp: int) -> bool:
+        """Whether solutions were kept over a whole ``window`` before ``stamp`` [ns] (or off)."""
+        if self.window <= 0:
+            return True
+        return self._first is not None and stamp - self._first >= self.window * 1e9 - 1
 
     def factors(self, stamp: int, solution: Vector, covariance: Matrix) -> Vector:
         """Return per unknown max(1, max_s (x_j - x_sj)^2 / (k^2 C_jj)) over the snapshots.
