@@ -2,11 +2,13 @@
 
 For a scenario and a strategy: the twin in lockstep (the reference), then under a fitted
 timing model (dualarm_sim/timing.py) with every latency scaled by 0, 0.5, 1, 2, ... (1:
-what the graph showed). A run holds when its leader torque ratio is within RATIO_TOLERANCE
-of lockstep's, its eps within EPS_TOLERANCE of lockstep's plus EPS_ALLOWANCE, and its
-verdict (dualarm_control/verdict.py) is lockstep's. The margin is the largest scale below
-the first that fails, and what that means: the p99 of the leader's latency there;
-:func:`table` renders the sweeps as markdown.
+what the graph showed). A run holds when its leader torque ratio is at most RATIO_TOLERANCE
+over lockstep's, its eps at most EPS_TOLERANCE over lockstep's plus EPS_ALLOWANCE, and its
+verdict (dualarm_control/verdict.py) is lockstep's: the graph's timing may make a run no
+worse than lockstep (better is not a failure: at 4 ms lockstep's fixed one-step delay of
+the supervisor's wrench can ring more than the graph's varied one). The margin is the
+largest scale below the first that fails, and what that means: the p99 of the leader's
+latency there; :func:`table` renders the sweeps as markdown.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def figures(summary: Mapping[str, Any]) -> dict[str, Any]:
 
 def holds(run: Mapping[str, Any], reference: Mapping[str, Any]) -> bool:
     """Whether a run's figures are within the tolerances of the reference's."""
-    return (abs(run['ratio'] - reference['ratio']) <= RATIO_TOLERANCE * reference['ratio']
+    return (run['ratio'] <= (1.0 + RATIO_TOLERANCE) * reference['ratio']
             and run['eps_m'] <= (1.0 + EPS_TOLERANCE) * reference['eps_m'] + EPS_ALLOWANCE
             and run['verdict'] == reference['verdict'])
 
@@ -65,8 +67,9 @@ def table(results: list[dict], model: TimingModel) -> str:
     """Return the markdown table of the sweeps."""
     p99 = model.leader.percentile(99) * 1e3
     lines = [f"Timing model: {model.source}; the leader's latency p99 at 1x: {p99:.2f} ms. "
-             f'Holds: ratio within {RATIO_TOLERANCE:.0%}, eps within {EPS_TOLERANCE:.0%} + '
-             f"{EPS_ALLOWANCE * 1e3:g} mm, and lockstep's verdict, for both seeds.", '',
+             f"Holds: ratio at most {RATIO_TOLERANCE:.0%} over lockstep's, eps at most "
+             f"{EPS_TOLERANCE:.0%} + {EPS_ALLOWANCE * 1e3:g} mm over, and lockstep's verdict, "
+             'for both seeds.', '',
              '| scenario | strategy | lockstep: ratio; eps; verdict | at 1x: ratio; eps; late '
              '(L/F) | holds to | first fails at |', '|---|---|---|---|---|---|']
     for r in results:

@@ -82,6 +82,15 @@ def test_under_the_graphs_timing_the_twin_keeps_locksteps_figures(model, scenari
     assert sum(realtime['late'].values()) > 0            # the timing did act
 
 
+def test_a_run_holds_unless_it_is_worse_than_lockstep():
+    reference = {'ratio': 0.7, 'eps_m': 2e-4, 'verdict': 'degraded'}
+    assert holds({'ratio': 0.5, 'eps_m': 1e-4, 'verdict': 'degraded'}, reference)
+    assert holds({'ratio': 0.76, 'eps_m': 2.3e-4, 'verdict': 'degraded'}, reference)
+    assert not holds({'ratio': 0.78, 'eps_m': 2e-4, 'verdict': 'degraded'}, reference)
+    assert not holds({'ratio': 0.7, 'eps_m': 2.5e-4, 'verdict': 'degraded'}, reference)
+    assert not holds({'ratio': 0.5, 'eps_m': 1e-4, 'verdict': 'within_bounds'}, reference)
+
+
 def test_answers_far_later_than_measured_end_in_the_protective_stop(model):
     values = scenario_values(scenario_path('lift_and_carry'))
     summary = run_scenario(values, strategy='force_compensation', control_period=PERIOD,
