@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from dualarm_control.bag import bag_file
+from dualarm_control.position_control import DELTA_PAPER
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -67,23 +68,27 @@ LIFT = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'lift_and_ca
 def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(tmp_path):
     """The issue's case: 8 kg with gravity along the transport, no leader joint at a limit.
 
-    The full 3.9 s path runs in-process for all three strategies; the graph runs its first
-    2 s (the estimate is taken at 1.85 s) and must match the in-process twin to the bit.
+    The scenario's whole run goes in-process for Strategy 1 and the leader alone; the graph
+    runs its first 2 s (the estimate is taken at 1.45 s) and must match the in-process twin
+    to the bit. Lifted off its fixture with the wrists' measured weight fed forward, eps
+    stays within issue 19's 3 delta, and within delta once the load is known.
     """
     values = scenario_values(LIFT)
     alone = run_scenario(values, strategy='none')
     shared = run_scenario(values, strategy='load_estimation')
     assert alone['leader_torque_over_limit_max'] > 1.0          # joint 5 past 19 N m
     assert shared['leader_torque_over_limit_max'] < 0.9
+    assert shared['leader_position_error_max_m'] <= 3 * DELTA_PAPER
+    assert shared['leader_position_error_max_m_load_known'] <= 1.1 * DELTA_PAPER
     # the leader's smooth path (no ringing of the chain) identifies all ten parameters at
-    # about 1.9 s: the graph's 2 s run sees the estimate arrive and the handover begin
+    # about 1.45 s: the graph's 2 s run sees the estimate arrive and the handover begin
     assert shared['load_known_at_s'] is not None and shared['load_known_at_s'] < 2.0
     assert abs(shared['final_estimate'].mass - 8.0) < 0.04
     result = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--scenario', str(LIFT),
          '--strategy', 'load_estimation', '--duration', '2.0', '--report', str(tmp_path)],
         capture_output=True, text=True, timeout=600)
-    # the leader's error passes delta by 16 times while the bar is lifted: the run is
+    # the leader's error passes delta (1.9 times) while the bar is lifted: the run is
     # degraded (exit 3), as its twin says
     assert result.returncode == 3, result.stdout + result.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
@@ -92,6 +97,7 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     assert report['verdict'] == twin['verdict'] and twin['verdict']['verdict'] == 'degraded'
     assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
     assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']
+    assert report['leader_position_error_max_m'] <= 3 * DELTA_PAPER
 
     # every converged estimate the graph published knows its mass's error (issue 19, item 5)
     converged = []

@@ -12,6 +12,8 @@ import sys
 
 import numpy as np
 
+from dualarm_control.position_control import DELTA_PAPER
+
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'ur5_pair.yaml'
@@ -69,8 +71,8 @@ def test_the_ur5_pair_runs_stably_and_the_load_is_identified(tmp_path):
     result = subprocess.run([sys.executable, str(SCRIPT), '--scenario', 'ur5_pair',
                              '--duration', '2', '--no-record', '--report', str(tmp_path)],
                             capture_output=True, text=True, timeout=300)
-    # the leader's error passes delta (the 0.1 mm of the paper's PUMA) while the follower
-    # takes the unknown bar over: a true run, and a degraded one (exit 3)
+    # the leader's error passes delta (the 0.1 mm of the paper's PUMA) while the bar comes
+    # off its fixture: a true run, and a degraded one (exit 3)
     assert result.returncode == 3, result.stdout + result.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
     assert report['ok'] and report['failure'] is None
@@ -85,16 +87,18 @@ def test_the_ur5_pair_runs_stably_and_the_load_is_identified(tmp_path):
     assert report['plant_status']['finished'], report['plant_status']
     assert not any(counters[f'{role}_{kind}'] for role in ('leader', 'follower')
                    for kind in ('rejected', 'missed', 'late')), counters
-    # the leader sags under the unknown bar (1.80 mm at 0.07 s) until the follower takes over
-    assert report['leader_position_error_max_m'] < 2e-3
-    assert report['leader_torque_over_limit_max'] < 0.5            # measured 0.28
+    # lifted off its fixture with the wrists' measured weight fed forward, the leader's error
+    # stays within issue 19's 3 delta (measured 0.243 mm, 2.4 delta, at 0.58 s)
+    assert report['leader_position_error_max_m'] <= 3 * DELTA_PAPER
+    assert report['leader_torque_over_limit_max'] < 0.5            # measured 0.26
     assert report['leader_steps_at_torque_limit'] == 0
-    # the estimate after 2 s of excitation, noisy and offset sensors: the issue's targets
-    # (mass 0.5 %, CoM 2 mm, inertia 5 %); measured 0.05 %, 0.21 mm, 1.1 %
+    # the estimate after 1.4 s of excitation (from 0.6 s, the fixture let go), noisy and
+    # offset sensors: the issue's targets (mass 0.5 %, CoM 2 mm, inertia 5 %); measured
+    # 0.13 %, 0.13 mm, 2.3 %
     estimate, truth = report['load_estimate'], report['load_truth']
     assert truth['mass_kg'] == 2.5 and estimate['frame_id'] == truth['frame_id']
-    # 1896 when it kept up; nothing waits for the estimator, so under load it may lose some
-    assert estimate['samples'] >= 1800
+    # 1296 when it kept up; nothing waits for the estimator, so under load it may lose some
+    assert estimate['samples'] >= 1200
     assert 'converged' in result.stdout
     errors = report['load_estimate_error']
     assert errors['mass_rel'] < 5e-3, errors

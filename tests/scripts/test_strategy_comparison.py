@@ -16,9 +16,10 @@ from dualarm_sim.comparison import SCENARIOS, STRATEGIES, Row, compare, table
 ROOT = Path(__file__).resolve().parents[2]
 JSON = ROOT / 'docs' / 'strategies.json'
 BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'
-# the cheapest row of each kind: a strategy with gravity, and the paper's Strategy 2
-RECOMPUTED = (('lift_and_carry', 'wrench_feedforward'), ('paper_section4', 'force_compensation'),
-              ('light_load', 'load_estimation'))
+# the cheapest row of each kind: the baseline with gravity, Strategy 2 with the measured
+# weight, the paper's Strategy 2, Strategy 1
+RECOMPUTED = (('lift_and_carry', 'wrench_feedforward'), ('heavy_gravity', 'force_compensation'),
+              ('paper_section4', 'force_compensation'), ('light_load', 'load_estimation'))
 
 
 def _rows() -> list[Row]:

@@ -87,8 +87,8 @@ class SupervisorSettings:
     feedforward_share: float = 0.5
     feedforward_filter: float = 0.05
     measured_gravity: bool = False
-    measured_gravity_time: float = 0.02
-    measured_gravity_acceleration: bool = False
+    measured_gravity_time: float = 0.05
+    measured_gravity_acceleration: bool = True
     internal_wrench: tuple[float, ...] = (0.0,) * 6
 
     def __post_init__(self) -> None:
@@ -328,14 +328,16 @@ def supervisor_parameters():
                       "force_compensation (direction 'saturation') and load_estimation until "
                       "the known load's split is in: the load's weight measured by both "
                       "wrists (measured_gravity.py) shared as feedforward_share says; off: "
-                      'under real timing it diverged (docs/strategies.md) [bool]'),
+                      "the leader's model lacks it until Strategy 2's integral or the "
+                      'estimate carries it (docs/strategies.md) [bool]'),
         ParameterSpec('measured_gravity_time', d.measured_gravity_time,
                       'measured_gravity: time constant of its weighted least squares [s]',
                       1e-3, 100.0),
         ParameterSpec('measured_gravity_acceleration', d.measured_gravity_acceleration,
                       "measured_gravity: fit the weight to the wrists' F0 less what the "
                       "leader's sensor acceleration (its measured joint velocities' "
-                      'difference) explains [bool]'),
+                      "difference) explains; off: the fit takes the arms' own push for "
+                      'weight, which diverged under real timing [bool]'),
         ParameterSpec('internal_wrench', [0.0] * 6,
                       'load_estimation: internal wrench z the leader exerts on the load at its '
                       'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),

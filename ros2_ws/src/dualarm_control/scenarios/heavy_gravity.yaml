@@ -3,8 +3,10 @@
 # path (decelerating into its bounds). The bar starts on a fixture that hands its weight
 # over within 0.5 s, as a cell meets its load (before, its whole weight came on the arms as
 # a step at t = 0). The follower holds on with zero desired wrench, so the leader carries the
-# whole weight, which its own model does not know: its position error grows to millimetres
-# and its wrist joints approach or pass their limits. The load case of the fault tests.
+# whole weight, which its own model does not know: alone (strategy none) its position error
+# grows to millimetres and its wrist joints approach their limits; Strategy 2 with the
+# wrists' measured weight fed forward (measured_gravity) keeps eps within 3 delta. The load
+# case of the fault tests.
 plant_simulator:
   ros__parameters:
     duration: 3.9                     # [s]
@@ -20,6 +22,7 @@ follower_force_controller:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 compensation_supervisor:
   ros__parameters:
+    measured_gravity: true            # the wrists' weight fed forward from the lift-off on
     leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
 load_estimator:

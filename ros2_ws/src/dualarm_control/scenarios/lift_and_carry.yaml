@@ -23,6 +23,7 @@ follower_force_controller:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 compensation_supervisor:
   ros__parameters:
+    measured_gravity: true            # the wrists' weight fed forward from the lift-off on
     leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]   # [N m]
     strategy: load_estimation         # none | force_compensation | load_estimation

@@ -34,6 +34,8 @@ plant_simulator:
     follower_base_xyz: [1.3641498, 0.2183, 0.0]   # [m] twice the CoM's (x, y): symmetric
     follower_base_rpy: [0.0, 0.0, 3.141592653589793]   # [rad] facing the leader
     load_mass: 2.5                    # [kg]
+    load_lift_time: 0.5               # [s] the bar starts on a fixture that lets go within
+                                      # this, as lift_and_carry's does
     load_inertia: [0.0041666667, 0.0, 0.0,
                    0.0, 0.0354166667, 0.0,
                    0.0, 0.0, 0.0354166667]        # [kg m^2] about the CoM: a uniform bar
@@ -71,6 +73,7 @@ follower_force_controller:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 compensation_supervisor:
   ros__parameters:
+    measured_gravity: true            # the wrists' weight fed forward from the lift-off on
     leader_arm: ur5
     leader_base_xyz: [0.0, 0.0, 0.0]              # [m]
     leader_base_rpy: [0.0, 0.0, 0.0]              # [rad]
@@ -95,5 +98,6 @@ load_estimator:
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
                                       # its period (docs/strategies.md, Alignment)
     estimate_bias: true               # the sensors were zeroed with the load held
+    start_time: 0.6                   # [s] after the fixture let go
     leader_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]    # [N, N m]
     follower_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N m]

@@ -61,24 +61,10 @@ def _lift(measured_gravity: bool):
     return values
 
 
-@pytest.mark.parametrize('strategy', ['force_compensation', 'load_estimation'])
-def test_with_the_measured_weight_the_lifted_bar_stays_within_three_delta(strategy):
-    """Issue 19's bound in lockstep at 1 ms: eps <= 3 delta from the first step, <= delta
-    once the load is known, no torque past a limit (lift_and_carry, 6 s, the twin). Not
-    the default: under the graph's timing at 4 ms it diverged (docs/strategies.md)."""
-    summary = run_scenario(_lift(True), strategy=strategy)
-    assert summary['leader_position_error_max_m'] <= 3 * DELTA_PAPER
-    assert summary['leader_torque_over_limit_max'] <= 1.0
-    assert summary['follower_torque_over_limit_max'] <= 1.0
-    assert summary['steps_at_limit'] == {'leader': 0, 'follower': 0}
-    if strategy == 'load_estimation':
-        assert summary['load_known_at_s'] is not None
-        assert summary['leader_position_error_max_m_load_known'] <= DELTA_PAPER
-
-
 def test_without_the_measured_weight_strategy_2_holds_the_lifted_bar_at_14_delta():
-    """What the measured weight buys: off (the default), the follower meets its capacity at
-    about 0.4 s carrying all the leader's model lacks, and eps stays at 13-14 delta for 2 s."""
+    """What the measured weight buys (on by default; with it the lift stays within 3 delta:
+    dualarm_sim/test/test_lift_off.py): off, the follower meets its capacity at about 0.4 s
+    carrying all the leader's model lacks, and eps stays at 13-14 delta for 2 s."""
     summary = run_scenario(_lift(False), strategy='force_compensation')
     assert summary['leader_position_error_max_m'] > 10 * DELTA_PAPER
     assert summary['follower_torque_over_limit_max'] > 0.89
@@ -103,13 +89,12 @@ def test_with_the_sensor_s_acceleration_an_accelerating_load_gives_its_weight_al
 def test_with_the_acceleration_the_lift_holds_three_times_the_graph_s_latencies():
     """Under the 250 Hz graph's timing model with every latency tripled (the realtime
     margin's test), the measured weight without the acceleration diverged at 3x (a 12.5 Hz
-    oscillation from 4 s, protective stop); with it, the lifted bar stays within 3 delta."""
+    oscillation from 4 s, protective stop); with it (the default), the lifted bar stays
+    within 3 delta."""
     from dualarm_sim.timing import fitted_model
 
     model = fitted_model()
     values = _lift(True)
-    values['compensation_supervisor'].update(measured_gravity_time=0.05,
-                                             measured_gravity_acceleration=True)
     summary = run_scenario(values, strategy='force_compensation',
                            control_period=model.control_period, timing=model.scaled(3.0),
                            seed=0)
