@@ -1,8 +1,8 @@
-"""Issue 19's bound with gravity, by default: a cell meets its load and carries it.
+"""Issue 19's bound with gravity, as the scenarios run: a cell meets its load and carries it.
 
 Each gravity scenario starts with the load on a fixture that lets go within 0.5 s. Under
-Strategies 2 and 1, with the defaults (the wrists' measured weight fed forward,
-``measured_gravity``), the leader's error eps stays within 3 delta from the first step and
+Strategies 2 and 1, with the scenario's own settings (the wrists' measured weight fed
+forward: ``measured_gravity``), the leader's error eps stays within 3 delta from the first step and
 within delta once the load is known, and no drive is asked past its limit: in lockstep (the
 graph's own runs, to the bit) and under the 250 Hz graph's measured timing (the twin's
 model of five processes).
