@@ -7,7 +7,8 @@
                                          [--figures docs/figures]
 
 Runs dualarm_sim.comparison (lockstep, each scenario's own duration: the graph's runs to the
-bit), prints the table, writes the JSON, rewrites the table between the markers
+bit; and each again in the twin under the 250 Hz five-process graph's measured timing, the
+realtime columns), prints the table, writes the JSON, rewrites the table between the markers
 ``<!-- strategies: begin`` ... ``<!-- strategies: end -->`` of each markdown file, and
 draws one figure per scenario (eps and the leader's torque ratio over time, the
 strategies overlaid).

@@ -4,7 +4,9 @@ One row per (scenario, strategy) of :func:`dualarm_sim.closed_loop.run_scenario`
 (the graph's run to the bit): the leader's largest torque over its limits and its steps at
 a limit, eps (Eq. 24) at most and in delta, the time past delta, the follower's largest
 torque ratio, the final estimate's errors (and its mass error in its own reported standard
-deviations, with its status: what a user trusts it by), the verdict.
+deviations, with its status: what a user trusts it by), the verdict; and the same run in
+real time: the twin under the five-process graph's measured timing at 250 Hz
+(:func:`dualarm_sim.timing.fitted_model`, seed 0), its torque ratio, eps and verdict.
 ``scripts/compare_strategies.py`` writes them to docs/strategies.json, the tables of
 docs/strategies.md and the README, and one figure per scenario with the strategies
 overlaid.
@@ -19,9 +21,11 @@ import numpy as np
 
 from dualarm_control.supervisor import STRATEGIES
 from dualarm_sim.closed_loop import run_scenario, scenario_values
+from dualarm_sim.timing import fitted_model
 
 SCENARIOS = ('paper_section4', 'light_load', 'lift_and_carry', 'heavy_gravity', 'ur5_pair',
              'estimation')
+REALTIME_MODEL = 'processes_250hz'   # the realtime columns' timing model
 
 
 @dataclass(frozen=True)
@@ -45,6 +49,9 @@ class Row:
     estimate_status: str | None
     verdict: str
     protective_stop: str | None
+    realtime_leader_ratio_max: float
+    realtime_eps_max_delta: float
+    realtime_verdict: str
 
     def as_dict(self) -> dict[str, Any]:
         """Return the row as JSON-ready data."""
@@ -67,6 +74,9 @@ def compare(scenario: str, strategy: str, path) -> tuple[Row, Series]:
     verdict = summary['verdict']
     errors = summary['load_estimate_error'] or {}
     stop = summary['protective_stop']
+    model = fitted_model(REALTIME_MODEL)
+    realtime = run_scenario(scenario_values(path), strategy=strategy,
+                            control_period=model.control_period, timing=model, seed=0)
     row = Row(
         scenario=scenario, strategy=strategy,
         leader_ratio_max=summary['leader_torque_over_limit_max'],
@@ -81,7 +91,10 @@ def compare(scenario: str, strategy: str, path) -> tuple[Row, Series]:
         estimate_inertia_rel=errors.get('inertia_rel'),
         estimate_mass_error_in_std=errors.get('mass_error_in_std'),
         estimate_status=errors.get('status'),
-        verdict=verdict['verdict'], protective_stop=None if stop is None else stop['reason'])
+        verdict=verdict['verdict'], protective_stop=None if stop is None else stop['reason'],
+        realtime_leader_ratio_max=realtime['leader_torque_over_limit_max'],
+        realtime_eps_max_delta=realtime['verdict']['eps_max_in_delta'],
+        realtime_verdict=realtime['verdict']['verdict'])
     series = Series(np.array([r.time for r in records]),
                     np.array([r.position_error for r in records]),
                     np.array([r.leader_ratio for r in records]))
@@ -92,8 +105,9 @@ def table(rows: list[Row]) -> str:
     """Return the markdown table of ``rows``."""
     lines = ['| scenario | strategy | leader torque / limit, max | leader steps at a limit | '
              'eps max (delta) | time past delta | follower torque / limit | '
-             'estimate: mass; CoM; inertia | mass error / its std; status | verdict |',
-             '|---|---|---|---|---|---|---|---|---|---|']
+             'estimate: mass; CoM; inertia | mass error / its std; status | verdict | '
+             'realtime 250 Hz (twin): torque / limit; eps (delta); verdict |',
+             '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         estimate = ('-' if r.estimate_mass_rel is None else
                     f'{r.estimate_mass_rel * 100:.2f} %; {r.estimate_com_mm:.2f} mm; '
@@ -105,7 +119,9 @@ def table(rows: list[Row]) -> str:
             f'| {r.scenario} | {r.strategy} | {r.leader_ratio_max:.3f} | '
             f'{r.leader_steps_at_limit} | {r.eps_max_m * 1e3:.3f} mm '
             f'({r.eps_max_delta:.1f}) | {r.time_past_delta_s:.3f} s | '
-            f'{r.follower_ratio_max:.3f} | {estimate} | {trust} | {verdict} |')
+            f'{r.follower_ratio_max:.3f} | {estimate} | {trust} | {verdict} | '
+            f'{r.realtime_leader_ratio_max:.3f}; {r.realtime_eps_max_delta:.1f}; '
+            f"{r.realtime_verdict.replace('_', ' ')} |")
     return '\n'.join(lines) + '\n'
 
 
