@@ -282,6 +282,11 @@ class _Run:
                 outputs[(node, k)] = getattr(self, f'_{node}')(k, when)
             elif (kind[:-7], k) in outputs:
                 self._arrive(kind[:-7], k, when, outputs.pop((kind[:-7], k)))
+        counters = self.stepping.counters       # the plant's counts, as /sim/status says
+        for role in ROLES:
+            self.summary['missing'][role] = counters[f'{role}_missed']
+            self.summary['late'][role] = counters[f'{role}_late']
+        self.summary['steps_at_limit'] = dict(self.stepping.safety.saturated_steps)
         _verdict_inputs(self.summary, self.cell)
         self.summary['load_estimate_error'] = _estimate_error(self.summary['final_estimate'],
                                                               self.stepping.plant)
@@ -378,21 +383,17 @@ class _Run:
     # --- the plant --------------------------------------------------------------------
     def _tick(self, k: int, now: float) -> None:
         """Step the plant from state k-1 to state k at wall time ``now``, as the node does."""
-        plant, summary = self.stepping, self.summary
+        stepping = self.stepping
         self.now = now
-        tripped, commands = plant.protect(plant.realtime_commands())
+        tripped, commands = stepping.protect(stepping.realtime_commands())
         if tripped is not None:
-            summary['protective_stop'] = tripped.as_dict()
-        plant.advance(commands)
-        for role in ROLES:
-            summary['missing'][role] = plant.counters[f'{role}_missed']
-            summary['late'][role] = plant.counters[f'{role}_late']
-        summary['steps_at_limit'] = dict(plant.safety.saturated_steps)
-        self.states[k] = plant.plant.state
+            self.summary['protective_stop'] = tripped.as_dict()
+        stepping.advance(commands)
+        self.states[k] = stepping.plant.state
         self.stepped = k
         for old in [j for j in self.states if j < k - 64]:
             del self.states[old]
-        if plant.end() is not None and plant.safety.stop is not None:
+        if stepping.end() is not None and stepping.safety.stop is not None:
             self.finished = True    # the stop's hold is over (at the duration, late answers
             #                         to earlier states still come: the events run out)
 

@@ -23,7 +23,7 @@ STATUS_NAMES = {COLLECTING: 'collecting', CONVERGED: 'converged',
 def status_and_message(settings: EstimatorSettings, samples: int, frozen: bool,
                        covariance: Matrix, condition: float, inflation: float,
                        vt: Matrix, parameters: Vector, raw: Vector, consistent: bool,
-                       distance: float, failure: str, drift_watched: bool = True
+                       distance: float, failure: str, drift_watched: bool
                        ) -> tuple[int, str]:
     """Return the status and message; ``vt``: the column-scaled W's right singular vectors.
 
