@@ -23,6 +23,12 @@ a.g / |g|^2, small where the path's accelerations are small against g, and witho
 there is nothing to fit (A = 0) and nothing is fed forward. h along g is not seen at one
 pose, but neither is its moment: A theta is determined where theta is not (the ridge
 keeps the solve defined).
+
+The weight enters from zero as 1 - exp(-t / time_constant), the share of the fit's
+weighting that data fill, whatever the periods: fed at once, a load held from t = 0 jolted
+the leader (the estimation scenario's joint 5 by 31 rad/s^2 at 2 ms: the first samples'
+fit, its acceleration term the start's own jerk), and the estimator averaged those rows in
+(its Izz 5 std off in every converged estimate).
 """
 
 from __future__ import annotations
@@ -63,6 +69,7 @@ class MeasuredGravity:
         """Forget every sample."""
         self._normal = np.zeros((4, 4))
         self._rhs = np.zeros(4)
+        self._fraction = 0.0        # 1 - exp(-t / time_constant): how much of it is fed
 
     @property
     def active(self) -> bool:
@@ -87,6 +94,7 @@ class MeasuredGravity:
         keep = math.exp(-period / self.time_constant)
         self._normal = keep * self._normal + fitted.T @ fitted
         self._rhs = keep * self._rhs + fitted.T @ np.asarray(measured, dtype=float)
+        self._fraction = keep * self._fraction + (1.0 - keep)
         scale = max(float(np.trace(self._normal)), 1.0)
         theta = np.linalg.solve(self._normal + _RIDGE * scale * np.eye(4), self._rhs)
-        return regressor @ theta
+        return self._fraction * (regressor @ theta)

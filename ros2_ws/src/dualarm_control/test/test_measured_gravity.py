@@ -10,6 +10,7 @@ import pytest
 from dualarm_control.measured_gravity import MeasuredGravity, static_regressor
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_sim.closed_loop import run_scenario, scenario_values
+from dualarm_sim.plant import DualArmPlant
 
 SCENARIOS = Path(__file__).resolve().parents[1] / 'scenarios'
 GRAVITY = np.array([0.0, 0.0, -9.81])
@@ -35,7 +36,7 @@ def test_the_static_regressor_gives_a_held_load_s_wrench():
 def test_the_weight_is_found_within_a_few_time_constants_and_follows_the_pose():
     fit = MeasuredGravity(GRAVITY, 0.02)
     mass, com = 8.0, np.array([0.1, -0.25, 0.05])
-    for k in range(200):                 # 0.2 s of a turning wrist, 10 time constants
+    for k in range(300):                 # 0.3 s of a turning wrist, 15 time constants
         placement = pin.SE3(pin.exp3(np.array([0.3, 0.2, 0.1]) * k * 1e-3),
                             np.array([0.5, 0.1, 0.4]))
         static = fit.update(held_wrench(mass, com, placement), placement, 1e-3)
@@ -44,6 +45,39 @@ def test_the_weight_is_found_within_a_few_time_constants_and_follows_the_pose():
     for _ in range(10):
         static = fit.update(held_wrench(2 * mass, com, placement), placement, 1e-3)
     assert 1.3 * mass * 9.81 < static[2] < 2 * mass * 9.81
+
+
+def test_the_weight_enters_from_zero_over_its_time_constant_however_time_is_cut():
+    placement = pin.SE3(pin.exp3(np.array([0.3, 0.2, 0.1])), np.array([0.5, 0.1, 0.4]))
+    wrench = held_wrench(4.0, [0.0, 0.0, 0.25], placement)
+    for periods in ([1e-3] * 10, [0.5e-3, 2.5e-3, 1e-3, 3e-3, 0.5e-3, 2.5e-3]):
+        fit = MeasuredGravity(GRAVITY, 0.05)
+        for period in periods:
+            static = fit.update(wrench, placement, period)
+        # 10 ms in, 1 - exp(-0.2) of it: no step at the start, whatever the jitter
+        assert_allclose(static, (1.0 - np.exp(-0.2)) * wrench, rtol=1e-6, atol=1e-6)
+
+
+def test_a_held_load_s_start_does_not_jolt_the_leader(monkeypatch):
+    # estimation: the bar is held from t = 0; fed at once, the first samples' fit (its
+    # acceleration term the start's jerk) jolted joint 5 by 31 rad/s^2 at 2 ms
+    accelerations = []
+    step = DualArmPlant.step
+
+    def watched_step(plant, leader, follower):
+        state = step(plant, leader, follower)
+        accelerations.append(np.max(np.abs(state.arms['leader'].qdd)))
+        return state
+    monkeypatch.setattr(DualArmPlant, 'step', watched_step)
+
+    def peak(measured_gravity):
+        values = scenario_values(SCENARIOS / 'estimation.yaml')
+        values['plant_simulator']['duration'] = 0.03
+        values['compensation_supervisor']['measured_gravity'] = measured_gravity
+        accelerations.clear()
+        run_scenario(values)
+        return max(accelerations)
+    assert peak(True) < 1.1 * peak(False)
 
 
 def test_without_gravity_nothing_is_fed_forward():
@@ -74,7 +108,7 @@ def test_with_the_sensor_s_acceleration_an_accelerating_load_gives_its_weight_al
     """F0 = m (a - g) and its moment: given a, the fit finds the weight, not the push."""
     mass, com = 8.0, np.array([0.1, -0.25, 0.05])
     plain, measured = MeasuredGravity(GRAVITY, 0.02), MeasuredGravity(GRAVITY, 0.02)
-    for k in range(200):
+    for k in range(300):                 # 15 time constants: all of the weight is in
         placement = pin.SE3(pin.exp3(np.array([0.3, 0.2, 0.1]) * k * 1e-3),
                             np.array([0.5, 0.1, 0.4]))
         a = np.array([1.5 * np.sin(20e-3 * k), 0.0, 2.0])     # the arms push it up, 2 m/s^2
