@@ -4,7 +4,8 @@ Each published estimate whose status is converged is compared with the plant's t
 its error over its reported standard deviation, per parameter, z = (L - L_true) / std. On
 the noise-free scenarios the error is model error only (the differentiation's, the
 plant's discretisation, a handover's transient), which the std must cover as well as the
-sensor noise of the noisy ones.
+sensor noise of the noisy ones: the residuals' serial correlation, the drift check and the
+solution's sensitivity to the differentiation window (model_sensitivity) are how.
 """
 
 import numpy as np
@@ -18,7 +19,7 @@ from dualarm_sim.simulator_parameters import simulator_settings
 
 RUNS = (('paper_section4', 0), ('light_load', 0), ('lift_and_carry', 0),
         ('heavy_gravity', 0), ('ur5_pair', 0), ('ur5_pair', 1), ('estimation', 0),
-        ('estimation', 1))
+        ('estimation', 1), ('identification', 0), ('identification', 1))
 
 
 def converged_z(name, seed, estimator=None):
@@ -51,7 +52,7 @@ def test_95_percent_of_the_converged_parameters_are_within_three(z_of_runs):
     assert np.mean(pooled <= 3.0) >= 0.95
     # and the std is not just wide: over the noisy runs the errors are about one std
     noisy = np.concatenate([z for (name, _), z in z_of_runs.items()
-                            if name in ('ur5_pair', 'estimation')])
+                            if name in ('ur5_pair', 'estimation', 'identification')])
     assert 0.5 < np.sqrt(np.mean(np.square(noisy))) < 1.5
 
 
@@ -60,4 +61,12 @@ def test_the_handover_transient_is_covered_by_the_drift_check():
     # back onto the path (50x the path's jerk); the estimate moves by 1.5e-3 of the mass
     # within 0.3 s, more than batch means of the ring's residuals see
     without, _ = converged_z('lift_and_carry', 0, {'drift_window': 0.0})
+    assert np.max(np.abs(without[:, 0])) > 3.0
+
+
+def test_the_differentiation_s_model_error_is_covered_by_its_sensitivity():
+    # identification: over its Fourier path the sensors' offsets are nearly collinear with
+    # the mass, and the Savitzky-Golay window's error (1e-3 of the 2e-3 kg, noise-free)
+    # reaches it; the residuals cannot show what the columns absorb
+    without, _ = converged_z('identification', 0, {'model_sensitivity': False})
     assert np.max(np.abs(without[:, 0])) > 3.0

@@ -33,6 +33,8 @@ class EstimatorSettings:
     outlier_gate: float = 50.0             # chi-square (6 dof) above: an outlier [1]
     drift_window: float = 0.5              # the solution's moves over this back [s]; 0: off
     drift_sigmas: float = 2.0              # ... are at most this many std [1]
+    model_sensitivity: bool = True         # add the solution's move to the window of h - 1
+                                           # to the covariance (model_sensitivity.py)
 
     def __post_init__(self) -> None:
         """Refuse settings the estimator cannot run with, naming the field."""
@@ -136,6 +138,10 @@ def estimator_parameters():
         ParameterSpec('drift_sigmas', default.drift_sigmas,
                       'the largest move over drift_window, in standard deviations [1]',
                       1e-6, 1e6),
+        ParameterSpec('model_sensitivity', default.model_sensitivity,
+                      "add to the covariance the solution's first-order move were the "
+                      'accelerations differentiated over the window of filter_half_window - 1 '
+                      '(a model error the residuals cannot show) [bool]'),
         ParameterSpec('publish_period', 0.1,
                       'publish /load_estimate every this much data time [s]', 1e-3, 1e3),
     ))
@@ -169,4 +175,5 @@ def _settings(values) -> EstimatorSettings:
         leader_sensor_range=tuple(float(v) for v in values['leader_sensor_range']),
         follower_sensor_range=tuple(float(v) for v in values['follower_sensor_range']),
         outlier_gate=float(values['outlier_gate']),
-        drift_window=float(values['drift_window']), drift_sigmas=float(values['drift_sigmas']))
+        drift_window=float(values['drift_window']), drift_sigmas=float(values['drift_sigmas']),
+        model_sensitivity=bool(values['model_sensitivity']))

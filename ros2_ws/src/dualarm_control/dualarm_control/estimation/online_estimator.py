@@ -32,6 +32,7 @@ from dualarm_control.estimation.estimator_settings import (
     EstimatorSettings,
     settings_from_parameters,
 )
+from dualarm_control.estimation.model_sensitivity import ModelSensitivity
 from dualarm_control.estimation.outlier_gate import OutlierGate, screen
 from dualarm_control.estimation.regression_rows import RegressionRows
 from dualarm_control.estimation.regressor import split_parameter_vector, wrench_noise_covariance
@@ -111,6 +112,11 @@ class LoadEstimator:
         # the last correlation_window samples taken: whitened and unweighted [W y]
         self._ring = np.zeros((settings.correlation_window, 6, p + 1))
         self._ring_raw = np.zeros_like(self._ring)
+        # and their whitened D (model_sensitivity), for a rebuild
+        self._sensitivity = (ModelSensitivity(p, settings.forgetting)
+                             if settings.model_sensitivity else None)
+        self._ring_delta = np.zeros((settings.correlation_window, 6, 10)
+                                    if self._sensitivity is not None else (0, 6, 10))
         self._ring_count = 0                           # written since the reset
         self._gate = OutlierGate(settings.outlier_gate, settings.block, p)
         self._next_refresh = settings.min_samples
@@ -156,12 +162,17 @@ class LoadEstimator:
             self.rejected_saturated += 1               # NaN is not < the range either
             self._cached = None
             return False
-        augmented, followerMleader = self._rows.row(self._window)
-        whitened = self._unwhitening_factor(followerMleader) @ augmented
+        augmented, followerMleader, delta = self._rows.row(self._window)
+        unwhitening = self._unwhitening_factor(followerMleader)
+        whitened = unwhitening @ augmented
         if self._gate.solution is not None and self._gate.rejects(whitened):
             self.rejected_outliers += 1
             self._cached = None
             return False
+        if delta is not None and self._sensitivity is not None:
+            delta = unwhitening @ delta                     # L's columns only
+            self._sensitivity.add(delta, whitened)
+            self._ring_delta[self._ring_count % self._ring.shape[0]] = delta
         self._accumulate(augmented, whitened)
         self._newest_used = self._window[self.settings.filter_half_window].stamp_ns
         if self._gating and self.samples >= self._next_refresh:
@@ -250,16 +261,20 @@ class LoadEstimator:
         accepted, weights, solution = screen(rows, solution, self.settings.outlier_gate)
         dropped = int(np.count_nonzero(~accepted))
         if dropped and self._ring_count <= self._ring.shape[0]:    # all samples are there
-            self._rebuild(rows[accepted], raw[accepted])
+            self._rebuild(rows[accepted], raw[accepted],
+                          self._ring_delta[:count][accepted] if self._sensitivity else None)
             self.rejected_outliers += dropped
             solution = solution_and_condition(self._r[:p, :p], self._r[:p, p])[0]
         self._gate.renew(solution, self._r[:p, :p], weights)
 
-    def _rebuild(self, rows: Matrix, raw: Matrix) -> None:
+    def _rebuild(self, rows: Matrix, raw: Matrix, deltas: Matrix | None) -> None:
         """Make R, the residual sums and the ring from these samples only (oldest first)."""
         count = rows.shape[0]
         weights = self.settings.forgetting ** (0.5 * np.arange(count - 1, -1, -1.0))
         self._information.rebuild(rows, weights)
+        if deltas is not None:
+            self._sensitivity.rebuild(deltas, rows, weights)
+            self._ring_delta[:count] = deltas
         self._gram = _gram(raw)
         self._pending_count = 0
         self._ring[:count], self._ring_raw[:count] = rows, raw
@@ -317,6 +332,9 @@ class LoadEstimator:
             np.einsum('i,aij,j->a', augmented, self._gram, augmented), 0.0) / samples)
         inflation = serial_correlation_factor(residuals, self.settings.correlation_batch)
         covariance = inflation * variance * inverse
+        if self._sensitivity is not None:
+            move = self._sensitivity.move(solution, inverse)
+            covariance = covariance + np.outer(move, move)
         drift = self._drift.factors(stamp, solution, covariance)
         if drift.max() > 1.0:
             scale = np.sqrt(drift)

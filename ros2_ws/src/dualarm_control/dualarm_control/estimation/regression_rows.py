@@ -33,11 +33,16 @@ from dualarm_control.arm_model import ArmModel
 from dualarm_control.estimation.differentiation import savitzky_golay_coefficients
 from dualarm_control.estimation.estimate import Sample
 from dualarm_control.estimation.estimator_settings import EstimatorSettings
-from dualarm_control.estimation.regressor import combined_wrench, regressor
+from dualarm_control.estimation.regressor import (
+    acceleration_regressor,
+    combined_wrench,
+    regressor,
+)
 
 Matrix = NDArray[np.float64]
 
 _EYE6 = np.eye(6)
+_ZERO6 = np.zeros(6)
 
 
 class RegressionRows:
@@ -57,14 +62,24 @@ class RegressionRows:
             self._coefficients_at_tau = savitzky_golay_coefficients(
                 settings.filter_half_window, settings.dt, self._tau)
         self._gravity = follower.gravity
+        # the alternative differentiation (model_sensitivity): the window of h - 1 about the
+        # same centre, at the same time, as rows over this window (zero at its ends)
+        h = settings.filter_half_window
+        self._alternative_slope = None
+        if settings.model_sensitivity and h > 1:
+            slope = savitzky_golay_coefficients(h - 1, settings.dt, self._tau)[1]
+            self._alternative_slope = np.concatenate([[0.0], slope, [0.0]])
 
     @property
     def window_length(self) -> int:
         """Return the samples a row needs: 2h+1 for the fit, m more for the reading."""
         return 2 * self.settings.filter_half_window + 1 + self.delay_samples
 
-    def row(self, samples: Sequence[Sample]) -> tuple[Matrix, pin.SE3]:
-        """Return [W_i (E) y_i] (6, p + 1, unweighted) and X for the window's centre sample.
+    def row(self, samples: Sequence[Sample]) -> tuple[Matrix, pin.SE3, Matrix | None]:
+        """Return [W_i (E) y_i] (6, p + 1, unweighted), X and D for the window's centre.
+
+        D (6, 10) is W's change with the alternative differentiation (None without one):
+        its acceleration columns only, W being linear in the frame's accelerations.
 
         :param samples: the :attr:`window_length` newest samples, oldest first, at ``dt``.
         """
@@ -96,4 +111,9 @@ class RegressionRows:
         augmented[:, -1] = combined_wrench(measured.leader_wrench, measured.follower_wrench,
                                            followerMleader.translation,
                                            followerMleader.rotation)
-        return augmented, followerMleader
+        delta = None
+        if self._alternative_slope is not None:
+            change = self._alternative_slope @ fqd_window - fqdd
+            delta = acceleration_regressor(self.follower.frame_acceleration(
+                fq, _ZERO6, change, self.follower.sensor_frame, 'local'))
+        return augmented, followerMleader, delta

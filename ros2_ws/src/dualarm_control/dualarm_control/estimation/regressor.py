@@ -90,6 +90,21 @@ def regressor(linear_acceleration: Vector, angular_velocity: Vector,
         [0.0, ay, -ax, 0.0, -xy, xx - yy, dx - yz, xy, dy + xz, dz]])
 
 
+def acceleration_regressor(acceleration: Vector) -> NDArray[np.float64]:
+    """W_i's part linear in the frame's classical acceleration [a; dw] (6,): W at w = g = 0.
+
+    W is affine in [a; dw], so a change of the accelerations alone changes W by this of it.
+    """
+    ax, ay, az, dx, dy, dz = np.asarray(acceleration, dtype=float).tolist()
+    return np.array([
+        [ax, 0.0, -dz, dy, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [ay, dz, 0.0, -dx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [az, -dy, dx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, az, -ay, dx, dy, dz, 0.0, 0.0, 0.0],
+        [0.0, -az, 0.0, ax, 0.0, dx, 0.0, dy, dz, 0.0],
+        [0.0, ay, -ax, 0.0, 0.0, 0.0, dx, 0.0, dy, dz]])
+
+
 def combined_wrench(leader_reading: Vector, follower_reading: Vector,
                     followerMleader_translation: Vector,
                     followerMleader_rotation: Matrix3) -> Vector:
