@@ -90,6 +90,9 @@ class PlantConfig:
     :ivar load_lift_time: [s] the load starts on a fixture that carries its weight, and
         the arms take it over within this time (the fixture's upward force falls as
         1 - smoothstep(t / T), C2); 0: the arms hold it from t = 0 (a step of m g).
+    :ivar load_push: a bump against the load (a collision): this force [N], world axes, at
+        its centre of mass, as a half sine over ``load_push_window`` = (start, duration) [s];
+        no duration: none. The wrists do not measure it, the load's motion does.
     """
 
     leader_arm: str = 'puma560'
@@ -111,6 +114,8 @@ class PlantConfig:
     follower_torque_limits: tuple[float, ...] | None = None
     friction: bool = False
     load_lift_time: float = 0.0
+    load_push: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    load_push_window: tuple[float, float] = (0.0, 0.0)
     leader_sensor: SensorSpec = field(default_factory=SensorSpec)
     follower_sensor: SensorSpec = field(default_factory=SensorSpec)
     seed: int = 0
@@ -119,6 +124,13 @@ class PlantConfig:
         """Refuse a configuration the integrator cannot run."""
         if not (np.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f'dt must be > 0 s, got {self.dt!r}')
+        if not (len(self.load_push) == 3 and np.all(np.isfinite(self.load_push))
+                and len(self.load_push_window) == 2
+                and np.all(np.isfinite(self.load_push_window))
+                and self.load_push_window[1] >= 0):
+            raise ValueError(f'load_push must be 3 finite forces [N] and load_push_window '
+                             f'(start, duration >= 0) [s], got {self.load_push!r}, '
+                             f'{self.load_push_window!r}')
         if not (self.baumgarte_omega >= 0 and self.baumgarte_omega * self.dt <= 1.0):
             raise ValueError(f'baumgarte_omega must be in [0, 1/dt] = [0, {1 / self.dt:g}] '
                              f'rad/s, got {self.baumgarte_omega!r}')
@@ -287,9 +299,9 @@ class DualArmPlant:
         tau[:applied.shape[0]] = applied
         if self._friction is not None:
             tau = tau - self._friction_torque(self.v)
-        lift = self.config.load_lift_time
-        if lift > 0:
-            tau[self._load_v:self._load_v + 3] = self._fixture_force(self.state.time, lift)
+        on_load = self._load_force(self.state.time)
+        if on_load is not None:
+            tau[self._load_v:self._load_v + 3] = on_load
         acceleration = pin.constraintDynamics(self.model, self.data, self.q, self.v, tau,
                                               self._constraints, self._constraint_datas,
                                               self._prox).copy()
@@ -311,17 +323,27 @@ class DualArmPlant:
         return state
 
     # --- helpers -----------------------------------------------------------------------
-    def _fixture_force(self, t: float, lift: float) -> Vector:
-        """Return the fixture's force on the load at time t, in the load's axes [N].
+    def _load_force(self, t: float) -> Vector | None:
+        """Return what acts on the load at time t besides the arms, in its axes [N].
 
-        The free-flyer's generalized force is the body wrench at the load frame (its centre
-        of mass) in its own axes: the fixture pushes up there with (1 - w) of the weight.
+        The fixture's force (``load_lift_time``) and the push (``load_push``); None when the
+        cell has neither. The free-flyer's generalized force is the body wrench at the load
+        frame (its centre of mass) in its own axes: the fixture pushes up there with (1 - w)
+        of the weight.
         """
-        x = min(max(t / lift, 0.0), 1.0)
-        share = 1.0 - x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x)
-        weight = self.config.load.mass * np.asarray(self.config.gravity, dtype=float)
+        config = self.config
+        lift, (start, duration) = config.load_lift_time, config.load_push_window
+        if not (lift > 0 or duration > 0):
+            return None
+        force = np.zeros(3)
+        if lift > 0:
+            x = min(max(t / lift, 0.0), 1.0)
+            share = 1.0 - x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x)
+            force = -share * (config.load.mass * np.asarray(config.gravity, dtype=float))
+        if duration > 0 and start <= t < start + duration:
+            force = force + np.sin(np.pi * (t - start) / duration) * np.asarray(config.load_push)
         rotation = pin.XYZQUATToSE3(self.q[self._load_q:self._load_q + 7]).rotation
-        return rotation.T @ (-share * weight)
+        return rotation.T @ force
 
 
     def constraint_jacobian(self, q: Vector) -> NDArray[np.float64]:

@@ -85,6 +85,12 @@ def _specs() -> tuple[ParameterSpec, ...]:
         ParameterSpec('load_lift_time', plant.load_lift_time,
                       'the load starts on a fixture carrying its weight; the arms take it '
                       'over within this time (0: from t = 0, a step) [s]', 0.0, 1e3),
+        ParameterSpec('load_push', list(plant.load_push),
+                      'a bump against the load (a collision): this force at its centre of '
+                      'mass, world axes, as a half sine over load_push_window [N]',
+                      lengths=(3,)),
+        ParameterSpec('load_push_window', list(plant.load_push_window),
+                      "the bump's start and duration (0: none) [s]", lengths=(2,)),
         ParameterSpec('baumgarte_omega', plant.baumgarte_omega,
                       'closure drift correction bandwidth [rad/s]', 0.0, 1e5),
         ParameterSpec('leader_initial_q', np.deg2rad(PAPER_Q_I_DEG).tolist(),
@@ -151,6 +157,7 @@ def simulator_settings(values: Mapping[str, Any]) -> SimulatorSettings:
             leader_torque_limits=floats(p['leader_torque_limits']) or None,
             follower_torque_limits=floats(p['follower_torque_limits']) or None,
             friction=bool(p['friction']), load_lift_time=float(p['load_lift_time']),
+            load_push=floats(p['load_push']), load_push_window=floats(p['load_push_window']),
             follower_q_guess=floats(p['follower_initial_q_guess']) or None,
             leader_sensor=SensorSpec(floats(p['leader_sensor_noise_sigma']),
                                      floats(p['leader_sensor_bias']),

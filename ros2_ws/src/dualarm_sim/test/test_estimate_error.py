@@ -22,10 +22,11 @@ RUNS = (('paper_section4', 0), ('light_load', 0), ('lift_and_carry', 0),
         ('estimation', 1), ('identification', 0), ('identification', 1))
 
 
-def converged_z(name, seed, estimator=None):
+def converged_z(name, seed, estimator=None, plant=None):
     """Return (n, 10) z of a run's converged estimates and the run's summary."""
     values = scenario_values(scenario_path(name))
     values['plant_simulator']['seed'] = seed
+    values['plant_simulator'].update(plant or {})
     values['load_estimator'].update(estimator or {})
     truth = DualArmPlant(simulator_settings(values['plant_simulator']).plant
                          ).true_load_parameters('follower')[3]
@@ -70,3 +71,16 @@ def test_the_differentiation_s_model_error_is_covered_by_its_sensitivity():
     # reaches it; the residuals cannot show what the columns absorb
     without, _ = converged_z('identification', 0, {'model_sensitivity': False})
     assert np.max(np.abs(without[:, 0])) > 3.0
+
+
+def test_a_bump_against_the_load_is_gated_not_averaged_in():
+    # a collision: 20 N up at the bar's centre of mass for 0.2 s, 3 s into the excitation;
+    # the wrists do not measure it, so its samples' residuals are the bump itself
+    plant = {'duration': 5.0}
+    bump = {'load_push': [0.0, 0.0, 20.0], 'load_push_window': [3.0, 0.2], **plant}
+    calm, calm_summary = converged_z('estimation', 0, plant=plant)
+    bumped, summary = converged_z('estimation', 0, plant=bump)
+    assert len(bumped) >= 10 and np.max(np.abs(bumped[:, 0])) <= 3.0
+    estimate, reference = summary['final_estimate'], calm_summary['final_estimate']
+    assert 150 <= estimate.rejected_outliers <= 250 and reference.rejected_outliers < 10
+    assert abs(estimate.raw_parameters[0] - reference.raw_parameters[0]) < estimate.std[0]

@@ -129,6 +129,10 @@ def test_bad_configuration_and_commands_are_refused():
         LoadSpec(inertia=((1.0, 0, 0), (0, 0.1, 0), (0, 0, 0.1)))
     with pytest.raises(ValueError, match='dt'):
         PlantConfig(dt=0.0)
+    with pytest.raises(ValueError, match='load_push'):
+        PlantConfig(load_push_window=(1.0, -0.1))
+    with pytest.raises(ValueError, match='load_push'):
+        PlantConfig(load_push=(np.nan, 0.0, 0.0))
     with pytest.raises(ValueError, match='noise_sigma'):
         SensorSpec(noise_sigma=(1.0, 2.0))
     with pytest.raises(ValueError, match='leader_torque_limits'):
