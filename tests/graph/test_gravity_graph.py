@@ -4,7 +4,7 @@ and carries it within the bound, for longer than its path.
 heavy_gravity, 15 s (the paper's path decelerates into its joint boundaries at about 4 s
 and holds), composed in lockstep: the same run to the bit as five processes and as the
 twin (dualarm_sim.closed_loop). From the first step: eps <= 3 delta, no torque at or past
-a limit; the run's figures equal the twin's.
+a limit; the run's figures equal the twin's; the converged estimates know their error.
 """
 
 import json
@@ -12,8 +12,10 @@ from pathlib import Path
 import subprocess
 import sys
 
+from estimate_errors import converged_z
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import numpy as np
 
 from dualarm_control.bag import bag_file
 from dualarm_control.position_control import DELTA_PAPER
@@ -57,3 +59,8 @@ def test_a_15_s_heavy_gravity_run_carries_the_bar_within_three_delta(tmp_path):
                                                           strict=True)))
     assert steps == int((DURATION - 5.0) * 1000) + 1           # states 5 s to 15 s, both in
     assert late_eps <= DELTA_PAPER and late_ratio <= 1.0
+
+    # item 5: the published estimates' errors against their std, the plant's load the truth
+    z = converged_z(tmp_path / 'run', SCENARIO)
+    assert len(z) >= 50 and np.max(np.abs(z[:, 0])) <= 3.0
+    assert np.mean(np.abs(z) <= 3.0) >= 0.95

@@ -12,8 +12,10 @@ from pathlib import Path
 import subprocess
 import sys
 
+from estimate_errors import converged_z
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import numpy as np
 
 from dualarm_control.bag import bag_file
 from dualarm_control.position_control import DELTA_PAPER
@@ -100,11 +102,5 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     assert report['leader_position_error_max_m'] <= 3 * DELTA_PAPER
 
     # every converged estimate the graph published knows its mass's error (issue 19, item 5)
-    converged = []
-    with open(bag_file(tmp_path / 'run'), 'rb') as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for _, _, _, estimate in reader.iter_decoded_messages(topics=['/load_estimate']):
-            if estimate.status == 1:                       # STATUS_CONVERGED
-                converged.append(abs(estimate.parameters[0] - 8.0)
-                                 / estimate.parameter_covariance[0] ** 0.5)
-    assert converged and max(converged) <= 3.0
+    z = converged_z(tmp_path / 'run', LIFT)
+    assert len(z) >= 3 and np.max(np.abs(z[:, 0])) <= 3.0
