@@ -12,6 +12,7 @@ import json
 import math
 import os
 from pathlib import Path
+import re
 import signal
 import socket
 import struct
@@ -47,6 +48,7 @@ SERVED = {'/leader/joint_states': JointState, '/leader/wrench': WrenchStamped}
 TIMEOUT = 150.0                 # [s] for the cell to start and the first messages to come
 STOP_TIMEOUT = 90.0             # [s] for the starter to stop the graph and write its report
 SIM_TIME = 0.1                  # [s] a message stamped this late: the plant has stepped
+UNKNOWN_CHANNEL = re.compile(r'Unknown channel ID: (\d+)')   # the server's status text
 
 
 def free_port() -> int:
@@ -80,6 +82,7 @@ async def take(port: int, process: subprocess.Popen, timeout: float) -> dict:
     channels: dict[str, dict] = {}
     payloads: dict[str, tuple[int, bytes]] = {}
     subscribed: dict[int, str] = {}
+    asked: dict[int, int] = {}                    # subscription id: channel id
     try:
         while len(payloads) < len(SERVED):
             left = deadline - time.monotonic()
@@ -96,9 +99,19 @@ async def take(port: int, process: subprocess.Popen, timeout: float) -> dict:
                     for channel in wanted:
                         subscribed[len(subscribed) + 1] = channel['topic']
                         requests.append({'id': len(subscribed), 'channelId': channel['id']})
+                        asked[len(subscribed)] = channel['id']
                     if requests:
                         await socket_.send(json.dumps({'op': 'subscribe',
                                                        'subscriptions': requests}))
+                refused = UNKNOWN_CHANNEL.fullmatch(message.get('message', ''))
+                if message.get('op') == 'status' and refused:
+                    # foxglove-sdk 0.30's race: a new channel's advertisement can reach the
+                    # client before the server takes subscriptions to it (about 1 run in 3
+                    # here); a client asks again, as the status invites
+                    await asyncio.sleep(0.05)
+                    again = [{'id': sub, 'channelId': ch} for sub, ch in asked.items()
+                             if ch == int(refused.group(1))]
+                    await socket_.send(json.dumps({'op': 'subscribe', 'subscriptions': again}))
                 continue
             assert frame[0] == MESSAGE_DATA, f'unexpected binary opcode {frame[0]}'
             subscription, stamp = struct.unpack_from('<IQ', frame, 1)

@@ -14,6 +14,12 @@ a slow client loses the oldest messages, not the loop's time); a latched topic (
 publishers transient local) reliable and transient local with depth 1, so that a viewer
 opened late still gets its value. In Foxglove: Open connection, Foxglove WebSocket, the URL
 of :func:`url`.
+
+foxglove-sdk 0.30 has a race: a channel created while a client is connected can be
+advertised to it before the server takes subscriptions to it; the client then gets the
+status "Unknown channel ID: N" (about 1 cell start in 3 here, for a client that connects
+at once) and must subscribe again (the tests' client does; in Foxglove, close and reopen
+the panel's topic).
 """
 
 from __future__ import annotations
