@@ -86,7 +86,7 @@ class SupervisorSettings:
     estimate_latency: float = 0.05
     feedforward_share: float = 0.5
     feedforward_filter: float = 0.05
-    measured_gravity: bool = True
+    measured_gravity: bool = False
     measured_gravity_time: float = 0.05
     measured_gravity_acceleration: bool = True
     internal_wrench: tuple[float, ...] = (0.0,) * 6
