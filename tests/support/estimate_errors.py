@@ -7,11 +7,10 @@ from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
 from dualarm_control.bag import bag_file
+from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.closed_loop import scenario_values
 from dualarm_sim.plant import DualArmPlant
 from dualarm_sim.simulator_parameters import simulator_settings
-
-CONVERGED = 1                     # dualarm_msgs/LoadEstimate.STATUS_CONVERGED
 
 
 def converged_z(run: Path, scenario: Path) -> np.ndarray:
@@ -26,7 +25,7 @@ def converged_z(run: Path, scenario: Path) -> np.ndarray:
     with open(bag_file(run), 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, _, _, estimate in reader.iter_decoded_messages(topics=['/load_estimate']):
-            if estimate.status == CONVERGED:
+            if estimate.status == LoadEstimate.STATUS_CONVERGED:
                 std = np.sqrt(np.diag(np.reshape(estimate.parameter_covariance, (10, 10))))
                 z.append((np.asarray(estimate.parameters) - truth) / std)
     return np.array(z).reshape(-1, 10)

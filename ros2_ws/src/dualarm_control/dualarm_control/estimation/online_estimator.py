@@ -114,7 +114,7 @@ class LoadEstimator:
         self._ring_raw = np.zeros_like(self._ring)
         # and their whitened D (model_sensitivity), for a rebuild
         self._sensitivity = (ModelSensitivity(p, settings.forgetting)
-                             if settings.model_sensitivity else None)
+                             if self._rows.has_alternative else None)
         self._ring_delta = np.zeros((settings.correlation_window, 6, 10)
                                     if self._sensitivity is not None else (0, 6, 10))
         self._ring_count = 0                           # written since the reset
@@ -169,7 +169,7 @@ class LoadEstimator:
             self.rejected_outliers += 1
             self._cached = None
             return False
-        if delta is not None and self._sensitivity is not None:
+        if delta is not None:                               # model_sensitivity
             delta = unwhitening @ delta                     # L's columns only
             self._sensitivity.add(delta, whitened)
             self._ring_delta[self._ring_count % self._ring.shape[0]] = delta

@@ -71,6 +71,11 @@ class RegressionRows:
             self._alternative_slope = np.concatenate([[0.0], slope, [0.0]])
 
     @property
+    def has_alternative(self) -> bool:
+        """Whether :meth:`row` gives D (model_sensitivity on, and a window of h - 1 >= 1)."""
+        return self._alternative_slope is not None
+
+    @property
     def window_length(self) -> int:
         """Return the samples a row needs: 2h+1 for the fit, m more for the reading."""
         return 2 * self.settings.filter_half_window + 1 + self.delay_samples
