@@ -70,7 +70,12 @@ def main() -> int:
                              'came (clock_mode realtime); nobody waits in lockstep')
     parser.add_argument('--rate', type=float, default=None,
                         help="the exchange rate [Hz]: control_period = 1 / rate on every "
-                             "node (default: the scenario's, 1000 Hz)")
+                             "node (default: the scenario's, 1000 Hz; --realtime: 250 Hz "
+                             "five processes, 1000 Hz composed, lowered to one this machine "
+                             "keeps)")
+    parser.add_argument('--keep-rate', action='store_true',
+                        help='--realtime: run at --rate even when the step timed before the '
+                             'start says this machine will not keep it (refused otherwise)')
     parser.add_argument('--live', type=int, nargs='?', const=DEFAULT_PORT, default=None,
                         metavar='PORT',
                         help='serve every topic to Foxglove while the cell runs, on '

@@ -18,7 +18,8 @@ from dualarm_control.scenario_check import REAL_CELL_NODES, node_parameters
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / 'docs' / 'report.md'
-OBJECTS = ('verdict', 'load_estimate', 'load_estimate_error', 'realtime')
+OBJECTS = ('verdict', 'record', 'cpu', 'rate_plan', 'load_estimate', 'load_estimate_error',
+           'realtime')
 
 
 def documented() -> dict[str, set[str]]:

@@ -114,7 +114,8 @@ def test_composed_gives_the_same_run_in_one_process(tmp_path):
     # after the start and the rest from the bag (the composed one heard every topic)
     varying = {'wall_time_s', 'real_time_factor', 'bag', 'messages_received',
                'messages_recorded', 'node_rss_mb', 'node_pss_mb', 'node_cpu_s',
-               'plant_status', 'exit_codes', 'load_estimate', 'load_estimate_error'}
+               'plant_status', 'exit_codes', 'load_estimate', 'load_estimate_error', 'cpu',
+               'rate_plan'}
     assert {k: v for k, v in composed.items() if k not in varying} == {
         k: v for k, v in processes.items() if k not in varying}
     # the estimator took the same samples in both: the same estimates, to the bit (from the

@@ -87,6 +87,7 @@ def log_says(path: Path, text: str) -> bool:
     ('starting', 'starter', signal.SIGINT, True),    # kill -INT while they start, recording
     ('running', 'group', signal.SIGINT, True),       # Ctrl-C mid-run, recording
     ('running', 'starter', signal.SIGTERM, False),   # kill (SIGTERM) mid-run
+    ('running', 'starter', signal.SIGINT, True),     # kill -INT mid-run, recording
 ])
 def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, target,
                                                           signal_number, record):
@@ -141,6 +142,33 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
         from dualarm_control.bag import read_messages
 
         assert sum(1 for _ in read_messages(report / 'run')) > 0
+        # the report covers what the bag holds: signalled alone, the starter stops the nodes
+        # first and the recorder last, and the steps the plant took meanwhile are in both
+        # (a Ctrl-C of the group stops the recorder at once: the report may hold more)
+        stamps = bag_stamps(report / 'run')
+        period = result['control_period_s']
+        if target == 'starter':
+            assert result['steps'] == len(stamps['/leader/tracking']) > 0
+            ticked = round(max(stamps['/leader/joint_states']) * 1e-9 / period)
+            assert result['record']['ticked'] == ticked
+            applied = [s for s in stamps['/leader/tracking'] if s * 1e-9 < (ticked - 0.5) * period]
+            assert result['record']['steps'] == len(applied)
+        else:
+            assert result['steps'] >= len(stamps['/leader/tracking'])
+
+
+def bag_stamps(bag: Path) -> dict[str, set[int]]:
+    """Return each topic's distinct header stamps [ns] in a bag."""
+    import struct
+
+    from dualarm_control.bag import read_messages
+
+    stamps: dict[str, set[int]] = {}
+    for topic, _, data, *_ in read_messages(bag):
+        if topic in ('/leader/tracking', '/leader/joint_states'):
+            sec, nanosec = struct.unpack_from('<iI', data, 4)
+            stamps.setdefault(topic, set()).add(sec * 1_000_000_000 + nanosec)
+    return stamps
 
 
 SLOW_STOP = """

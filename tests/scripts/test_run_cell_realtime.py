@@ -10,17 +10,23 @@ from pathlib import Path
 import subprocess
 import sys
 
+from realtime_verdict import exited_within_bounds_but_for_timing
+
+from dualarm_control.verdict import LATE_LIMIT, RATE_TOLERANCE
+
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
 SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'paper_section4.yaml'
 
 
 def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
+    # --keep-rate: the default rate whatever the step timed before the start predicts
     result = subprocess.run([sys.executable, str(SCRIPT), '--realtime', '--duration', '1',
-                             '--report', str(tmp_path)],
+                             '--keep-rate', '--report', str(tmp_path)],
                             capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
     report = json.loads((tmp_path / 'report.json').read_text())
+    assert exited_within_bounds_but_for_timing(result.returncode, report), (
+        result.stdout + result.stderr)
     assert report['ok'] and report['failure'] is None and report['interrupted'] is None
     assert report['clock_mode'] == 'realtime'
     assert all(code == 0 for code in report['exit_codes'].values()), report['exit_codes']
@@ -30,7 +36,7 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert set(realtime) == {'finished', 'steps', 'wall_time_s', 'target_rate_hz',
                              'achieved_rate_hz', 'real_time_factor', 'step_period_s',
                              'period_jitter_s', 'late', 'missing', 'late_fraction',
-                             'missing_fraction', 'rejected'}
+                             'missing_fraction', 'missed_fraction', 'rejected'}
     steps = realtime['steps']
     assert steps == 250 and realtime['target_rate_hz'] == 250.0         # 1 s at 4 ms
     assert report['control_period_s'] == 0.004 and status['control_period'] == 0.004
@@ -58,6 +64,21 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert report['steps_received']['/leader/effort_command'] > 0
     assert report['steps_received']['/follower/effort_command'] > 0
     assert 'achieved rate' in result.stdout and 'late commands' in result.stdout
+    # the verdict says what the timing was: degraded exactly when it left its bounds
+    verdict = report['verdict']
+    slow = realtime['achieved_rate_hz'] < (1 - RATE_TOLERANCE) * realtime['target_rate_hz']
+    late = [role for role, fraction in realtime['missed_fraction'].items()
+            if fraction > LATE_LIMIT]
+    assert bool(verdict['timing_reasons']) == (slow or bool(late)), (verdict, realtime)
+    assert all(any(role in reason for reason in verdict['timing_reasons']) for role in late)
+    # what a step cost each process while the plant stepped, and the graph against its laws
+    cpu = report['cpu']
+    assert set(cpu['per_step_ms']) == {*report['node_cpu_s'], 'run_cell'}
+    assert all(ms > 0 for ms in cpu['per_step_ms'].values()), cpu
+    assert cpu['graph_per_step_ms'] == sum(cpu['per_step_ms'].values())
+    assert cpu['steps'] == steps and cpu['graph_over_twin'] > 1.0
+    assert cpu['twin_per_step_ms'] == report['rate_plan']['twin_step_cpu_ms'] > 0
+    assert 'CPU per step' in result.stdout
     # the recorder kept up with what the monitor heard
     assert report['messages_recorded']['/leader/joint_states'] >= steps
     # what the estimator published is what its code gives offline over the recorded
@@ -72,3 +93,16 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     live = json.loads((tmp_path / 'offline.json').read_text())['live']
     assert live['offline_at_same_stamp'] and live['max_parameter_difference'] == 0.0
     assert live['stamp_ns'] == 988_000_000
+
+
+def test_a_rate_this_machine_cannot_keep_is_refused_before_any_node_starts(tmp_path):
+    # five processes at 2 kHz (physics at 0.5 ms): several times the cores of this machine
+    result = subprocess.run([sys.executable, str(SCRIPT), '--realtime', '--rate', '2000',
+                             '-p', 'plant_simulator.dt:=0.0005', '--no-record',
+                             '--report', str(tmp_path / 'run')],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr
+    said = result.stderr
+    assert 'run_cell: refused: a step of the laws costs' in said, said
+    assert 'five processes at 2000 Hz would take about' in said and '--keep-rate' in said
+    assert not (tmp_path / 'run').exists()          # nothing started, nothing written

@@ -59,18 +59,32 @@ from dualarm_control.starter.run_options import RunOptions, resolve_run
 from dualarm_control.starter.run_plots import plot_run
 from dualarm_control.starter.run_progress import ProgressLines, progress_bar
 from dualarm_control.starter.run_report import write_report
+from dualarm_control.starter.step_cost import (
+    RatePlan,
+    cpu_seconds,
+    physics_dt,
+    plan_rate,
+    stepping_cpu,
+    twin_step_cpu,
+    twin_values,
+)
 
 
 def run(options: RunOptions) -> dict:
     """Run the cell; return the report (also written, with plots, to options.report).
 
     A stop signal before the first node is started raises KeyboardInterrupt; after that the
-    run is stopped, cleaned up and reported with ``interrupted`` set.
+    run is stopped, cleaned up and reported with ``interrupted`` set. Before anything
+    starts, the laws' step is timed in the twin (step_cost.py); a realtime rate this
+    machine is predicted not to keep is lowered (the default rate) or refused (ValueError:
+    a --rate without --keep-rate).
     """
     interruption = Interruption()
     interruption.install()
     try:
         options, scenario, duration, period = resolve_run(options)
+        plan = _plan(options, scenario, duration, period)
+        period = plan.period
         options.report.mkdir(parents=True, exist_ok=True)
         lock = DomainLock(options.domain_id, options.namespace)
         if options.progress:
@@ -79,11 +93,26 @@ def run(options: RunOptions) -> dict:
                   f'(to listen in: source scripts/env.sh; export ROS_DOMAIN_ID={lock.domain_id})',
                   file=sys.stderr, flush=True)
         try:
-            return _run(options, scenario, duration, period, lock.domain_id, interruption)
+            return _run(options, scenario, duration, period, lock.domain_id, interruption,
+                        plan)
         finally:
             lock.release()
     finally:
         interruption.restore()
+
+
+def _plan(options: RunOptions, scenario: Path, duration: float, period: float) -> RatePlan:
+    """Time the laws' step here (the twin); return the rate to run at, said when realtime."""
+    values = twin_values(scenario, options.parameters)
+    step_cpu = twin_step_cpu(values, options.strategy, period)
+    plan = plan_rate(step_cpu, period, physics_dt(values), duration, options.composed,
+                     requested=options.control_period is not None,
+                     keep=options.keep_rate or not options.realtime)
+    if options.realtime and plan.refused:
+        raise ValueError(f'refused: {plan.message}')
+    if options.realtime and options.progress:
+        print(f'run_cell: {plan.message}', file=sys.stderr, flush=True)
+    return plan
 
 
 @dataclass
@@ -95,6 +124,14 @@ class _Graph:
     processes: list[tuple[str, subprocess.Popen]] = field(default_factory=list)
     recorder: subprocess.Popen | None = None
     in_process: list = field(default_factory=list)
+
+    def pids(self) -> dict[str, int | str]:
+        """Return every process of the run by name (the starter's own: 'self')."""
+        pids: dict[str, int | str] = {name: p.pid for name, p in self.processes}
+        if self.recorder is not None:
+            pids['bag_recorder'] = self.recorder.pid
+        pids['composed' if self.in_process else 'run_cell'] = 'self'
+        return pids
 
     def died(self) -> list[str]:
         """Return the names of the processes that ended (the recorder's: bag_recorder)."""
@@ -119,7 +156,7 @@ class _Graph:
 
 
 def _run(options: RunOptions, scenario: Path, duration: float, period: float,
-         domain_id: int, interruption: Interruption) -> dict:
+         domain_id: int, interruption: Interruption, plan: RatePlan) -> dict:
     """Start the cell, follow it to its end (or a failure, or a stop), stop it, report."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -143,13 +180,17 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     sim_wall = 0.0
     usage: dict[str, dict[str, float]] = {}    # each node process's peak RSS and CPU time
     scheduled: dict[str, str] = {}             # realtime: each process's priority class
+    cpu_before: dict[str, float] = {}          # each process's CPU time at the plant's start
+    cpu_after: dict[str, float] = {}           # ... and at its end
     try:
         _start(graph, options, files, overrides, env, interruption, prioritized)
         _wait_for_every_node(graph, options)
         if prioritized:
             scheduled = _scheduling(graph)
         _start_plant(graph, options)
+        cpu_before = cpu_seconds(graph.pids())
         sim_wall = _follow(graph, options, steps, period, duration)
+        cpu_after = cpu_seconds(graph.pids())
         _wait_for_the_recorder(graph, options, steps, period)
         if graph.died():
             failure = f'nodes died during the run: {graph.died()}'
@@ -167,9 +208,12 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     recorded = _read_bag(options, monitor)
     if options.composed:
         usage['composed'] = process_usage('self')
+    ticked = int(monitor.plant_status().get('step', 0))
+    cpu = stepping_cpu(cpu_before, cpu_after, ticked, sim_wall, plan.twin_step_cpu,
+                       options.composed) if cpu_after else None
     report = write_report(options, scenario, monitor, steps, period, sim_wall,
                           time.monotonic() - wall_start, exits, failure, recorded,
-                          interruption.received, usage, scheduled)
+                          interruption.received, usage, scheduled, cpu, plan)
     plot_run(monitor, options.report, steps,
              f"{Path(scenario).stem}, strategy {options.strategy}, "
              f"{'realtime' if options.realtime else 'lockstep'}")

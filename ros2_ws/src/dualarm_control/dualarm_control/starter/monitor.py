@@ -153,9 +153,16 @@ class Monitor:
         return all(condition(self.messages[topic]) for topic in self.listened)
 
     def take_from_bag(self, topic: str, data: bytes) -> None:
-        """Keep a message read from the run's bag, on a loop topic not listened to."""
-        if topic in self.messages and topic not in self.listened:
-            self._keep(topic, data)
+        """Keep a loop message read from the run's bag where the monitor did not hear it.
+
+        The bag fills in the topics not listened to, and whatever a listened one missed (a
+        monitor that fell behind on a slow machine, or stopped by a signal before the
+        plant): what the monitor keeps is then the run's whole record. Not counted in
+        ``counts`` (what the monitor heard itself).
+        """
+        if topic in self.messages and len(data) >= 12:
+            sec, nanosec = _CDR_STAMP.unpack_from(data, 4)
+            self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""

@@ -11,6 +11,7 @@ from dualarm_control.nodes.live_view import connection_hint
 from dualarm_control.scenario_check import parse_assignment
 from dualarm_control.starter.cell_run import run
 from dualarm_control.starter.run_options import RunOptions
+from dualarm_control.starter.step_cost import cpu_rows
 from dualarm_control.verdict import EXIT_CODES
 
 INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)
@@ -37,7 +38,7 @@ def run_command(args: argparse.Namespace) -> int:
                                 progress=True,
                                 bag=bag, composed=args.composed, realtime=args.realtime,
                                 control_period=None if args.rate is None else 1.0 / args.rate,
-                                live=args.live))
+                                keep_rate=args.keep_rate, live=args.live))
     except KeyboardInterrupt as interrupt:        # before any node was started
         print(f'run_cell: interrupted by {str(interrupt) or "SIGINT"} before the graph '
               'started', file=sys.stderr)
@@ -52,9 +53,10 @@ def run_command(args: argparse.Namespace) -> int:
         ('scenario', Path(report['scenario']).stem),
         ('strategy', report['strategy']),
         ('clock', report['clock_mode']),
-        ('simulated time', f"{report['sim_time_s']:.3f} s ({report['steps']} steps)"),
+        ('simulated time', f"{report['sim_time_s']:.3f} s ({_steps_text(report['record'])})"),
         ('wall time', _wall_text(report)),
         *_realtime_rows(report['realtime']),
+        *cpu_rows(report['cpu']),
         ('leader torque / limit, max', f"{report['leader_torque_over_limit_max']:.3f}"),
         ('leader steps at a limit', str(report['leader_steps_at_torque_limit'])),
         ('leader error max (eps)', f"{report['leader_position_error_max_m'] * 1e3:.4f} mm "
@@ -79,6 +81,14 @@ def run_command(args: argparse.Namespace) -> int:
 def _bag_folder(path: Path) -> Path:
     """Return the bag folder for --bag (a name ending in .mcap: the folder of its stem)."""
     return path.with_suffix('') if path.suffix == '.mcap' else path
+
+
+def _steps_text(record: dict) -> str:
+    """Return the steps the figures cover, and of how many, when not all the plant took."""
+    if record['steps'] == record['ticked']:
+        return f"{record['steps']} steps"
+    return (f"{record['steps']} of the plant's {record['ticked']} steps; the leader answered "
+            f"{'these' if record['answered'] == record['steps'] else record['answered']}")
 
 
 def _wall_text(report: dict) -> str:

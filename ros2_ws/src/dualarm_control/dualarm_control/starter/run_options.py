@@ -34,6 +34,7 @@ class RunOptions:
     realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
     control_period: float | None = None   # [s] the exchange; None: the scenario's
     priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
+    keep_rate: bool = False          # realtime: run at the rate even if predicted not kept
     namespace: str = '/'             # the cell's: its nodes, topics and service under it
     live: int | None = None          # the Foxglove live view's port (nodes/live_view.py)
     extra: dict[str, list[str]] = field(default_factory=dict)

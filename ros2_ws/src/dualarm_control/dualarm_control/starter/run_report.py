@@ -13,8 +13,14 @@ from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 
 
 def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exits, failure,
-                 recorded, interrupted, usage, scheduled) -> dict:
-    """Return the run's report, also written to report.json in ``options.report``."""
+                 recorded, interrupted, usage, scheduled, cpu=None, plan=None) -> dict:
+    """Return the run's report, also written to report.json in ``options.report``.
+
+    Its figures are those of every step the monitor kept (what it heard, and what the bag
+    holds that it did not: Monitor.take_from_bag); ``record`` says whether that is every
+    step the leader answered (:func:`run_record`), and the verdict is never within bounds
+    when it is not.
+    """
     tracking = topic_series(monitor, '/leader/tracking', steps)
     status = topic_series(monitor, '/compensation/status', steps)
     plant = monitor.plant_status()
@@ -28,12 +34,14 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
     eps_max = max((m.position_error_norm for m in tracking), default=float('nan'))
     delta = tracking[0].position_error_bound if tracking else float('nan')
     counters = plant.get('counters', {})
+    record = run_record(monitor, tracking, period, stop)
+    realtime = realtime_report(plant, period) if options.realtime else None
     verdict = run_verdict(
         eps_max, delta, ratio,
         {role: int(counters.get(f'{role}_at_limit', 0)) for role in ('leader', 'follower')},
         stop, failure or (None if tracking else 'no step was answered'),
         period * sum(m.position_error_norm > delta * (1.0 + DELTA_TOLERANCE)
-                     for m in tracking))
+                     for m in tracking), record=record, timing=realtime)
     report = {
         'scenario': str(scenario),
         'strategy': options.strategy,
@@ -47,6 +55,8 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
         'interrupted': interrupted,          # the stop signal's name, or None
         'control_period_s': period,
         'steps': len(tracking),
+        # the steps the figures cover, the leader answered and the plant took (run_record)
+        'record': record,
         'sim_time_s': len(tracking) * period,
         'wall_time_s': wall,
         'real_time_factor': len(tracking) * period / sim_wall if sim_wall > 0 else 0.0,
@@ -75,14 +85,48 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
         'plant_status': monitor.plant_status() or None,
         # realtime: what each process ran with (nodes/scheduling.py: 'rr 20', 'nice 10')
         'scheduling': scheduled,
-        'realtime': (realtime_report(monitor.plant_status(), period) if options.realtime
-                     else None),
+        'realtime': realtime,
+        # what a step cost: each process's CPU per step while the plant stepped, the total
+        # against the twin's (its laws alone) and the machine's load (starter/step_cost.py)
+        'cpu': cpu,
+        # the rate check before the start: the twin's step here, the load it predicted
+        'rate_plan': None if plan is None else {
+            'requested_period_s': plan.requested_period, 'period_s': plan.period,
+            'twin_step_cpu_ms': plan.twin_step_cpu * 1e3,
+            'predicted_load': plan.predicted_load, 'cores': plan.cores,
+            'message': plan.message},
         # every node's parameters as it ran with them (defaults, files, -p, the starter's)
         'parameters': _described_parameters(options.report),
     }
     options.report.mkdir(parents=True, exist_ok=True)
     (options.report / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
+
+
+def run_record(monitor: Monitor, tracking: list, period: float, stop) -> dict[str, int]:
+    """Return how many steps the report covers, the leader answered and the plant took.
+
+    A step k is the plant's from state k to k + 1 with the leader's answer to state k; the
+    answer to the newest state, which no step applied, is not counted.
+
+    ``ticked``: the plant's steps, by its final /sim/status or by the newest state kept
+    (the bag's when the starter was stopped before the plant: its status then is the
+    start's), up to a protective stop. ``answered``: at least the steps the plant found the
+    leader's command on time for (ticked less its late and missed ones), and every step
+    kept; a step the leader never answered (realtime: it took a newer state) is one the
+    plant counted late, not one the record lacks.
+    """
+    status = monitor.plant_status()
+    states = monitor.messages['/leader/joint_states']
+    ticked = max(int(status.get('step', 0)),
+                 round(max(states) / to_nanoseconds(period)) if states else 0)
+    if stop:
+        ticked = min(ticked, int(stop['step']))
+    counters = status.get('counters', {}) if status.get('finished') else {}
+    on_time = ticked - int(counters.get('leader_late', 0)) - int(counters.get('leader_missed', 0))
+    end = ticked * to_nanoseconds(period)
+    covered = sum(1 for m in tracking if message_stamp(m) < end)
+    return {'steps': covered, 'answered': max(covered, on_time), 'ticked': ticked}
 
 
 def _described_parameters(folder: Path) -> dict | None:
@@ -98,7 +142,7 @@ def realtime_report(status: dict, control_period: float) -> dict | None:
     again, or none came in time); ``missing``: steps without a command within
     command_timeout (the drives held). Fractions are of the steps taken.
     """
-    if not status:
+    if not status or 'wall_time_s' not in status:
         return None
     steps, wall = int(status['step']), float(status['wall_time_s'])
     counters, period = status['counters'], status['step_period_s']
@@ -119,6 +163,9 @@ def realtime_report(status: dict, control_period: float) -> dict | None:
         'missing': missing,
         'late_fraction': {r: late[r] / steps if steps else None for r in roles},
         'missing_fraction': {r: missing[r] / steps if steps else None for r in roles},
+        # late and missing together: the steps that did not apply the answer to their state
+        'missed_fraction': {r: (late[r] + missing[r]) / steps if steps else None
+                            for r in roles},
         'rejected': {role: int(counters[f'{role}_rejected']) for role in roles},
     }
 

@@ -1,0 +1,198 @@
+"""What a control step costs on this machine now, and the realtime rate it can keep.
+
+Before a run the starter steps the cell's laws in the twin (``dualarm_sim.closed_loop``:
+every node's core object in one loop, no ROS) for a few control periods of the run's own
+scenario, strategy and period, and takes the CPU time a step costs (:func:`twin_step_cpu`):
+the same laws on the same machine in the same minute as the graph about to run, so a slow
+hour or a busy machine shows in it. The graph costs more than its laws (messages, DDS, the
+executor, the recorder, the monitor): GRAPH_OVERHEAD, the ratio of the graph's CPU per step
+to the twin's that ``scripts/bench.py`` measures (docs/performance.md). The predicted load
+is that CPU per period over the cores the graph can use (one for a composed cell, whose
+nodes share one thread; every core for five processes): a realtime run whose predicted load
+passes LOAD_LIMIT does not keep its rate (:func:`plan_rate`).
+
+After the run the starter measures what the graph really spent (each process's user +
+system time over the steps, :func:`stepping_cpu`) and reports it beside the twin's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+import os
+from pathlib import Path
+import time
+from typing import Any
+
+# the graph's CPU per control step over the twin's for the same steps (bench.py's
+# graph_over_twin_cpu_{processes,composed}, rounded up): a prediction, checked per run
+GRAPH_OVERHEAD = {'processes': 7.0, 'composed': 2.5}
+LOAD_LIMIT = 0.8        # the predicted share of the usable cores a realtime run may take
+CANDIDATE_RATES = (1000.0, 500.0, 250.0, 200.0, 125.0, 100.0, 50.0)   # [Hz], to lower to
+WARMUP_STEPS = 20       # steps of the twin not counted (first calls, caches)
+MEASURED_STEPS = 60     # steps of the twin counted
+
+
+@dataclass(frozen=True)
+class RatePlan:
+    """The rate a realtime run will use, and why."""
+
+    period: float                # [s] the control period to run at
+    requested_period: float      # [s] the one asked for (or the default)
+    twin_step_cpu: float         # [s] CPU of one step of the laws (the twin), here and now
+    predicted_load: float        # [1] of the usable cores, at ``period``
+    cores: int                   # the cores the graph can use
+    refused: bool                # the requested rate is not kept and was not lowered
+    message: str                 # one line for the user
+
+
+def twin_step_cpu(values: Mapping[str, Mapping[str, Any]], strategy: str,
+                  period: float) -> float:
+    """Return the CPU time [s] one control step of the scenario's laws takes here, now.
+
+    ``values``: every node's parameters (closed_loop.scenario_values with the run's -p);
+    the twin steps WARMUP_STEPS + MEASURED_STEPS periods of ``period`` from the start.
+    """
+    from dualarm_sim.closed_loop import run_scenario
+
+    marks: list[float] = []
+    run_scenario(values, duration=(WARMUP_STEPS + MEASURED_STEPS + 1) * period,
+                 strategy=strategy, control_period=period,
+                 on_step=lambda record: marks.append(time.process_time()))
+    counted = marks[WARMUP_STEPS:]
+    if len(counted) < 2:
+        raise RuntimeError(f'the twin answered {len(marks)} steps; cannot time a step')
+    return (counted[-1] - counted[0]) / (len(counted) - 1)
+
+
+def usable_cores(composed: bool) -> int:
+    """Return how many cores the graph's work can spread over (composed: one thread)."""
+    return 1 if composed else max(1, len(os.sched_getaffinity(0)))
+
+
+def predicted_load(step_cpu: float, period: float, composed: bool) -> float:
+    """Return the share of the usable cores the graph would take at ``period`` [1]."""
+    overhead = GRAPH_OVERHEAD['composed' if composed else 'processes']
+    return step_cpu * overhead / (period * usable_cores(composed))
+
+
+def plan_rate(step_cpu: float, period: float, dt: float, duration: float, composed: bool,
+              requested: bool, keep: bool) -> RatePlan:
+    """Return the rate to run at: ``period``, or a slower one this machine keeps.
+
+    ``requested``: the user asked for this rate (--rate): refused when it is not kept,
+    unless ``keep`` (--keep-rate); otherwise (the default rate) lowered to the fastest of
+    CANDIDATE_RATES whose period is a whole number of physics steps ``dt`` and divides the
+    run's ``duration``, and whose predicted load is within LOAD_LIMIT. The step's cost is
+    taken as ``step_cpu`` at every rate (the laws cost about the same at any period; at a
+    longer one the plant integrates more physics steps, which the prediction leaves out).
+    """
+    cores = usable_cores(composed)
+    load = predicted_load(step_cpu, period, composed)
+    what = 'composed' if composed else 'five processes'
+    said = (f'a step of the laws costs {step_cpu * 1e3:.2f} ms of CPU here now; {what} at '
+            f'{1.0 / period:g} Hz would take about {load:.0%} of {cores} core'
+            f"{'s' if cores > 1 else ''}")
+    plan = dict(requested_period=period, twin_step_cpu=step_cpu, cores=cores)
+    if load <= LOAD_LIMIT or keep:
+        suffix = '' if load <= LOAD_LIMIT else (
+            f' (over {LOAD_LIMIT:.0%}: expect late commands; run as asked, --keep-rate)')
+        return RatePlan(period=period, predicted_load=load, refused=False,
+                        message=said + suffix, **plan)
+    kept = [1.0 / rate for rate in CANDIDATE_RATES
+            if 1.0 / rate > period and _whole_steps(1.0 / rate, dt)
+            and _whole_steps(duration, 1.0 / rate)
+            and predicted_load(step_cpu, 1.0 / rate, composed) <= LOAD_LIMIT]
+    slower = kept[0] if kept else None
+    if requested or slower is None:
+        hint = (f'; --rate {1.0 / slower:g} is kept' if slower is not None
+                else '; no rate of ' + ', '.join(f'{r:g}' for r in CANDIDATE_RATES)
+                + ' Hz is')
+        return RatePlan(period=period, predicted_load=load, refused=True,
+                        message=f'{said}, over {LOAD_LIMIT:.0%}{hint} (or --keep-rate to '
+                                'run it anyway)', **plan)
+    return RatePlan(period=slower, predicted_load=predicted_load(step_cpu, slower, composed),
+                    refused=False, message=f'{said}, over {LOAD_LIMIT:.0%}: running at '
+                                           f'{1.0 / slower:g} Hz instead', **plan)
+
+
+def _whole_steps(period: float, dt: float) -> bool:
+    steps = period / dt
+    return abs(steps - round(steps)) < 1e-9 and round(steps) >= 1
+
+
+def physics_dt(values: Mapping[str, Mapping[str, Any]]) -> float:
+    """Return the plant's physics step [s] of a run's parameters (its default if unset)."""
+    from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS
+
+    default = next(spec.default for spec in SIMULATOR_PARAMETERS if spec.name == 'dt')
+    return float(values.get('plant_simulator', {}).get('dt', default))
+
+
+def twin_values(scenario: Path, parameters: Mapping[str, Mapping[str, Any]]
+                ) -> dict[str, dict[str, Any]]:
+    """Return every node's parameters for the twin: the scenario's, then the run's -p."""
+    from dualarm_sim.closed_loop import scenario_values
+
+    values = scenario_values(scenario)
+    for node, section in parameters.items():
+        values.setdefault(node, {}).update(section)
+    return values
+
+
+def cpu_seconds(pids: Mapping[str, int | str]) -> dict[str, float]:
+    """Return each process's user + system CPU time so far [s] (threads included).
+
+    ``pids``: by name, a process id or 'self'; a process that is gone is left out.
+    """
+    ticks = os.sysconf('SC_CLK_TCK')
+    seconds = {}
+    for name, pid in pids.items():
+        try:
+            fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        seconds[name] = (int(fields[11]) + int(fields[12])) / ticks
+    return seconds
+
+
+def stepping_cpu(before: Mapping[str, float], after: Mapping[str, float], steps: int,
+                 wall: float, twin: float | None, composed: bool) -> dict[str, Any]:
+    """Return what the graph spent per control step while it stepped (report.json's 'cpu').
+
+    ``before``, ``after``: :func:`cpu_seconds` at the plant's start and at its last step;
+    ``steps``: the steps the plant took between; ``wall``: the wall time between [s];
+    ``twin``: :func:`twin_step_cpu` of the run (None: not measured).
+    """
+    per_step = {name: (after[name] - before[name]) / steps * 1e3
+                for name in after if name in before} if steps > 0 else {}
+    total = sum(per_step.values())
+    cores = usable_cores(composed)
+    return {
+        'steps': steps,
+        'per_step_ms': per_step,                 # each process's CPU per control step
+        'graph_per_step_ms': total,
+        'twin_per_step_ms': None if twin is None else twin * 1e3,
+        'graph_over_twin': total / (twin * 1e3) if twin else None,
+        # the graph's CPU per second of stepping over the machine's cores (all of them:
+        # what is left for anything else) [1]
+        'machine_load': total * 1e-3 * steps / (wall * os.cpu_count()) if wall > 0 else None,
+        'usable_cores': cores,
+    }
+
+
+def cpu_rows(cpu: Mapping[str, Any] | None) -> Sequence[tuple[str, str]]:
+    """Return the summary's rows of the graph's CPU per step (run_command.py)."""
+    if not cpu or not cpu['per_step_ms']:
+        return []
+    nodes = ', '.join(f'{name} {value:.2f}' for name, value in
+                      sorted(cpu['per_step_ms'].items(), key=lambda item: -item[1]))
+    total = f"{cpu['graph_per_step_ms']:.2f} ms"
+    if cpu['graph_over_twin'] is not None:
+        total += (f" = {cpu['graph_over_twin']:.1f}x the twin's {cpu['twin_per_step_ms']:.2f}"
+                  ' ms (its first steps, before the run)')
+    rows = [('CPU per step', total), ('  by process [ms]', nodes)]
+    if cpu['machine_load'] is not None:
+        rows.append(('machine load while stepping', f"{cpu['machine_load']:.0%} of "
+                                                    f'{os.cpu_count()} cores'))
+    return rows

@@ -1,0 +1,77 @@
+"""The rate check before a realtime run: a rate the machine keeps, or a slower one."""
+
+import pytest
+
+from dualarm_control.starter import step_cost
+from dualarm_control.starter.step_cost import (
+    GRAPH_OVERHEAD,
+    LOAD_LIMIT,
+    plan_rate,
+    predicted_load,
+    stepping_cpu,
+    usable_cores,
+)
+
+
+@pytest.fixture
+def two_cores(monkeypatch):
+    monkeypatch.setattr(step_cost, 'usable_cores', lambda composed: 1 if composed else 2)
+
+
+def test_the_load_is_the_twin_step_times_the_overhead_over_period_and_cores(two_cores):
+    load = predicted_load(0.5e-3, 0.004, composed=False)
+    assert load == pytest.approx(0.5e-3 * GRAPH_OVERHEAD['processes'] / (0.004 * 2))
+    assert predicted_load(0.5e-3, 0.004, composed=True) == pytest.approx(
+        0.5e-3 * GRAPH_OVERHEAD['composed'] / 0.004)
+
+
+def test_a_rate_the_machine_keeps_is_kept(two_cores):
+    plan = plan_rate(0.3e-3, 0.004, 1e-3, 3.9, composed=False, requested=True, keep=False)
+    assert plan.period == 0.004 and not plan.refused and plan.predicted_load <= LOAD_LIMIT
+
+
+def test_the_default_rate_is_lowered_to_one_kept_that_divides_the_run(two_cores):
+    # the slow hour of the issue: the twin's step 3.2 ms; 250 Hz would take 280 %
+    plan = plan_rate(3.2e-3, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False)
+    assert not plan.refused and plan.period > 0.004
+    assert plan.predicted_load <= LOAD_LIMIT
+    steps = 3.9 / plan.period
+    assert steps == pytest.approx(round(steps)) and 'instead' in plan.message
+    # 125 Hz (8 ms) is kept too at that load but 3.9 s is no whole number of 8 ms steps
+    assert plan.period in (0.01, 0.02)
+
+
+def test_a_requested_rate_not_kept_is_refused_naming_one_that_is(two_cores):
+    plan = plan_rate(0.5e-3, 0.001, 1e-3, 3.9, composed=False, requested=True, keep=False)
+    assert plan.refused and plan.period == 0.001
+    assert '--rate 250 is kept' in plan.message and '--keep-rate' in plan.message
+
+
+def test_keep_rate_runs_as_asked_and_says_what_to_expect(two_cores):
+    plan = plan_rate(0.5e-3, 0.001, 1e-3, 3.9, composed=False, requested=True, keep=True)
+    assert not plan.refused and plan.period == 0.001 and 'expect late commands' in plan.message
+
+
+def test_no_rate_kept_is_refused_even_as_default(two_cores):
+    plan = plan_rate(1.0, 0.004, 1e-3, 3.9, composed=True, requested=False, keep=False)
+    assert plan.refused and 'no rate of' in plan.message
+
+
+def test_the_twin_times_a_step_of_the_scenario_here():
+    from dualarm_control.starter.install_paths import scenario_path
+
+    values = step_cost.twin_values(scenario_path('paper_section4'),
+                                   {'plant_simulator': {'load_mass': 3.0}})
+    assert values['plant_simulator']['load_mass'] == 3.0
+    assert step_cost.physics_dt(values) == 1e-3
+    cost = step_cost.twin_step_cpu(values, 'force_compensation', 0.004)
+    assert 1e-6 < cost < 0.05
+
+
+def test_the_graph_cpu_per_step_adds_up_over_its_processes():
+    cpu = stepping_cpu({'a': 1.0, 'b': 2.0, 'gone': 0.0}, {'a': 1.5, 'b': 3.0}, 500, 2.0,
+                       0.25e-3, composed=False)
+    assert cpu['per_step_ms'] == pytest.approx({'a': 1.0, 'b': 2.0})
+    assert cpu['graph_per_step_ms'] == pytest.approx(3.0)
+    assert cpu['graph_over_twin'] == pytest.approx(12.0)
+    assert cpu['usable_cores'] == usable_cores(False)
