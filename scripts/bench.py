@@ -8,8 +8,9 @@
 Each figure is the median of repeats, measured in this one run (compare ratios, not
 absolute numbers, across machines; on a shared machine compare runs made back to back).
 --quick takes about 3 minutes. The figures: the whole graph's
-(dualarm_sim/benchmarks/graph_benchmarks.py) and the core's, in this process
-(dualarm_sim/benchmarks/core_benchmarks.py).
+(dualarm_sim/benchmarks/graph_benchmarks.py), the core's, in this process
+(dualarm_sim/benchmarks/core_benchmarks.py), and the twin's CPU per control step, each
+checkout in turn (dualarm_sim/benchmarks/twin_benchmarks.py).
 
 --baseline GIT_REF measures the same figures of another commit (e.g. the one before a
 change) in the same run, in a git worktree (dualarm_sim/benchmarks/baseline_checkout.py).
@@ -34,6 +35,7 @@ from dualarm_sim.benchmarks.baseline_checkout import Checkout, baseline_core
 from dualarm_sim.benchmarks.bench_figures import print_figures, speedups
 from dualarm_sim.benchmarks.core_benchmarks import core_figures
 from dualarm_sim.benchmarks.graph_benchmarks import graph_figures
+from dualarm_sim.benchmarks.twin_benchmarks import twin_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 GROUPS = ('core', 'graph')
@@ -83,6 +85,10 @@ def main() -> None:
         figures.update(core_figures(args.quick, args.repeats or (3 if args.quick else 7)))
         if len(checkouts) > 1:
             old.update(baseline_core(checkouts[1], args.quick, args.repeats))
+        twin = twin_figures(args.repeats or (1 if args.quick else 3), checkouts)
+        figures.update(twin[0])
+        if len(checkouts) > 1:
+            old.update(twin[1])
     if 'graph' in groups:
         graph = graph_figures(args.graph_duration or (1.0 if args.quick else 2.0),
                               args.repeats or (1 if args.quick else 3), env, checkouts)

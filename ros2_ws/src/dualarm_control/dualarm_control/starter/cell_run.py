@@ -209,8 +209,11 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     if options.composed:
         usage['composed'] = process_usage('self')
     ticked = int(monitor.plant_status().get('step', 0))
-    cpu = stepping_cpu(cpu_before, cpu_after, ticked, sim_wall, plan.twin_step_cpu,
-                       options.composed) if cpu_after else None
+    cpu = None
+    if cpu_after and ticked > 0:      # stepped to its end: the twin over the same steps
+        twin = twin_step_cpu(twin_values(scenario, options.parameters), options.strategy,
+                             period, ticked)
+        cpu = stepping_cpu(cpu_before, cpu_after, ticked, sim_wall, twin, options.composed)
     report = write_report(options, scenario, monitor, steps, period, sim_wall,
                           time.monotonic() - wall_start, exits, failure, recorded,
                           interruption.received, usage, scheduled, cpu, plan)

@@ -12,7 +12,8 @@ nodes share one thread; every core for five processes): a realtime run whose pre
 passes LOAD_LIMIT does not keep its rate (:func:`plan_rate`).
 
 After the run the starter measures what the graph really spent (each process's user +
-system time over the steps, :func:`stepping_cpu`) and reports it beside the twin's.
+system time over the steps, :func:`stepping_cpu`) and, once every node has stopped, times
+the twin over the same steps for the graph's overhead.
 """
 
 from __future__ import annotations
@@ -46,20 +47,20 @@ class RatePlan:
     message: str                 # one line for the user
 
 
-def twin_step_cpu(values: Mapping[str, Mapping[str, Any]], strategy: str,
-                  period: float) -> float:
+def twin_step_cpu(values: Mapping[str, Mapping[str, Any]], strategy: str, period: float,
+                  steps: int = WARMUP_STEPS + MEASURED_STEPS) -> float:
     """Return the CPU time [s] one control step of the scenario's laws takes here, now.
 
     ``values``: every node's parameters (closed_loop.scenario_values with the run's -p);
-    the twin steps WARMUP_STEPS + MEASURED_STEPS periods of ``period`` from the start.
+    the twin steps ``steps`` periods of ``period`` from the start, the first of them
+    (WARMUP_STEPS, at most a quarter) not counted: the rate check's few, or a whole run's.
     """
     from dualarm_sim.closed_loop import run_scenario
 
     marks: list[float] = []
-    run_scenario(values, duration=(WARMUP_STEPS + MEASURED_STEPS + 1) * period,
-                 strategy=strategy, control_period=period,
+    run_scenario(values, duration=steps * period, strategy=strategy, control_period=period,
                  on_step=lambda record: marks.append(time.process_time()))
-    counted = marks[WARMUP_STEPS:]
+    counted = marks[min(WARMUP_STEPS, len(marks) // 4):]
     if len(counted) < 2:
         raise RuntimeError(f'the twin answered {len(marks)} steps; cannot time a step')
     return (counted[-1] - counted[0]) / (len(counted) - 1)
@@ -162,7 +163,7 @@ def stepping_cpu(before: Mapping[str, float], after: Mapping[str, float], steps:
 
     ``before``, ``after``: :func:`cpu_seconds` at the plant's start and at its last step;
     ``steps``: the steps the plant took between; ``wall``: the wall time between [s];
-    ``twin``: :func:`twin_step_cpu` of the run (None: not measured).
+    ``twin``: :func:`twin_step_cpu` over the same steps (None: not measured).
     """
     per_step = {name: (after[name] - before[name]) / steps * 1e3
                 for name in after if name in before} if steps > 0 else {}
@@ -190,7 +191,7 @@ def cpu_rows(cpu: Mapping[str, Any] | None) -> Sequence[tuple[str, str]]:
     total = f"{cpu['graph_per_step_ms']:.2f} ms"
     if cpu['graph_over_twin'] is not None:
         total += (f" = {cpu['graph_over_twin']:.1f}x the twin's {cpu['twin_per_step_ms']:.2f}"
-                  ' ms (its first steps, before the run)')
+                  ' ms for the same steps')
     rows = [('CPU per step', total), ('  by process [ms]', nodes)]
     if cpu['machine_load'] is not None:
         rows.append(('machine load while stepping', f"{cpu['machine_load']:.0%} of "

@@ -43,6 +43,13 @@ class Checkout:
                        capture_output=True)
         return cls(root, f'{ref} ({commit[:12]})')
 
+    def python(self, code: str, *args: str) -> list[str]:
+        """Return the command line that runs ``code`` (python -c) with this checkout's code."""
+        if self.ref is None:
+            return [sys.executable, '-c', code, *args]
+        return ['bash', '-c', f'. {self.root}/scripts/env.sh && exec python -c "$@"', 'python',
+                code, *args]
+
     def command(self, script: str, *args: str) -> list[str]:
         """Return the command line that runs ``scripts/<script>`` of this checkout."""
         path = self.root / 'scripts' / script

@@ -20,7 +20,8 @@ def _format(value) -> str:
 
 
 HIGHER_IS_FASTER = ('_rtf', '_steps_per_s', '_rate_hz', '_msgs_per_s')
-LOWER_IS_FASTER = ('_us', 'estimator_batch_1e6_s', 'estimator_batch_1e6_one_blas_thread_s')
+LOWER_IS_FASTER = ('_us', '_cpu_per_step_ms', 'estimator_batch_1e6_s',
+                   'estimator_batch_1e6_one_blas_thread_s')
 
 
 def speedups(current: dict, baseline: dict) -> dict:
@@ -28,6 +29,11 @@ def speedups(current: dict, baseline: dict) -> dict:
     result = {}
     for key, value in current.items():
         old = baseline.get(key)
+        if isinstance(value, dict) and isinstance(old, dict) and key.endswith(LOWER_IS_FASTER):
+            both = [k for k in value if isinstance(old.get(k), (int, float)) and value[k]]
+            if both:                  # by scenario: each one's, e.g. twin_cpu_per_step_ms
+                result[key] = {k: old[k] / value[k] for k in both}
+            continue
         if not isinstance(value, (int, float)) or not isinstance(old, (int, float)):
             continue
         if key.endswith(HIGHER_IS_FASTER) and old > 0:
@@ -53,5 +59,8 @@ def print_figures(figures: dict, old: dict, speedup: dict) -> None:
         print(line)
         if old and isinstance(value, dict) and isinstance(old.get(name), dict):
             print(f'{"  baseline":<34}{_format(old[name])}')
+            if isinstance(speedup.get(name), dict):
+                print(f'{"  speed-up":<34}  ' + ', '.join(
+                    f'{k} {v:.2f}x' for k, v in speedup[name].items()))
     if old:
         print(f'baseline: {figures["baseline"]["ref"]}')

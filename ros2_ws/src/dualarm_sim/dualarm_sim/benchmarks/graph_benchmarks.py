@@ -10,6 +10,13 @@ repeats (:func:`graph_figures` names them):
   lockstep_*_over_inprocess  each over the twin's (closed_loop.run_scenario, the same
                            scenario and strategy, measured between the graph runs): what the
                            graph's transport costs, as a ratio that the machine's hour keeps
+  {lockstep,realtime}_{composed,processes}_cpu_per_step_ms  CPU per control step of every
+                           process of the run (the starter's and its monitor's included)
+                           while the plant stepped (report.json's cpu.graph_per_step_ms)
+  {...}_graph_over_twin    that over the twin's CPU per step for the same steps, timed by the
+                           starter after the run (cpu.graph_over_twin): the graph's overhead
+                           over its laws, the figure of issue 30's item 2 (None: a checkout
+                           whose reports do not say)
   realtime_rate_hz         --realtime at the five processes' default rate (250 Hz): the
                            steps the plant achieved per second
   realtime_period_p50_ms, realtime_period_p99_ms  its wall-clock step period
@@ -41,7 +48,14 @@ from dualarm_sim.benchmarks.core_benchmarks import bench_inprocess
 
 def run_cell(options: list[str], env: dict[str, str], checkout: Checkout,
              timeout: float = 600.0) -> dict:
-    """Run ``checkout``'s scripts/run_cell.py with ``options`` (no bag); return its report."""
+    """Run ``checkout``'s scripts/run_cell.py with ``options`` (no bag); return its report.
+
+    ``--keep-rate`` is dropped for a checkout whose run_cell.py does not take it (one from
+    before the rate check, which ran any rate as asked).
+    """
+    if '--keep-rate' in options and '--keep-rate' not in (
+            checkout.root / 'scripts' / 'run_cell.py').read_text():
+        options = [option for option in options if option != '--keep-rate']
     with tempfile.TemporaryDirectory() as folder:
         result = subprocess.run(
             checkout.command('run_cell.py', '--no-record', '--report', folder, *options),
@@ -73,9 +87,17 @@ def lockstep_figures(reports: list[dict]) -> dict:
         for kind, kept in memory.items():
             for name, value in (report.get(f'node_{kind}') or {}).items():
                 kept.setdefault(name, []).append(value)
-    return {'rtf': rtf, 'steps_per_s': rtf / dt,
+    return {'rtf': rtf, 'steps_per_s': rtf / dt, **cpu_figures(reports),
             **{kind: {name: max(values) for name, values in kept.items()}
                for kind, kept in memory.items()}}
+
+
+def cpu_figures(reports: list[dict]) -> dict:
+    """Return the median CPU per step of the graph and its ratio to the twin's (or None)."""
+    cpu = [r['cpu'] for r in reports if r.get('cpu')]
+    return {'cpu_per_step_ms': median_or_none([c['graph_per_step_ms'] for c in cpu]),
+            'graph_over_twin': median_or_none([c['graph_over_twin'] for c in cpu
+                                               if c['graph_over_twin'] is not None])}
 
 
 def realtime_figures(reports: list[dict]) -> dict:
@@ -104,6 +126,7 @@ def realtime_figures(reports: list[dict]) -> dict:
         })
     result = {key: median_or_none([run[key] for run in runs]) for key in runs[0]
               if key not in ('late_by_arm', 'missing')}
+    result.update(cpu_figures(reports))
     result['late_by_arm'] = {role: median_or_none([run['late_by_arm'][role] for run in runs])
                              for role in runs[0]['late_by_arm']}
     result['missing'] = runs[len(runs) // 2]['missing']
@@ -119,12 +142,14 @@ def graph_figures(duration: float, repeats: int, env: dict[str, str],
     configurations = [
         ('composed', ['--duration', str(duration), '--composed']),
         ('processes', ['--duration', str(duration)]),
-        ('realtime', ['--realtime', '--duration', str(duration)]),
-        ('realtime_composed', ['--realtime', '--duration', str(duration), '--composed'])]
-    for rate in RATES:
+        ('realtime', ['--realtime', '--keep-rate', '--duration', str(duration)]),
+        ('realtime_composed', ['--realtime', '--keep-rate', '--duration', str(duration),
+                               '--composed'])]
+    for rate in RATES:            # each rate as asked, whatever the rate check would say
         for mode, extra in (('processes', []), ('composed', ['--composed'])):
             configurations.append((f'realtime_{mode}_{rate}hz', [
-                '--realtime', '--rate', str(rate), '--duration', str(duration), *extra]))
+                '--realtime', '--keep-rate', '--rate', str(rate), '--duration', str(duration),
+                *extra]))
     runs = {name: alternate(options, repeats, env, checkouts)
             for name, options in configurations}
     inprocess = [median_or_none([bench_inprocess(duration, 'force_compensation')
@@ -168,6 +193,14 @@ def _graph_figures(composed, processes, realtime, realtime_composed) -> dict:
         'realtime_composed_jitter_p50_ms': realtime_composed['jitter_p50_ms'],
         'realtime_composed_jitter_p99_ms': realtime_composed['jitter_p99_ms'],
         'realtime_composed_late_fraction': realtime_composed['late_fraction'],
+        'lockstep_composed_cpu_per_step_ms': composed['cpu_per_step_ms'],
+        'lockstep_composed_graph_over_twin': composed['graph_over_twin'],
+        'lockstep_processes_cpu_per_step_ms': processes['cpu_per_step_ms'],
+        'lockstep_processes_graph_over_twin': processes['graph_over_twin'],
+        'realtime_processes_cpu_per_step_ms': realtime['cpu_per_step_ms'],
+        'realtime_processes_graph_over_twin': realtime['graph_over_twin'],
+        'realtime_composed_cpu_per_step_ms': realtime_composed['cpu_per_step_ms'],
+        'realtime_composed_graph_over_twin': realtime_composed['graph_over_twin'],
         'node_rss_mb': processes['rss_mb'],
         'node_pss_mb': processes['pss_mb'],
         'composed_rss_mb': composed['rss_mb'].get('composed'),
