@@ -6,6 +6,9 @@ from dualarm_control.starter import step_cost
 from dualarm_control.starter.step_cost import (
     GRAPH_OVERHEAD,
     LOAD_LIMIT,
+    MIN_FREE_CORES,
+    BusyWatch,
+    free_cores,
     plan_rate,
     predicted_load,
     stepping_cpu,
@@ -18,11 +21,39 @@ def two_cores(monkeypatch):
     monkeypatch.setattr(step_cost, 'usable_cores', lambda composed: 1 if composed else 2)
 
 
-def test_the_load_is_the_twin_step_times_the_overhead_over_period_and_cores(two_cores):
-    load = predicted_load(0.5e-3, 0.004, composed=False)
+def test_the_load_is_the_twin_step_times_the_overhead_over_period_and_cores():
+    load = predicted_load(0.5e-3, 0.004, composed=False, cores=2.0)
     assert load == pytest.approx(0.5e-3 * GRAPH_OVERHEAD['processes'] / (0.004 * 2))
-    assert predicted_load(0.5e-3, 0.004, composed=True) == pytest.approx(
+    assert predicted_load(0.5e-3, 0.004, composed=True, cores=1.0) == pytest.approx(
         0.5e-3 * GRAPH_OVERHEAD['composed'] / 0.004)
+
+
+def test_other_work_takes_cores_from_an_ordinary_user_not_from_real_time_priority(
+        two_cores, monkeypatch):
+    monkeypatch.setattr(step_cost.os, 'cpu_count', lambda: 2)
+    assert free_cores(False, 0.0, privileged=False) == 2.0
+    assert free_cores(False, 0.7, privileged=False) == pytest.approx(1.3)
+    assert free_cores(False, 2.0, privileged=False) == MIN_FREE_CORES    # two busy loops
+    assert free_cores(False, 2.0, privileged=True) == 2.0
+    assert free_cores(True, 0.5, privileged=False) == 1.0                 # one thread
+    # the ordinary user beside two busy processes: 250 Hz is lowered, not tried
+    plan = plan_rate(0.5e-3, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False,
+                     cores=free_cores(False, 2.0, privileged=False), busy_elsewhere=2.0)
+    assert plan.period > 0.004 and 'other work keeps 2.0 busy' in plan.message
+
+
+def test_the_watch_sees_a_busy_process_beside_it():
+    import subprocess
+    import sys
+
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+    try:
+        watch = BusyWatch()
+        seen = watch.busy_elsewhere()
+    finally:
+        busy.kill()
+        busy.wait()
+    assert 0.5 < seen <= 2.05, seen          # one core spinning (and whatever else runs)
 
 
 def test_a_rate_the_machine_keeps_is_kept(two_cores):

@@ -76,6 +76,20 @@ def prioritize(node: str) -> None:
             pass
 
 
+def may_run_realtime() -> bool:
+    """Whether processes this one starts may take SCHED_RR (CAP_SYS_NICE or an rtprio limit)."""
+    import resource
+
+    if resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= CLOCK_PRIORITY:
+        return True
+    try:
+        with open('/proc/self/status', encoding='ascii') as status:
+            effective = next(line for line in status if line.startswith('CapEff:'))
+    except (OSError, StopIteration):
+        return False
+    return bool(int(effective.split()[1], 16) >> 23 & 1)       # CAP_SYS_NICE is bit 23
+
+
 def relinquish() -> None:
     """Put every thread of this process back on the ordinary policy (nice kept)."""
     if os.sched_getscheduler(0) == os.SCHED_OTHER:

@@ -60,8 +60,10 @@ from dualarm_control.starter.run_plots import plot_run
 from dualarm_control.starter.run_progress import ProgressLines, progress_bar
 from dualarm_control.starter.run_report import write_report
 from dualarm_control.starter.step_cost import (
+    BusyWatch,
     RatePlan,
     cpu_seconds,
+    free_cores,
     physics_dt,
     plan_rate,
     stepping_cpu,
@@ -104,10 +106,15 @@ def run(options: RunOptions) -> dict:
 def _plan(options: RunOptions, scenario: Path, duration: float, period: float) -> RatePlan:
     """Time the laws' step here (the twin); return the rate to run at, said when realtime."""
     values = twin_values(scenario, options.parameters)
+    watch = BusyWatch()
     step_cpu = twin_step_cpu(values, options.strategy, period)
+    busy = watch.busy_elsewhere() if options.realtime else 0.0
+    privileged = options.priorities and not options.composed and scheduling.may_run_realtime()
     plan = plan_rate(step_cpu, period, physics_dt(values), duration, options.composed,
                      requested=options.control_period is not None,
-                     keep=options.keep_rate or not options.realtime)
+                     keep=options.keep_rate or not options.realtime,
+                     cores=free_cores(options.composed, busy, privileged),
+                     busy_elsewhere=busy)
     if options.realtime and plan.refused:
         raise ValueError(f'refused: {plan.message}')
     if options.realtime and options.progress:

@@ -94,6 +94,7 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
             'requested_period_s': plan.requested_period, 'period_s': plan.period,
             'twin_step_cpu_ms': plan.twin_step_cpu * 1e3,
             'predicted_load': plan.predicted_load, 'cores': plan.cores,
+            'busy_elsewhere': plan.busy_elsewhere,
             'message': plan.message},
         # every node's parameters as it ran with them (defaults, files, -p, the starter's)
         'parameters': _described_parameters(options.report),

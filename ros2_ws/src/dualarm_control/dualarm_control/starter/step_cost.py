@@ -7,9 +7,11 @@ the same laws on the same machine in the same minute as the graph about to run, 
 hour or a busy machine shows in it. The graph costs more than its laws (messages, DDS, the
 executor, the recorder, the monitor): GRAPH_OVERHEAD, the ratio of the graph's CPU per step
 to the twin's that ``scripts/bench.py`` measures (docs/performance.md). The predicted load
-is that CPU per period over the cores the graph can use (one for a composed cell, whose
-nodes share one thread; every core for five processes): a realtime run whose predicted load
-passes LOAD_LIMIT does not keep its rate (:func:`plan_rate`).
+is that CPU per period over the cores the graph can use now (:func:`free_cores`: one for a
+composed cell, whose nodes share one thread, every core for five processes; less what other
+work keeps busy while the twin is timed, unless the loop's processes may take real-time
+priority over it): a realtime run whose predicted load passes LOAD_LIMIT does not keep its
+rate (:func:`plan_rate`).
 
 After the run the starter measures what the graph really spent (each process's user +
 system time over the steps, :func:`stepping_cpu`) and, once every node has stopped, times
@@ -29,6 +31,8 @@ from typing import Any
 # graph_over_twin_cpu_{processes,composed}, rounded up): a prediction, checked per run
 GRAPH_OVERHEAD = {'processes': 7.0, 'composed': 2.5}
 LOAD_LIMIT = 0.8        # the predicted share of the usable cores a realtime run may take
+MIN_FREE_CORES = 0.5    # what ordinary processes keep of a machine other work keeps busy
+BUSY_WINDOW = 0.25      # [s] at least this long the machine's other work is watched
 CANDIDATE_RATES = (1000.0, 500.0, 250.0, 200.0, 125.0, 100.0, 50.0)   # [Hz], to lower to
 WARMUP_STEPS = 20       # steps of the twin not counted (first calls, caches)
 MEASURED_STEPS = 60     # steps of the twin counted
@@ -42,7 +46,8 @@ class RatePlan:
     requested_period: float      # [s] the one asked for (or the default)
     twin_step_cpu: float         # [s] CPU of one step of the laws (the twin), here and now
     predicted_load: float        # [1] of the usable cores, at ``period``
-    cores: int                   # the cores the graph can use
+    cores: float                 # the cores the graph can use now (free_cores)
+    busy_elsewhere: float        # the cores other work kept busy while the twin was timed
     refused: bool                # the requested rate is not kept and was not lowered
     message: str                 # one line for the user
 
@@ -71,14 +76,57 @@ def usable_cores(composed: bool) -> int:
     return 1 if composed else max(1, len(os.sched_getaffinity(0)))
 
 
-def predicted_load(step_cpu: float, period: float, composed: bool) -> float:
-    """Return the share of the usable cores the graph would take at ``period`` [1]."""
+def free_cores(composed: bool, busy_elsewhere: float, privileged: bool) -> float:
+    """Return the cores the graph can count on now.
+
+    ``busy_elsewhere``: the cores other processes kept busy (:class:`BusyWatch`);
+    ``privileged``: the loop's processes may take real-time priority, ahead of that work
+    (nodes/scheduling.py). Otherwise they share the machine with it at the same priority,
+    and keep at least MIN_FREE_CORES.
+    """
+    cores = float(usable_cores(composed))
+    if privileged:
+        return cores
+    return max(min(cores, (os.cpu_count() or 1) - busy_elsewhere), MIN_FREE_CORES)
+
+
+class BusyWatch:
+    """How many cores other processes keep busy, over a stretch of this process's work."""
+
+    def __init__(self) -> None:
+        """Start watching: the machine's busy time and this process's CPU time now."""
+        self._start = (_machine_jiffies(), time.process_time(), time.monotonic())
+
+    def busy_elsewhere(self) -> float:
+        """Return the cores busy with other work since the start (after BUSY_WINDOW)."""
+        (busy0, total0), cpu0, wall0 = self._start
+        time.sleep(max(0.0, BUSY_WINDOW - (time.monotonic() - wall0)))
+        busy1, total1 = _machine_jiffies()
+        wall = time.monotonic() - wall0
+        if total1 <= total0 or wall <= 0:
+            return 0.0
+        cores = os.cpu_count() or 1
+        busy = (busy1 - busy0) / (total1 - total0) * cores       # cores busy, all processes
+        return max(0.0, busy - (time.process_time() - cpu0) / wall)
+
+
+def _machine_jiffies() -> tuple[int, int]:
+    """Return the machine's busy and total CPU time so far (/proc/stat, clock ticks)."""
+    with open('/proc/stat', encoding='ascii') as stat:
+        fields = [int(value) for value in stat.readline().split()[1:8]]
+    idle = fields[3] + fields[4]                  # idle and iowait
+    return sum(fields) - idle, sum(fields)
+
+
+def predicted_load(step_cpu: float, period: float, composed: bool, cores: float) -> float:
+    """Return the share of ``cores`` the graph would take at ``period`` [1]."""
     overhead = GRAPH_OVERHEAD['composed' if composed else 'processes']
-    return step_cpu * overhead / (period * usable_cores(composed))
+    return step_cpu * overhead / (period * cores)
 
 
 def plan_rate(step_cpu: float, period: float, dt: float, duration: float, composed: bool,
-              requested: bool, keep: bool) -> RatePlan:
+              requested: bool, keep: bool, cores: float | None = None,
+              busy_elsewhere: float = 0.0) -> RatePlan:
     """Return the rate to run at: ``period``, or a slower one this machine keeps.
 
     ``requested``: the user asked for this rate (--rate): refused when it is not kept,
@@ -87,34 +135,41 @@ def plan_rate(step_cpu: float, period: float, dt: float, duration: float, compos
     run's ``duration``, and whose predicted load is within LOAD_LIMIT. The step's cost is
     taken as ``step_cpu`` at every rate (the laws cost about the same at any period; at a
     longer one the plant integrates more physics steps, which the prediction leaves out).
+    ``cores``: what the graph can count on (:func:`free_cores`; None: every usable core),
+    ``busy_elsewhere`` what other work kept busy, for the message.
     """
-    cores = usable_cores(composed)
-    load = predicted_load(step_cpu, period, composed)
+    cores = float(usable_cores(composed)) if cores is None else cores
+    load = predicted_load(step_cpu, period, composed, cores)
     what = 'composed' if composed else 'five processes'
+    free = (f' free now (other work keeps {busy_elsewhere:.1f} busy)'
+            if busy_elsewhere >= 0.1 else '')
     said = (f'a step of the laws costs {step_cpu * 1e3:.2f} ms of CPU here now; {what} at '
-            f'{1.0 / period:g} Hz would take about {load:.0%} of {cores} core'
-            f"{'s' if cores > 1 else ''}")
-    plan = dict(requested_period=period, twin_step_cpu=step_cpu, cores=cores)
+            f'{1.0 / period:g} Hz would take about {load * 100:.0f} % of the {cores:.1f} '
+            f'core{"s" if cores != 1 else ""}{free}')
+    plan = dict(requested_period=period, twin_step_cpu=step_cpu, cores=cores,
+                busy_elsewhere=busy_elsewhere)
     if load <= LOAD_LIMIT or keep:
         suffix = '' if load <= LOAD_LIMIT else (
-            f' (over {LOAD_LIMIT:.0%}: expect late commands; run as asked, --keep-rate)')
+            f' (over {LOAD_LIMIT * 100:.0f} %: expect late commands; run as asked, '
+            '--keep-rate)')
         return RatePlan(period=period, predicted_load=load, refused=False,
                         message=said + suffix, **plan)
     kept = [1.0 / rate for rate in CANDIDATE_RATES
             if 1.0 / rate > period and _whole_steps(1.0 / rate, dt)
             and _whole_steps(duration, 1.0 / rate)
-            and predicted_load(step_cpu, 1.0 / rate, composed) <= LOAD_LIMIT]
+            and predicted_load(step_cpu, 1.0 / rate, composed, cores) <= LOAD_LIMIT]
     slower = kept[0] if kept else None
     if requested or slower is None:
         hint = (f'; --rate {1.0 / slower:g} is kept' if slower is not None
                 else '; no rate of ' + ', '.join(f'{r:g}' for r in CANDIDATE_RATES)
                 + ' Hz is')
         return RatePlan(period=period, predicted_load=load, refused=True,
-                        message=f'{said}, over {LOAD_LIMIT:.0%}{hint} (or --keep-rate to '
-                                'run it anyway)', **plan)
-    return RatePlan(period=slower, predicted_load=predicted_load(step_cpu, slower, composed),
-                    refused=False, message=f'{said}, over {LOAD_LIMIT:.0%}: running at '
-                                           f'{1.0 / slower:g} Hz instead', **plan)
+                        message=f'{said}, over {LOAD_LIMIT * 100:.0f} %{hint} (or '
+                                '--keep-rate to run it anyway)', **plan)
+    return RatePlan(period=slower,
+                    predicted_load=predicted_load(step_cpu, slower, composed, cores),
+                    refused=False, message=f'{said}, over {LOAD_LIMIT * 100:.0f} %: running '
+                                           f'at {1.0 / slower:g} Hz instead', **plan)
 
 
 def _whole_steps(period: float, dt: float) -> bool:
