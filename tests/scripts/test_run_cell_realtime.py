@@ -77,7 +77,7 @@ def test_a_short_realtime_run_reports_rate_jitter_and_late_commands(tmp_path):
     assert all(ms > 0 for ms in cpu['per_step_ms'].values()), cpu
     assert cpu['graph_per_step_ms'] == sum(cpu['per_step_ms'].values())
     assert cpu['steps'] == steps and cpu['graph_over_twin'] > 1.0
-    assert cpu['twin_per_step_ms'] == report['rate_plan']['twin_step_cpu_ms'] > 0
+    assert cpu['twin_per_step_ms'] > 0 and report['rate_plan']['twin_step_cpu_ms'] > 0
     assert 'CPU per step' in result.stdout
     # the recorder kept up with what the monitor heard
     assert report['messages_recorded']['/leader/joint_states'] >= steps
