@@ -167,6 +167,8 @@ class ArmModel:
         self._sensor_frame_id = self.frame_id(self.sensor_frame)
         # read once: the nodes check every message's names against them
         self._joint_names = tuple(model.names)[1:]
+        self._rest = np.zeros(model.nv)           # qdd = 0 of frame_drift
+        self._rest.flags.writeable = False
 
     # --- description -------------------------------------------------------------------
     @property
@@ -267,8 +269,20 @@ class ArmModel:
         pin.forwardKinematics(model, data, _array(q), _array(qd), _array(qdd))
         placement = pin.updateFramePlacement(model, data, frame_id)
         local = pin.ReferenceFrame.LOCAL
-        return (pin.SE3(placement), pin.getFrameVelocity(model, data, frame_id, local).vector,
+        return (placement.copy(), pin.getFrameVelocity(model, data, frame_id, local).vector,
                 pin.getFrameClassicalAcceleration(model, data, frame_id, local).vector)
+
+    def frame_drift(self, q: Vector, qd: Vector, frame: str | None = None) -> Vector:
+        """Return the frame origin's classical acceleration at qdd = 0, in frame axes (6,).
+
+        What :meth:`frame_motion` gives third for ``qdd = 0``, without the placement: the
+        acceleration c(q, qd) = Jdot qd that the joints' velocities alone cause.
+        """
+        frame_id = self._frame(frame)
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, _array(q), _array(qd), self._rest)
+        return pin.getFrameClassicalAcceleration(model, data, frame_id,
+                                                 pin.ReferenceFrame.LOCAL).vector
 
     def inverse_kinematics(self, target: pin.SE3, q0: Vector, frame: str | None = None, *,
                            tolerance: float = 1e-12, max_iterations: int = 100,
@@ -332,35 +346,47 @@ class ArmKinematics:
     changed in place. It holds a copy of ``q``: changing the caller's array does not change it.
     """
 
-    __slots__ = ('arm', 'q', '_placements', '_jacobians')
+    __slots__ = ('arm', 'q', '_placements', '_translations', '_jacobians')
 
     def __init__(self, arm: ArmModel, q: Vector) -> None:
         """Keep ``q`` (nq,) [rad]; nothing is computed yet."""
         self.arm = arm
         self.q = np.array(q, dtype=np.float64)
         self._placements: dict[str | None, pin.SE3] | None = None
+        self._translations: dict[str | None, Vector] = {}
         self._jacobians: dict[tuple[str | None, Reference], Matrix] = {}
 
     def placement(self, frame: str | None = None) -> pin.SE3:
         """Return worldMframe (default: the end effector), as ``ArmModel.placement``."""
-        if self._placements is None:
+        placements = self._placements
+        if placements is None:
             arm = self.arm
             pin.framesForwardKinematics(arm.model, arm.data, self.q)
             oMf = arm.data.oMf
-            self._placements = {None: pin.SE3(oMf[arm._ee_frame_id]),
-                                arm.sensor_frame: pin.SE3(oMf[arm._sensor_frame_id])}
-            self._placements[arm.ee_frame] = self._placements[None]
-        placement = self._placements.get(frame)
+            ee = oMf[arm._ee_frame_id].copy()
+            placements = self._placements = {None: ee, arm.ee_frame: ee,
+                                             arm.sensor_frame: oMf[arm._sensor_frame_id].copy()}
+        placement = placements.get(frame)
         if placement is None:
-            placement = self._placements[frame] = self.arm.placement(self.q, frame)
+            placement = placements[frame] = self.arm.placement(self.q, frame)
         return placement
+
+    def translation(self, frame: str | None = None) -> Vector:
+        """Return the frame's origin in world (3,) [m]: ``placement(frame).translation``."""
+        translation = self._translations.get(frame)
+        if translation is None:
+            translation = self._translations[frame] = self.placement(frame).translation
+            translation.flags.writeable = False
+        return translation
 
     def jacobian(self, frame: str | None = None, reference: Reference = 'world') -> Matrix:
         """Return the (6, nv) frame Jacobian, as ``ArmModel.jacobian`` (read-only)."""
         key = (frame, reference)
         jacobian = self._jacobians.get(key)
         if jacobian is None:
-            jacobian = self.arm.jacobian(self.q, frame, reference)
+            arm = self.arm
+            jacobian = pin.computeFrameJacobian(arm.model, arm.data, self.q, arm._frame(frame),
+                                                _REFERENCE_FRAMES[reference]).copy()
             jacobian.flags.writeable = False
             self._jacobians[key] = jacobian
         return jacobian

@@ -28,9 +28,12 @@ Frames and signs (chosen where the paper is loose; each function says which it u
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from numpy.typing import NDArray
+
+from dualarm_control.distribution.linalg import solve
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -171,6 +174,9 @@ def follower_wrench_from_torque(jacobian: Matrix, torque: Vector, damping: float
     return -damped_transpose_inverse(jacobian, torque, damping)
 
 
+_NO_SPLIT = TorqueSplit(0.0, 0.0, None, None)      # SaturationCompensation splits nothing
+
+
 @dataclass(frozen=True)
 class CompensationResult:
     """One step of the supervisor's law."""
@@ -269,6 +275,8 @@ class SaturationCompensation:
                                          self.release_steps)
         self._torque: Vector | None = None
         self._force = np.zeros(3)
+        self._ridge: Matrix | None = None       # damping^2 E of Eq. 26's damped inverse
+        self._ridge_damping = self.damping
 
     def update(self, jacobian: Matrix, error: Vector, torque_required: Vector,
                limit: Vector, capacity=None, period: float | None = None
@@ -288,22 +296,27 @@ class SaturationCompensation:
         if self._torque is None:
             self._torque = np.zeros(n)
         required = np.asarray(torque_required, dtype=float)
-        excess = np.sign(required) * np.maximum(np.abs(required) - self.margin * limit, 0.0)
+        magnitude = np.abs(required)
         error = np.asarray(error, dtype=float)
-        active = self.detector.update(np.abs(required) >= limit, float(np.linalg.norm(error)))
+        active = self.detector.update(magnitude >= limit, math.sqrt(error.dot(error)))
         if active:
+            excess = np.sign(required) * np.maximum(magnitude - self.margin * limit, 0.0)
             self._torque = self._torque - min(self.excess_rate * period, 0.999) * excess
             self._force = self._force + self.error_gain * period * error
-        wrench = (follower_wrench_from_torque(jacobian, self._torque, self.damping)
-                  + np.concatenate([self._force, np.zeros(3)]))
+        ridge = self._ridge
+        if ridge is None or ridge.shape[0] != n or self._ridge_damping != self.damping:
+            ridge = self._ridge = self.damping ** 2 * np.eye(n)
+            self._ridge_damping = self.damping
+        force = np.zeros(6)
+        force[:3] = self._force
+        wrench = -(jacobian @ solve(jacobian.T @ jacobian + ridge, self._torque)) + force
         if capacity is not None:
             scale = float(capacity(wrench))
             if scale < 1.0:
                 self._torque, self._force = scale * self._torque, scale * self._force
                 wrench = scale * wrench
         torque = -jacobian.T @ wrench                 # what it does to the leader (Eq. 41)
-        split = TorqueSplit(0.0, 0.0, None, None)
-        return CompensationResult(active, float(np.linalg.norm(torque)), torque, split,
+        return CompensationResult(active, math.sqrt(torque.dot(torque)), torque, _NO_SPLIT,
                                   wrench)
 
     def reset(self) -> None:
@@ -328,10 +341,12 @@ def follower_capacity(bias: Vector, jacobian_t: Matrix, limit: Vector, margin: f
     bound = margin * np.asarray(limit, dtype=float)
     bias = np.asarray(bias, dtype=float)
 
+    bias_values, bound_values = bias.tolist(), bound.tolist()
+
     def capacity(wrench: Vector) -> float:
-        step = jacobian_t @ wrench
         scale = 1.0
-        for b, d, m in zip(bias, step, bound, strict=True):
+        for b, d, m in zip(bias_values, (jacobian_t @ wrench).tolist(), bound_values,
+                           strict=True):
             if d > TINY:
                 scale = min(scale, max((m - b) / d, 0.0))
             elif d < -TINY:

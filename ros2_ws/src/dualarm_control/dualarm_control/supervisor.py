@@ -182,18 +182,19 @@ class Supervisor:
             it, at the sensor origin, sensor axes) [N, N m]; :param leader_reading: the
             leader's, the same way.
         """
-        due = [entry for entry in self._offered if entry[0] <= stamp_ns]
-        if due:
-            self._offered = [entry for entry in self._offered if entry[0] > stamp_ns]
-            self._strategy1.set_load(due[-1][1])
+        if self._offered:
+            due = [entry for entry in self._offered if entry[0] <= stamp_ns]
+            if due:
+                self._offered = [entry for entry in self._offered if entry[0] > stamp_ns]
+                self._strategy1.set_load(due[-1][1])
         leader = self.leader
         period = self._period.advance(stamp_ns)
         qdd1_ref = (np.zeros_like(qd1_ref) if self._previous_qd_reference is None
                     else (qd1_ref - self._previous_qd_reference) / period)
         self._previous_qd_reference = np.array(qd1_ref, dtype=float)
         error = -np.asarray(tracking.position_error, dtype=float)          # x1d - x1
-        zero = np.zeros(6)
         if self.strategy == 'none':
+            zero = np.zeros(6)
             return SupervisorOutput(zero, zero, error, None, None)
         # each arm's placements and Jacobians once for the whole step, shared by its parts
         kinematics = (leader.kinematics(q1), self.follower.kinematics(q2))
@@ -203,15 +204,19 @@ class Supervisor:
             share = self.settings.feedforward_share
             return SupervisorOutput(share * total, (1.0 - share) * total, error, None, None)
         jacobian = kinematics[0].jacobian()
-        point = kinematics[0].placement().translation
+        point = kinematics[0].translation()
+        # the load's weight measured by the wrists (measured_gravity), None for none
         weight = self._weight(kinematics, leader_reading, follower_reading, period, q1, qd1)
+        share = self.settings.feedforward_share
         if self.strategy == 'load_estimation':
             step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
                                         qd2, jacobian, error, tracking.torque_required,
                                         tracking.torque_limit, kinematics, period)
+            if weight is None:              # + 0.0: what adding a zero weight gives
+                return SupervisorOutput(step.follower_wrench + 0.0, step.leader_wrench + 0.0,
+                                        error, step.fallback, step)
             # the measured weight until the known load's split has faded in
             weight = (1.0 - step.handover) * weight
-            share = self.settings.feedforward_share
             return SupervisorOutput(step.follower_wrench + share * weight,
                                     step.leader_wrench + (1.0 - share) * weight, error,
                                     step.fallback, step)
@@ -223,16 +228,18 @@ class Supervisor:
         else:
             result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking,
                                       kinematics[1], follower_reading, jacobian, error, point)
-            weight = zero                  # Eqs. 42-46 as printed: nothing beyond them
-        share = self.settings.feedforward_share
+            weight = None                  # Eqs. 42-46 as printed: nothing beyond them
+        if weight is None:
+            return SupervisorOutput(about_origin(result.follower_wrench, point) + 0.0,
+                                    np.zeros(6), error, result, None)
         return SupervisorOutput(about_origin(result.follower_wrench, point) + share * weight,
                                 (1.0 - share) * weight, error, result, None)
 
     def _weight(self, kinematics, leader_reading, follower_reading, period, q1, qd1
-                ) -> Vector:
-        """Return the load's weight measured by the wrists now (measured_gravity), or zero."""
+                ) -> Vector | None:
+        """Return the load's weight measured by the wrists now (measured_gravity), or None."""
         if not (self.settings.measured_gravity and self._gravity.active):
-            return np.zeros(6)
+            return None
         acceleration = None
         if self.settings.measured_gravity_acceleration and self._previous_qd1 is not None:
             qdd1 = (np.asarray(qd1, dtype=float) - self._previous_qd1) / period

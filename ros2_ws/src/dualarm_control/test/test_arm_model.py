@@ -200,12 +200,26 @@ def test_kinematics_of_a_step_are_the_models_own_numbers_computed_once(any_arm):
                     jacobian[0, 0] = 1.0                                 # shared: read-only
             assert np.array_equal(at_q.placement(frame).homogeneous,
                                   any_arm.placement(q, frame).homogeneous)
+            translation = at_q.translation(frame)
+            assert translation.tobytes() == any_arm.placement(q, frame).translation.tobytes()
+            assert at_q.translation(frame) is translation                # kept
         other = any_arm.model.frames[2].name                 # neither the tool nor the sensor
         assert np.array_equal(at_q.placement(other).homogeneous,
                               any_arm.placement(q, other).homogeneous)
         kept = q.copy()
         q += 1.0                                             # the caller's array moves on
         assert np.array_equal(at_q.q, kept)
+
+
+def test_frame_drift_is_frame_motions_acceleration_at_rest_to_the_bit(any_arm):
+    """frame_drift: the classical acceleration of frame_motion at qdd = 0, without placement."""
+    rng = np.random.default_rng(3)
+    for q in random_configurations(any_arm, 5):
+        qd = rng.normal(size=any_arm.nv)
+        for frame in (any_arm.sensor_frame, None):
+            _, _, expected = any_arm.frame_motion(q, qd, np.zeros(any_arm.nv), frame)
+            any_arm.inverse_dynamics(q + 1.0, q, q)    # other work on the same Data between
+            assert any_arm.frame_drift(q, qd, frame).tobytes() == expected.tobytes()
 
 
 def test_example_robots_load_with_sane_shapes():

@@ -16,10 +16,12 @@ from dualarm_control.distribution.load_sharing import (
     _step_kinematics,
 )
 from dualarm_control.distribution.spatial import about_origin
-from dualarm_control.estimation.regressor import skew
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
+
+_IDENTITY6 = np.eye(6)
+_IDENTITY6.flags.writeable = False
 
 
 def follower_capacity_at(follower: ArmModel, q2: Vector, qd2: Vector, point: Vector,
@@ -36,10 +38,12 @@ def follower_capacity_at(follower: ArmModel, q2: Vector, qd2: Vector, point: Vec
     from dualarm_control.compensation import follower_capacity
 
     at_q2 = _kinematics_at(follower, q2, kinematics)
-    p2 = at_q2.placement(follower.sensor_frame).translation
-    jacobian = at_q2.jacobian(follower.sensor_frame, 'world')
-    shift = np.eye(6)
-    shift[3:, :3] = skew(np.asarray(point, dtype=float) - p2)     # n2 = n + (p - p2) x f
+    sensor = follower.sensor_frame
+    jacobian = at_q2.jacobian(sensor, 'world')
+    x, y, z = (np.asarray(point, dtype=float) - at_q2.translation(sensor)).tolist()
+    shift = _IDENTITY6.copy()                  # n2 = n + (p - p2) x f: skew(p - p2) below
+    shift[3, 1], shift[3, 2], shift[4, 0] = -z, y, z
+    shift[4, 2], shift[5, 0], shift[5, 1] = -x, -y, x
     bias = follower.inverse_dynamics(q2, qd2, np.zeros(follower.nv))
     if share is not None:
         bias = bias + jacobian.T @ share
@@ -115,7 +119,7 @@ class KnownLoadStrategy:
                  else self.sharing.step(self.load, q1, qd1, reference, q2, qd2, kinematics))
         fallback, fallback_wrench = None, np.zeros(6)
         if self.fallback is not None:
-            point1 = at_q1.placement().translation
+            point1 = at_q1.translation()
             capacity = follower_capacity_at(
                 follower, q2, qd2, point1, self.fallback.margin,
                 None if share is None else self._fraction() * share.follower_wrench, at_q2)
@@ -124,9 +128,8 @@ class KnownLoadStrategy:
             fallback_wrench = about_origin(fallback.follower_wrench, point1)
         if share is None:
             return StrategyOneStep(fallback_wrench, np.zeros(6), 0.0, None, fallback)
-        f1 = about_origin(share.leader_wrench, at_q1.placement(leader.sensor_frame).translation)
-        f2 = about_origin(share.follower_wrench,
-                          at_q2.placement(follower.sensor_frame).translation)
+        f1 = about_origin(share.leader_wrench, at_q1.translation(leader.sensor_frame))
+        f2 = about_origin(share.follower_wrench, at_q2.translation(follower.sensor_frame))
         self._since += 1
         s = self._fraction()
         if self._since < self.handover_steps:
@@ -137,3 +140,4 @@ class KnownLoadStrategy:
                 self.fallback.reset()        # Strategy 2 starts afresh under the split
             return StrategyOneStep(f2, f1, 1.0, share, fallback)
         return StrategyOneStep(f2 + fallback_wrench, f1, 1.0, share, fallback)
+

@@ -15,12 +15,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from dualarm_control.arm_model import ArmKinematics, ArmModel
 from dualarm_control.distribution.arguments import _array, _pair
+from dualarm_control.distribution.linalg import lstsq
 from dualarm_control.distribution.optimal_distribution import (
     Distribution,
     _checked_settings,
     _split,
 )
-from dualarm_control.distribution.spatial import _object_wrench, cross
+from dualarm_control.distribution.spatial import _object_wrench
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -89,8 +90,6 @@ class LoadSharing:
         self.internal_wrench = internal_wrench
         self.gravity = leader.gravity
         self._settings: tuple[list[Vector], list[Vector], Vector | None] | None = None
-        self._follower_rest = np.zeros(follower.nv)
-        self._follower_rest.flags.writeable = False
 
     def step(self, load: KnownLoad, q1: Vector, qd1: Vector, reference, q2: Vector,
              qd2: Vector, kinematics: tuple[ArmKinematics, ArmKinematics] | None = None
@@ -105,11 +104,10 @@ class LoadSharing:
         """
         leader, follower = self.leader, self.follower
         n1, n2 = (leader.nv,), (follower.nv,)
-        q1, qd1 = _array(q1, n1, 'q1'), _array(qd1, n1, 'qd1')
-        q_ref = _array(reference.q, n1, 'reference.q')
-        qd_ref = _array(reference.qd, n1, 'reference.qd')
-        qdd_ref = _array(reference.qdd, n1, 'reference.qdd')
-        q2, qd2 = _array(q2, n2, 'q2'), _array(qd2, n2, 'qd2')
+        q1, qd1, q_ref, qd_ref, qdd_ref, q2, qd2 = _checked(
+            (q1, qd1, reference.q, reference.qd, reference.qdd, q2, qd2),
+            (n1, n1, n1, n1, n1, n2, n2),
+            ('q1', 'qd1', 'reference.q', 'reference.qd', 'reference.qdd', 'q2', 'qd2'))
         if self._settings is None:        # the arms' limits and the weights do not change
             self._settings = _checked_settings(
                 [leader.torque_limits, follower.torque_limits], self.weights,
@@ -119,32 +117,56 @@ class LoadSharing:
         worldMsensor2 = at_q2.placement(sensor2)
         leaderMfollower = at_q1.placement(sensor1).actInv(worldMsensor2)
         planned, twist, acceleration = leader.frame_motion(q_ref, qd_ref, qdd_ref, sensor1)
-        w = twist[3:]
-        a, dw = acceleration[:3], acceleration[3:]
-
-        def carried(r: Vector) -> Vector:   # classical acceleration of a point fixed at r
-            return a + cross(dw, r) + cross(w, cross(w, r))
-
+        w, dw = twist[3:], acceleration[3:]
+        carried = _carried(acceleration.tolist(), w.tolist())
         com = np.asarray(load.com, dtype=float)
-        com_leader = leaderMfollower.act(com)
         rotation = planned.rotation
-        rotation_follower = rotation @ leaderMfollower.rotation
+        between = leaderMfollower.rotation
+        rotation_follower = rotation @ between
         inertia = np.asarray(load.inertia, dtype=float)
         f0 = _object_wrench(float(load.mass),
                             rotation_follower @ inertia @ rotation_follower.T,
-                            rotation @ carried(com_leader), rotation @ w, rotation @ dw,
-                            self.gravity)
+                            rotation @ carried(leaderMfollower.act(com)), rotation @ w,
+                            rotation @ dw, self.gravity)
         # the follower's planned joint accelerations (sensor axes of the follower)
-        target = np.concatenate([leaderMfollower.rotation.T @ carried(leaderMfollower.translation),
-                                 leaderMfollower.rotation.T @ dw])
-        _, _, drift = follower.frame_motion(q2, qd2, self._follower_rest, sensor2)
-        jacobian2 = at_q2.jacobian(sensor2, 'local')
-        qdd2 = np.linalg.lstsq(jacobian2, target - drift, rcond=None)[0]
+        target = np.concatenate([between.T @ carried(leaderMfollower.translation),
+                                 between.T @ dw])
+        drift = follower.frame_drift(q2, qd2, sensor2)
+        qdd2 = lstsq(at_q2.jacobian(sensor2, 'local'), target - drift)
         limits, weight, z = self._settings
         split = _split((leader, follower), (at_q1, at_q2), (sensor1, sensor2), (qd1, qd2),
                        (qdd_ref, qdd2), worldMsensor2.act(com), f0, limits, weight, z,
                        'auto')
         return Share(f0, split.wrenches[0].copy(), split.wrenches[1].copy(), split)
+
+
+def _carried(acceleration: list[float], w: list[float]):
+    """Return r -> a + dw x r + w x (w x r): the classical acceleration of a point fixed at r.
+
+    ``acceleration`` [a; dw] and ``w`` of the frame r is fixed in, as floats; r (3,) in its
+    axes. The products written out as :func:`spatial.cross` computes them.
+    """
+    ax, ay, az, dx, dy, dz = acceleration
+    wx, wy, wz = w
+
+    def carried(r: Vector) -> Vector:
+        x, y, z = r.tolist()
+        ux, uy, uz = wy * z - wz * y, wz * x - wx * z, wx * y - wy * x        # w x r
+        return np.array([ax + (dy * z - dz * y) + (wy * uz - wz * uy),
+                         ay + (dz * x - dx * z) + (wz * ux - wx * uz),
+                         az + (dx * y - dy * x) + (wx * uy - wy * ux)])
+
+    return carried
+
+
+def _checked(values: Sequence[ArrayLike], shapes: Sequence[tuple[int, ...]],
+             names: Sequence[str]) -> list[Vector]:
+    """Return ``values`` as finite float64 arrays of ``shapes`` (arguments._array, at once)."""
+    arrays = [np.asarray(v, dtype=float) for v in values]
+    if all(a.shape == s for a, s in zip(arrays, shapes, strict=True)) \
+            and np.isfinite(np.concatenate(arrays)).all():
+        return arrays
+    return [_array(v, s, n) for v, s, n in zip(values, shapes, names, strict=True)]
 
 
 def _kinematics_at(arm: ArmModel, q: Vector, kinematics: ArmKinematics | None

@@ -45,7 +45,7 @@ result says ``feasible=False``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -54,7 +54,8 @@ import quadprog
 
 from dualarm_control.arm_model import ArmKinematics, ArmModel
 from dualarm_control.distribution.arguments import _array, _pair, _positive
-from dualarm_control.distribution.spatial import _basis, _grasp_matrix
+from dualarm_control.distribution.linalg import solve
+from dualarm_control.distribution.spatial import _basis, _grasp_matrix, _known_good
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -79,7 +80,6 @@ class ActiveBound(NamedTuple):
     sign: int    # +1 the upper limit, -1 the lower
 
 
-@dataclass(frozen=True)
 class Distribution:
     """The split of F0 between two arms and what it costs their joints.
 
@@ -89,18 +89,85 @@ class Distribution:
     wrench). ``active_bounds`` is quadprog's active set on the 'quadprog' path (those
     torques sit on their limit up to rounding, so a margin may read -1e-15), and otherwise
     the bounds with margin <= 0 (none for 'closed_form').
+
+    The wrenches are the result; what they cost (torques, margins and the rest) is
+    computed from them on first access, so that a control step that only sends the
+    wrenches does not pay for the report. Read-only: the arrays are shared.
+
+    :ivar wrenches: (2, 6) F_i, arm i on the load at p_i, world [N, N m].
+    :ivar internal_wrench: (6,) z: F = W^+ F0 + N z [N, N m].
+    :ivar torques: T_i = B_i + J_i^T F_i, (n_i,) each [N m].
+    :ivar margins: limit_i - |T_i|, (n_i,) each [N m]; < 0 violated.
+    :ivar min_margin: smallest margin over both arms [N m].
+    :ivar violations: (2,) each arm's worst max(0, |T| - limit) [N m].
+    :ivar feasible: every |T_ij| <= limit_ij (by quadprog: up to rounding).
+    :ivar active_bounds: list of :class:`ActiveBound`.
+    :ivar solver: see above.
+    :ivar cost: sum_i ||D_i T_i||^2 [units of D T squared].
     """
 
-    wrenches: Vector              # (2, 6) F_i, arm i on the load at p_i, world [N, N m]
-    internal_wrench: Vector       # (6,) z: F = W^+ F0 + N z [N, N m]
-    torques: list[Vector]         # T_i = B_i + J_i^T F_i, (n_i,) each [N m]
-    margins: list[Vector]         # limit_i - |T_i|, (n_i,) each [N m]; < 0 violated
-    min_margin: float             # smallest margin over both arms [N m]
-    violations: Vector            # (2,) each arm's worst max(0, |T| - limit) [N m]
-    feasible: bool                # every |T_ij| <= limit_ij (by quadprog: up to rounding)
-    active_bounds: list[ActiveBound]
-    solver: str
-    cost: float                   # sum_i ||D_i T_i||^2 [units of D T squared]
+    def __init__(self, wrench: Vector, z: Vector, jac: list[Matrix], bias: list[Vector],
+                 limits: list[Vector], weight: list[Vector], active: list[int] | None,
+                 method: str) -> None:
+        """Keep the split F (12,) of internal wrench z and what its report needs."""
+        self.wrenches: Vector = wrench.reshape(2, 6)
+        self.internal_wrench: Vector = np.array(z, dtype=float)
+        self.solver = method
+        self._inputs = (wrench, jac, bias, limits, weight, active)
+
+    @cached_property
+    def torques(self) -> list[Vector]:
+        """T_i = B_i + J_i^T F_i, (n_i,) each [N m]."""
+        wrench, jac, bias = self._inputs[:3]
+        return [bias[i] + jac[i].T @ wrench[6 * i:6 * i + 6] for i in (0, 1)]
+
+    @cached_property
+    def margins(self) -> list[Vector]:
+        """limit_i - |T_i|, (n_i,) each [N m]; < 0 violated."""
+        limits, torques = self._inputs[3], self.torques
+        return [limits[i] - np.abs(torques[i]) for i in (0, 1)]
+
+    @cached_property
+    def min_margin(self) -> float:
+        """The smallest margin over both arms [N m]."""
+        return float(min(margin.min() for margin in self.margins))
+
+    @cached_property
+    def violations(self) -> Vector:
+        """(2,) each arm's worst max(0, |T| - limit) [N m]."""
+        return np.array([max(0.0, -float(margin.min())) for margin in self.margins])
+
+    @cached_property
+    def feasible(self) -> bool:
+        """Whether every |T_ij| <= limit_ij (by quadprog: up to rounding)."""
+        return self.solver in ('closed_form', 'quadprog') or self.min_margin >= 0.0
+
+    @cached_property
+    def active_bounds(self) -> list[ActiveBound]:
+        """The torque limits the solution sits on (see the class doc)."""
+        active, torques, margins = self._inputs[5], self.torques, self.margins
+        if active is None:       # the bounds the solution sits on or beyond
+            return [ActiveBound(i, int(j), int(np.sign(torques[i][j])) or 1)
+                    for i in (0, 1) for j in np.flatnonzero(margins[i] <= 0.0)]
+        # quadprog's active set: [lower bounds, upper bounds] stacked
+        m, n0 = sum(t.shape[0] for t in torques), torques[0].shape[0]
+        bounds = []
+        for k in sorted(active):
+            sign, index = (-1, k) if k < m else (1, k - m)
+            arm = 0 if index < n0 else 1
+            bounds.append(ActiveBound(arm, index - arm * n0, sign))
+        return bounds
+
+    @cached_property
+    def cost(self) -> float:
+        """sum_i ||D_i T_i||^2 [units of D T squared]."""
+        weight, torques = self._inputs[4], self.torques
+        return float(sum(np.sum((weight[i] * torques[i]) ** 2) for i in (0, 1)))
+
+    def __repr__(self) -> str:
+        """Show the split and how it was found."""
+        return (f'Distribution(wrenches={self.wrenches.tolist()}, '
+                f'internal_wrench={self.internal_wrench.tolist()}, solver={self.solver!r})')
 
 
 def distribute(f0: ArrayLike, w: ArrayLike, jacobians: Sequence[ArrayLike],
@@ -136,15 +203,26 @@ def distribute(f0: ArrayLike, w: ArrayLike, jacobians: Sequence[ArrayLike],
     return _distribute(f0, w, _basis(w), jac, bias, limits, weight, z, solver)
 
 
-def _distribute(f0: Vector, w: Matrix, basis: Matrix, jac: list[Matrix], bias: list[Vector],
-                limits: list[Vector], weight: list[Vector], z: Vector | None,
-                solver: Solver) -> Distribution:
-    """Return :func:`distribute` of arguments already checked; ``basis``: N of ``w``."""
-    particular = w.T @ np.linalg.solve(w @ w.T, f0)                      # W^+ F0
+def _distribute(f0: Vector, w: Matrix, basis: Matrix | None, jac: list[Matrix],
+                bias: list[Vector], limits: list[Vector], weight: list[Vector],
+                z: Vector | None, solver: Solver, r2: Vector | None = None) -> Distribution:
+    """Return :func:`distribute` of arguments already checked.
+
+    ``basis``: N of ``w``, or None for :func:`_basis` of ``w`` and ``r2`` (W is Eq. 54's
+    with this r_2) where it is needed: not for z = 0, whose N z is zero.
+    """
+    particular = w.T @ solve(w @ w.T, f0)                                # W^+ F0
     active: list[int] | None = None
     if z is not None:
+        if basis is None and not z.any():
+            # N 0 is +0 in every entry (a product sums from +0), and so is + 0.0 here
+            return Distribution(particular + 0.0, z, jac, bias, limits, weight, None, 'fixed')
         method = 'fixed'
+        if basis is None:
+            basis = _basis(w, r2)
     else:
+        if basis is None:
+            basis = _basis(w, r2)
         # T(z) = t0 + tz z, both arms stacked; the cost is ||d * T(z)||^2
         t0 = np.concatenate([bias[i] + jac[i].T @ particular[6 * i:6 * i + 6]
                              for i in (0, 1)])
@@ -154,11 +232,11 @@ def _distribute(f0: Vector, w: Matrix, basis: Matrix, jac: list[Matrix], bias: l
         weighted = d[:, None] * tz
         hessian = _positive_definite(weighted.T @ weighted)
         gradient = weighted.T @ (d * t0)
-        z = -np.linalg.solve(hessian, gradient)                           # weighted LSQ
+        z = -solve(hessian, gradient)                                     # weighted LSQ
         method = 'closed_form'
         if solver == 'quadprog' or np.any(np.abs(t0 + tz @ z) >= limit):
             z, active, method = _solve_qp(hessian, gradient, t0, tz, d, limit)
-    return _result(particular + basis @ z, z, jac, bias, limits, weight, active, method)
+    return Distribution(particular + basis @ z, z, jac, bias, limits, weight, active, method)
 
 
 def distribute_for_motion(arms: Sequence[ArmModel], q: Sequence[ArrayLike],
@@ -209,11 +287,12 @@ def _split(arms: Sequence[ArmModel], kinematics: Sequence[ArmKinematics],
     """
     jac, bias, grasp = [], [], []
     for arm, at_q, frame, qdi, qddi in zip(arms, kinematics, frames, qd, qdd, strict=True):
-        grasp.append(at_q.placement(frame).translation - com)
+        grasp.append(at_q.translation(frame) - com)
         jac.append(at_q.jacobian(frame, 'world'))
         bias.append(arm.inverse_dynamics(at_q.q, qdi, qddi))
     w = _grasp_matrix(*grasp)
-    return _distribute(f0, w, _basis(w, grasp[1]), jac, bias, limits, weight, z, solver)
+    basis = None if _known_good(grasp[1]) else _basis(w, grasp[1])    # refuses a bad W_2
+    return _distribute(f0, w, basis, jac, bias, limits, weight, z, solver, grasp[1])
 
 
 def _checked_settings(torque_limits: Sequence[ArrayLike], weights: Sequence[ArrayLike] | None,
@@ -271,31 +350,6 @@ def _solve_qp(hessian: Matrix, gradient: Vector, t0: Vector, tz: Matrix, d: Vect
     solution = quadprog.solve_qp(relaxed, np.concatenate([-2.0 * gradient, np.zeros(m)]),
                                  relaxed_constraints, bounds)
     return solution[0][:6], None, 'quadprog_slack'
-
-
-def _result(wrench: Vector, z: Vector, jac: list[Matrix], bias: list[Vector],
-            limits: list[Vector], weight: list[Vector], active: list[int] | None,
-            method: str) -> Distribution:
-    torques = [bias[i] + jac[i].T @ wrench[6 * i:6 * i + 6] for i in (0, 1)]
-    margins = [limits[i] - np.abs(torques[i]) for i in (0, 1)]
-    if active is None:       # the bounds the solution sits on or beyond
-        bounds = [ActiveBound(i, int(j), int(np.sign(torques[i][j])) or 1)
-                  for i in (0, 1) for j in np.flatnonzero(margins[i] <= 0.0)]
-    else:                    # quadprog's active set: [lower bounds, upper bounds] stacked
-        m, n0 = sum(t.shape[0] for t in torques), torques[0].shape[0]
-        bounds = []
-        for k in sorted(active):
-            sign, index = (-1, k) if k < m else (1, k - m)
-            arm = 0 if index < n0 else 1
-            bounds.append(ActiveBound(arm, index - arm * n0, sign))
-    min_margin = float(min(margin.min() for margin in margins))
-    return Distribution(
-        wrenches=wrench.reshape(2, 6), internal_wrench=np.array(z, dtype=float),
-        torques=torques, margins=margins, min_margin=min_margin,
-        violations=np.array([max(0.0, -float(margin.min())) for margin in margins]),
-        feasible=method in ('closed_form', 'quadprog') or min_margin >= 0.0,
-        active_bounds=bounds, solver=method,
-        cost=float(sum(np.sum((weight[i] * torques[i]) ** 2) for i in (0, 1))))
 
 
 def _positive_definite(hessian: Matrix) -> Matrix:

@@ -17,12 +17,15 @@ frames.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dualarm_control.arm_model import STANDARD_GRAVITY
 from dualarm_control.distribution.arguments import _array
-from dualarm_control.estimation.regressor import parameter_vector, regressor, skew
+from dualarm_control.distribution.linalg import solve
+from dualarm_control.estimation.regressor import regressor
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -32,8 +35,6 @@ _MAX_CONDITION = 1e12
 # Eq. 54's W with r1 = r2 = 0 (Eq. 53's [E6, E6]): :func:`_grasp_matrix` fills in S1, S2.
 _GRASP_IDENTITY = np.hstack([np.eye(6), np.eye(6)])
 _GRASP_IDENTITY.flags.writeable = False
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
 
 
 def object_wrench(mass: float, inertia_com: ArrayLike, linear_acceleration: ArrayLike,
@@ -69,9 +70,16 @@ def object_wrench(mass: float, inertia_com: ArrayLike, linear_acceleration: Arra
 def _object_wrench(mass: float, inertia_com: Matrix, linear_acceleration: Vector,
                    angular_velocity: Vector, angular_acceleration: Vector,
                    gravity: Vector) -> Vector:
-    """Return :func:`object_wrench` (Eqs. 33-34) of arguments already checked."""
+    """Return :func:`object_wrench` (Eqs. 33-34) of arguments already checked.
+
+    L is ``parameter_vector(mass, 0, inertia_com)`` written out: with the centre of mass at
+    the origin, m c = 0 and Eq. 16 adds m [(0^T 0) E - 0 0^T] = +0 to I_c.
+    """
+    (ixx, ixy, ixz), (_, iyy, iyz), (_, _, izz) = inertia_com.tolist()
+    parameters = np.array([mass, 0.0, 0.0, 0.0, ixx + 0.0, ixy + 0.0, ixz + 0.0, iyy + 0.0,
+                           iyz + 0.0, izz + 0.0])
     return regressor(linear_acceleration, angular_velocity, angular_acceleration,
-                     gravity) @ parameter_vector(mass, _ZERO3, inertia_com)
+                     gravity) @ parameters
 
 
 def grasp_matrix(r1: ArrayLike, r2: ArrayLike) -> Matrix:
@@ -89,8 +97,10 @@ def grasp_matrix(r1: ArrayLike, r2: ArrayLike) -> Matrix:
 def _grasp_matrix(r1: Vector, r2: Vector) -> Matrix:
     """Return :func:`grasp_matrix` (Eq. 54) of (3,) arrays already checked."""
     w = _GRASP_IDENTITY.copy()
-    w[3:, 0:3] = skew(r1)
-    w[3:, 6:9] = skew(r2)
+    for column, (x, y, z) in ((0, r1.tolist()), (6, r2.tolist())):    # S_i = skew(r_i)
+        w[3, column + 1], w[3, column + 2] = -z, y
+        w[4, column], w[4, column + 2] = z, -x
+        w[5, column], w[5, column + 1] = -y, x
     return w
 
 
@@ -104,6 +114,12 @@ def internal_wrench_basis(w: ArrayLike) -> Matrix:
     return _basis(_array(w, (6, 12), 'w'))
 
 
+def _known_good(r2: Vector) -> bool:
+    """Whether Eq. 54's W_2 with this r_2 is invertible by the bound of :func:`_basis`."""
+    x, y, z = r2.tolist()
+    return (1.0 + math.sqrt(x * x + y * y + z * z)) ** 2 < _MAX_CONDITION
+
+
 def _basis(w: Matrix, r2: Vector | None = None) -> Matrix:
     """Return N of :func:`internal_wrench_basis`; refuse a W_2 that is (nearly) singular.
 
@@ -112,23 +128,26 @@ def _basis(w: Matrix, r2: Vector | None = None) -> Matrix:
     below _MAX_CONDITION the check needs no singular value decomposition.
     """
     left, right = w[:, :6], w[:, 6:]
-    known_good = r2 is not None and (1.0 + float(np.linalg.norm(r2))) ** 2 < _MAX_CONDITION
+    known_good = r2 is not None and _known_good(r2)
     if not known_good and not np.linalg.cond(right) < _MAX_CONDITION:
         raise ValueError('w: its right 6x6 block (arm 2) must be invertible, got condition '
                          f'number {np.linalg.cond(right):.3g}')
-    return np.vstack([np.eye(6), -np.linalg.solve(right, left)])
+    return np.vstack([np.eye(6), -solve(right, left)])
 
 
 def cross(a: Vector, b: Vector) -> Vector:
     """Return a x b for two (3,) vectors (np.cross costs 10x this on 3-vectors)."""
-    a0, a1, a2 = a
-    b0, b1, b2 = b
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def about_origin(wrench: Vector, point: Vector) -> Vector:
     """Return a wrench at ``point`` (world axes) as the same wrench about the world origin."""
-    return np.concatenate([wrench[:3], wrench[3:] + cross(point, wrench[:3])])
+    f0, f1, f2, n0, n1, n2 = wrench.tolist()
+    p0, p1, p2 = point.tolist()
+    return np.array([f0, f1, f2, n0 + (p1 * f2 - p2 * f1), n1 + (p2 * f0 - p0 * f2),
+                     n2 + (p0 * f1 - p1 * f0)])
 
 
 def in_frame(wrench: Vector, worldMframe) -> Vector:
