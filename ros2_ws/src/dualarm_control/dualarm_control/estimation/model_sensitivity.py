@@ -27,8 +27,15 @@ Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
 
+BATCH = 16      # samples whose products D_i^T [W_i y_i] are made by one batched product
+
+
 class ModelSensitivity:
-    """C = sum_i lambda^age D_i^T [W_i y_i], and the solution's move dL it implies."""
+    """C = sum_i lambda^age D_i^T [W_i y_i], and the solution's move dL it implies.
+
+    Samples are kept until BATCH are in (or C is read), then their products are made at
+    once and added to C one by one in the order taken: the same sums as sample by sample.
+    """
 
     def __init__(self, unknowns: int, forgetting: float) -> None:
         """For ``unknowns`` p and the estimator's forgetting lambda."""
@@ -39,23 +46,49 @@ class ModelSensitivity:
     def reset(self) -> None:
         """Forget every sample."""
         self._c = np.zeros((self.unknowns, self.unknowns + 1))
+        self._deltas = np.zeros((BATCH, 6, 0))       # the samples not in C yet
+        self._rows = np.zeros((BATCH, 6, self.unknowns + 1))
+        self._count = 0
 
     def add(self, delta: Matrix, whitened: Matrix) -> None:
         """Take one sample's whitened D (6, k): D's first k <= p columns, zero after them.
 
         ``whitened``: the sample's whitened [W y] (6, p + 1).
         """
-        if self.forgetting != 1.0:
+        if self._deltas.shape[2] != delta.shape[1]:
+            self._add_pending()
+            self._deltas = np.zeros((BATCH, 6, delta.shape[1]))
+        self._deltas[self._count] = delta
+        self._rows[self._count] = whitened
+        self._count += 1
+        if self._count == BATCH:
+            self._add_pending()
+
+    def _add_pending(self) -> None:
+        """Add the kept samples' products to C, oldest first, each after the forgetting."""
+        count = self._count
+        if not count:
+            return
+        self._count = 0
+        products = np.matmul(self._deltas[:count].transpose(0, 2, 1), self._rows[:count])
+        columns = products.shape[1]
+        if self.forgetting == 1.0:               # one sum over the samples, in their order
+            self._c[:columns] = np.add.reduce(
+                np.concatenate([self._c[None, :columns], products]), axis=0)
+            return
+        for product in products:
             self._c *= self.forgetting
-        self._c[:delta.shape[1]] += delta.T @ whitened
+            self._c[:columns] += product
 
     def rebuild(self, deltas: Matrix, rows: Matrix, weights: Vector) -> None:
         """Make C of these samples only: D (n, 6, k), [W y] (n, 6, p + 1), weights (n,)."""
+        self._count = 0
         self._c[:] = 0.0
         self._c[:deltas.shape[2]] = np.einsum('n,nai,naj->ij', weights * weights, deltas, rows)
 
     def move(self, solution: Vector, inverse: Matrix) -> Vector:
         """Return dL (p,): the solution's first-order move to the alternative choice."""
+        self._add_pending()
         p = self.unknowns
         gram = self._c[:, :p]
         return inverse @ (self._c[:, p] - gram @ solution - gram.T @ solution)

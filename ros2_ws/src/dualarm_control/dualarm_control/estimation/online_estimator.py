@@ -92,6 +92,10 @@ class LoadEstimator:
                              + settings.follower_sensor_range)
         self._gating = bool(np.isfinite(settings.outlier_gate))
         self._dt_ns = int(round(settings.dt * 1e9))
+        self._start_ns = settings.start_time * 1e9
+        self._measured_index = settings.filter_half_window + self._rows.delay_samples
+        self._kinematic_length = 2 * settings.filter_half_window + 1
+        self._smallest_range = min(self._ranges)
         self._snapshot_every = (max(1, int(round(settings.drift_window / DRIFT_SNAPSHOTS
                                                  / settings.dt)))
                                 if settings.drift_window > 0 else 0)
@@ -103,11 +107,14 @@ class LoadEstimator:
         p = self.unknowns
         settings = self.settings
         self._window: deque[Sample] = deque(maxlen=self._rows.window_length)
+        self._qd_ring = np.zeros((2 * self._rows.window_length, self.follower.model.nv))
+        self._qd_count = 0                             # follower qd taken since the window's start
         self._information = SquareRootInformation(p + 1, settings.forgetting)
         self._pending = np.zeros((settings.block, 6, p + 1))   # unweighted [W y], unfolded
         self._pending_count = 0
         self._gram = np.zeros((6, p + 1, p + 1))      # unweighted, per axis: residual RMS
-        self._whitening_key: Vector | None = None
+        self._whitening_key: Matrix | None = None     # X (4, 4) of the factor
+        self._whitening_bytes = b''
         self._unwhitening = np.eye(6)
         # the last correlation_window samples taken: whitened and unweighted [W y]
         self._ring = np.zeros((settings.correlation_window, 6, p + 1))
@@ -146,31 +153,41 @@ class LoadEstimator:
         frozen, before ``start_time`` (e.g. while a fixture still carries the load), or for a
         row whose reading is saturated or an outlier (both counted).
         """
-        if self.frozen or sample.stamp_ns < self.settings.start_time * 1e9:
+        if self.frozen or sample.stamp_ns < self._start_ns:
             return False
         if self._last_stamp is not None and sample.stamp_ns - self._last_stamp != self._dt_ns:
             self.gaps += 1
             self._window.clear()
+            self._qd_count = 0
         self._last_stamp = sample.stamp_ns
         self._window.append(sample)
-        if len(self._window) < self._window.maxlen:
+        # the follower's qd, twice over (at k and k + L), so that the window is one slice
+        length = self._window.maxlen
+        slot = self._qd_count % length
+        self._qd_ring[slot] = self._qd_ring[slot + length] = sample.follower_qd
+        self._qd_count += 1
+        if len(self._window) < length:
             return False
-        measured = self._window[self.settings.filter_half_window + self._rows.delay_samples]
+        window = self._window
+        measured = window[self._measured_index]
         readings = measured.leader_wrench.tolist() + measured.follower_wrench.tolist()
-        if not all(abs(value) < limit
-                   for value, limit in zip(readings, self._ranges, strict=True)):
-            self.rejected_saturated += 1               # NaN is not < the range either
+        if not sum(map(abs, readings)) < self._smallest_range and self._saturated(readings):
+            self.rejected_saturated += 1
             self._cached = None
             return False
-        augmented, followerMleader, delta = self._rows.row(self._window)
+        start = self._qd_count % length
+        block, followerMleader = self._rows.block(
+            window, self._qd_ring[start:start + self._kinematic_length])
         unwhitening = self._unwhitening_factor(followerMleader)
-        whitened = unwhitening @ augmented
+        whitened_block = unwhitening.dot(block)          # whitened [W y | D]
+        p = self.unknowns
+        augmented, whitened = block[:, :p + 1], whitened_block[:, :p + 1]
         if self._gate.solution is not None and self._gate.rejects(whitened):
             self.rejected_outliers += 1
             self._cached = None
             return False
-        if delta is not None:                               # model_sensitivity
-            delta = unwhitening @ delta                     # L's columns only
+        if self._sensitivity is not None:                   # model_sensitivity
+            delta = whitened_block[:, p + 1:]               # L's columns only
             self._sensitivity.add(delta, whitened)
             self._ring_delta[self._ring_count % self._ring.shape[0]] = delta
         self._accumulate(augmented, whitened)
@@ -181,6 +198,11 @@ class LoadEstimator:
                 and self.samples % self._snapshot_every == 0):
             self._snapshot()
         return True
+
+    def _saturated(self, readings: list[float]) -> bool:
+        """Whether a reading reaches its sensor's range on any axis (NaN: not < the range)."""
+        return not all(abs(value) < limit
+                       for value, limit in zip(readings, self._ranges, strict=True))
 
     # --- the drift check --------------------------------------------------------------
     def _snapshot(self) -> None:
@@ -211,16 +233,18 @@ class LoadEstimator:
         if self._pending_count >= self.settings.block:
             self._fold()
 
-    def _unwhitening_factor(self, xform) -> Matrix:
+    def _unwhitening_factor(self, followerMleader: Matrix) -> Matrix:
         """Return the inverse Cholesky factor of the combined wrench's noise, kept while X is.
 
-        Rows multiplied by it have white noise of unit variance.
+        Rows multiplied by it have white noise of unit variance. X: (4, 4) homogeneous.
         """
-        key = np.concatenate([xform.translation, xform.rotation.ravel()])
-        if self._whitening_key is None or np.max(np.abs(key - self._whitening_key)) > 1e-6:
-            self._whitening_key = key
+        exact = followerMleader.tobytes()
+        if self._whitening_key is None or (exact != self._whitening_bytes and np.abs(
+                followerMleader - self._whitening_key).max() > 1e-6):
+            self._whitening_key, self._whitening_bytes = followerMleader, exact
             self._unwhitening = np.linalg.inv(np.linalg.cholesky(wrench_noise_covariance(
-                self._leader_sigma, self._follower_sigma, xform.translation, xform.rotation)))
+                self._leader_sigma, self._follower_sigma, followerMleader[:3, 3],
+                followerMleader[:3, :3])))
         return self._unwhitening
 
     def _fold(self) -> None:

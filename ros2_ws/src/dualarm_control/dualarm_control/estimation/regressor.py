@@ -71,23 +71,47 @@ def regressor(linear_acceleration: Vector, angular_velocity: Vector,
     is I w = L(w) I' with L(w) of the paper's text, so I dw + w x I w = (L(dw) + [w x] L(w)) I'.
     [f; N] is the total wrench the arms exert on the load (not counting gravity), at o.
     """
-    # written out entry by entry ([w x][w x] = w w^T - |w|^2 E, and [w x] L(w) with
-    # L(w) = [[x, y, z, 0, 0, 0], [0, x, 0, y, z, 0], [0, 0, x, 0, y, z]], I w = L(w) I'):
-    # one array from floats, 4x faster (4.6 against 19.5 us) than the matrix products,
-    # which test_estimation keeps as the reference
-    gx, gy, gz = np.asarray(gravity, dtype=float).tolist()
-    ax, ay, az = np.asarray(linear_acceleration, dtype=float).tolist()
+    matrix = np.zeros((6, 10))
+    matrix.put(REGRESSOR_NONZEROS, regressor_entries(
+        np.asarray(linear_acceleration, dtype=float).tolist(),
+        np.asarray(angular_velocity, dtype=float).tolist(),
+        np.asarray(angular_acceleration, dtype=float).tolist(),
+        np.asarray(gravity, dtype=float).tolist()))
+    return matrix
+
+
+# W_i's entries that are not always zero, as flat indices into the (6, 10) W_i, column by
+# column (so that a column-major array takes them in order)
+REGRESSOR_NONZEROS = np.array([0, 10, 20, 1, 11, 21, 41, 51, 2, 12, 22, 32, 52,
+                               3, 13, 23, 33, 43, 34, 44, 54, 35, 45, 55, 36, 46, 56,
+                               37, 47, 57, 38, 48, 58, 39, 49, 59])
+
+
+def regressor_entries(linear_acceleration: list[float], angular_velocity: list[float],
+                      angular_acceleration: list[float], gravity: list[float]) -> list[float]:
+    """Return :func:`regressor`'s entries at REGRESSOR_NONZEROS, from 3-lists of floats.
+
+    Written out entry by entry, as floats ([w x][w x] = w w^T - |w|^2 E, and [w x] L(w)
+    with L(w) = [[x, y, z, 0, 0, 0], [0, x, 0, y, z, 0], [0, 0, x, 0, y, z]], I w = L(w) I'):
+    a few dozen float operations instead of the matrix products, which test_estimation
+    keeps as the reference.
+    """
+    gx, gy, gz = gravity
+    ax, ay, az = linear_acceleration
     ax, ay, az = ax - gx, ay - gy, az - gz                       # a - g
-    x, y, z = np.asarray(angular_velocity, dtype=float).tolist()
-    dx, dy, dz = np.asarray(angular_acceleration, dtype=float).tolist()
+    x, y, z = angular_velocity
+    dx, dy, dz = angular_acceleration
     xx, yy, zz, xy, xz, yz = x * x, y * y, z * z, x * y, x * z, y * z
-    return np.array([
-        [ax, -yy - zz, xy - dz, xz + dy, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [ay, xy + dz, -xx - zz, yz - dx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [az, xz - dy, yz + dx, -xx - yy, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, az, -ay, dx, dy - xz, dz + xy, -yz, yy - zz, yz],
-        [0.0, -az, 0.0, ax, xz, dx + yz, zz - xx, dy, dz - xy, -xz],
-        [0.0, ay, -ax, 0.0, -xy, xx - yy, dx - yz, xy, dy + xz, dz]])
+    return [ax, ay, az,                                         # m
+            -yy - zz, xy + dz, xz - dy, -az, ay,                # m c
+            xy - dz, -xx - zz, yz + dx, az, -ax,
+            xz + dy, yz - dx, -xx - yy, -ay, ax,
+            dx, xz, -xy,                                        # I about the origin
+            dy - xz, dx + yz, xx - yy,
+            dz + xy, zz - xx, dx - yz,
+            -yz, dy, xy,
+            yy - zz, dz - xy, dy + xz,
+            yz, -xz, dz]
 
 
 def acceleration_regressor(acceleration: Vector) -> NDArray[np.float64]:
@@ -95,14 +119,23 @@ def acceleration_regressor(acceleration: Vector) -> NDArray[np.float64]:
 
     W is affine in [a; dw], so a change of the accelerations alone changes W by this of it.
     """
-    ax, ay, az, dx, dy, dz = np.asarray(acceleration, dtype=float).tolist()
-    return np.array([
-        [ax, 0.0, -dz, dy, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [ay, dz, 0.0, -dx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [az, -dy, dx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, az, -ay, dx, dy, dz, 0.0, 0.0, 0.0],
-        [0.0, -az, 0.0, ax, 0.0, dx, 0.0, dy, dz, 0.0],
-        [0.0, ay, -ax, 0.0, 0.0, 0.0, dx, 0.0, dy, dz]])
+    matrix = np.zeros((6, 10))
+    matrix.put(ACCELERATION_NONZEROS,
+               acceleration_entries(np.asarray(acceleration, dtype=float).tolist()))
+    return matrix
+
+
+# its entries that are not always zero, as flat indices into the (6, 10) matrix, column by
+# column
+ACCELERATION_NONZEROS = np.array([0, 10, 20, 11, 21, 41, 51, 2, 22, 32, 52, 3, 13, 33, 43,
+                                  34, 35, 45, 36, 56, 47, 48, 58, 59])
+
+
+def acceleration_entries(acceleration: list[float]) -> list[float]:
+    """Return :func:`acceleration_regressor`'s entries at ACCELERATION_NONZEROS (a 6-list)."""
+    ax, ay, az, dx, dy, dz = acceleration
+    return [ax, ay, az, dz, -dy, -az, ay, -dz, dx, az, -ax, dy, -dx, -ay, ax,
+            dx, dy, dx, dz, dx, dy, dz, dy, dz]
 
 
 def combined_wrench(leader_reading: Vector, follower_reading: Vector,
@@ -116,14 +149,24 @@ def combined_wrench(leader_reading: Vector, follower_reading: Vector,
     origin to the leader's). The paper's f = f1 - f2 and N = N1 - N2 - r12 x f1 are this
     sum with its sign conventions: here [f; N] = -(F_c2 + X F_c1).
     """
-    rotation = np.asarray(followerMleader_rotation, dtype=float)
-    rx, ry, rz = np.asarray(followerMleader_translation, dtype=float).tolist()
+    return np.array(combined_wrench_values(
+        np.asarray(leader_reading, dtype=float),
+        np.asarray(follower_reading, dtype=float).tolist(),
+        np.asarray(followerMleader_translation, dtype=float).tolist(),
+        np.asarray(followerMleader_rotation, dtype=float)))
+
+
+def combined_wrench_values(leader_reading: Vector, follower_reading: list[float],
+                           followerMleader_translation: list[float],
+                           followerMleader_rotation: Matrix3) -> list[float]:
+    """Return :func:`combined_wrench` as a 6-list; the leader's reading and R as arrays."""
+    rx, ry, rz = followerMleader_translation
     # both halves of the leader's reading rotated by one product: columns f1, R n1
-    (fx, nx), (fy, ny), (fz, nz) = (rotation @ np.asarray(leader_reading, dtype=float)
-                                    .reshape(2, 3).T).tolist()
-    follower = np.asarray(follower_reading, dtype=float)
-    return -(np.array([fx, fy, fz, nx + ry * fz - rz * fy, ny + rz * fx - rx * fz,
-                       nz + rx * fy - ry * fx]) + follower)
+    (fx, nx), (fy, ny), (fz, nz) = (followerMleader_rotation @ leader_reading.reshape(2, 3).T
+                                    ).tolist()
+    f0, f1, f2, n0, n1, n2 = follower_reading
+    return [-(fx + f0), -(fy + f1), -(fz + f2), -(nx + ry * fz - rz * fy + n0),
+            -(ny + rz * fx - rx * fz + n1), -(nz + rx * fy - ry * fx + n2)]
 
 
 def wrench_noise_covariance(leader_sigma: Vector, follower_sigma: Vector,

@@ -53,10 +53,21 @@ class SquareRootInformation:
     def __init__(self, columns: int, forgetting: float) -> None:
         """Start with no rows of ``columns`` (the unknowns and y); lambda ``forgetting``."""
         self.forgetting = forgetting
-        self._factor = np.zeros((0, columns))            # R of the samples folded in
-        self._unfolded = np.zeros((QR_BATCH, 6, columns))  # whitened rows not folded in yet
+        # the next QR's input, unweighted: R of the samples folded in (no rows yet), then the
+        # whitened rows of the samples not folded in yet
+        self._stack = np.zeros((columns + 6 * QR_BATCH, columns))
+        self._factor_rows = 0
+        self._unfolded = self._stack[columns:].reshape(QR_BATCH, 6, columns)
         self._unfolded_count = 0
         self._current: Matrix | None = None            # R of every sample, when read
+        # the rows' weights lambda^(age / 2) in a full batch, and R's
+        self._weights = np.repeat(forgetting ** (0.5 * np.arange(QR_BATCH - 1, -1, -1.0)), 6)
+        self._factor_weight = forgetting ** (0.5 * QR_BATCH)
+
+    @property
+    def _factor(self) -> Matrix:
+        """R of the samples folded in."""
+        return self._stack[:self._factor_rows]
 
     @property
     def r(self) -> Matrix:
@@ -65,18 +76,26 @@ class SquareRootInformation:
         The copy is not stored as the factor, so that reading R changes neither where the
         folds fall nor R's last bits.
         """
-        if not self._unfolded_count:
-            return self._factor
         if self._current is None:
-            self._current = self._folded()
+            self._current = self._folded() if self._unfolded_count else self._factor.copy()
         return self._current
 
     def _folded(self) -> Matrix:
         """Return the factor with the unfolded samples folded in (one QR)."""
         count, lam = self._unfolded_count, self.forgetting
+        factor_rows, columns = self._factor_rows, self._stack.shape[1]
+        if lam == 1.0:                           # every weight is 1
+            if factor_rows == columns:           # R and the rows are in place
+                return np.linalg.qr(self._stack[:columns + 6 * count], mode='r')
+            return np.linalg.qr(np.concatenate(
+                [self._factor, self._unfolded[:count].reshape(6 * count, columns)]), mode='r')
         rows = self._unfolded[:count].reshape(count * 6, -1)
-        weights = np.repeat(lam ** (0.5 * np.arange(count - 1, -1, -1.0)), 6)
-        return np.linalg.qr(np.concatenate([lam ** (0.5 * count) * self._factor,
+        if count == QR_BATCH:
+            weights, factor_weight = self._weights, self._factor_weight
+        else:
+            weights = np.repeat(lam ** (0.5 * np.arange(count - 1, -1, -1.0)), 6)
+            factor_weight = lam ** (0.5 * count)
+        return np.linalg.qr(np.concatenate([factor_weight * self._factor,
                                             rows * weights[:, None]]), mode='r')
 
     def add(self, whitened: Matrix) -> None:
@@ -85,11 +104,17 @@ class SquareRootInformation:
         self._unfolded_count += 1
         self._current = None
         if self._unfolded_count == QR_BATCH:
-            self._factor = self._folded()
+            self._set_factor(self._folded())
             self._unfolded_count = 0
+
+    def _set_factor(self, factor: Matrix) -> None:
+        """Keep ``factor`` as R of the samples folded in, at the top of the stack."""
+        self._factor_rows = factor.shape[0]
+        self._stack[:self._factor_rows] = factor
+        self._current = None
 
     def rebuild(self, rows: Matrix, weights: Vector) -> None:
         """Make R of these whitened samples only (n, 6, columns), each times its weight (n,)."""
-        self._factor = np.linalg.qr((rows * weights[:, None, None]).reshape(-1, rows.shape[2]),
-                                    mode='r')
+        self._set_factor(np.linalg.qr((rows * weights[:, None, None])
+                                      .reshape(-1, rows.shape[2]), mode='r'))
         self._unfolded_count, self._current = 0, None
