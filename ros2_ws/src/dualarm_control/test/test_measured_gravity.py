@@ -61,14 +61,16 @@ def test_the_weight_enters_from_zero_over_its_time_constant_however_time_is_cut(
 def test_a_held_load_s_start_does_not_jolt_the_leader(monkeypatch):
     # estimation: the bar is held from t = 0; fed at once, the first samples' fit (its
     # acceleration term the start's jerk) jolted joint 5 by 31 rad/s^2 at 2 ms
+    # (the plant's every control period: one physics step each in this scenario, at 1 ms)
     accelerations = []
-    step = DualArmPlant.step
+    advance = DualArmPlant.advance
 
-    def watched_step(plant, leader, follower):
-        state = step(plant, leader, follower)
+    def watched_advance(plant, leader, follower, substeps=1):
+        assert substeps == 1
+        state = advance(plant, leader, follower, substeps)
         accelerations.append(np.max(np.abs(state.arms['leader'].qdd)))
         return state
-    monkeypatch.setattr(DualArmPlant, 'step', watched_step)
+    monkeypatch.setattr(DualArmPlant, 'advance', watched_advance)
 
     def peak(measured_gravity):
         values = scenario_values(SCENARIOS / 'estimation.yaml')

@@ -24,6 +24,7 @@ Frames and signs:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,13 +32,14 @@ import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel, load_arm
 from dualarm_control.estimation.regressor import parameter_vector
-from dualarm_sim.sensors import ForceTorqueSensor, SensorSpec
+from dualarm_sim.sensors import Recorded, SensorBank, SensorSpec
 
 Vector = NDArray[np.float64]
 Matrix3 = NDArray[np.float64]
 
 ARM_ROLES = ('leader', 'follower')
 PAPER_Q_I_DEG = (-90.0, -90.0, 0.0, 0.0, 90.0, 90.0)   # Eq. 47
+SENSOR_BLOCK = 256     # steps the sensors keep per block (their noise drawn at once)
 
 
 @dataclass(frozen=True)
@@ -151,13 +153,73 @@ class ArmState:
 
 @dataclass
 class PlantState:
-    """Everything the plant knows after a step (truth; the sensors' readings included)."""
+    """Everything the plant knows after a step (truth; the sensors' readings included).
+
+    The plant's own states are deferred (:meth:`deferred`): ``arms``, ``load_pose`` and
+    ``load_twist`` are built from the step's arrays when one of them is first read, so a
+    step nobody reads (one inside a control period) costs none of them.
+    """
 
     time: float                  # [s]
     step: int
     arms: dict[str, ArmState]
     load_pose: pin.SE3           # worldMload, the load frame at its centre of mass
     load_twist: Vector           # [v; w] of the centre of mass, world axes [m/s, rad/s]
+
+    @classmethod
+    def deferred(cls, time: float, step: int, fields: StateFields,
+                 arrays: tuple[Vector, ...]) -> PlantState:
+        """Return the state whose other fields are ``fields(*arrays)``, built when first read."""
+        state = object.__new__(cls)
+        attributes = state.__dict__
+        attributes['time'], attributes['step'] = time, step
+        attributes['_deferred'] = (fields, arrays)
+        return state
+
+    def __getattr__(self, name: str):
+        """Build the deferred fields when one is first read (only a field not set comes here)."""
+        deferred = self.__dict__.get('_deferred')
+        if deferred is None or name not in ('arms', 'load_pose', 'load_twist'):
+            raise AttributeError(f'{type(self).__name__!r} object has no attribute {name!r}')
+        fields, arrays = deferred
+        self.arms, self.load_pose, self.load_twist = fields(*arrays)
+        del self.__dict__['_deferred']
+        return self.__dict__[name]
+
+
+class StateFields:
+    """What turns one step's arrays into a state's arms, load pose and load twist."""
+
+    def __init__(self, slices: dict[str, slice], limit: Vector, load_q: int, load_v: int,
+                 sensors: SensorBank) -> None:
+        """``slices``: each arm's joints in the chain's v; ``limit``: the torque limits."""
+        self.slices, self.limit, self.sensors = slices, limit, sensors
+        self.load_q, self.load_v = load_q, load_v
+
+    def __call__(self, q: Vector, v: Vector, acceleration: Vector, command: Vector,
+                 recorded: Recorded) -> tuple[dict[str, ArmState], pin.SE3, Vector]:
+        """Return the arms' states, worldMload and the load's twist of one step.
+
+        ``command``: the efforts asked for (clamped here, as the step clamped them);
+        ``recorded``: where the sensors keep the step's constraint wrenches (12,)
+        (:meth:`SensorBank.record`). The arms' arrays are views of these.
+        """
+        limit = self.limit
+        applied = np.minimum(np.maximum(command, -limit), limit)
+        at_limit = np.abs(command) > limit
+        readings = self.sensors.reading(recorded)
+        forces = self.sensors.true_wrench(recorded)
+        arms = {}
+        for index, role in enumerate(ARM_ROLES):
+            part, wrench = self.slices[role], slice(6 * index, 6 * index + 6)
+            arms[role] = ArmState(
+                q=q[part], qd=v[part], qdd=acceleration[part], effort=applied[part],
+                at_limit=at_limit[part], wrench=readings[wrench],
+                true_wrench=forces[wrench])
+        pose = pin.XYZQUATToSE3(q[self.load_q:self.load_q + 7])
+        body_twist = v[self.load_v:self.load_v + 6]
+        twist = np.concatenate([pose.rotation @ body_twist[:3], pose.rotation @ body_twist[3:]])
+        return arms, pose, twist
 
 
 class DualArmPlant:
@@ -196,7 +258,10 @@ class DualArmPlant:
         self._load_q = model.idx_qs[self._load_joint]
         self._load_v = model.idx_vs[self._load_joint]
         self._limit = np.concatenate([leader.torque_limits, follower.torque_limits])
+        self._negative_limit = -self._limit
+        self._command_shape = self._limit.shape
         self._tau = np.zeros(model.nv)
+        self._applied = self._tau[:self._limit.shape[0]]      # the clamped efforts, in tau
 
         self._constraints = pin.StdVec_RigidConstraintModel()
         for role, grasp in (('leader', config.loadMleader_grasp),
@@ -215,12 +280,15 @@ class DualArmPlant:
             self._constraint_datas.append(constraint.createData())
         pin.initConstraintDynamics(model, self.data, self._constraints, self._constraint_datas)
         self._prox = pin.ProximalSettings(1e-12, 1e-10, 10)
-        rng = np.random.default_rng(config.seed)
-        self._sensors = {
-            'leader': ForceTorqueSensor(config.leader_sensor, config.dt, rng),
-            'follower': ForceTorqueSensor(config.follower_sensor, config.dt, rng),
-        }
+        # the sensors' rng is theirs alone: they draw their noise SENSOR_BLOCK steps ahead
+        self._sensors = SensorBank((config.leader_sensor, config.follower_sensor), config.dt,
+                                   np.random.default_rng(config.seed), SENSOR_BLOCK)
+        self._state_fields = StateFields(self._slices, self._limit, self._load_q,
+                                         self._load_v, self._sensors)
         self._friction = self._friction_coefficients() if config.friction else None
+        self._acts_on_load = config.load_lift_time > 0 or config.load_push_window[1] > 0
+        self._dt = config.dt
+        self._dt_vector = np.full(model.nv, config.dt)     # faster than a float in a product
         self.q = pin.neutral(model)
         self.v = np.zeros(model.nv)
         self.acceleration = np.zeros(model.nv)
@@ -262,11 +330,9 @@ class DualArmPlant:
                                        jacobian[:, self._slices['leader']] @ v[
                                            self._slices['leader']], rcond=None)[0]
         self.q, self.v = q, v
-        actuated = self._limit.shape[0]
-        self.state = self._make_state(0, 0.0, np.zeros(self.model.nv), np.zeros(actuated),
-                                      np.zeros(actuated, dtype=bool), np.zeros(12))
-        for sensor in self._sensors.values():
-            sensor.reset()          # the first step's reading starts the filters
+        self.state = self._make_state(0, 0.0, np.zeros(self.model.nv),
+                                      np.zeros(self._limit.shape[0]), np.zeros(12))
+        self._sensors.reset()       # the first step's reading starts the filters
         return residual
 
     def holding_torques(self) -> dict[str, Vector]:
@@ -288,38 +354,54 @@ class DualArmPlant:
     # --- the step ----------------------------------------------------------------------
     def step(self, leader_effort: Vector, follower_effort: Vector) -> PlantState:
         """Apply the two efforts (clamped at the limits) for one ``dt``; return the state."""
-        assert self.state is not None, 'call reset() first'
-        command = np.concatenate([leader_effort, follower_effort]).astype(float, copy=False)
-        if command.shape != self._limit.shape or not np.isfinite(command).all():
-            raise ValueError(f'efforts must be {self.arms["leader"].nv} + '
-                             f'{self.arms["follower"].nv} finite values, got '
-                             f'{leader_effort!r}, {follower_effort!r}')
-        applied = np.minimum(np.maximum(command, -self._limit), self._limit)
-        tau = self._tau
-        tau[:applied.shape[0]] = applied
-        if self._friction is not None:
-            tau = tau - self._friction_torque(self.v)
-        on_load = self._load_force(self.state.time)
-        if on_load is not None:
-            tau[self._load_v:self._load_v + 3] = on_load
-        acceleration = pin.constraintDynamics(self.model, self.data, self.q, self.v, tau,
-                                              self._constraints, self._constraint_datas,
-                                              self._prox).copy()
-        forces = self.data.lambda_c.copy()
-        self.acceleration = acceleration      # of the whole chain, at the start of the step
-        dt = self.config.dt
-        self.v = self.v + acceleration * dt
-        self.q = pin.integrate(self.model, self.q, self.v * dt)
-        step = self.state.step + 1
-        self.state = self._make_state(step, step * dt, acceleration, applied,
-                                      np.abs(command) > self._limit, forces)
-        return self.state
+        return self._physics_step(self._take_command(leader_effort, follower_effort))
 
     def advance(self, leader_effort: Vector, follower_effort: Vector,
                 substeps: int = 1) -> PlantState:
-        """Hold the two efforts over ``substeps`` steps of ``dt`` (one control period)."""
+        """Hold the two efforts over ``substeps`` steps of ``dt`` (one control period).
+
+        The same as ``substeps`` calls of :meth:`step`, the efforts checked and clamped once.
+        """
+        command = self._take_command(leader_effort, follower_effort)
         for _ in range(substeps):
-            state = self.step(leader_effort, follower_effort)
+            state = self._physics_step(command)
+        return state
+
+    def _take_command(self, leader_effort: Vector, follower_effort: Vector) -> Vector:
+        """Check the efforts, clamp them into the joint torques; return them as asked (nv,)."""
+        assert self.state is not None, 'call reset() first'
+        command = np.concatenate((leader_effort, follower_effort), dtype=float,
+                                 casting='unsafe')
+        # a dot product is finite only if every term is (one that overflows is checked again)
+        if command.shape != self._command_shape or not (
+                math.isfinite(command.dot(command)) or np.isfinite(command).all()):
+            raise ValueError(f'efforts must be {self.arms["leader"].nv} + '
+                             f'{self.arms["follower"].nv} finite values, got '
+                             f'{leader_effort!r}, {follower_effort!r}')
+        applied = self._applied
+        np.maximum(command, self._negative_limit, out=applied)
+        np.minimum(applied, self._limit, out=applied)
+        return command
+
+    def _physics_step(self, command: Vector) -> PlantState:
+        """Step ``dt`` with the clamped ``command`` in the joint torques; return the state."""
+        tau = self._tau
+        if self._friction is not None:
+            tau = tau - self._friction_torque(self.v)
+        if self._acts_on_load:
+            tau[self._load_v:self._load_v + 3] = self._load_force(self.state.time)
+        model, data = self.model, self.data
+        # of the whole chain, at the start of the step (a new array)
+        acceleration = pin.constraintDynamics(model, data, self.q, self.v, tau,
+                                              self._constraints, self._constraint_datas,
+                                              self._prox)
+        dt = self._dt_vector
+        v = self.v + acceleration * dt
+        self.q = pin.integrate(model, self.q, v * dt)
+        self.v, self.acceleration = v, acceleration
+        step = self.state.step + 1
+        self.state = state = self._make_state(step, step * self._dt, acceleration, command,
+                                              data.lambda_c)
         return state
 
     # --- helpers -----------------------------------------------------------------------
@@ -392,22 +474,15 @@ class DualArmPlant:
         inertia_com = np.array(inertia.inertia)
         return mass, com, inertia_com, parameter_vector(mass, com, inertia_com)
 
-    def _make_state(self, step: int, time: float, acceleration: Vector, applied: Vector,
-                    at_limit: NDArray[np.bool_], forces: Vector) -> PlantState:
-        # self.q, self.v, acceleration, applied and forces are fresh arrays each step, never
-        # written in place: the state holds views of them.
-        arms = {}
-        for index, role in enumerate(ARM_ROLES):
-            part = self._slices[role]
-            true_wrench = forces[6 * index:6 * index + 6]
-            arms[role] = ArmState(
-                q=self.q[part], qd=self.v[part], qdd=acceleration[part], effort=applied[part],
-                at_limit=at_limit[part], wrench=self._sensors[role].measure(true_wrench),
-                true_wrench=true_wrench)
-        pose = self.load_placement()
-        body_twist = self.v[self._load_v:self._load_v + 6]
-        twist = np.concatenate([pose.rotation @ body_twist[:3], pose.rotation @ body_twist[3:]])
-        return PlantState(time=time, step=step, arms=arms, load_pose=pose, load_twist=twist)
+    def _make_state(self, step: int, time: float, acceleration: Vector, command: Vector,
+                    forces: Vector) -> PlantState:
+        """Record the step's constraint wrenches ``forces`` (12,) and return its state.
+
+        The state is deferred: self.q, self.v, acceleration and command are fresh arrays each
+        step, never written in place, and the sensors keep a copy of ``forces``.
+        """
+        return PlantState.deferred(time, step, self._state_fields, (
+            self.q, self.v, acceleration, command, self._sensors.record(forces)))
 
     def _friction_coefficients(self) -> dict[str, tuple[Vector, Vector, Vector]]:
         coefficients = {}

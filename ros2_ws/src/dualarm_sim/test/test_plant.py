@@ -257,3 +257,113 @@ def test_the_estimation_model_explains_the_simulated_sensors():
                          sensor.rotation.T @ np.asarray(plant.config.gravity)) @ parameters
         assert np.linalg.norm(seen - measured) < 0.02 * np.linalg.norm(measured)
         previous, q_before, v_before = state, plant.q.copy(), plant.v.copy()
+
+
+def state_arrays(state):
+    """Return every number of a state, in one array (to compare states bit for bit)."""
+    parts = [np.array([state.time, state.step]), state.load_pose.homogeneous.ravel(),
+             state.load_twist]
+    for role in ROLES:
+        arm = state.arms[role]
+        parts += [arm.q, arm.qd, arm.qdd, arm.effort, arm.at_limit, arm.wrench,
+                  arm.true_wrench]
+    return np.concatenate(parts)
+
+
+def noisy_filtered_plant():
+    spec = SensorSpec(noise_sigma=(0.5,) * 3 + (0.05,) * 3, bias=(1, 2, 3, 0.1, 0.2, 0.3),
+                      cutoff_hz=200.0)
+    return DualArmPlant(PlantConfig(leader_sensor=spec, follower_sensor=SensorSpec(
+        noise_sigma=(0.2,) * 6, cutoff_hz=50.0), leader_torque_limits=(97.6, 186.4, 89.4,
+                                                                       24.2, 20.1, 3.0)))
+
+
+def test_a_state_read_late_is_the_state_read_at_once():
+    """States are deferred: read many steps later (across the sensors' blocks of steps and
+    a reset), a state's every number is that of a state read at its own step."""
+    from dualarm_sim.plant import SENSOR_BLOCK
+
+    eager, lazy = noisy_filtered_plant(), noisy_filtered_plant()
+    read_at_once, kept = [], []
+    for plant, keep in ((eager, read_at_once), (lazy, kept)):
+        for leader_qd in (None, 0.2 * np.ones(6)):
+            plant.reset(leader_qd=leader_qd)
+            hold = plant.holding_torques()
+            keep.append(plant.state if plant is lazy else state_arrays(plant.state))
+            for k in range(SENSOR_BLOCK + 40):
+                state = plant.step(hold['leader'] + (5.0 if k % 9 == 0 else 0.3),
+                                   hold['follower'])
+                keep.append(state if plant is lazy else state_arrays(state))
+    # the oldest read last
+    for state, expected in zip(reversed(kept), reversed(read_at_once), strict=True):
+        assert_array_equal(state_arrays(state), expected)
+    assert kept[1].arms['leader'].at_limit[5]                  # the clamp is seen, too
+
+
+def test_advance_is_substeps_steps():
+    stepped, advanced = noisy_filtered_plant(), noisy_filtered_plant()
+    for plant in (stepped, advanced):
+        plant.reset(leader_qd=0.1 * np.ones(6))
+    hold = stepped.holding_torques()
+    for k in range(30):
+        leader, follower = hold['leader'] + 0.1 * k, hold['follower']
+        for _ in range(4):
+            state = stepped.step(leader, follower)
+        assert_array_equal(state_arrays(advanced.advance(leader, follower, 4)),
+                           state_arrays(state))
+    assert_array_equal(advanced.q, stepped.q)
+    assert_array_equal(advanced.acceleration, stepped.acceleration)
+
+
+def test_a_deferred_state_copies_and_pickles_as_a_state():
+    import dataclasses
+    import pickle
+
+    plant = noisy_filtered_plant()
+    plant.reset()
+    hold = plant.holding_torques()
+    first = plant.step(hold['leader'], hold['follower'])
+    second = plant.step(hold['leader'], hold['follower'])
+    expected = state_arrays(first)
+    assert_array_equal(state_arrays(pickle.loads(pickle.dumps(second))), state_arrays(second))
+    moved = dataclasses.replace(first, time=9.0)
+    assert moved.time == 9.0 and moved.arms['leader'].q is first.arms['leader'].q
+    assert_array_equal(state_arrays(first), expected)
+    with pytest.raises(AttributeError, match='no attribute'):
+        first.wrench                                           # noqa: B018
+
+
+@pytest.mark.parametrize('block', [1, 7, 256])
+def test_a_sensor_bank_reads_as_its_sensors_one_after_the_other(block):
+    """One rng, the sensors' draws in their order: the bank's readings are those of
+    ForceTorqueSensors measured in turn, bit for bit, whatever mix of noise and filters,
+    read at every step or later, across a reset with or without a starting wrench."""
+    from dualarm_sim.sensors import SensorBank
+
+    specs = (SensorSpec(noise_sigma=(0.5,) * 6, cutoff_hz=30.0, bias=(1.0,) * 6),
+             SensorSpec(bias=(0.0, 1, 2, 3, 4, 5)),
+             SensorSpec(cutoff_hz=80.0),
+             SensorSpec(noise_sigma=(0.1,) * 3 + (0.0,) * 3))
+    rng = np.random.default_rng(5)
+    sensors = [ForceTorqueSensor(spec, 1e-3, rng) for spec in specs]
+    bank = SensorBank(specs, 1e-3, np.random.default_rng(5), block)
+    wrenches = np.random.default_rng(6).normal(size=(40, 24))
+    recorded, expected = [], []
+    for k, wrench in enumerate(wrenches):
+        if k == 13:
+            start = np.arange(24.0)
+            bank.reset(start)
+            for index, sensor in enumerate(sensors):
+                sensor.reset(start[6 * index:6 * index + 6])
+        elif k == 29:
+            bank.reset()
+            for sensor in sensors:
+                sensor.reset()
+        expected.append(np.concatenate([sensor.measure(wrench[6 * i:6 * i + 6])
+                                        for i, sensor in enumerate(sensors)]))
+        recorded.append(bank.record(wrench))
+        if k % 5 == 0:
+            assert_array_equal(bank.reading(recorded[-1]), expected[-1])
+    for where, reading, wrench in zip(recorded, expected, wrenches, strict=True):
+        assert_array_equal(bank.reading(where), reading)
+        assert_array_equal(bank.true_wrench(where), wrench)
