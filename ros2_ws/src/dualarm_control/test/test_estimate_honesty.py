@@ -239,3 +239,45 @@ def test_gross_outliers_are_gated_out_of_a_cell_run():
     assert np.array_equal(repeated.parameters, runs['spiked'].parameters)
     assert np.array_equal(repeated.covariance, runs['spiked'].covariance)
     assert repeated.rejected_outliers == runs['spiked'].rejected_outliers
+
+
+def _inputs(sample):
+    return (('leader_state', (sample.leader_q, sample.leader_qd)),
+            ('follower_state', (sample.follower_q, sample.follower_qd)),
+            ('leader_wrench', sample.leader_wrench),
+            ('follower_wrench', sample.follower_wrench))
+
+
+def _fed(samples, late_by: int, stopped_at: int | None = None):
+    """Feed the stream with the follower's wrench ``late_by`` samples behind the rest."""
+    stream = EstimationStream(LoadEstimator(*arms(), EstimatorSettings(
+        leader_noise_sigma=(1e-9,) * 6, follower_noise_sigma=tuple(SIGMA))), 100_000_000)
+    returned = []
+    for k in range(len(samples) + late_by):
+        for index, only in ((k, ('leader_state', 'follower_state', 'leader_wrench')),
+                            (k - late_by, ('follower_wrench',))):
+            if not 0 <= index < len(samples) or (
+                    stopped_at is not None and 'follower_wrench' in only and index >= stopped_at):
+                continue
+            for name, value in _inputs(samples[index]):
+                if name in only:
+                    estimate = stream.offer(samples[index].stamp_ns, name, value)
+                    if estimate is not None:
+                        returned.append(estimate)
+    return returned, stream
+
+
+def test_an_input_that_comes_late_still_pairs_each_sample_with_its_motion():
+    # the follower's wrench 300 samples (0.3 s of data) behind the other three, as a reader
+    # behind or a repaired datagram makes it: the same samples, the same estimates, to the bit
+    motion = sine_motion(701, MASS, tuple(COM), to_tuple(flat_panel()))
+    samples = noisy_samples(motion, np.random.default_rng(4).normal(size=(701, 6)) * SIGMA)
+    in_order, stream = _fed(samples, 0)
+    late, late_stream = _fed(samples, 300)
+    assert late_stream.estimator.samples == stream.estimator.samples > 600
+    assert len(late) == len(in_order) and [repr(e) for e in late] == [repr(e) for e in in_order]
+    # an input that stops: what waits is dropped past the window, the rest goes on
+    _, stopped = _fed(samples, 0, stopped_at=200)
+    _, first = _fed(samples[:200], 0)
+    assert stopped.estimator.samples == first.estimator.samples > 0
+    assert len(stopped._inputs) <= EstimationStream.PENDING_WINDOW_NS // 1_000_000 + 1

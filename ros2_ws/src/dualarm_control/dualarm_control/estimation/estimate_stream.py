@@ -10,14 +10,20 @@ class EstimationStream:
     """Samples from four streams of inputs, and when to publish: the same live and offline.
 
     Inputs come one at a time as (stamp, name, value) with the names of :attr:`INPUTS`; once
-    the four of a stamp are in they make one :class:`Sample`. A stamp not newer than the
-    last sample taken is a duplicate (an unstarted plant resends state 0) and is skipped.
+    the four of a stamp are in they make one :class:`Sample`. One input may come late
+    (a reader behind, a lost datagram repaired): a stamp waits for its last input while it
+    is within PENDING_WINDOW_NS of data time of the newest input, so the sample is taken
+    with the motion it belongs to; older incomplete stamps are dropped (an input that
+    stopped). A stamp not newer than the last sample taken is a duplicate (an unstarted
+    plant resends state 0) and is skipped.
     An estimate is due at the first sample and at every multiple of ``period_ns`` of data
     time after it. The node and scripts/estimate_from_bag.py both run this, so a bag
     replayed offline gives the live node's estimates.
     """
 
     INPUTS = ('leader_state', 'follower_state', 'leader_wrench', 'follower_wrench')
+    PENDING_WINDOW_NS = 2_000_000_000    # [ns] how long in data time a stamp waits
+    _PRUNE_AT = 64                       # incomplete stamps kept before the window is applied
 
     def __init__(self, estimator: LoadEstimator, period_ns: int) -> None:
         """Wrap ``estimator``; publish every ``period_ns`` of data time [ns]."""
@@ -32,6 +38,7 @@ class EstimationStream:
         """Forget the inputs, the samples and the publish schedule."""
         self.estimator.reset()
         self._inputs: dict[int, dict[str, object]] = {}
+        self._prune_at = self._PRUNE_AT
         self._taken: int | None = None
         self._next: int | None = None
         self._returned: int | None = None               # samples of the last one returned
@@ -44,9 +51,11 @@ class EstimationStream:
         inputs = self._inputs.setdefault(stamp_ns, {})
         inputs[name] = value
         if len(inputs) < len(self.INPUTS):
-            if len(self._inputs) > 100:              # stamps that never complete
-                for old in sorted(self._inputs)[:-50]:
+            if len(self._inputs) > self._prune_at:   # stamps that may never complete
+                oldest = max(self._inputs) - self.PENDING_WINDOW_NS
+                for old in [s for s in self._inputs if s < oldest]:
                     del self._inputs[old]
+                self._prune_at = max(self._PRUNE_AT, 2 * len(self._inputs))
             return None
         for old in [s for s in self._inputs if s <= stamp_ns]:
             del self._inputs[old]
