@@ -37,9 +37,9 @@ def test_other_work_takes_cores_from_an_ordinary_user_not_from_real_time_priorit
     assert free_cores(False, 2.0, privileged=True) == 2.0
     assert free_cores(True, 0.5, privileged=False) == 1.0                 # one thread
     # the issue's ordinary user beside two busy processes: 250 Hz is lowered, not tried
-    plan = plan_rate(0.5e-3, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False,
+    plan = plan_rate(0.3e-3, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False,
                      cores=free_cores(False, 2.0, privileged=False), busy_elsewhere=2.0)
-    assert plan.period > 0.004 and 'other work keeps 2.0 busy' in plan.message
+    assert plan.refused and 'other work keeps 2.0 busy' in plan.message
 
 
 def test_the_watch_sees_a_busy_process_beside_it():
@@ -62,14 +62,21 @@ def test_a_rate_the_machine_keeps_is_kept(two_cores):
 
 
 def test_the_default_rate_is_lowered_to_one_kept_that_divides_the_run(two_cores):
-    # the slow hour of the issue: the twin's step 3.2 ms; 250 Hz would take 280 %
-    plan = plan_rate(3.2e-3, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False)
-    assert not plan.refused and plan.period > 0.004
+    # 250 Hz would take 94 % of the two cores; 200 Hz 75 %
+    step = 0.94 * LOAD_LIMIT * 0.004 * 2 / GRAPH_OVERHEAD['processes'] / 0.8
+    plan = plan_rate(step, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False)
+    assert not plan.refused and plan.period == 0.005 and 'instead' in plan.message
     assert plan.predicted_load <= LOAD_LIMIT
-    steps = 3.9 / plan.period
-    assert steps == pytest.approx(round(steps)) and 'instead' in plan.message
-    # 125 Hz (8 ms) is kept too at that load but 3.9 s is no whole number of 8 ms steps
-    assert plan.period in (0.01, 0.02)
+    # 200 Hz is kept but 3.9 s + 1 ms is no whole number of its steps: refused
+    assert plan_rate(step, 0.004, 1e-3, 3.901, composed=False, requested=False,
+                     keep=False).refused
+
+
+def test_no_rate_slower_than_the_laws_hold_is_offered(two_cores):
+    # the slow hour of the issue: the twin's step 3.2 ms; 100 Hz would be kept, but the
+    # laws' gains end the paper's run in a protective stop at 100 Hz: refused
+    plan = plan_rate(3.2e-3, 0.004, 1e-3, 3.9, composed=False, requested=False, keep=False)
+    assert plan.refused and 'no rate of 1000, 500, 250, 200 Hz is' in plan.message
 
 
 def test_a_requested_rate_not_kept_is_refused_naming_one_that_is(two_cores):

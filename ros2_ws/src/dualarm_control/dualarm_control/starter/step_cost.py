@@ -29,11 +29,14 @@ from typing import Any
 
 # the graph's CPU per control step over the twin's for the same steps (bench.py's
 # graph_over_twin_cpu_{processes,composed}, rounded up): a prediction, checked per run
-GRAPH_OVERHEAD = {'processes': 7.0, 'composed': 2.5}
+GRAPH_OVERHEAD = {'processes': 10.0, 'composed': 3.0}
 LOAD_LIMIT = 0.8        # the predicted share of the usable cores a realtime run may take
 MIN_FREE_CORES = 0.5    # what ordinary processes keep of a machine other work keeps busy
 BUSY_WINDOW = 0.25      # [s] at least this long the machine's other work is watched
-CANDIDATE_RATES = (1000.0, 500.0, 250.0, 200.0, 125.0, 100.0, 50.0)   # [Hz], to lower to
+# [Hz] the rates a default rate may be lowered to: no slower than 200 Hz, for the laws'
+# gains hold at 4-5 ms and not at 10 ms (the twin: paper_section4 and lift_and_carry both
+# end in a protective stop at 100 Hz); slower than that the run is refused instead
+CANDIDATE_RATES = (1000.0, 500.0, 250.0, 200.0)
 WARMUP_STEPS = 20       # steps of the twin not counted (first calls, caches)
 MEASURED_STEPS = 60     # steps of the twin counted
 
