@@ -230,6 +230,17 @@ class ArmModel:
         pin.framesForwardKinematics(self.model, self.data, _array(q))
         return pin.SE3(self.data.oMf[frame_id])
 
+    def translation(self, q: Vector, frame: str | None = None) -> Vector:
+        """Return the frame's origin in world (3,) [m]: ``placement(q, frame).translation``.
+
+        The same numbers from one forward-kinematics pass and the one frame's placement (not
+        every frame's), as a new array.
+        """
+        frame_id = self._frame(frame)
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, _array(q))
+        return pin.updateFramePlacement(model, data, frame_id).translation.copy()
+
     def jacobian(self, q: Vector, frame: str | None = None,
                  reference: Reference = 'world') -> Matrix:
         """Return the (6, nv) frame Jacobian [v; w] at the frame origin (see module doc)."""

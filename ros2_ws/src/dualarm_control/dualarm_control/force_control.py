@@ -79,6 +79,7 @@ class FollowerController:
         if self.gains.ki * dt >= 1.0:
             raise ValueError(f'follower ki * dt must stay below 1, got {self.gains.ki * dt}')
         self._limit = arm.torque_limits
+        self._lower = -self._limit
         self._integral = np.zeros(6)
         self._previous_qd: Vector | None = None
 
@@ -95,19 +96,18 @@ class FollowerController:
             integral and the acceleration's backward difference span.
         """
         period = self.dt if period is None else period
+        arm, gains, limit = self.arm, self.gains, self._limit
         target = desired_wrench + compensation_wrench            # Eq. 28
         error = target + sensor_wrench                           # Eq. 27: F_d + dF1 - w2
-        self._integral = self._integral + self.gains.ki * period * error
-        command = target + self.gains.kp * error + self._integral
-        qdd = (np.zeros_like(qd) if self._previous_qd is None
-               else (qd - self._previous_qd) / period)
+        self._integral = integral = self._integral + gains.ki * period * error
+        command = target + gains.kp * error + integral
+        previous = self._previous_qd
+        qdd = np.zeros_like(qd) if previous is None else (qd - previous) / period
         self._previous_qd = np.array(qd, dtype=float)
-        jacobian = self.arm.jacobian(q, self.arm.sensor_frame, 'local')
-        required = self.arm.inverse_dynamics(q, qd, qdd) + jacobian.T @ command
-        torque = np.minimum(np.maximum(required, -self._limit), self._limit)
-        return FollowerOutput(torque=torque, torque_required=required,
-                              at_limit=np.abs(required) >= self._limit,
-                              wrench_target=target, wrench_error=error)
+        jacobian = arm.jacobian(q, arm.sensor_frame, 'local')
+        required = arm.inverse_dynamics(q, qd, qdd) + jacobian.T @ command
+        torque = np.minimum(np.maximum(required, self._lower), limit)
+        return FollowerOutput(torque, required, np.abs(required) >= limit, target, error)
 
 
 def hold_torque(arm: ArmModel, q: Vector, qd: Vector, q_hold: Vector,

@@ -17,6 +17,7 @@ and the split miss.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -82,6 +83,7 @@ class LeaderController:
         self._kp = self.gains.omega ** 2
         self._kd = 2.0 * self.gains.zeta * self.gains.omega
         self._limit = arm.torque_limits
+        self._lower = -self._limit
 
     def update(self, q: Vector, qd: Vector, desired: JointSample,
                feedforward_wrench: Vector | None = None) -> LeaderOutput:
@@ -90,17 +92,16 @@ class LeaderController:
         :param feedforward_wrench: (6,) F1, the leader's share of the load (on the load, at
             the sensor origin, sensor axes) [N, N m]; None: no feed-forward.
         """
+        arm, limit = self.arm, self._limit
         qdd_command = desired.qdd + self._kp * (desired.q - q) + self._kd * (desired.qd - qd)
-        required = self.arm.inverse_dynamics(q, qd, qdd_command)
+        required = arm.inverse_dynamics(q, qd, qdd_command)
         if feedforward_wrench is not None:
-            jacobian = self.arm.jacobian(q, self.arm.sensor_frame, 'local')
+            jacobian = arm.jacobian(q, arm.sensor_frame, 'local')
             required = required + jacobian.T @ feedforward_wrench
-        torque = np.minimum(np.maximum(required, -self._limit), self._limit)
-        error = (self.arm.placement(q).translation
-                 - self.arm.placement(desired.q).translation)
-        return LeaderOutput(torque=torque, torque_required=required,
-                            at_limit=joints_at_limit(required, self._limit),
-                            position_error=error, error_norm=position_error_norm(error))
+        torque = np.minimum(np.maximum(required, self._lower), limit)
+        error = arm.translation(q) - arm.translation(desired.q)
+        return LeaderOutput(torque, required, joints_at_limit(required, limit), error,
+                            position_error_norm(error))
 
 
 def joints_at_limit(required: Vector, limit: Vector) -> NDArray[np.bool_]:
@@ -110,7 +111,8 @@ def joints_at_limit(required: Vector, limit: Vector) -> NDArray[np.bool_]:
 
 def position_error_norm(error: Vector) -> float:
     """Eq. 24: eps = |x1 - x1d|, the end effector's position error [m]."""
-    return float(np.linalg.norm(error))
+    error = np.asarray(error, dtype=float)
+    return math.sqrt(error.dot(error))      # np.linalg.norm's own sum and root
 
 
 DELTA_PAPER = 0.004 * 0.0254   # the paper's bound: 0.004 in = 1.016e-4 m (PUMA 560 precision)

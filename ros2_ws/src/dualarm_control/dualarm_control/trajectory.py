@@ -89,6 +89,9 @@ class PaperTrajectory:
         fraction = 1.0 if profile == 'printed' else 0.5
         self._turn = np.where(moving, np.sqrt(2.0 * fraction * np.abs(span) / rate), 0.0)
         self._arrive = self._turn if profile == 'printed' else 2.0 * self._turn
+        # per joint, as floats: what sample reads every step
+        self._joints = tuple(zip(self.q_i.tolist(), self.q_f.tolist(), self.qdd.tolist(),
+                                 self._turn.tolist(), self._arrive.tolist(), strict=True))
 
     @property
     def stop_time(self) -> float:
@@ -104,23 +107,31 @@ class PaperTrajectory:
     def sample(self, t: float) -> JointSample:
         """Return the desired motion at time t [s] (t < 0: at rest at q_i)."""
         t = float(t)
-        zero = np.zeros_like(self.q_i)
         if t < 0.0:
+            zero = np.zeros_like(self.q_i)
             return JointSample(self.q_i.copy(), zero, zero.copy())
-        qdd, turn = self.qdd, self._turn
-        accelerating = t < turn
-        q = np.where(accelerating, self.q_i + 0.5 * qdd * t * t, self.q_f)
-        qd = np.where(accelerating, qdd * t, 0.0)
-        acceleration = np.where(accelerating, qdd, 0.0)
-        if self.profile == 'decelerate':
-            left = self._arrive - t               # time to the bound
-            braking = ~accelerating & (left > 0.0)
-            q = np.where(braking, self.q_f - 0.5 * qdd * left * left, q)
-            qd = np.where(braking, qdd * left, qd)
-            acceleration = np.where(braking, -qdd, acceleration)
-        moving = qdd != 0.0
-        return JointSample(np.where(moving, q, self.q_i), np.where(moving, qd, 0.0),
-                           np.where(moving, acceleration, 0.0))
+        decelerate = self.profile == 'decelerate'
+        q, qd, acceleration = [], [], []
+        # joint by joint in floats: the same operations in the same order as on arrays
+        for q_i, q_f, qdd, turn, arrive in self._joints:
+            if qdd == 0.0:                            # at rest at q_i
+                q.append(q_i)
+                qd.append(0.0)
+                acceleration.append(0.0)
+            elif t < turn:                            # accelerating
+                q.append(q_i + 0.5 * qdd * t * t)
+                qd.append(qdd * t)
+                acceleration.append(qdd)
+            elif decelerate and arrive - t > 0.0:     # braking, ``left`` to the bound
+                left = arrive - t
+                q.append(q_f - 0.5 * qdd * left * left)
+                qd.append(qdd * left)
+                acceleration.append(-qdd)
+            else:                                     # at the bound
+                q.append(q_f)
+                qd.append(0.0)
+                acceleration.append(0.0)
+        return JointSample(np.array(q), np.array(qd), np.array(acceleration))
 
 
 class JointSpline:

@@ -222,6 +222,17 @@ def test_frame_drift_is_frame_motions_acceleration_at_rest_to_the_bit(any_arm):
             assert any_arm.frame_drift(q, qd, frame).tobytes() == expected.tobytes()
 
 
+def test_translation_is_the_placements_to_the_bit(any_arm):
+    """ArmModel.translation: placement(q, frame).translation, a new array each call."""
+    for q in random_configurations(any_arm, 5):
+        for frame in (any_arm.sensor_frame, None, any_arm.model.frames[2].name):
+            expected = any_arm.placement(q, frame).translation
+            translation = any_arm.translation(q, frame)
+            assert translation.tobytes() == expected.tobytes()
+            any_arm.translation(q + 1.0, frame)            # the same Data moves on
+            assert translation.tobytes() == expected.tobytes()
+
+
 def test_example_robots_load_with_sane_shapes():
     ur5 = load_example_robot('ur5', 'follower_')
     assert (ur5.nq, ur5.nv) == (6, 6)

@@ -163,3 +163,27 @@ def test_follower_law_signs():
         FollowerGains(kp=1.5)
     with pytest.raises(ValueError, match='ki \\* dt'):
         FollowerController(arm, 0.01, FollowerGains(ki=200.0))
+
+
+def test_in_frame_is_the_pinocchio_force_to_the_bit_of_its_array_form():
+    """spatial.in_frame: R^T f, R^T (n - o x f), the same bits as on slices; actInv's values."""
+    import pinocchio as pin
+
+    from dualarm_control.distribution.spatial import cross, in_frame
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        placement = pin.SE3.Random()
+        wrench = rng.normal(size=6) * 10.0 ** rng.uniform(-3, 3, size=6)
+        rotation, origin = placement.rotation, placement.translation
+        expected = np.concatenate([rotation.T @ wrench[:3],
+                                   rotation.T @ (wrench[3:] - cross(origin, wrench[:3]))])
+        result = in_frame(wrench, placement)
+        assert result.tobytes() == expected.tobytes()
+        assert_allclose(result, placement.actInv(pin.Force(wrench)).vector, atol=1e-9)
+
+
+def test_position_error_norm_is_numpys_norm_to_the_bit():
+    """Eq. 24's norm without np.linalg.norm's call: the same bits."""
+    rng = np.random.default_rng(8)
+    for error in rng.normal(size=(200, 3)) * 10.0 ** rng.uniform(-6, 1, size=(200, 1)):
+        assert position_error_norm(error) == float(np.linalg.norm(error))

@@ -216,3 +216,33 @@ def test_spline_velocity_and_acceleration_are_continuous_at_inner_knots(spline):
         before, after = spline.sample(knot - 1e-10), spline.sample(knot + 1e-10)
         assert_allclose(after.qd, before.qd, rtol=0, atol=1e-6)
         assert_allclose(after.qdd, before.qdd, rtol=0, atol=1e-6)
+
+
+def sample_on_arrays(trajectory: PaperTrajectory, t: float):
+    """Return PaperTrajectory.sample(t) for t >= 0 as it was computed on whole arrays."""
+    qdd, turn = trajectory.qdd, trajectory._turn
+    accelerating = t < turn
+    q = np.where(accelerating, trajectory.q_i + 0.5 * qdd * t * t, trajectory.q_f)
+    qd = np.where(accelerating, qdd * t, 0.0)
+    acceleration = np.where(accelerating, qdd, 0.0)
+    if trajectory.profile == 'decelerate':
+        left = trajectory._arrive - t
+        braking = ~accelerating & (left > 0.0)
+        q = np.where(braking, trajectory.q_f - 0.5 * qdd * left * left, q)
+        qd = np.where(braking, qdd * left, qd)
+        acceleration = np.where(braking, -qdd, acceleration)
+    moving = qdd != 0.0
+    return (np.where(moving, q, trajectory.q_i), np.where(moving, qd, 0.0),
+            np.where(moving, acceleration, 0.0))
+
+
+@pytest.mark.parametrize('profile', PROFILES)
+def test_paper_sample_joint_by_joint_is_the_array_computation_to_the_bit(profile):
+    """PaperTrajectory.sample in floats: the bits of the array formulas, every phase."""
+    trajectory = PaperTrajectory(qdd=(0.2, 0.0, 0.3, 0.0, -0.2, -0.25), profile=profile)
+    for t in [*np.linspace(0.0, 1.2 * trajectory.end_time, 997), *trajectory._turn,
+              *trajectory._arrive, float('inf')]:
+        sample = trajectory.sample(t)
+        for value, expected in zip((sample.q, sample.qd, sample.qdd),
+                                   sample_on_arrays(trajectory, float(t)), strict=True):
+            assert value.dtype == expected.dtype and value.tobytes() == expected.tobytes()

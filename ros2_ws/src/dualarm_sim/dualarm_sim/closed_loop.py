@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
+import math
 from pathlib import Path
 from typing import Any
 
@@ -241,6 +242,10 @@ class _Run:
                         'protective_stop': None, 'control_period': cell.period}
         self._follower_ratio: dict[int, float] = {}
         self._leader_ratio: dict[int, float] = {}
+        self._oldest = 0                            # the oldest state kept
+        # the arms' torque limits, read once (ArmModel.torque_limits makes a new array)
+        self._limits = {'leader': cell.leader.torque_limits,
+                        'follower': cell.follower.torque_limits}
 
     def events(self) -> list[tuple[float, int, int, str]]:
         """Return every event of the run, (wall time, state k, order, kind), sorted.
@@ -260,7 +265,7 @@ class _Run:
             for order, node in enumerate(('leader', 'follower', 'supervisor')):
                 for offset, kind, when in ((2, 'read', s.read[node][k]),
                                            (3, 'arrive', s.answer[node][k])):
-                    if np.isfinite(when):
+                    if math.isfinite(when):
                         events.append((when, k, 2 * order + offset, f'{node}_{kind}'))
         events.sort()
         return events
@@ -268,6 +273,10 @@ class _Run:
     def run(self) -> dict[str, Any]:
         """Run every event; return the summary."""
         outputs: dict[tuple[str, int], Any] = {}
+        reads = {'leader_read': ('leader', self._leader),
+                 'follower_read': ('follower', self._follower),
+                 'supervisor_read': ('supervisor', self._supervisor)}
+        arrivals = {f'{node}_arrive': node for node in ('leader', 'follower', 'supervisor')}
         for when, k, _, kind in self.events():
             if self.finished:
                 break
@@ -275,13 +284,15 @@ class _Run:
                 self._tick(k, when)
             elif kind == 'sample':
                 self._sample(k)
-            elif kind.endswith('_read'):
-                node = kind[:-5]
+            elif kind in reads:
+                node, answer = reads[kind]
                 if node != 'supervisor' and self.stepped > k:
                     continue          # state k+1 came before the arm took k: not answered
-                outputs[(node, k)] = getattr(self, f'_{node}')(k, when)
-            elif (kind[:-7], k) in outputs:
-                self._arrive(kind[:-7], k, when, outputs.pop((kind[:-7], k)))
+                outputs[(node, k)] = answer(k, when)
+            else:
+                key = (arrivals[kind], k)
+                if key in outputs:
+                    self._arrive(key[0], k, when, outputs.pop(key))
         counters = self.stepping.counters       # the plant's counts, as /sim/status says
         for role in ROLES:
             self.summary['missing'][role] = counters[f'{role}_missed']
@@ -314,7 +325,7 @@ class _Run:
             compensation, cell.follower.placement(arm.q, cell.follower.sensor_frame)))
         output = cell.follower_law.update(arm.q, arm.qd, arm.wrench, np.zeros(6), wrench,
                                           cell.follower_period.advance(stamp))
-        ratio = float(np.max(np.abs(output.torque_required) / cell.follower.torque_limits))
+        ratio = float(np.max(np.abs(output.torque_required) / self._limits['follower']))
         self._follower_ratio[k] = ratio
         if self._counts(k):
             self.summary['follower_torque_over_limit_max'] = max(
@@ -389,10 +400,12 @@ class _Run:
         if tripped is not None:
             self.summary['protective_stop'] = tripped.as_dict()
         stepping.advance(commands)
-        self.states[k] = stepping.plant.state
+        states = self.states
+        states[k] = stepping.plant.state
         self.stepped = k
-        for old in [j for j in self.states if j < k - 64]:
-            del self.states[old]
+        while self._oldest < k - 64:        # keep the states from k - 64 on
+            states.pop(self._oldest, None)
+            self._oldest += 1
         if stepping.end() is not None and stepping.safety.stop is not None:
             self.finished = True    # the stop's hold is over (at the duration, late answers
             #                         to earlier states still come: the events run out)
@@ -406,7 +419,7 @@ class _Run:
     def _leader_figures(self, k: int, command) -> None:
         """Count the leader's answer to state k in the figures (the graph's /leader/tracking)."""
         cell, summary = self.cell, self.summary
-        ratio = float(np.max(np.abs(command.torque_required) / cell.leader.torque_limits))
+        ratio = float(np.max(np.abs(command.torque_required) / self._limits['leader']))
         self._leader_ratio[k] = ratio
         if not self._counts(k):
             return

@@ -131,6 +131,8 @@ class SafetyMonitor:
         self.leader = leader
         self.torque_limits = {role: np.asarray(v, dtype=float)
                               for role, v in torque_limits.items()}
+        # the limits as floats, read once: a command is checked against them every step
+        self._limit_values = {role: limit.tolist() for role, limit in self.torque_limits.items()}
         self.stop: ProtectiveStop | None = None
         # per arm: the time at a limit net of the time off it (>= 0), and the last check's
         # (time, whether at a limit)
@@ -146,8 +148,8 @@ class SafetyMonitor:
 
     def position_error(self, q: Vector, q_reference: Vector) -> float:
         """Return the leader's end-effector distance from its reference [m]."""
-        return float(np.linalg.norm(self.leader.placement(q).translation
-                                    - self.leader.placement(q_reference).translation))
+        error = self.leader.translation(q) - self.leader.translation(q_reference)
+        return math.sqrt(error.dot(error))          # np.linalg.norm's own sum and root
 
     def check(self, time: float, step: int, state, commands: Mapping[str, Vector | None],
               q_reference: Vector | None) -> ProtectiveStop | None:
@@ -168,14 +170,16 @@ class SafetyMonitor:
 
     def _reason(self, time, state, commands, q_reference) -> str | None:
         limits = self.limits
-        for role, arm in state.arms.items():
+        arms = state.arms
+        for role, arm in arms.items():
             # a sum is finite only if every term is (a NaN or inf anywhere makes it not)
-            if not math.isfinite(arm.q.sum() + arm.qd.sum() + arm.true_wrench.sum()):
+            if not math.isfinite(sum(arm.q.tolist()) + sum(arm.qd.tolist())
+                                 + sum(arm.true_wrench.tolist())):
                 return f'the {role} state is not finite'
-        for role, arm in state.arms.items():
-            wrench = arm.true_wrench
-            force, torque = (math.sqrt(wrench[:3] @ wrench[:3]),
-                             math.sqrt(wrench[3:] @ wrench[3:]))
+        for role, arm in arms.items():
+            f0, f1, f2, n0, n1, n2 = arm.true_wrench.tolist()
+            force = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+            torque = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
             if limits.grasp_force > 0 and force > limits.grasp_force:
                 return (f'the {role} grasp carries {force:.1f} N (> {limits.grasp_force:g} '
                         'N)')
@@ -183,14 +187,13 @@ class SafetyMonitor:
                 return (f'the {role} grasp carries {torque:.1f} N m (> '
                         f'{limits.grasp_torque:g} N m)')
         if q_reference is not None:
-            error = self.position_error(state.arms['leader'].q, q_reference)
+            error = self.position_error(arms['leader'].q, q_reference)
             self.position_error_max = max(self.position_error_max, error)
             if limits.position_error > 0 and error > limits.position_error:
                 return (f"the leader's following error is {error * 1e3:.2f} mm (> "
                         f'{limits.position_error * 1e3:g} mm)')
         for role, command in commands.items():
-            at_limit = (command is not None
-                        and bool(np.any(np.abs(command) >= self.torque_limits[role])))
+            at_limit = command is not None and _at_limit(command, self._limit_values[role])
             last, self._last[role] = self._last[role], (time, at_limit)
             if last is not None:
                 span = time - last[0]
@@ -206,3 +209,11 @@ class SafetyMonitor:
                 return (f'the {role} drives were asked for their torque limit for '
                         f'{held:.3f} s net (>= {limits.saturation_time:g} s)')
         return None
+
+
+def _at_limit(command: Vector, limits: list[float]) -> bool:
+    """Return whether any joint's |command| is at or beyond its limit (NaN is not)."""
+    for value, limit in zip(command.tolist(), limits, strict=True):
+        if abs(value) >= limit:
+            return True
+    return False

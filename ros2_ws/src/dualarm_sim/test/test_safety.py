@@ -1,6 +1,7 @@
 """The protective stop (dualarm_sim/safety.py) and a run's verdict (dualarm_control/verdict.py)."""
 
 from dataclasses import replace
+import math
 
 import numpy as np
 import pytest
@@ -147,3 +148,31 @@ def test_a_state_is_checked_with_its_own_reference_or_the_last_one_carried_forwa
     for k in range(2, 7):
         references.add(k * 4_000_000, q + k, qd)
     assert references.at(4_000_000) is None                     # dropped: kept four
+
+
+def test_the_checks_in_floats_are_the_array_checks():
+    """_at_limit and the wrench norms: what np.any(|c| >= limit) and sqrt(w @ w) say."""
+    from dualarm_sim.safety import _at_limit
+    rng = np.random.default_rng(5)
+    limits = np.array([1.0, 2.0, 3.0, 1.0, 0.5, 0.5])
+    for _ in range(300):
+        command = rng.normal(size=6) * 2.0
+        command[rng.integers(6)] = rng.choice([np.nan, limits[0], -limits[0], 0.0])
+        assert _at_limit(command, limits.tolist()) == bool(np.any(np.abs(command) >= limits))
+        wrench = rng.normal(size=6) * 10.0 ** rng.uniform(-3, 3, size=6)
+        f0, f1, f2, n0, n1, n2 = wrench.tolist()
+        assert math.sqrt(f0 * f0 + f1 * f1 + f2 * f2) == math.sqrt(wrench[:3] @ wrench[:3])
+        assert math.sqrt(n0 * n0 + n1 * n1 + n2 * n2) == math.sqrt(wrench[3:] @ wrench[3:])
+
+
+def test_the_position_error_is_the_placements_distance_to_the_bit(plant):
+    """SafetyMonitor.position_error: np.linalg.norm of the placements' difference."""
+    watch = monitor(plant)
+    leader = plant.arms['leader']
+    rng = np.random.default_rng(6)
+    q = plant.state.arms['leader'].q
+    for _ in range(50):
+        a, b = q + rng.normal(scale=0.1, size=6), q + rng.normal(scale=0.1, size=6)
+        expected = float(np.linalg.norm(leader.placement(a).translation
+                                        - leader.placement(b).translation))
+        assert watch.position_error(a, b) == expected

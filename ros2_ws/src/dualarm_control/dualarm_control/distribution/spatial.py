@@ -156,7 +156,10 @@ def in_frame(wrench: Vector, worldMframe) -> Vector:
     ``worldMframe``: the frame's pinocchio SE3 (what ``worldMframe.actInv`` does to a
     pin.Force).
     """
-    rotation, origin = worldMframe.rotation, worldMframe.translation
-    return np.concatenate([rotation.T @ wrench[:3],
-                           rotation.T @ (wrench[3:] - cross(origin, wrench[:3]))])
-
+    rotation_t = worldMframe.rotation.T
+    o0, o1, o2 = worldMframe.translation.tolist()
+    f0, f1, f2, n0, n1, n2 = wrench.tolist()
+    # n - o x f (:func:`cross` written out), the moment about the frame's origin
+    moment = np.array([n0 - (o1 * f2 - o2 * f1), n1 - (o2 * f0 - o0 * f2),
+                       n2 - (o0 * f1 - o1 * f0)])
+    return np.concatenate((rotation_t @ wrench[:3], rotation_t @ moment))
