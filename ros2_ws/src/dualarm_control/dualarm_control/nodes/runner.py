@@ -163,6 +163,11 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> None:
             on_shutdown()
         executor.remove_node(node)
         node.destroy_node()
+        # the executor and the node are released here, under the guard: released as this
+        # function returned, a node once hung in rclpy's handle release (EventHandler
+        # __exit__ under main) beside a busy machine, and the starter killed it 10 s later
+        executor.shutdown(timeout_sec=1.0)
+        del executor, node, on_shutdown
         rclpy.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
         # torn down: the interpreter's finalization puts SIGINT and SIGTERM back to their
