@@ -102,8 +102,10 @@ def test_the_twin_times_a_step_of_the_scenario_here():
                                    {'plant_simulator': {'load_mass': 3.0}})
     assert values['plant_simulator']['load_mass'] == 3.0
     assert step_cost.physics_dt(values) == 1e-3
-    cost = step_cost.twin_step_cpu(values, 'force_compensation', 0.004)
+    cost = step_cost.twin_step_cpu(values, 'force_compensation', 0.004, 100)
     assert 1e-6 < cost < 0.05
+    peak = step_cost.twin_peak_step_cpu(values, 'force_compensation', 0.004, 3.9)
+    assert 1e-6 < peak < 0.05
 
 
 def test_the_graph_cpu_per_step_adds_up_over_its_processes():

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
 import subprocess
 import sys
@@ -67,6 +68,7 @@ from dualarm_control.starter.step_cost import (
     physics_dt,
     plan_rate,
     stepping_cpu,
+    twin_peak_step_cpu,
     twin_step_cpu,
     twin_values,
 )
@@ -107,9 +109,9 @@ def _plan(options: RunOptions, scenario: Path, duration: float, period: float) -
     """Time the laws' step here (the twin); return the rate to run at, said when realtime."""
     values = twin_values(scenario, options.parameters)
     watch = BusyWatch()
-    step_cpu = twin_step_cpu(values, options.strategy, period)
+    step_cpu = twin_peak_step_cpu(values, options.strategy, period, duration)
     busy = watch.busy_elsewhere() if options.realtime else 0.0
-    privileged = options.priorities and not options.composed and scheduling.may_run_realtime()
+    privileged = options.priorities and scheduling.may_run_realtime()
     plan = plan_rate(step_cpu, period, physics_dt(values), duration, options.composed,
                      requested=options.control_period is not None,
                      keep=options.keep_rate or not options.realtime,
@@ -174,10 +176,14 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     files = write_run_files(options, scenario, overrides)
     use_dds_environment(env)
     args = composed_arguments(options, files, overrides) if options.composed else None
+    prioritized = options.realtime and options.priorities and not options.composed
+    if options.realtime and options.priorities and options.composed:
+        # the composed cell is one process: it runs as the plant (the clock) would, at
+        # SCHED_RR where it may, before rclpy starts its threads, which inherit it
+        scheduling.prioritize('plant_simulator')
     # the stop signals are this starter's (Interruption), not rclpy's: the context stays up
     # for the clean-up
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    prioritized = options.realtime and options.priorities and not options.composed
     monitor = Monitor(depth=2 * steps + 100, raw=not options.composed,
                       namespace=options.namespace)
     monitor.interruption = interruption
@@ -194,6 +200,8 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
         _wait_for_every_node(graph, options)
         if prioritized:
             scheduled = _scheduling(graph)
+        elif options.realtime and options.composed:
+            scheduled = {'composed': scheduling.applied(os.getpid())}
         _start_plant(graph, options)
         cpu_before = cpu_seconds(graph.pids())
         sim_wall = _follow(graph, options, steps, period, duration)
@@ -209,6 +217,7 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
         sim_wall = time.monotonic() - wall_start
     finally:
         exits = _stop(graph, interruption, usage)
+        scheduling.relinquish()          # composed: the report and the twin as ordinary work
     bad_exits = {name: code for name, code in exits.items() if code != 0}
     if bad_exits and failure is None:
         failure = f'nodes exited with errors: {bad_exits}'

@@ -1,8 +1,9 @@
 """What a control step costs on this machine now, and the realtime rate it can keep.
 
 Before a run the starter steps the cell's laws in the twin (``dualarm_sim.closed_loop``:
-every node's core object in one loop, no ROS) for a few control periods of the run's own
-scenario, strategy and period, and takes the CPU time a step costs (:func:`twin_step_cpu`):
+every node's core object in one loop, no ROS) over the first two seconds of the run's own
+scenario, strategy and period, and takes the CPU time a step costs where it is busiest
+(:func:`twin_peak_step_cpu`):
 the same laws on the same machine in the same minute as the graph about to run, so a slow
 hour or a busy machine shows in it. The graph costs more than its laws (messages, DDS, the
 executor, the recorder, the monitor): GRAPH_OVERHEAD, the ratio of the graph's CPU per step
@@ -38,7 +39,9 @@ BUSY_WINDOW = 0.25      # [s] at least this long the machine's other work is wat
 # end in a protective stop at 100 Hz); slower than that the run is refused instead
 CANDIDATE_RATES = (1000.0, 500.0, 250.0, 200.0)
 WARMUP_STEPS = 20       # steps of the twin not counted (first calls, caches)
-MEASURED_STEPS = 60     # steps of the twin counted
+CALIBRATION_TIME = 2.0  # [s] of the run the rate check steps in the twin (lift-off included)
+WINDOW_STEPS = 25       # steps over which the rate check takes a mean ...
+PEAK_QUANTILE = 0.9     # ... and the quantile of those means it plans with
 
 
 @dataclass(frozen=True)
@@ -56,13 +59,38 @@ class RatePlan:
 
 
 def twin_step_cpu(values: Mapping[str, Mapping[str, Any]], strategy: str, period: float,
-                  steps: int = WARMUP_STEPS + MEASURED_STEPS) -> float:
+                  steps: int) -> float:
     """Return the CPU time [s] one control step of the scenario's laws takes here, now.
 
     ``values``: every node's parameters (closed_loop.scenario_values with the run's -p);
     the twin steps ``steps`` periods of ``period`` from the start, the first of them
-    (WARMUP_STEPS, at most a quarter) not counted: the rate check's few, or a whole run's.
+    (WARMUP_STEPS, at most a quarter) not counted: the mean over a whole run.
     """
+    marks = _twin_marks(values, strategy, period, steps)
+    return (marks[-1] - marks[0]) / (len(marks) - 1)
+
+
+def twin_peak_step_cpu(values: Mapping[str, Mapping[str, Any]], strategy: str,
+                       period: float, duration: float) -> float:
+    """Return what a step of the laws costs here now where the run is busiest [s of CPU].
+
+    The twin steps CALIBRATION_TIME of the run (at most its ``duration``); the figure is
+    the PEAK_QUANTILE of the mean step over windows of WINDOW_STEPS: a run's laws cost more
+    once the load is lifted and estimated than at its start, and a realtime run must keep
+    its rate through its busiest stretch.
+    """
+    steps = max(2 * WINDOW_STEPS, int(round(min(duration, CALIBRATION_TIME) / period)))
+    marks = _twin_marks(values, strategy, period, steps)
+    windows = sorted((marks[k + WINDOW_STEPS] - marks[k]) / WINDOW_STEPS
+                     for k in range(len(marks) - WINDOW_STEPS))
+    if not windows:
+        return (marks[-1] - marks[0]) / (len(marks) - 1)
+    return windows[min(len(windows) - 1, int(PEAK_QUANTILE * len(windows)))]
+
+
+def _twin_marks(values: Mapping[str, Mapping[str, Any]], strategy: str, period: float,
+                steps: int) -> list[float]:
+    """Return the process CPU time at each step of the twin, after its first ones."""
     from dualarm_sim.closed_loop import run_scenario
 
     marks: list[float] = []
@@ -71,7 +99,7 @@ def twin_step_cpu(values: Mapping[str, Mapping[str, Any]], strategy: str, period
     counted = marks[min(WARMUP_STEPS, len(marks) // 4):]
     if len(counted) < 2:
         raise RuntimeError(f'the twin answered {len(marks)} steps; cannot time a step')
-    return (counted[-1] - counted[0]) / (len(counted) - 1)
+    return counted
 
 
 def usable_cores(composed: bool) -> int:
