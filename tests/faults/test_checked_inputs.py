@@ -92,15 +92,17 @@ def test_the_scenario_s_own_strategy_runs_unless_one_is_asked_for(tmp_path):
     assert json.loads((tmp_path / 'report.json').read_text())['strategy'] == 'load_estimation'
 
 
-def test_a_node_that_dies_at_start_is_reported_by_its_fatal_line(tmp_path):
-    # a string the spec takes but no arm model has: only the node finds out
+def test_a_value_only_a_model_can_check_is_refused_before_any_node_starts(tmp_path):
+    # a string the spec takes but no arm model has: the starter's twin builds each node's
+    # core object from the same parameters before the start (step_cost.py) and says so in
+    # one line; no node is started to find it out (before, the leader died at start)
     result = run_cell('-p', 'leader_position_controller.arm:=nosucharm', '--duration', '0.2',
                       '--no-record', '--report', tmp_path)
     assert result.returncode == 1
-    assert "nodes died at start: ['leader_position_controller']" in result.stderr
-    assert ('leader_position_controller: [FATAL]' in result.stderr
-            and "unknown arm 'nosucharm'" in result.stderr), result.stderr
-    assert 'nan' not in result.stdout and 'leader torque' not in result.stdout
+    assert result.stderr.splitlines() == [
+        "run_cell: parameter arm = 'nosucharm': unknown arm 'nosucharm': expected puma560, "
+        "one of ['panda', 'ur5'], or a path ending in .urdf"], result.stderr
+    assert not list(tmp_path.glob('*.log')) and 'leader torque' not in result.stdout
 
 
 def test_every_shipped_parameters_file_passes_and_floats_read_as_ros_reads_them(tmp_path):

@@ -10,6 +10,8 @@ from pathlib import Path
 import subprocess
 import sys
 
+from graph_verdict import as_the_twin_says_it
+
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,7 +28,7 @@ def test_the_graph_feeds_the_measured_wrench_forward_as_its_twin_does(tmp_path):
     twin = run_scenario(scenario_values(LIFT), duration=DURATION,
                         strategy='wrench_feedforward')
     assert report['strategy'] == 'wrench_feedforward'
-    assert report['verdict'] == twin['verdict']
+    assert as_the_twin_says_it(report['verdict']) == twin['verdict']
     assert result.returncode == {'within_bounds': 0, 'degraded': 3}[
         twin['verdict']['verdict']], result.stdout + result.stderr
     assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']

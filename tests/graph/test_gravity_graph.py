@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 from estimate_errors import converged_z
+from graph_verdict import as_the_twin_says_it
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
@@ -42,7 +43,7 @@ def test_a_15_s_heavy_gravity_run_carries_the_bar_within_three_delta(tmp_path):
     twin = run_scenario(scenario_values(SCENARIO), duration=DURATION)
     assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']
     assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
-    assert report['verdict'] == twin['verdict']
+    assert as_the_twin_says_it(report['verdict']) == twin['verdict']
 
     # no spike once the path holds still: the leader's tracking from 5 s to the end
     late_eps, late_ratio, steps = 0.0, 0.0, 0

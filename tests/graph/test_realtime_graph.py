@@ -13,9 +13,9 @@ from pathlib import Path
 import subprocess
 import sys
 
+from graph_verdict import exited_within_bounds_but_for_timing
 import numpy as np
 import pytest
-from realtime_verdict import exited_within_bounds_but_for_timing
 import yaml
 
 from dualarm_control.arm_model import load_arm

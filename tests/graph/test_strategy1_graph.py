@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 from estimate_errors import converged_z
+from graph_verdict import as_the_twin_says_it
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
@@ -96,7 +97,8 @@ def test_with_gravity_the_graph_shares_the_bar_that_saturates_the_leader_alone(t
     report = json.loads((tmp_path / 'report.json').read_text())
     assert report['strategy'] == 'load_estimation'
     twin = run_scenario(values, duration=2.0)
-    assert report['verdict'] == twin['verdict'] and twin['verdict']['verdict'] == 'degraded'
+    assert as_the_twin_says_it(report['verdict']) == twin['verdict']
+    assert twin['verdict']['verdict'] == 'degraded'
     assert report['leader_torque_over_limit_max'] == twin['leader_torque_over_limit_max']
     assert report['leader_position_error_max_m'] == twin['leader_position_error_max_m']
     assert report['leader_position_error_max_m'] <= 3 * DELTA_PAPER

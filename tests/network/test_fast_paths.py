@@ -17,10 +17,10 @@ import sys
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Wrench, WrenchStamped
+from graph_verdict import exited_within_bounds_but_for_timing
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
-from realtime_verdict import exited_within_bounds_but_for_timing
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions

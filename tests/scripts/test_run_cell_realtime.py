@@ -10,7 +10,7 @@ from pathlib import Path
 import subprocess
 import sys
 
-from realtime_verdict import exited_within_bounds_but_for_timing
+from graph_verdict import exited_within_bounds_but_for_timing
 
 from dualarm_control.verdict import LATE_LIMIT, RATE_TOLERANCE
 

@@ -1,4 +1,4 @@
-"""What a realtime test may take of a run's verdict on a slow machine.
+"""A graph run's verdict as a test takes it: realtime timing on a slow machine, the twin's form.
 
 A realtime run that missed its rate or answered late (the verdict's ``timing_reasons``) is
 degraded, and says so; the machine's speed that hour decides that, not the code. A test
@@ -19,3 +19,15 @@ def exited_within_bounds_but_for_timing(returncode: int, report: dict) -> bool:
     """Whether run_cell.py's exit says within bounds, or degraded for its timing only."""
     return timing_only(report) and returncode in (0, EXIT_DEGRADED) and (
         (returncode == 0) == (report['verdict']['verdict'] == 'within_bounds'))
+
+
+def as_the_twin_says_it(verdict: dict) -> dict:
+    """Return a graph run's verdict as the twin gives one: without what only a graph has.
+
+    A lockstep graph's record is whole and it has no realtime timing to judge
+    (``incomplete`` None, no ``timing_reasons``), which this checks; the twin's verdict
+    (closed_loop.run_scenario) has neither key.
+    """
+    assert verdict['incomplete'] is None and verdict['timing_reasons'] == [], verdict
+    return {key: value for key, value in verdict.items()
+            if key not in ('incomplete', 'timing_reasons')}
