@@ -28,9 +28,10 @@ from pathlib import Path
 import time
 from typing import Any
 
-# the graph's CPU per control step over the twin's for the same steps (bench.py's
-# graph_over_twin_cpu_{processes,composed}, rounded up): a prediction, checked per run
-GRAPH_OVERHEAD = {'processes': 10.0, 'composed': 3.0}
+# the graph's CPU per control step over the twin's for the same steps, rounded up from what
+# bench.py's {lockstep,realtime}_*_graph_over_twin and the runs of docs/realtime.md gave
+# (five processes 8-10x, composed 1.6-3.2x): a prediction, which each run's report checks
+GRAPH_OVERHEAD = {'processes': 10.0, 'composed': 3.5}
 LOAD_LIMIT = 0.8        # the predicted share of the usable cores a realtime run may take
 MIN_FREE_CORES = 0.5    # what ordinary processes keep of a machine other work keeps busy
 BUSY_WINDOW = 0.25      # [s] at least this long the machine's other work is watched
