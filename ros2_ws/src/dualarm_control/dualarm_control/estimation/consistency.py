@@ -7,6 +7,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from dualarm_control.estimation.lean_linalg import cholesky, eigh, eigvalsh, inv, solve
 from dualarm_control.estimation.regressor import (
     _symmetric,
     parameter_vector,
@@ -38,7 +39,7 @@ BOUNDARY_MARGIN = 1e-11    # a projection's least eigenvalue of J, relative to i
 
 def is_physically_consistent(parameters: Vector, tolerance: float = 0.0) -> bool:
     """Return whether L describes a rigid body (pseudo-inertia positive definite)."""
-    return bool(np.linalg.eigvalsh(pseudo_inertia(np.asarray(parameters, float)))[0]
+    return bool(eigvalsh(pseudo_inertia(np.asarray(parameters, float)))[0]
                 > tolerance)
 
 
@@ -54,7 +55,7 @@ def clip_to_consistent(parameters: Vector, floor: float = 1e-6) -> Vector:
     (:func:`project_to_consistent`), of which it is the start. Raises ValueError for m <= 0.
     """
     mass, com, inertia = split_parameter_vector(np.asarray(parameters, dtype=float))
-    eigenvalues, axes = np.linalg.eigh(0.5 * np.trace(inertia) * np.eye(3) - inertia)
+    eigenvalues, axes = eigh(0.5 * np.trace(inertia) * np.eye(3) - inertia)
     lowest = floor * max(float(eigenvalues[-1]), mass * 1e-6)
     second_moment = (axes * np.maximum(eigenvalues, lowest)) @ axes.T
     return parameter_vector(mass, com, np.trace(second_moment) * np.eye(3) - second_moment)
@@ -96,7 +97,7 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     scale = np.sqrt(np.diag(covariance))
     if not (np.all(np.isfinite(covariance)) and np.all(scale > 0)):
         raise ValueError('the covariance needs finite entries and positive variances')
-    eigenvalues, eigenvectors = np.linalg.eigh(covariance / np.outer(scale, scale))
+    eigenvalues, eigenvectors = eigh(covariance / np.outer(scale, scale))
     if not eigenvalues[0] > 1e-12 * eigenvalues[-1]:
         raise ValueError('the covariance is not positive definite')
     # z = (L - L^) / scale: d^2 = z^T metric z, J(z) = origin + sum_k z_k basis_k. With J's
@@ -116,7 +117,7 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
 
     def factor(point: Vector) -> NDArray[np.float64] | None:
         try:
-            return np.linalg.cholesky((origin + point @ flat).reshape(4, 4))
+            return cholesky((origin + point @ flat).reshape(4, 4))
         except np.linalg.LinAlgError:
             return None
 
@@ -134,13 +135,13 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
     while True:
         value = barrier(z, current, mu)
         for _ in range(50):                                     # centring by Newton
-            inverse = np.linalg.inv(current)
+            inverse = inv(current)
             scaled = inverse @ basis @ inverse.T                # C_k
             rows = scaled.reshape(10, 16)
             traces = np.trace(scaled, axis1=1, axis2=2)         # tr(J^-1 dJ/dz_k)
             gradient = metric @ z - mu * traces
             hessian = metric + mu * (rows @ rows.T)
-            step = -np.linalg.solve(hessian, gradient)
+            step = -solve(hessian, gradient)
             decrement = -float(gradient @ step)
             if decrement < 1e-12:
                 break
@@ -158,11 +159,11 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
             z, current, value = trial, trial_factor, trial_value
         if 4.0 * mu < threshold:
             break
-        margin = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
+        margin = eigvalsh((origin + z @ flat).reshape(4, 4))
         if margin[0] < 1e-10 * margin[-1]:       # the next centring would come too close
             break
         # predict the centre of mu / 10 along the path: (metric + mu H) dz = traces dmu
-        tangent = np.linalg.solve(hessian, traces) * (-0.9 * mu)
+        tangent = solve(hessian, traces) * (-0.9 * mu)
         t = 1.0
         while t > 1e-3:
             predicted = factor(z + t * tangent)
@@ -196,7 +197,7 @@ def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64]
     """
     flat = basis.reshape(10, 16)
     z = np.array(z, dtype=float)
-    v = np.linalg.eigh((origin + z @ flat).reshape(4, 4))[1][:, 0]
+    v = eigh((origin + z @ flat).reshape(4, 4))[1][:, 0]
     g = (basis @ v) @ v
     lam = float(g @ (metric @ z)) / float(g @ g)
     jacobian = np.zeros((15, 15))
@@ -221,7 +222,7 @@ def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64]
         jacobian[10:14, 10:14] = matrix
         jacobian[14, 10:14] = v
         try:
-            step = np.linalg.solve(jacobian, residual)
+            step = solve(jacobian, residual)
         except np.linalg.LinAlgError:
             return None
         if not np.all(np.isfinite(step)):
@@ -231,7 +232,7 @@ def _boundary_projection(metric: NDArray[np.float64], basis: NDArray[np.float64]
         lam -= step[14]
     else:
         return None
-    eigenvalues = np.linalg.eigvalsh((origin + z @ flat).reshape(4, 4))
+    eigenvalues = eigvalsh((origin + z @ flat).reshape(4, 4))
     if not (lam > 0.0 and eigenvalues[1] > 1e-8 * eigenvalues[-1]):
         return None
     # d(least eigenvalue)/dt along z (1 + t) is v^T J(z) v' = g . z = z^T metric z / lambda

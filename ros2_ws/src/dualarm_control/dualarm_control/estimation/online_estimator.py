@@ -32,6 +32,7 @@ from dualarm_control.estimation.estimator_settings import (
     EstimatorSettings,
     settings_from_parameters,
 )
+from dualarm_control.estimation.lean_linalg import cholesky, inv, solve
 from dualarm_control.estimation.model_sensitivity import ModelSensitivity
 from dualarm_control.estimation.outlier_gate import OutlierGate, screen
 from dualarm_control.estimation.regression_rows import RegressionRows
@@ -242,7 +243,7 @@ class LoadEstimator:
         if self._whitening_key is None or (exact != self._whitening_bytes and np.abs(
                 followerMleader - self._whitening_key).max() > 1e-6):
             self._whitening_key, self._whitening_bytes = followerMleader, exact
-            self._unwhitening = np.linalg.inv(np.linalg.cholesky(wrench_noise_covariance(
+            self._unwhitening = inv(cholesky(wrench_noise_covariance(
                 self._leader_sigma, self._follower_sigma, followerMleader[:3, 3],
                 followerMleader[:3, :3])))
         return self._unwhitening
@@ -313,7 +314,8 @@ class LoadEstimator:
         if self._r.shape[0] < p:
             return np.full(10, np.nan)
         try:
-            return np.linalg.solve(self._r[:p, :p], self._r[:p, p])[:10]
+            r = self._r
+            return solve(r[:p, :p], r[:p, p])[:10]
         except np.linalg.LinAlgError:
             return np.full(10, np.nan)
 

@@ -6,6 +6,7 @@ import numpy as np
 import numpy.ma  # noqa: F401 - np.median imports it on its first call: 17 ms mid-run
 from numpy.typing import NDArray
 
+from dualarm_control.estimation.lean_linalg import inv, qr_r
 from dualarm_control.estimation.square_root_information import solution_and_condition
 
 Vector = NDArray[np.float64]
@@ -45,7 +46,7 @@ def screen(rows: Matrix, solution: Vector,
         if np.array_equal(keep, accepted) or not np.any(keep):
             break
         accepted = keep
-        factor = np.linalg.qr(rows[accepted].reshape(-1, p + 1), mode='r')
+        factor = qr_r(rows[accepted].reshape(-1, p + 1), overwrite=True)
         solution = solution_and_condition(factor[:p, :p], factor[:p, p])[0]
         squares = (rows[:, :, :p] @ solution - rows[:, :, p]) ** 2
     return accepted, weights, solution
@@ -94,7 +95,7 @@ class OutlierGate:
         last reference (kept when none were).
         """
         self.solution = np.append(solution, -1.0)
-        self._inverse = np.linalg.inv(r_ww)
+        self._inverse = inv(r_ww)
         if weights is not None:
             self._weights = weights
         elif self._seen:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from dualarm_control.estimation.lean_linalg import qr_r, svd
+
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
@@ -17,9 +19,9 @@ def column_scaled_svd(r_ww: Matrix) -> tuple[Matrix, Vector, Matrix, Vector, Vec
     Of R's W block with its columns scaled to unit norm, so that the condition number does
     not depend on the parameters' units; values below 1e-12 of the largest are not kept.
     """
-    scale = np.linalg.norm(r_ww, axis=0)
+    scale = np.sqrt(np.add.reduce(r_ww * r_ww, axis=0))     # numpy.linalg.norm's, bare
     scale[scale == 0.0] = 1.0
-    u, singular, vt = np.linalg.svd(r_ww / scale)
+    u, singular, vt = svd(r_ww / scale)
     condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else float('inf')
     return u, singular, vt, scale, singular > singular[0] * 1e-12, condition
 
@@ -86,17 +88,18 @@ class SquareRootInformation:
         factor_rows, columns = self._factor_rows, self._stack.shape[1]
         if lam == 1.0:                           # every weight is 1
             if factor_rows == columns:           # R and the rows are in place
-                return np.linalg.qr(self._stack[:columns + 6 * count], mode='r')
-            return np.linalg.qr(np.concatenate(
-                [self._factor, self._unfolded[:count].reshape(6 * count, columns)]), mode='r')
+                return qr_r(self._stack[:columns + 6 * count])
+            return qr_r(np.concatenate(
+                [self._factor, self._unfolded[:count].reshape(6 * count, columns)]),
+                overwrite=True)
         rows = self._unfolded[:count].reshape(count * 6, -1)
         if count == QR_BATCH:
             weights, factor_weight = self._weights, self._factor_weight
         else:
             weights = np.repeat(lam ** (0.5 * np.arange(count - 1, -1, -1.0)), 6)
             factor_weight = lam ** (0.5 * count)
-        return np.linalg.qr(np.concatenate([factor_weight * self._factor,
-                                            rows * weights[:, None]]), mode='r')
+        return qr_r(np.concatenate([factor_weight * self._factor, rows * weights[:, None]]),
+                    overwrite=True)
 
     def add(self, whitened: Matrix) -> None:
         """Take one whitened sample (6, columns) (folded in with the next QR_BATCH - 1)."""
@@ -115,6 +118,6 @@ class SquareRootInformation:
 
     def rebuild(self, rows: Matrix, weights: Vector) -> None:
         """Make R of these whitened samples only (n, 6, columns), each times its weight (n,)."""
-        self._set_factor(np.linalg.qr((rows * weights[:, None, None])
-                                      .reshape(-1, rows.shape[2]), mode='r'))
+        self._set_factor(qr_r((rows * weights[:, None, None]).reshape(-1, rows.shape[2]),
+                              overwrite=True))
         self._unfolded_count, self._current = 0, None

@@ -106,10 +106,16 @@ def run(options: RunOptions) -> dict:
 
 
 def _plan(options: RunOptions, scenario: Path, duration: float, period: float) -> RatePlan:
-    """Time the laws' step here (the twin); return the rate to run at, said when realtime."""
+    """Time the laws' step here (the twin); return the rate to run at, said when realtime.
+
+    Every node's core object is built from the run's parameters as the node builds it, so
+    a value only a model can check (an arm nobody has) is refused here, before any node
+    starts. Lockstep keeps no rate: a few steps of the twin build and check them.
+    """
     values = twin_values(scenario, options.parameters)
     watch = BusyWatch()
-    step_cpu = twin_peak_step_cpu(values, options.strategy, period, duration)
+    step_cpu = (twin_peak_step_cpu(values, options.strategy, period, duration)
+                if options.realtime else twin_step_cpu(values, options.strategy, period, 4))
     busy = watch.busy_elsewhere() if options.realtime else 0.0
     privileged = options.priorities and scheduling.may_run_realtime()
     plan = plan_rate(step_cpu, period, physics_dt(values), duration, options.composed,
