@@ -1,18 +1,18 @@
 """What a control step costs on this machine now, and the realtime rate it can keep.
 
-Before a run the starter steps the cell's laws in the twin (``dualarm_sim.closed_loop``:
-every node's core object in one loop, no ROS) over the first two seconds of the run's own
-scenario, strategy and period, and takes the CPU time a step costs where it is busiest
-(:func:`twin_peak_step_cpu`):
-the same laws on the same machine in the same minute as the graph about to run, so a slow
-hour or a busy machine shows in it. The graph costs more than its laws (messages, DDS, the
-executor, the recorder, the monitor): GRAPH_OVERHEAD, the ratio of the graph's CPU per step
-to the twin's that ``scripts/bench.py`` measures (docs/performance.md). The predicted load
-is that CPU per period over the cores the graph can use now (:func:`free_cores`: one for a
-composed cell, whose nodes share one thread, every core for five processes; less what other
-work keeps busy while the twin is timed, unless the loop's processes may take real-time
-priority over it): a realtime run whose predicted load passes LOAD_LIMIT does not keep its
-rate (:func:`plan_rate`).
+Before a realtime run the starter steps the cell's laws in the twin
+(``dualarm_sim.closed_loop``: every node's core object in one loop, no ROS) over the first
+two seconds of the run's own scenario, strategy and period, and takes the CPU time a step
+costs where it is busiest (:func:`twin_peak_step_cpu`): the same laws on the same machine
+in the same minute as the graph about to run, so a slow hour shows in it. The graph costs
+more than its laws (messages, DDS, the executor, the recorder, the monitor):
+GRAPH_OVERHEAD, the ratio of the graph's CPU per step to the twin's that
+``scripts/bench.py`` measures (docs/performance.md). The predicted load is that CPU per
+period over the cores the graph can use now (:func:`free_cores`: one for a composed cell,
+whose nodes share one thread, every core for five processes; less what other work keeps
+busy while the twin is timed, unless the loop's processes may take real-time priority over
+it): a realtime run whose predicted load passes LOAD_LIMIT does not keep its rate
+(:func:`plan_rate`).
 
 After the run the starter measures what the graph really spent (each process's user +
 system time over the steps, :func:`stepping_cpu`) and, once every node has stopped, times
