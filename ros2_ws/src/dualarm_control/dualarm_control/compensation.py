@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from dualarm_control.distribution.linalg import solve
+from dualarm_control.lean_linalg import solve
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -4,7 +4,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from dualarm_control.distribution import linalg
+from dualarm_control import lean_linalg as linalg
 from dualarm_control.distribution.optimal_distribution import distribute
 from dualarm_control.distribution.spatial import grasp_matrix
 

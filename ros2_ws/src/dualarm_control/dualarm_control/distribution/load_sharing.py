@@ -15,13 +15,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from dualarm_control.arm_model import ArmKinematics, ArmModel
 from dualarm_control.distribution.arguments import _array, _pair
-from dualarm_control.distribution.linalg import lstsq
 from dualarm_control.distribution.optimal_distribution import (
     Distribution,
     _checked_settings,
     _split,
 )
 from dualarm_control.distribution.spatial import _object_wrench
+from dualarm_control.lean_linalg import lstsq
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -54,8 +54,8 @@ import quadprog
 
 from dualarm_control.arm_model import ArmKinematics, ArmModel
 from dualarm_control.distribution.arguments import _array, _pair, _positive
-from dualarm_control.distribution.linalg import solve
 from dualarm_control.distribution.spatial import _basis, _grasp_matrix, _known_good
+from dualarm_control.lean_linalg import solve
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

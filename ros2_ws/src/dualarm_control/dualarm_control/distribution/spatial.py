@@ -24,8 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from dualarm_control.arm_model import STANDARD_GRAVITY
 from dualarm_control.distribution.arguments import _array
-from dualarm_control.distribution.linalg import solve
 from dualarm_control.estimation.regressor import regressor
+from dualarm_control.lean_linalg import solve
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -7,12 +7,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from dualarm_control.estimation.lean_linalg import cholesky, eigh, eigvalsh, inv, solve
 from dualarm_control.estimation.regressor import (
     _symmetric,
     parameter_vector,
     split_parameter_vector,
 )
+from dualarm_control.lean_linalg import cholesky, eigh, eigvalsh, inv, solve
 
 Vector = NDArray[np.float64]
 
@@ -26,7 +26,7 @@ def pseudo_inertia(parameters: Vector) -> NDArray[np.float64]:
     """
     inertia = _symmetric(parameters[4:])
     matrix = np.zeros((4, 4))
-    matrix[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    matrix[:3, :3] = 0.5 * inertia.trace() * np.eye(3) - inertia
     matrix[:3, 3] = matrix[3, :3] = parameters[1:4]
     matrix[3, 3] = parameters[0]
     return matrix
@@ -138,7 +138,7 @@ def project_to_consistent(parameters: Vector, covariance: NDArray[np.float64],
             inverse = inv(current)
             scaled = inverse @ basis @ inverse.T                # C_k
             rows = scaled.reshape(10, 16)
-            traces = np.trace(scaled, axis1=1, axis2=2)         # tr(J^-1 dJ/dz_k)
+            traces = scaled.trace(axis1=1, axis2=2)             # tr(J^-1 dJ/dz_k)
             gradient = metric @ z - mu * traces
             hessian = metric + mu * (rows @ rows.T)
             step = -solve(hessian, gradient)

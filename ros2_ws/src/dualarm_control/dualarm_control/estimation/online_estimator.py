@@ -32,7 +32,6 @@ from dualarm_control.estimation.estimator_settings import (
     EstimatorSettings,
     settings_from_parameters,
 )
-from dualarm_control.estimation.lean_linalg import cholesky, inv, solve
 from dualarm_control.estimation.model_sensitivity import ModelSensitivity
 from dualarm_control.estimation.outlier_gate import OutlierGate, screen
 from dualarm_control.estimation.regression_rows import RegressionRows
@@ -48,6 +47,7 @@ from dualarm_control.estimation.uncertainty import (
     DriftCheck,
     serial_correlation_factor,
 )
+from dualarm_control.lean_linalg import cholesky, inv, solve
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -261,8 +261,9 @@ class LoadEstimator:
         # one product of the contiguous rows by [L; -1] (the sliced W and y: 4x slower)
         residuals = (self._ring[:count].reshape(count * 6, p + 1)
                      @ np.append(solution, -1.0)).reshape(count, 6)
-        if self._ring_count > size:
-            residuals = np.roll(residuals, -(self._ring_count % size), axis=0)
+        if self._ring_count > size:                 # np.roll's copy, without its overhead
+            oldest = self._ring_count % size
+            residuals = np.concatenate([residuals[oldest:], residuals[:oldest]])
         return residuals
 
     # --- the outlier gate -------------------------------------------------------------

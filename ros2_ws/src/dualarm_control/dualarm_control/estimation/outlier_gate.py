@@ -6,8 +6,8 @@ import numpy as np
 import numpy.ma  # noqa: F401 - np.median imports it on its first call: 17 ms mid-run
 from numpy.typing import NDArray
 
-from dualarm_control.estimation.lean_linalg import inv, qr_r
 from dualarm_control.estimation.square_root_information import solution_and_condition
+from dualarm_control.lean_linalg import inv, qr_r
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

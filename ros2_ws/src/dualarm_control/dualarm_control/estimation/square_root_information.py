@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from dualarm_control.estimation.lean_linalg import qr_r, svd
+from dualarm_control.lean_linalg import qr_r, svd
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
