@@ -28,6 +28,7 @@ Matrix = NDArray[np.float64]
 
 # the masks of the entries below the diagonal, by shape: triu's
 _BELOW: dict[tuple[int, int], NDArray[np.bool_]] = {}
+_EPS = float(np.finfo(np.float64).eps)
 
 
 def _raiser(message: str):
@@ -36,11 +37,18 @@ def _raiser(message: str):
     return raise_error
 
 
+def _raising(raiser) -> np.errstate:
+    """Return numpy.linalg's error state: a LAPACK failure calls ``raiser`` (LinAlgError)."""
+    return np.errstate(call=raiser, invalid='call', over='ignore', divide='ignore',
+                       under='ignore')
+
+
 _QR_ERROR = _raiser('Incorrect argument found while performing QR factorization')
 _SVD_ERROR = _raiser('SVD did not converge')
 _EIGEN_ERROR = _raiser('Eigenvalues did not converge')
 _SINGULAR = _raiser('Singular matrix')
 _NOT_POSITIVE = _raiser('Matrix is not positive definite')
+_LSTSQ_ERROR = _raiser('SVD did not converge in Linear Least Squares')
 
 
 def qr_r(a: Matrix, overwrite: bool = False) -> Matrix:
@@ -52,8 +60,7 @@ def qr_r(a: Matrix, overwrite: bool = False) -> Matrix:
         return np.linalg.qr(a, mode='r')
     if not overwrite:
         a = a.astype(np.float64, copy=True)
-    with np.errstate(call=_QR_ERROR, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_QR_ERROR):
         _umath_linalg.qr_r_raw(a, signature='d->d')
     m, n = a.shape
     top = a[:min(m, n)]
@@ -67,8 +74,7 @@ def svd(a: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """Return u, s, vt of a's full SVD, as ``numpy.linalg.svd(a)``."""
     if _umath_linalg is None:                          # pragma: no cover
         return tuple(np.linalg.svd(a))
-    with np.errstate(call=_SVD_ERROR, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_SVD_ERROR):
         return _umath_linalg.svd_f(a, signature='d->ddd')
 
 
@@ -76,8 +82,7 @@ def inv(a: Matrix) -> Matrix:
     """Return a^-1, as ``numpy.linalg.inv(a)``."""
     if _umath_linalg is None:                          # pragma: no cover
         return np.linalg.inv(a)
-    with np.errstate(call=_SINGULAR, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_SINGULAR):
         return _umath_linalg.inv(a, signature='d->d')
 
 
@@ -85,8 +90,7 @@ def cholesky(a: Matrix) -> Matrix:
     """Return the lower Cholesky factor of a, as ``numpy.linalg.cholesky(a)``."""
     if _umath_linalg is None:                          # pragma: no cover
         return np.linalg.cholesky(a)
-    with np.errstate(call=_NOT_POSITIVE, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_NOT_POSITIVE):
         return _umath_linalg.cholesky_lo(a, signature='d->d')
 
 
@@ -94,8 +98,7 @@ def eigvalsh(a: Matrix) -> Vector:
     """Return a symmetric a's eigenvalues, ascending, as ``numpy.linalg.eigvalsh(a)``."""
     if _umath_linalg is None:                          # pragma: no cover
         return np.linalg.eigvalsh(a)
-    with np.errstate(call=_EIGEN_ERROR, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_EIGEN_ERROR):
         return _umath_linalg.eigvalsh_lo(a, signature='d->d')
 
 
@@ -103,17 +106,8 @@ def eigh(a: Matrix) -> tuple[Vector, Matrix]:
     """Return a symmetric a's eigenvalues, ascending, and eigenvectors, as numpy.linalg.eigh."""
     if _umath_linalg is None:                          # pragma: no cover
         return tuple(np.linalg.eigh(a))
-    with np.errstate(call=_EIGEN_ERROR, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_EIGEN_ERROR):
         return _umath_linalg.eigh_lo(a, signature='d->dd')
-
-
-def _singular(*_) -> None:
-    raise LinAlgError('Singular matrix')
-
-
-def _no_convergence(*_) -> None:
-    raise LinAlgError('SVD did not converge in Linear Least Squares')
 
 
 def solve(a: Matrix, b: Vector | Matrix) -> Vector | Matrix:
@@ -121,8 +115,7 @@ def solve(a: Matrix, b: Vector | Matrix) -> Vector | Matrix:
     if _umath_linalg is None:                          # pragma: no cover
         return np.linalg.solve(a, b)
     gufunc = _umath_linalg.solve1 if b.ndim == 1 else _umath_linalg.solve
-    with np.errstate(call=_singular, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_SINGULAR):
         return gufunc(a, b, signature='dd->d')
 
 
@@ -135,10 +128,7 @@ def lstsq(a: Matrix, b: Vector) -> Vector:
         return np.linalg.lstsq(a, b, rcond=None)[0]
     m, n = a.shape
     rcond = _EPS * max(m, n)
-    with np.errstate(call=_no_convergence, invalid='call', over='ignore', divide='ignore',
-                     under='ignore'):
+    with _raising(_LSTSQ_ERROR):
         x = _umath_linalg.lstsq(a, b[:, None], rcond, signature='ddd->ddid')[0]
     return x[:, 0]
 
-
-_EPS = float(np.finfo(np.float64).eps)
