@@ -17,6 +17,12 @@ DRAIN_BUDGET = 2e-2    # [s] composed: intra-process deliveries between two look
 _CDR_STAMP = struct.Struct('<iI')    # builtin_interfaces/Time in little-endian CDR
 
 
+def cdr_stamp(data: bytes) -> int:
+    """Return a serialized message's header stamp [ns] (its first field, after the CDR one)."""
+    sec, nanosec = _CDR_STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
 def message_stamp(msg) -> int:
     """Return a message's header stamp [ns]."""
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -132,8 +138,7 @@ class Monitor:
         """Keep a loop message (CDR bytes or the message) by its stamp, the first of each."""
         self.counts[topic] += 1
         if isinstance(data, bytes):
-            sec, nanosec = _CDR_STAMP.unpack_from(data, 4)   # the header's, after the CDR one
-            self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
+            self.messages[topic].setdefault(cdr_stamp(data), data)
         else:
             self.messages[topic].setdefault(message_stamp(data), data)
             self._unfrozen += 1
@@ -161,8 +166,7 @@ class Monitor:
         ``counts`` (what the monitor heard itself).
         """
         if topic in self.messages and len(data) >= 12:
-            sec, nanosec = _CDR_STAMP.unpack_from(data, 4)
-            self.messages[topic].setdefault(sec * 1_000_000_000 + nanosec, data)
+            self.messages[topic].setdefault(cdr_stamp(data), data)
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""

@@ -104,7 +104,7 @@ def process_usage(pid) -> dict[str, float]:
     """
     try:
         status = Path(f'/proc/{pid}/status').read_text()
-        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+        cpu = process_cpu_seconds(pid)
         rollup = Path(f'/proc/{pid}/smaps_rollup').read_text()
     except OSError:
         return {}
@@ -113,10 +113,17 @@ def process_usage(pid) -> dict[str, float]:
         return next((int(line.split()[1]) for line in text.splitlines()
                      if line.startswith(key)), 0)
 
-    ticks = os.sysconf('SC_CLK_TCK')
     return {'rss_mb': kilobytes(status, 'VmHWM:') / 1024.0,
-            'pss_mb': kilobytes(rollup, 'Pss:') / 1024.0,
-            'cpu_s': (int(fields[11]) + int(fields[12])) / ticks}    # utime + stime
+            'pss_mb': kilobytes(rollup, 'Pss:') / 1024.0, 'cpu_s': cpu}
+
+
+def process_cpu_seconds(pid) -> float:
+    """Return a process's user + system CPU time so far [s], its threads' included.
+
+    ``pid``: a process id or 'self'; OSError when it is gone.
+    """
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')   # utime + stime
 
 
 def stop_processes(processes, interruption: Interruption | None = None,

@@ -143,7 +143,7 @@ def realtime_report(status: dict, control_period: float) -> dict | None:
     again, or none came in time); ``missing``: steps without a command within
     command_timeout (the drives held). Fractions are of the steps taken.
     """
-    if not status or 'wall_time_s' not in status:
+    if not status:
         return None
     steps, wall = int(status['step']), float(status['wall_time_s'])
     counters, period = status['counters'], status['step_period_s']

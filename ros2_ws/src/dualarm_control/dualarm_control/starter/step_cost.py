@@ -28,6 +28,8 @@ from pathlib import Path
 import time
 from typing import Any
 
+from dualarm_control.starter.processes import process_cpu_seconds
+
 # the graph's CPU per control step over the twin's for the same steps, rounded up from what
 # bench.py's {lockstep,realtime}_*_graph_over_twin and the runs of docs/realtime.md gave
 # (five processes 8-10x, composed 1.6-3.2x): a prediction, which each run's report checks
@@ -233,14 +235,12 @@ def cpu_seconds(pids: Mapping[str, int | str]) -> dict[str, float]:
 
     ``pids``: by name, a process id or 'self'; a process that is gone is left out.
     """
-    ticks = os.sysconf('SC_CLK_TCK')
     seconds = {}
     for name, pid in pids.items():
         try:
-            fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+            seconds[name] = process_cpu_seconds(pid)
         except OSError:
             continue
-        seconds[name] = (int(fields[11]) + int(fields[12])) / ticks
     return seconds
 
 
