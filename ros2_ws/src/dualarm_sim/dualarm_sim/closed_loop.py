@@ -47,7 +47,8 @@ from dualarm_control.supervisor import (
 )
 from dualarm_control.trajectory import check_duration, trajectory_from_parameters
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
-from dualarm_sim.plant import DualArmPlant, PlantConfig, PlantState
+from dualarm_sim.plant import DualArmPlant, PlantConfig
+from dualarm_sim.plant_state import PlantState
 from dualarm_sim.plant_stepping import PlantStepping
 from dualarm_sim.simulator_parameters import simulator_settings
 from dualarm_sim.timing import TimingModel
