@@ -1,10 +1,12 @@
 """run_cell.py --live serves the running cell to Foxglove over its WebSocket protocol.
 
 A lockstep run of the default scenario with ``--live PORT`` (its own private ROS_DOMAIN_ID,
-localhost discovery); a client in this test speaks the protocol as Foxglove does: it reads
-the server's advertisements, subscribes to the leader's joint states and wrench, and
-decodes the binary messageData frames (opcode 1, subscription id, timestamp, payload) with
-rclpy's own deserializer. The run is then stopped by SIGINT, as Ctrl-C would.
+localhost discovery); two clients in this test, one for each subprotocol and offering only
+that one (``foxglove.sdk.v1`` as Foxglove, ``foxglove.websocket.v1`` as Lichtblick and older
+Foxglove), speak the protocol as those do, at once on the one cell: each reads the server's
+advertisements, subscribes to the leader's joint states and wrench, and decodes the binary
+messageData frames (opcode 1, subscription id, timestamp, payload) with rclpy's own
+deserializer. The run is then stopped by SIGINT, as Ctrl-C would.
 """
 
 import asyncio
@@ -58,12 +60,13 @@ def free_port() -> int:
         return probe.getsockname()[1]
 
 
-async def connect(port: int, process: subprocess.Popen, timeout: float):
+async def connect(port: int, process: subprocess.Popen, timeout: float,
+                  subprotocols: list[str]):
     """Open the live view's WebSocket once it listens (the bridge starts with the graph)."""
     deadline = time.monotonic() + timeout
     while True:
         try:
-            return await websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS,
+            return await websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=subprotocols,
                                             max_size=None)
         except OSError:
             if process.poll() is not None or time.monotonic() > deadline:
@@ -71,14 +74,14 @@ async def connect(port: int, process: subprocess.Popen, timeout: float):
             await asyncio.sleep(0.2)
 
 
-async def take(port: int, process: subprocess.Popen, timeout: float) -> dict:
-    """Subscribe to SERVED; return the channels advertised and a payload per topic.
+async def take(port: int, process: subprocess.Popen, timeout: float, subprotocol: str) -> dict:
+    """Offering ``subprotocol`` alone, subscribe to SERVED; return what was advertised and taken.
 
     The payload of the first message stamped SIM_TIME or later (the sensors' filters start
     at zero): its bytes as served, and the frame's timestamp.
     """
     deadline = time.monotonic() + timeout
-    socket_ = await connect(port, process, timeout)
+    socket_ = await connect(port, process, timeout, [subprotocol])
     channels: dict[str, dict] = {}
     payloads: dict[str, tuple[int, bytes]] = {}
     subscribed: dict[int, str] = {}
@@ -125,25 +128,34 @@ async def take(port: int, process: subprocess.Popen, timeout: float) -> dict:
         await socket_.close()
 
 
-def test_live_view_serves_joint_states_and_wrenches(tmp_path):
-    """A client subscribes over the WebSocket and decodes a JointState and a WrenchStamped."""
+async def take_each(port: int, process: subprocess.Popen, timeout: float) -> dict:
+    """Return, by subprotocol, what a client of it took (:func:`take`) or the error it met."""
+    taken = await asyncio.gather(*(take(port, process, timeout, subprotocol)
+                                   for subprotocol in SUBPROTOCOLS), return_exceptions=True)
+    return dict(zip(SUBPROTOCOLS, taken, strict=True))
+
+
+@pytest.fixture(scope='module')
+def live_run(tmp_path_factory) -> dict:
+    """Run the cell with --live, a client of each subprotocol at once; stop it by SIGINT.
+
+    Return what each client took (or its error), the starter's exit code, its output and
+    its report folder.
+    """
+    report = tmp_path_factory.mktemp('live_run')
     port = free_port()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     env.pop('ROS_STATIC_PEERS', None)
-    output = tmp_path / 'run_cell.txt'
+    output = report / 'run_cell.txt'
     with open(output, 'w') as out:
         # the starter takes a free private ROS_DOMAIN_ID (100-199) under a lock
         process = subprocess.Popen(
-            [sys.executable, str(SCRIPT), '--report', str(tmp_path), '--no-record',
+            [sys.executable, str(SCRIPT), '--report', str(report), '--no-record',
              '--live', str(port)], env=env, stdout=out, stderr=subprocess.STDOUT,
             start_new_session=True)
     try:
-        try:
-            # ~3 s once the cell is up (~9 s in all); minutes on a machine loaded 10 deep
-            taken = asyncio.run(take(port, process, TIMEOUT))
-        except (OSError, AssertionError, pytest.fail.Exception, websockets.ConnectionClosed):
-            print(output.read_text())           # the starter's lines, with the failure
-            raise
+        # ~3 s once the cell is up (~9 s in all); minutes on a machine loaded 10 deep
+        taken = asyncio.run(take_each(port, process, TIMEOUT))
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGINT)
@@ -153,10 +165,18 @@ def test_live_view_serves_joint_states_and_wrenches(tmp_path):
             os.killpg(process.pid, signal.SIGKILL)
             print(output.read_text())
             raise
-    text = output.read_text()
-    assert f'ws://127.0.0.1:{port}' in text and 'Foxglove WebSocket' in text, text
-    assert code in (0, INTERRUPTED), text
-    assert taken['subprotocol'] in SUBPROTOCOLS
+    return {'taken': taken, 'code': code, 'output': output.read_text(), 'port': port,
+            'report': report}
+
+
+@pytest.mark.parametrize('subprotocol', SUBPROTOCOLS)
+def test_live_view_serves_joint_states_and_wrenches(live_run, subprotocol):
+    """A client of the subprotocol subscribes and decodes a JointState and a WrenchStamped."""
+    taken = live_run['taken'][subprotocol]
+    if isinstance(taken, BaseException):
+        print(live_run['output'])               # the starter's lines, with the failure
+        raise taken
+    assert taken['subprotocol'] == subprotocol
 
     channels = taken['channels']
     assert '/diagnostics' in channels, sorted(channels)
@@ -187,8 +207,16 @@ def test_live_view_serves_joint_states_and_wrenches(tmp_path):
               wrench.wrench.torque.x, wrench.wrench.torque.y, wrench.wrench.torque.z]
     assert all(map(math.isfinite, values)), values
     assert any(values), values                         # the sensor measures, stepped
-    assert json.loads((tmp_path / 'report.json').read_text())['exit_codes']['live_view'] == 0
-    log = (tmp_path / 'live_view.log').read_text()
+
+
+def test_live_view_stops_with_the_cell(live_run):
+    """The starter names the URL, and the bridge stops cleanly by SIGINT with the cell."""
+    text = live_run['output']
+    assert f"ws://127.0.0.1:{live_run['port']}" in text and 'Foxglove WebSocket' in text, text
+    assert live_run['code'] in (0, INTERRUPTED), text
+    report = live_run['report']
+    assert json.loads((report / 'report.json').read_text())['exit_codes']['live_view'] == 0
+    log = (report / 'live_view.log').read_text()
     assert 'served' in log, log
 
 

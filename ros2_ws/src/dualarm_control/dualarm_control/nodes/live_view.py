@@ -1,12 +1,18 @@
 """live_view: serve the cell's topics to Foxglove, live, over its WebSocket protocol.
 
-A bridge on foxglove-sdk's server (``host``:``port``, 127.0.0.1:8765 by default, the port
-Foxglove opens): every topic of the graph, or ``topics`` only, /diagnostics among them, is
-advertised as a channel named by its fully qualified name, its schema the type
-(``sensor_msgs/msg/JointState``) with its ros2msg text and every dependency's, as the bag's
-MCAP schemas (:func:`dualarm_control.bag.msg_definition`), its messages CDR as the DDS
-reader took them (a raw subscription: nothing decoded or re-encoded), stamped with their
-reception time.
+A bridge on foxglove-sdk's server: every topic of the graph, or ``topics`` only,
+/diagnostics among them, is advertised as a channel named by its fully qualified name, its
+schema the type (``sensor_msgs/msg/JointState``) with its ros2msg text and every
+dependency's, as the bag's MCAP schemas (:func:`dualarm_control.bag.msg_definition`), its
+messages CDR as the DDS reader took them (a raw subscription: nothing decoded or
+re-encoded), stamped with their reception time.
+
+Clients of both subprotocols connect on ``host``:``port`` (127.0.0.1:8765 by default, the
+port Foxglove opens): ``foxglove.sdk.v1`` (Foxglove) and the classic
+``foxglove.websocket.v1`` (Lichtblick, older Foxglove Studio). The SDK's server accepts
+only the first, so it listens on a free loopback port, and that address is a
+:class:`~dualarm_control.nodes.subprotocol_relay.SubprotocolRelay`'s, which passes each
+client's messages to and from it unchanged (the two are one wire format).
 
 An observer of the loop: a topic is subscribed only while a client subscribes to its
 channel, best effort and volatile with a small depth (a publisher never waits for it, and
@@ -39,8 +45,10 @@ from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.runner import run_node
+from dualarm_control.nodes.subprotocol_relay import SubprotocolRelay
 
 DEFAULT_PORT = 8765        # Foxglove's default connection
+LOOPBACK = '127.0.0.1'     # where the SDK's server listens, behind the relay
 LIVE_VIEW_PARAMETERS = (
     ParameterSpec('host', '127.0.0.1',
                   'address the WebSocket server listens on (127.0.0.1: this machine only)'),
@@ -113,14 +121,17 @@ class LiveView(Node):
         self._wanted = {self.resolve_topic_name(t) for t in values['topics'] if t}
         self._subscribers = _Subscribers()
         self._foxglove = foxglove.Context()
+        self._server = foxglove.start_server(
+            name='dualarm cell', host=LOOPBACK, port=0, server_listener=self._subscribers,
+            context=self._foxglove)
         try:
-            self._server = foxglove.start_server(
-                name='dualarm cell', host=values['host'], port=values['port'],
-                server_listener=self._subscribers, context=self._foxglove)
-        except Exception as error:      # noqa: BLE001 - the SDK's error for a port in use
+            self._relay = SubprotocolRelay(values['host'], values['port'],
+                                           url(LOOPBACK, self._server.port))
+        except OSError as error:        # a port in use, an unknown host
+            self._server.stop()
             raise ConfigError(f"cannot serve on {values['host']}:{values['port']} "
                               f"(parameters 'host', 'port'): {error}") from None
-        self.url = url(values['host'], self._server.port)
+        self.url = url(values['host'], self._relay.port)
         self._channels: dict[str, foxglove.Channel] = {}
         self._latched: dict[str, bool] = {}
         self._subs = {}
@@ -216,7 +227,8 @@ class LiveView(Node):
             self.destroy_subscription(subscription)
 
     def on_shutdown(self) -> None:
-        """Stop the server (its clients see the connection close)."""
+        """Stop the relay and the server (their clients see the connection close)."""
+        self._relay.stop()
         self._server.stop()
         self.get_logger().info(f'served {sum(self.served.values())} messages on '
                                f'{sum(1 for n in self.served.values() if n)} topics')
