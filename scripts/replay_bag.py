@@ -5,9 +5,12 @@
                                      [--timing stamps|log] [--domain-id N]
 
 Each topic gets a publisher of its recorded type with the QoS its publishers offered (the
-bag's ``offered_qos_profiles``: a latched topic, /load_estimate or /sim/load_parameters,
-is published transient local so that a node started later still gets it), and the raw CDR
-bytes go out unchanged. They are spaced by their stamps, the simulation's time (--timing
+bag's ``offered_qos_profiles``, history and depth included: a latched topic, /load_estimate
+or /sim/load_parameters, is published transient local keeping its newest message, so that a
+node started later gets that one only, as in the run), and the raw CDR bytes go out
+unchanged. A bag that does not say how many messages a topic kept (rosbag2's, or the
+recorder's before it wrote the depth) has a latched topic keep 1, as the cell's latched
+publishers do, and any other 1000. They are spaced by their stamps, the simulation's time (--timing
 stamps, the default: --rate 1 is the simulation's real time), or by the recording's wall
 clock (--timing log), divided by --rate (0: as fast as possible). --clock also publishes
 /clock with the recorded stamps (and skips a recorded /clock), so that a node with
@@ -24,12 +27,17 @@ import time
 
 from dualarm_control.bag import (
     BEST_EFFORT,
+    KEEP_ALL,
+    KEEP_LAST,
     TRANSIENT_LOCAL,
     bag_file,
-    offered_qos,
+    offered_profile,
     read_messages,
     read_topics,
 )
+
+LATCHED_DEPTH = 1           # a latched topic's depth where the bag does not say (LATCHED_QOS)
+DEPTH = 1000                # any other topic's
 
 
 def main() -> int:
@@ -78,7 +86,7 @@ def main() -> int:
     import importlib
 
     import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
     from dualarm_control.nodes import conversions
@@ -93,10 +101,17 @@ def main() -> int:
             continue
         package, _, name = type_name.split('/')
         msg_type = getattr(importlib.import_module(f'{package}.msg'), name)
-        reliability, durability = offered_qos(qos_text)
-        latched = durability == TRANSIENT_LOCAL
-        qos = QoSProfile(depth=100 if latched else 1000,
-                         reliability=(ReliabilityPolicy.BEST_EFFORT if reliability == BEST_EFFORT
+        offered = offered_profile(qos_text)
+        latched = offered.durability == TRANSIENT_LOCAL
+        if offered.history == KEEP_ALL:
+            history, depth = HistoryPolicy.KEEP_ALL, DEPTH
+        elif offered.history == KEEP_LAST and offered.depth > 0:
+            history, depth = HistoryPolicy.KEEP_LAST, offered.depth
+        else:                                       # the bag does not say
+            history, depth = HistoryPolicy.KEEP_LAST, LATCHED_DEPTH if latched else DEPTH
+        qos = QoSProfile(history=history, depth=depth,
+                         reliability=(ReliabilityPolicy.BEST_EFFORT
+                                      if offered.reliability == BEST_EFFORT
                                       else ReliabilityPolicy.RELIABLE),
                          durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
                                      else DurabilityPolicy.VOLATILE))

@@ -6,8 +6,9 @@ What rosbag2 and Foxglove expect, and what :class:`BagWriter` writes:
   type's full .msg text with every dependency appended after a line of 80 ``=`` and
   ``MSG: pkg/Name`` (what ``mcap_ros2`` and rosbag2 parse);
 - one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles``
-  (YAML, as rosbag2 writes it: the publishers' own QoS, :func:`qos_yaml`, so that a latched
-  topic is replayed transient local), the same in metadata.yaml;
+  (YAML, as rosbag2 writes it: the publishers' own QoS, :func:`qos_yaml`, history and depth
+  included, so that a latched topic is replayed transient local and keeps as many messages
+  for a late subscriber as it did live: :func:`offered_profile`), the same in metadata.yaml;
 - each message with its log time (reception) and publish time (the header stamp when it
   has one) in nanoseconds;
 - what the run was (:meth:`BagWriter.add_run`): an MCAP metadata record ``dualarm_run``
@@ -40,6 +41,7 @@ from pathlib import Path
 import re
 import struct
 import time
+from typing import NamedTuple
 
 from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
@@ -59,6 +61,20 @@ RUN_METADATA = 'dualarm_run'     # the MCAP metadata record of what the run was
 # rmw's enum values, as rosbag2 writes them (rmw_qos_*_policy_e)
 RELIABLE, BEST_EFFORT = 1, 2
 TRANSIENT_LOCAL, VOLATILE = 1, 2
+KEEP_LAST, KEEP_ALL, HISTORY_UNKNOWN = 1, 2, 3
+# What a cell's nodes publish at the root whatever their namespace (rcl's /rosout and
+# /parameter_events, the cell's /diagnostics): a cell in a namespace records them as a cell
+# at the root does, named as they are.
+GRAPH_TOPICS = ('/diagnostics', '/parameter_events', '/rosout')
+
+
+class OfferedQos(NamedTuple):
+    """One offered QoS profile of a bag's topic, numbered as rmw numbers its policies."""
+
+    reliability: int = RELIABLE
+    durability: int = VOLATILE
+    history: int = HISTORY_UNKNOWN
+    depth: int = 0              # 0 with HISTORY_UNKNOWN: the recorder could not tell
 
 
 def qos_yaml(reliability: int = RELIABLE, durability: int = VOLATILE, depth: int = 0,
@@ -66,21 +82,33 @@ def qos_yaml(reliability: int = RELIABLE, durability: int = VOLATILE, depth: int
     """Return one offered QoS profile as rosbag2's ``offered_qos_profiles`` YAML.
 
     ``reliability`` and ``durability`` as rmw numbers them (1 reliable / transient local,
-    2 best effort / volatile); deadline, lifespan and liveliness at rmw's defaults.
+    2 best effort / volatile), ``history`` too (1 keep last ``depth`` messages, 2 keep all,
+    3 unknown, with depth 0); deadline, lifespan and liveliness at rmw's defaults.
     """
     return (f'- history: {int(history)}\n  depth: {int(depth)}\n'
             f'  reliability: {int(reliability)}\n  durability: {int(durability)}\n'
             + DEFAULT_QOS.split('  durability: 2\n', 1)[1])
 
 
-def offered_qos(qos_text: str) -> tuple[int, int]:
-    """Return (reliability, durability) of an ``offered_qos_profiles`` text (its first)."""
-    values = {}
+def offered_profile(qos_text: str) -> OfferedQos:
+    """Return the first profile of an ``offered_qos_profiles`` text (defaults where silent).
+
+    DDS discovery does not carry a writer's history: rosbag2 writes what the graph says,
+    history 3 (unknown) and depth 0, and so do bags recorded before the recorder wrote the
+    depth its publishers keep (:mod:`dualarm_control.nodes.bag_recorder`).
+    """
+    values: dict[str, int] = {}
     for line in qos_text.splitlines():
         key, _, value = line.strip().lstrip('- ').partition(':')
-        if key in ('reliability', 'durability') and key not in values and value.strip():
+        if key in OfferedQos._fields and key not in values and value.strip():
             values[key] = int(value)
-    return values.get('reliability', RELIABLE), values.get('durability', VOLATILE)
+    return OfferedQos(**values)
+
+
+def offered_qos(qos_text: str) -> tuple[int, int]:
+    """Return (reliability, durability) of an ``offered_qos_profiles`` text (its first)."""
+    profile = offered_profile(qos_text)
+    return profile.reliability, profile.durability
 
 
 def bag_layout(path: str | Path) -> Path:
@@ -401,9 +429,10 @@ def cell_topic(topic: str, namespace: str = '/') -> str | None:
     """Return a recorded topic's name in its cell ('/cell1/leader/x' -> '/leader/x').
 
     None for a topic outside ``namespace`` (the cell's, as its run recorded it); in the
-    root namespace every topic is the cell's, as it is.
+    root namespace every topic is the cell's, as it is, and in any the graph-wide ones a
+    cell's nodes publish at the root (:data:`GRAPH_TOPICS`, /rosout) are, as they are.
     """
-    if namespace in ('', '/'):
+    if namespace in ('', '/') or topic in GRAPH_TOPICS:
         return topic
     prefix = namespace.rstrip('/') + '/'
     return topic[len(prefix) - 1:] if topic.startswith(prefix) else None

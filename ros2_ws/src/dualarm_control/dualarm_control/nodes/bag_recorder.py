@@ -3,9 +3,18 @@
 Subscribes raw (no deserialization) to every topic it discovers under its namespace (in the
 root namespace: every topic), or to ``topics`` only (resolved in its namespace), and writes
 each message with its reception time as log time and, for types that start with a header or
-a time stamp, that stamp as publish time (read from the CDR bytes). A topic whose
-publishers are transient local is subscribed transient local, so latched values are kept,
-and its publishers' QoS (reliability, durability, depth) is what the bag says they offered.
+a time stamp, that stamp as publish time (read from the CDR bytes). In a namespace it also
+records the graph-wide topics its cell's nodes publish at the root, as a cell at the root
+does (``bag.GRAPH_TOPICS``: /rosout, /parameter_events, /diagnostics), but only its own
+cell's messages of them: each is read for the node that sent it (a Log's logger name, a
+ParameterEvent's node, a DiagnosticStatus's name), since another cell on the domain publishes
+on the same topics. A topic whose publishers are transient local is subscribed transient
+local, so latched values are kept, and its publishers' QoS (reliability, durability,
+history and depth) is what the bag says they offered. Discovery does not carry a writer's
+history (rmw reports it unknown, depth 0, which is all rosbag2 writes), so the depth is the
+one the cell's publishers keep (:func:`kept_depth`): 1 for a latched topic
+(``qos.LATCHED_QOS``), so that a replay gives a late subscriber the newest message only, as
+the run did.
 Five times a second it publishes ``recorder/status`` (std_msgs/String, JSON:
 ``{"messages": {topic: count}, "newest_stamp_ns": {topic: stamp}}``, the stamp being the
 newest header stamp written), so that whoever stops it can first wait for the last message of
@@ -26,11 +35,21 @@ import struct
 import time
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_parameter_events,
+)
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
 from dualarm_control.bag import (
     BEST_EFFORT,
+    GRAPH_TOPICS,
+    KEEP_ALL,
+    KEEP_LAST,
     RELIABLE,
     TRANSIENT_LOCAL,
     VOLATILE,
@@ -65,6 +84,11 @@ RECORDER_PARAMETERS = (
 )
 STAMPED_FIRST = ('std_msgs/Header', 'builtin_interfaces/Time')
 DEPTH = 1000
+# The depth the publishers of the root's graph-wide topics keep: rcl's /rosout profile
+# (rcl_qos_profile_rosout_default: keep last 1000, transient local), rclcpp's and rclpy's
+# /parameter_events and the cell's /diagnostics (nodes/health.py, depth 10).
+GRAPH_DEPTHS = {'/rosout': 1000, '/parameter_events': qos_profile_parameter_events.depth,
+                '/diagnostics': 10}
 
 
 def _starts_with_stamp(type_name: str) -> bool:
@@ -96,6 +120,7 @@ class BagRecorder(Node):
             self._writer.add_run(described['run'], described.get('scenario_text'))
         self._stamped: dict[str, bool] = {}
         self._subs = {}
+        self._senders: dict[str, type] = {}        # graph-wide topic: its message type
         self._newest: dict[str, int] = {}
         self._status_pub = self.create_publisher(String, 'recorder/status', LATCHED_QOS)
         self._discovery_timer = wall_timer(self, values['discovery_period'],
@@ -123,14 +148,18 @@ class BagRecorder(Node):
             qos = (QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched
                    else QoSProfile(depth=DEPTH, reliability=LOOP_QOS.reliability))
-            self._writer.add_topic(topic, type_name, _offered_yaml(offered, latched))
+            self._writer.add_topic(topic, type_name, _offered_yaml(topic, offered, latched))
             self._stamped[topic] = _starts_with_stamp(type_name)
+            if topic in GRAPH_TOPICS and self._namespace != '/':
+                self._senders[topic] = msg_type     # only this cell's nodes' messages
             self._subs[topic] = self.create_subscription(
                 msg_type, topic, lambda data, t=topic: self.message_callback(t, data), qos,
                 raw=True)
 
     def message_callback(self, topic: str, data: bytes) -> None:
-        """Write one serialized message."""
+        """Write one serialized message (of a graph-wide topic: if this cell's nodes sent it)."""
+        if topic in self._senders and not self._from_cell(topic, data):
+            return
         received = time.time_ns()
         published = None
         if self._stamped[topic] and len(data) >= 12:
@@ -138,6 +167,12 @@ class BagRecorder(Node):
             published = sec * 1_000_000_000 + nanosec
             self._newest[topic] = max(published, self._newest.get(topic, published))
         self._writer.write(topic, data, received, published)
+
+    def _from_cell(self, topic: str, data: bytes) -> bool:
+        """Return whether a node of this cell sent a graph-wide topic's message."""
+        prefix = self._namespace.rstrip('/') + '/'
+        return any(sender.startswith(prefix) for sender in
+                   _senders(topic, deserialize_message(data, self._senders[topic])))
 
     @property
     def counts(self) -> dict[str, int]:
@@ -160,12 +195,43 @@ class BagRecorder(Node):
                                f'{self._writer.path}')
 
 
-def _offered_yaml(offered: list, latched: bool) -> str:
-    """Return the offered QoS of a topic's publishers (the first's) as rosbag2 writes it."""
+def _senders(topic: str, msg) -> list[str]:
+    """Return the full names of the nodes a graph-wide topic's message comes from.
+
+    A Log's logger name ('cell1.plant_simulator'), a ParameterEvent's node
+    ('/cell1/plant_simulator'), each DiagnosticStatus's name ('cell1/plant_simulator').
+    """
+    if topic == '/rosout':
+        return ['/' + msg.name.replace('.', '/')]
+    if topic == '/parameter_events':
+        return [msg.node]
+    return ['/' + status.name.lstrip('/') for status in msg.status]
+
+
+def kept_depth(topic: str, offered: list, latched: bool) -> int:
+    """Return how many messages a topic's publishers keep (0: keep all).
+
+    What discovery says when it says it (rmw_fastrtps and rmw_cyclonedds report an unknown
+    history and depth 0), else the cell's: the root's graph-wide topics their publishers'
+    (:data:`GRAPH_DEPTHS`), a latched topic ``LATCHED_QOS``'s depth, any other ``LOOP_QOS``'s.
+    """
+    said = [p.depth for p in offered if p.history == HistoryPolicy.KEEP_LAST and p.depth > 0]
+    if said:
+        return max(said)
+    if any(p.history == HistoryPolicy.KEEP_ALL for p in offered):
+        return 0
+    if topic in GRAPH_DEPTHS:
+        return GRAPH_DEPTHS[topic]
+    return LATCHED_QOS.depth if latched else LOOP_QOS.depth
+
+
+def _offered_yaml(topic: str, offered: list, latched: bool) -> str:
+    """Return the offered QoS of a topic's publishers as rosbag2 writes it, with its depth."""
     reliable = not offered or any(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    depth = kept_depth(topic, offered, latched)
     return qos_yaml(RELIABLE if reliable else BEST_EFFORT,
                     TRANSIENT_LOCAL if latched else VOLATILE,
-                    depth=offered[0].depth if offered else 0)
+                    depth=depth, history=KEEP_LAST if depth else KEEP_ALL)
 
 
 def main(args=None):
