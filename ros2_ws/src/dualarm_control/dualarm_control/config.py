@@ -6,7 +6,7 @@ scripts and the tests read the same specs and scenario files without ROS.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 import math
 from pathlib import Path
@@ -32,6 +32,9 @@ class ParameterSpec:
     :ivar choices: the accepted strings.
     :ivar lengths: the accepted lengths of a list.
     :ivar read_only: fixed after start (structure, not tuning).
+    :ivar relation: a bound that involves the node's other parameters: the names it reads
+        and a function of this value and theirs (in that order) that returns what is wrong,
+        or None (:meth:`related_problem`; ``force_ki * control_period < 1``, say).
     """
 
     name: str
@@ -42,6 +45,7 @@ class ParameterSpec:
     choices: tuple[str, ...] | None = None
     lengths: tuple[int, ...] | None = None
     read_only: bool = True
+    relation: tuple[tuple[str, ...], Callable[..., str | None]] | None = None
 
     def check(self, value: Any) -> Any:
         """Return ``value`` if this parameter accepts it, else raise ConfigError.
@@ -70,15 +74,42 @@ class ParameterSpec:
                                       f'accepted range [{self.low}, {self.high}]')
         return value
 
+    def related_problem(self, values: Mapping[str, Any]) -> str | None:
+        """Return what is wrong with this parameter against the others of ``values``, or None.
+
+        ``values``: the node's checked values by name, this one's among them.
+        """
+        if self.relation is None:
+            return None
+        names, problem = self.relation
+        return problem(values[self.name], *(values[name] for name in names))
+
 
 def resolve(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> dict[str, Any]:
-    """Return every spec's value (given or default), checked; refuse unknown names."""
+    """Return every spec's value (given or default), checked; refuse unknown names.
+
+    Each value is checked alone (:meth:`ParameterSpec.check`), then against the others
+    (:meth:`ParameterSpec.related_problem`).
+    """
     specs = tuple(specs)
     known = {spec.name for spec in specs}
     unknown = sorted(set(values) - known)
     if unknown:
         raise ConfigError(f'unknown parameters {unknown}')
-    return {spec.name: spec.check(values.get(spec.name, spec.default)) for spec in specs}
+    resolved = {spec.name: spec.check(values.get(spec.name, spec.default)) for spec in specs}
+    check_relations(specs, resolved)
+    return resolved
+
+
+def check_relations(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> None:
+    """Raise ConfigError naming the first parameter of ``values`` its relation refuses.
+
+    ``values``: every spec's value, each checked alone already.
+    """
+    for spec in specs:
+        problem = spec.related_problem(values)
+        if problem is not None:
+            raise ConfigError(f'parameter {spec.name!r} = {values[spec.name]!r}: {problem}')
 
 
 class RosYamlLoader(yaml.SafeLoader):
@@ -91,12 +122,39 @@ RosYamlLoader.add_implicit_resolver(
     list('-+0123456789'))
 
 
+_NAME = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
+
+
+def section_node(key: Any) -> str | None:
+    """Return the node name a section of a ROS 2 parameters file is for (None: not one).
+
+    As rcl reads the file: ``name`` or ``/name`` is the node ``name`` in the root namespace,
+    ``/**/name`` the node ``name`` in any namespace (how the cell's scenario files say it,
+    so that a node started by hand with ``-r __ns:=/cell9`` takes its section too),
+    ``/cell9/name`` the node ``name`` in /cell9. Wildcards in other places (``/**``, ``*``)
+    are not sections of one node here: None.
+    """
+    parts = str(key).lstrip('/').split('/')
+    *namespace, node = parts
+    if not _NAME.fullmatch(node) or any(
+            not (_NAME.fullmatch(part) or part == '**' and index == 0)
+            for index, part in enumerate(namespace)):
+        return None
+    return node
+
+
 def load_parameters_file(path: str | Path, node: str) -> dict[str, Any]:
-    """Return ``node``'s ros__parameters from a ROS 2 parameters YAML (empty if absent)."""
+    """Return ``node``'s ros__parameters from a ROS 2 parameters YAML (empty if absent).
+
+    Every section for ``node`` (:func:`section_node`) counts, a later one over an earlier.
+    """
     with open(path, encoding='utf-8') as stream:
         content = yaml.load(stream, Loader=RosYamlLoader) or {}     # noqa: S506 - safe
-    section = content.get(node) or content.get(f'/{node}') or {}
-    return dict(section.get('ros__parameters', {}))
+    values: dict[str, Any] = {}
+    for key, section in content.items():
+        if section_node(key) == node:
+            values.update((section or {}).get('ros__parameters') or {})
+    return values
 
 
 def floats(values: Sequence[Any]) -> tuple[float, ...]:

@@ -76,12 +76,25 @@ class FollowerController:
         self.arm = arm
         self.dt = dt
         self.gains = gains or FollowerGains()
-        if self.gains.ki * dt >= 1.0:
-            raise ValueError(f'follower ki * dt must stay below 1, got {self.gains.ki * dt}')
+        self._check_integral_step(self.gains)
         self._limit = arm.torque_limits
         self._lower = -self._limit
         self._integral = np.zeros(6)
         self._previous_qd: Vector | None = None
+
+    def _check_integral_step(self, gains: FollowerGains) -> None:
+        """Refuse an integral gain whose step ki * dt is not below 1."""
+        if gains.ki * self.dt >= 1.0:
+            raise ValueError(f'follower ki * dt must stay below 1, got {gains.ki * self.dt}')
+
+    def set_gains(self, gains: FollowerGains) -> None:
+        """Use ``gains`` from the next :meth:`update` on (ValueError: the old ones stay).
+
+        The integral keeps the wrench it holds [N, N m]: a new ki only changes how fast
+        it grows from then on, so the command does not jump with it.
+        """
+        self._check_integral_step(gains)
+        self.gains = gains
 
     def reset(self) -> None:
         """Forget the integral and the velocity history (after a hold or a restart)."""
@@ -125,11 +138,20 @@ def hold_torque(arm: ArmModel, q: Vector, qd: Vector, q_hold: Vector,
     return np.minimum(np.maximum(required, -limit), limit), required
 
 
+def _integral_step_problem(ki: float, period: float) -> str | None:
+    """Return why ``ki`` [1/s] over ``period`` [s] is no stable integral step, or None."""
+    if ki * period < 1.0:
+        return None
+    return (f'force_ki * control_period must stay below 1 (the integral of the wrench '
+            f'error), got {ki:g} 1/s * {period:g} s = {ki * period:g}')
+
+
 FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
     ParameterSpec('force_kp', FollowerGains().kp, 'proportional gain on the wrench error [1]',
-                  0.0, 0.999),
+                  0.0, 0.999, read_only=False),
     ParameterSpec('force_ki', FollowerGains().ki, 'integral gain on the wrench error [1/s]',
-                  0.0, 1e5),
+                  0.0, 1e5, read_only=False,
+                  relation=(('control_period',), _integral_step_problem)),
     control_period_parameter(),
     clock_mode_parameter(),
     ParameterSpec('wait_for_compensation', False,

@@ -13,6 +13,7 @@ was accumulated.
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,6 +141,29 @@ class LoadEstimator:
         # the last projection onto the consistent set: the next one starts from it
         self._projection_guess: Vector | None = None
         self._drift = DriftCheck(settings.drift_window, settings.drift_sigmas)
+
+    def set_forgetting(self, forgetting: float) -> None:
+        """Weigh old samples down by ``forgetting`` lambda in (0, 1] from the next sample on.
+
+        What was taken stays, weighed as it was: R of every sample so far is kept (folded in
+        now) and each later sample ages it, and the model sensitivity's sums, by the new
+        lambda. A later rebuild (the outlier gate's set-up, :meth:`reset`) weighs by it too.
+        ValueError (nothing changed) if it is outside (0, 1].
+        """
+        settings = replace(self.settings, forgetting=float(forgetting))   # checks it
+        if settings.forgetting == self.settings.forgetting:
+            return
+        information = SquareRootInformation(self.unknowns + 1, settings.forgetting)
+        r = self._information.r
+        if r.shape[0]:
+            information.rebuild(r[None], np.ones(1))
+        self._information = information
+        if self._sensitivity is not None:
+            p = self.unknowns                # move() first adds the samples it kept, aged
+            self._sensitivity.move(np.zeros(p), np.zeros((p, p)))     # by the old lambda
+            self._sensitivity.forgetting = settings.forgetting
+        self.settings = settings
+        self._cached = None
 
     def freeze(self, frozen: bool = True) -> None:
         """Stop (or resume) taking samples; the estimate is held."""

@@ -20,6 +20,15 @@ estimate replaces the load; one that is not converged leaves the last converged 
 feeds forward its wrist reading, the follower is asked for ``feedforward_share`` of both
 readings' total on the load. The laws: dualarm_control/supervisor.py.
 
+Only ``strategy`` can be set at run time; the rest is read-only. ``position_error_bound``
+(delta of Eqs. 23-24, what this node's overload detection compares the leader's reported
+error with) is the supervisor's own value, separate from the leader_position_controller's
+parameter of the same name (which the leader reports on ``/leader/tracking``; the scenario
+sets both). It stays read-only here: the supervisor's core object
+(dualarm_control.supervisor.Supervisor) builds both Strategy 2 laws and their overload
+detectors with it and reports it in the status from its frozen settings, and has no setter
+that changes them together (one would belong there, not in this shell).
+
 Which inputs make a step (each stamp stepped once; in realtime the newest only) and what a
 state the plant sends again makes it send again:
 :class:`dualarm_control.supervisor_exchange.SupervisorExchange`, which this node wraps.

@@ -19,6 +19,10 @@ Watchdog: a joint state whose wrist reading does not come within ``wrench_timeou
 time) is answered by holding position with the model's gravity torques
 (force_control.hold_torque) until readings return; then force control restarts with its
 integral cleared. Each transition is logged and shown on ``/diagnostics``.
+
+``force_kp`` and ``force_ki`` can be set at run time (``param set``): checked as at start
+(their ranges, ``force_ki * control_period < 1``), refused with the reason otherwise (the
+old gains stay), used from the next step on with the integral kept. The rest is read-only.
 """
 
 from __future__ import annotations
@@ -27,10 +31,11 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.config import arm_from_parameters
+from dualarm_control.config import arm_from_parameters, resolve
 from dualarm_control.exchange import PreviousStepInput, StepPeriod
 from dualarm_control.force_control import (
     FOLLOWER_PARAMETERS,
@@ -44,6 +49,8 @@ from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
 from dualarm_control.nodes.runner import run_node
 
+TUNABLE = ('force_kp', 'force_ki')
+
 
 class FollowerForceController(Node):
     """ROS shell around :class:`dualarm_control.force_control.FollowerController`."""
@@ -51,7 +58,7 @@ class FollowerForceController(Node):
     def __init__(self) -> None:
         """Declare parameters, load the follower's own model, subscribe its inputs."""
         super().__init__('follower_force_controller')
-        values = declare_all(self, FOLLOWER_PARAMETERS)
+        self._values = values = declare_all(self, FOLLOWER_PARAMETERS)
         self._arm = arm_from_parameters(values, 'follower_')
         self._names = self._arm.joint_names
         self._sensor_frame = self._arm.sensor_frame
@@ -96,8 +103,24 @@ class FollowerForceController(Node):
         self._wait_timer = wall_timer(self, 0.05, self.wait_timer_callback)
         self.health.on_restart = self.restart
         self.health.extra = self._compensations.diagnostics
+        self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
                                f"ki {values['force_ki']:g} 1/s")
+
+    def parameters_callback(self, parameters) -> SetParametersResult:
+        """Accept new force gains at run time if valid (next step on); keep the old ones if not."""
+        changed = {p.name: p.value for p in parameters if p.name in TUNABLE}
+        if not changed:
+            return SetParametersResult(successful=True)
+        try:
+            values = resolve(FOLLOWER_PARAMETERS, {**self._values, **changed})
+            self._controller.set_gains(FollowerGains(values['force_kp'], values['force_ki']))
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self._values = values
+        self.get_logger().info(f"gains set: kp {values['force_kp']:g}, "
+                               f"ki {values['force_ki']:g} 1/s")
+        return SetParametersResult(successful=True)
 
     def restart(self) -> None:
         """Drop what belongs to the old run (time started again)."""

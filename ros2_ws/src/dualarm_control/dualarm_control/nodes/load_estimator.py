@@ -9,15 +9,21 @@ squares in square-root form). At its first sample, and then at every multiple of
 covariance, condition number and status, in the follower's sensor frame). Services
 (std_srvs/Trigger): ``~/reset`` forgets every sample, ``~/freeze`` holds the estimate,
 ``~/resume`` takes samples again. A message that fails validation is counted and skipped.
+
+``forgetting`` can be set at run time (``param set``): checked as at start, refused with the
+reason otherwise (the old value stays), used from the next sample on with what was taken
+kept (LoadEstimator.set_forgetting). The rest is read-only.
 """
 
 from __future__ import annotations
 
 from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.estimation.online_estimator import estimator_from_parameters
@@ -36,6 +42,7 @@ INPUTS = {
     'leader_wrench': (WrenchStamped, 'leader/wrench'),
     'follower_wrench': (WrenchStamped, 'follower/wrench'),
 }
+TUNABLE = ('forgetting',)
 
 
 def estimator_input(estimator, name: str, msg):
@@ -61,7 +68,8 @@ class LoadEstimatorNode(Node):
     def __init__(self, **kwargs) -> None:
         """Declare parameters, build both arms' models, subscribe, offer the services."""
         super().__init__('load_estimator', **kwargs)
-        values = declare_all(self, node_parameters()['load_estimator'])
+        self._specs = node_parameters()['load_estimator']
+        self._values = values = declare_all(self, self._specs)
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
         self._stream = EstimationStream(self._estimator,
@@ -84,10 +92,26 @@ class LoadEstimatorNode(Node):
             self.create_service(Trigger, '~/resume', self.resume_callback),
         ]
         self._last_status: int | None = None
+        self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
             f'estimating in {self._frame}: {self._estimator.unknowns} unknowns, '
             f'window {2 * self._estimator.settings.filter_half_window + 1} samples, '
             f'wrench delay {self._estimator.settings.wrench_delay * 1e3:g} ms')
+
+    def parameters_callback(self, parameters) -> SetParametersResult:
+        """Accept a new forgetting factor at run time if valid; keep the old one if not."""
+        changed = {p.name: p.value for p in parameters if p.name in TUNABLE}
+        if not changed:
+            return SetParametersResult(successful=True)
+        try:
+            values = resolve(self._specs, {**self._values, **changed})
+            self._estimator.set_forgetting(float(values['forgetting']))
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self._values = values
+        self.get_logger().info(f"forgetting set to {values['forgetting']:g} from the next "
+                               'sample on')
+        return SetParametersResult(successful=True)
 
     # --- inputs -------------------------------------------------------------------------
     def input_callback(self, name: str, msg) -> None:

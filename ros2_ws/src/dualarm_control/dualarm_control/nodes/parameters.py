@@ -14,7 +14,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from dualarm_control.config import ConfigError, ParameterSpec
+from dualarm_control.config import ConfigError, ParameterSpec, check_relations
 
 # What a node's main() catches at start: the message names the parameter.
 STARTUP_PARAMETER_ERRORS = (ConfigError, InvalidParameterTypeException,
@@ -34,7 +34,12 @@ def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
 
 
 def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
-    """Declare every spec on ``node``; return the checked values by name."""
+    """Declare every spec on ``node``; return the checked values by name.
+
+    Each value is checked alone, then against the others (``ParameterSpec.relation``:
+    force_ki * control_period < 1, say), as config.resolve and the starter's check do.
+    """
+    specs = tuple(specs)
     values = {}
     for spec in specs:
         if isinstance(spec.default, (list, tuple)) and len(spec.default) == 0:
@@ -46,4 +51,5 @@ def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
             if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
                 value = list(value)
         values[spec.name] = spec.check(value)
+    check_relations(specs, values)
     return values
