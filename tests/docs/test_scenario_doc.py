@@ -29,7 +29,9 @@ def test_every_key_of_every_scenario_is_declared_by_its_node():
     assert len(scenarios) >= 5
     for path in scenarios:
         content = yaml.safe_load(path.read_text())
-        for node, section in content.items():
+        for key, section in content.items():
+            assert key.startswith('/**/'), f'{path.name}: {key!r} reaches the root only'
+            node = key.removeprefix('/**/')
             assert node in declared, f'{path.name}: unknown node {node!r}'
             unknown = set(section['ros__parameters']) - declared[node]
             assert not unknown, f'{path.name}: {node} declares no {sorted(unknown)}'

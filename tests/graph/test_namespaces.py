@@ -1,7 +1,9 @@
 """Two cells share one ROS domain in namespaces of their own, and neither hears the other.
 
 Every topic and service of the cell is relative, so ``-r __ns:=/cell1`` (run_cell.py
---namespace) moves the whole cell; /clock goes along, /diagnostics stays the graph's.
+--namespace) moves the whole cell; /clock goes along, /diagnostics stays the graph's, as do
+rcl's /rosout and /parameter_events: the cell's bag has them as a cell at the root has, with
+its own nodes' messages only.
 Lockstep makes crosstalk loud: a plant that took another cell's commands, or a controller
 another plant's states, would step twice or stall, and each cell carries a load of its own.
 """
@@ -11,10 +13,23 @@ from pathlib import Path
 import subprocess
 import sys
 
+from diagnostic_msgs.msg import DiagnosticArray
 import pytest
+from rcl_interfaces.msg import Log, ParameterEvent
+from rclpy.serialization import deserialize_message
 from ros_graph import graph_environment, private_domain
 
-from dualarm_control.bag import bag_file, read_messages, read_run, read_topics
+from dualarm_control.bag import (
+    GRAPH_TOPICS,
+    KEEP_LAST,
+    TRANSIENT_LOCAL,
+    bag_file,
+    cell_topic,
+    offered_profile,
+    read_messages,
+    read_run,
+    read_topics,
+)
 from dualarm_control.starter.dds_environment import DomainLock
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -62,18 +77,40 @@ def test_two_cells_on_one_domain_keep_to_their_namespaces(tmp_path):
         assert reports['/cell1'][figure] == reports['/'][figure], figure
     assert reports['/cell1']['leader_position_error_max_m'] != (
         reports['/cell2']['leader_position_error_max_m'])           # a heavier load
+    root_topics = read_topics(bag_file(tmp_path / 'root' / 'run'))
+    assert {'/diagnostics', '/rosout', '/parameter_events'} <= set(root_topics)
     for namespace in ('/cell1', '/cell2'):
         bag = bag_file(tmp_path / namespace.strip('/') / 'run')
         topics = read_topics(bag)
-        # the recorder in a namespace keeps its own cell's topics, its clock among them
-        assert all(topic.startswith(namespace + '/') for topic in topics), sorted(topics)
+        # the recorder in a namespace keeps its own cell's topics, its clock among them, and
+        # the graph-wide ones its nodes publish at the root: what a cell at the root records
+        assert all(topic.startswith(namespace + '/') or topic in GRAPH_TOPICS
+                   for topic in topics), sorted(topics)
         assert f'{namespace}/clock' in topics and f'{namespace}/sim/load_parameters' in topics
+        assert {cell_topic(topic, namespace) for topic in topics} == set(root_topics)
+        # a latched topic is recorded with the depth its publisher keeps, as at the root
+        for qos_text in (topics[f'{namespace}/sim/load_parameters'][1],
+                         root_topics['/sim/load_parameters'][1]):
+            recorded = offered_profile(qos_text)
+            assert (recorded.durability, recorded.history, recorded.depth) == (
+                TRANSIENT_LOCAL, KEEP_LAST, 1)
         assert read_run(bag)['namespace'] == namespace
-        stamps = {}
-        for topic, _type, _data, _log, published in read_messages(bag, namespace):
+        stamps, senders = {}, {topic: set() for topic in GRAPH_TOPICS}
+        for topic, _type, data, _log, published in read_messages(bag, namespace):
             stamps.setdefault(topic, set()).add(published)
+            if topic == '/rosout':
+                senders[topic].add(deserialize_message(data, Log).name.split('.')[0])
+            elif topic == '/diagnostics':
+                senders[topic].update(status.name.split('/')[0] for status in
+                                      deserialize_message(data, DiagnosticArray).status)
+            elif topic == '/parameter_events':
+                senders[topic].add(deserialize_message(data, ParameterEvent).node.split('/')[1])
         for topic in LOOP:     # every step of every loop topic, once: no other cell's
             assert stamps[topic] >= {k * 1_000_000 for k in range(300)}, topic
+        # the graph-wide topics hold this cell's nodes' messages, none of the other cell's
+        assert senders['/rosout'] and senders['/diagnostics'], senders
+        for topic, names in senders.items():
+            assert names <= {namespace.strip('/')}, (topic, names)
 
 
 def test_a_namespace_holds_its_part_of_a_domain_only():

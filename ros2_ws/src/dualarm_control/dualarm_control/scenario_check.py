@@ -21,7 +21,7 @@ from typing import Any
 
 import yaml
 
-from dualarm_control.config import ConfigError, ParameterSpec, RosYamlLoader
+from dualarm_control.config import ConfigError, ParameterSpec, RosYamlLoader, section_node
 
 # rclpy's own parameter, which every node declares
 ROS_PARAMETERS = ('use_sim_time',)
@@ -43,19 +43,20 @@ def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
     """Return every node of the cell by name with the specs it declares (one map)."""
     from dualarm_control.estimation.estimator_settings import estimator_parameters
     from dualarm_control.force_control import FOLLOWER_PARAMETERS
-    from dualarm_control.nodes.health import WATCHDOG_PARAMETERS
+    from dualarm_control.nodes.health import INPUT_PARAMETERS, WATCHDOG_PARAMETERS
     from dualarm_control.position_control import LEADER_PARAMETERS
     from dualarm_control.ros2_control_mapping import ADAPTER_PARAMETERS
     from dualarm_control.supervisor import supervisor_parameters
     from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS
 
-    return {
-        'plant_simulator': SIMULATOR_PARAMETERS,
-        'leader_position_controller': LEADER_PARAMETERS,
-        'follower_force_controller': FOLLOWER_PARAMETERS,
-        'compensation_supervisor': supervisor_parameters() + WATCHDOG_PARAMETERS,
-        'load_estimator': estimator_parameters() + WATCHDOG_PARAMETERS,
-        'ros2_control_adapter': ADAPTER_PARAMETERS,
+    return {   # each node's own table, then what its NodeHealth declares
+        'plant_simulator': SIMULATOR_PARAMETERS + INPUT_PARAMETERS,
+        'leader_position_controller': LEADER_PARAMETERS + INPUT_PARAMETERS,
+        'follower_force_controller': FOLLOWER_PARAMETERS + INPUT_PARAMETERS,
+        'compensation_supervisor': supervisor_parameters() + WATCHDOG_PARAMETERS
+        + INPUT_PARAMETERS,
+        'load_estimator': estimator_parameters() + WATCHDOG_PARAMETERS + INPUT_PARAMETERS,
+        'ros2_control_adapter': ADAPTER_PARAMETERS + INPUT_PARAMETERS,
     }
 
 
@@ -136,8 +137,14 @@ def type_problem(spec: ParameterSpec, value: Any) -> str | None:
 
 
 def check_values(node: str, values: Mapping[str, Any],
-                 specs: tuple[ParameterSpec, ...], where: str = '') -> list[str]:
-    """Return one line per problem of ``node``'s ``values`` against its ``specs``."""
+                 specs: tuple[ParameterSpec, ...], where: str = '',
+                 context: Mapping[str, Any] | None = None) -> list[str]:
+    """Return one line per problem of ``node``'s ``values`` against its ``specs``.
+
+    With ``context`` (the node's other values as it will run: its file's, the starter's)
+    the values are also checked against each other (:meth:`ParameterSpec.related_problem`),
+    once each passes alone: a bound no single value breaks, as ``resolve`` checks it.
+    """
     by_name = {spec.name: spec for spec in specs}
     problems = []
     for name, value in values.items():
@@ -156,6 +163,16 @@ def check_values(node: str, values: Mapping[str, Any],
                 problem = _without_name(str(error), name, value)
         if problem is not None:
             problems.append(f'{where}{node}: {name}: {shown}: {problem}')
+    if context is None or problems:
+        return problems
+    every = {spec.name: spec.default for spec in specs}
+    every.update({name: value for name, value in {**context, **values}.items()
+                  if name in by_name})
+    for spec in specs:
+        problem = spec.related_problem(every)
+        if problem is not None:
+            problems.append(f'{where}{node}: {spec.name}: {_yaml_text(every[spec.name])}: '
+                            f'{problem}')
     return problems
 
 
@@ -182,8 +199,10 @@ def _flatten(values: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 def scenario_sections(path: str | Path) -> dict[str, dict[str, Any]]:
     """Return each node's ros__parameters of a parameters file, checked; ScenarioError if not.
 
-    Every section must name a node of the cell (a leading '/' allowed) and hold only
-    ``ros__parameters``; every key must be one its node declares, of its type and range.
+    Every section must name a node of the cell (``name``, ``/name``, ``/**/name`` or
+    ``/ns/name``: config.section_node) and hold only ``ros__parameters``; every key must be
+    one its node declares, of its type and range. Two sections of one node merge, the later
+    over the earlier, as rcl applies them.
     """
     content = read_yaml(path)
     if content is None:
@@ -194,10 +213,11 @@ def scenario_sections(path: str | Path) -> dict[str, dict[str, Any]]:
     nodes = node_parameters()
     sections, problems = {}, []
     for section, body in content.items():
-        node = str(section).lstrip('/')
+        node = section_node(section)
         if node not in nodes:
+            named = str(node or section).lstrip('/')
             problems.append(f'{path}: unknown node section {section!r}'
-                            f'{closest(node, nodes)} (nodes: {", ".join(nodes)})')
+                            f'{closest(named, nodes)} (nodes: {", ".join(nodes)})')
             continue
         if not isinstance(body, Mapping) or set(body) - {'ros__parameters'}:
             problems.append(f'{path}: {node}: expected only ros__parameters under it')
@@ -208,7 +228,7 @@ def scenario_sections(path: str | Path) -> dict[str, dict[str, Any]]:
             continue
         values = _flatten(values)
         problems += check_values(node, values, nodes[node], f'{path}: ')
-        sections[node] = values
+        sections[node] = {**sections.get(node, {}), **values}
     if problems:
         raise ScenarioError('\n'.join(problems))
     return sections

@@ -5,7 +5,7 @@
 # already held (a constant offset each). The leader runs the excitation trajectory (one
 # faded sine per joint about q_i, 10 s); load_estimator identifies the 10 parameters and the
 # sensors' combined offset.
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     duration: 10.0                    # [s] the excitation
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
@@ -15,20 +15,20 @@ plant_simulator:
     follower_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002] # [N, N m]
     leader_sensor_bias: [0.4, -0.3, 1.2, 0.02, -0.03, 0.01]    # [N, N m]
     follower_sensor_bias: [-0.5, 0.2, 0.8, -0.01, 0.02, 0.015] # [N, N m]
-leader_position_controller:
+/**/leader_position_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     trajectory: excitation            # faded sines about q_i
     excitation_duration: 10.0         # [s]
     excitation_ramp: 1.0              # [s]
-follower_force_controller:
+/**/follower_force_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-compensation_supervisor:
+/**/compensation_supervisor:
   ros__parameters:
     leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
-load_estimator:
+/**/load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency

@@ -7,25 +7,25 @@
 # grows to millimetres and its wrist joints approach their limits; Strategy 2 with the
 # wrists' measured weight fed forward (measured_gravity) keeps eps within 3 delta. The load
 # case of the fault tests.
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     duration: 3.9                     # [s]
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     load_mass: 8.0                    # [kg]
     load_lift_time: 0.5               # [s] the fixture lets go within this
-leader_position_controller:
+/**/leader_position_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2] its own model's gravity (no load in it)
     trajectory: paper
-follower_force_controller:
+/**/follower_force_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-compensation_supervisor:
+/**/compensation_supervisor:
   ros__parameters:
     measured_gravity: true            # the wrists' weight fed forward from the lift-off on
     leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
-load_estimator:
+/**/load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency

@@ -4,7 +4,7 @@
 # the package's stored Fourier path (config/fourier_excitation.yaml, made by
 # scripts/design_excitation.py for the information on the load over the first 0.5 s and
 # 1 s within both arms' limits), 10 periods of 1 s. docs/identification.md compares the two.
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     duration: 10.0                    # [s] the excitation
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
@@ -14,19 +14,19 @@ plant_simulator:
     follower_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002] # [N, N m]
     leader_sensor_bias: [0.4, -0.3, 1.2, 0.02, -0.03, 0.01]    # [N, N m]
     follower_sensor_bias: [-0.5, 0.2, 0.8, -0.01, 0.02, 0.015] # [N, N m]
-leader_position_controller:
+/**/leader_position_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     trajectory: fourier               # the stored design about q_i
     fourier_duration: 10.0            # [s] 10 periods
-follower_force_controller:
+/**/follower_force_controller:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-compensation_supervisor:
+/**/compensation_supervisor:
   ros__parameters:
     leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
-load_estimator:
+/**/load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency

@@ -8,7 +8,7 @@
 # of mass lies 0.75 m ahead of and 0.7 m beside the leader's wrist, so that carrying it
 # along the paper's path asks the leader's joint 6 for up to 3.6 N m (more than its 3 N m)
 # while a 2 kg panel needs 0.8 N m.
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     duration: 3.9                     # [s] the joints reach q_f at 3.963 s (a velocity step)
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] neglected, as in the paper
@@ -21,23 +21,23 @@ plant_simulator:
     follower_grasp_xyz: [-0.25, 0.7, 0.0]          # [m]
     follower_grasp_rpy: [0.0, -1.5707963267948966, 0.0]   # [rad] sensor z along -x
     leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]   # [N m] joint 6: 3 N m
-leader_position_controller:
+/**/leader_position_controller:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] its own model, as the plant's
     torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]          # [N m]
     trajectory: paper_printed         # Eqs. 47-50 as printed (ends before their stop)
     position_error_bound: 1.016e-4    # [m] delta = 0.004 in
-follower_force_controller:
+/**/follower_force_controller:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2]
-compensation_supervisor:
+/**/compensation_supervisor:
   ros__parameters:
     leader_gravity: [0.0, 0.0, 0.0]   # [m/s^2] the leader's model, as its controller's
     leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]   # [N m]
     position_error_bound: 1.016e-4    # [m] delta = 0.004 in
     strategy: force_compensation      # none | force_compensation
     direction: saturation             # saturation | paper (Eqs. 42-46 as printed)
-load_estimator:
+/**/load_estimator:
   ros__parameters:
     gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency

@@ -24,7 +24,7 @@
 #   (eps 2.5 mm throughout);
 # - the estimate (estimate_bias, noisy and offset sensors) at 10 s: mass 0.014 %, CoM
 #   0.07 mm, inertia 0.39 %; after 2 s (tests/graph/test_ur5_scenario.py, the graph): see there.
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     duration: 10.0                    # [s] the excitation
     leader_arm: ur5                   # example-robot-data ur5_robot.urdf, sensor = tool0
@@ -55,7 +55,7 @@ plant_simulator:
     follower_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002] # [N, N m]
     leader_sensor_bias: [0.4, -0.3, 1.2, 0.02, -0.03, 0.01]    # [N, N m]
     follower_sensor_bias: [-0.5, 0.2, 0.8, -0.01, 0.02, 0.015] # [N, N m]
-leader_position_controller:
+/**/leader_position_controller:
   ros__parameters:
     arm: ur5
     base_xyz: [0.0, 0.0, 0.0]         # [m] as the plant's leader_base_xyz
@@ -65,13 +65,13 @@ leader_position_controller:
     trajectory: excitation            # the default faded sines about q_i
     excitation_duration: 10.0         # [s]
     excitation_ramp: 1.0              # [s]
-follower_force_controller:
+/**/follower_force_controller:
   ros__parameters:
     arm: ur5
     base_xyz: [1.3641498, 0.2183, 0.0]            # [m] as the plant's follower_base_xyz
     base_rpy: [0.0, 0.0, 3.141592653589793]       # [rad]
     gravity: [0.0, 0.0, -9.81]        # [m/s^2]
-compensation_supervisor:
+/**/compensation_supervisor:
   ros__parameters:
     measured_gravity: true            # the wrists' weight fed forward from the lift-off on
     leader_arm: ur5
@@ -85,7 +85,7 @@ compensation_supervisor:
     error_gain: 200000.0              # [N/(m s)] the default 5e5 (tuned on the PUMA 560s)
                                       # rings here: 13 peaks of eps over 0.2 mm until
                                       # 1.04 s; 2e5: 2, 1e5: 1 (but a 2.0 mm peak)
-load_estimator:
+/**/load_estimator:
   ros__parameters:
     leader_arm: ur5
     leader_base_xyz: [0.0, 0.0, 0.0]              # [m]

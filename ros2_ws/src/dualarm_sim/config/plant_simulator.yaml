@@ -1,7 +1,7 @@
 # Parameters of plant_simulator: the default cell (two PUMA 560s, the paper's 8 kg load,
 # gravity on). Every parameter and its unit: `plant_simulator --ros-args` descriptions, or
 # dualarm_sim/simulator_parameters.py (the specs), or scenarios/README.md (the key tables).
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     clock_mode: lockstep              # lockstep | realtime
     dt: 0.001                         # [s] integration and control period

@@ -56,18 +56,20 @@ def remaps(options: RunOptions) -> list[str]:
 def in_namespace(path: Path, options: RunOptions) -> Path:
     """Return a params file whose node sections reach the nodes in the cell's namespace.
 
-    A section ``plant_simulator:`` is for the node /plant_simulator (rcl matches the fully
-    qualified name): in /cell1 the copy in the report folder says
-    ``/cell1/plant_simulator:``, every other line as it was. In the root namespace: the file.
+    The cell's own files key their sections ``/**/plant_simulator:``, which reaches the node
+    in any namespace. A bare ``plant_simulator:`` (a user's file) is for /plant_simulator
+    only (rcl matches the fully qualified name): in /cell1 the copy in the report folder
+    says ``/cell1/plant_simulator:``, every other line as it was. In the root namespace, or
+    with no bare section: the file.
     """
-    if options.namespace == '/':
-        return path
     import re
 
+    bare = re.compile(r'^([A-Za-z_][A-Za-z0-9_]*):', flags=re.MULTILINE)
+    if options.namespace == '/' or not bare.search(Path(path).read_text()):
+        return path
     target = options.report / 'namespaced' / Path(path).name
     target.parent.mkdir(exist_ok=True)
-    target.write_text(re.sub(r'^([A-Za-z_][A-Za-z0-9_]*):', rf'{options.namespace}/\1:',
-                             Path(path).read_text(), flags=re.MULTILINE))
+    target.write_text(bare.sub(rf'{options.namespace}/\1:', Path(path).read_text()))
     return target
 
 
@@ -123,7 +125,7 @@ def parameters_file(options: RunOptions) -> Path | None:
     import yaml
 
     path = options.report / 'parameters.yaml'
-    path.write_text(yaml.safe_dump({node: {'ros__parameters': values}
+    path.write_text(yaml.safe_dump({f'/**/{node}': {'ros__parameters': values}
                                     for node, values in options.parameters.items()}))
     return path
 
