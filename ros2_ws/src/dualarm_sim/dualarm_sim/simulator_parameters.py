@@ -29,6 +29,15 @@ def _placement(xyz, rpy) -> pin.SE3:
     return pin.SE3(pin.rpy.rpyToMatrix(*floats(rpy)), np.asarray(floats(xyz)))
 
 
+def _substeps_problem(dt: float, control_period: float) -> str | None:
+    """Return why ``control_period`` is not a whole number of ``dt`` (exchange.substeps)."""
+    try:
+        substeps(float(control_period), float(dt))
+    except ValueError as error:
+        return str(error)
+    return None
+
+
 def _specs() -> tuple[ParameterSpec, ...]:
     plant, hold = PlantConfig(), HoldSpec()
     specs = [
@@ -36,7 +45,7 @@ def _specs() -> tuple[ParameterSpec, ...]:
                       "'lockstep' (step when both commands are in) or 'realtime'",
                       choices=CLOCK_MODES),
         ParameterSpec('dt', plant.dt, "physics step: the integrator's and the sensors' [s]",
-                      1e-5, 0.1),
+                      1e-5, 0.1, relation=(('control_period',), _substeps_problem)),
         control_period_parameter(),
         ParameterSpec('autostart', True,
                       'step as soon as commands come; false: wait for the /sim/start service '

@@ -5,7 +5,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 import dataclasses
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
+import shutil
 from typing import Any
 
 from dualarm_control.exchange import DEFAULT_CONTROL_PERIOD
@@ -30,6 +32,7 @@ class RunOptions:
     progress: bool = True
     timeout: float = 600.0
     bag: Path | None = None          # None: no recording
+    overwrite: bool = False          # an existing bag folder is replaced (else refused)
     composed: bool = False           # every node in this process, on one executor
     realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
     control_period: float | None = None   # [s] the exchange; None: the scenario's
@@ -37,6 +40,7 @@ class RunOptions:
     keep_rate: bool = False          # realtime: run at the rate even if predicted not kept
     namespace: str = '/'             # the cell's: its nodes, topics and service under it
     live: int | None = None          # the Foxglove live view's port (nodes/live_view.py)
+    allow_others: bool = False       # nodes it did not start may publish the loop's topics
     extra: dict[str, list[str]] = field(default_factory=dict)
     # run_cell.py -p NODE.NAME:=VALUE, checked (scenario_check.parse_assignment): by node
     parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -45,19 +49,24 @@ class RunOptions:
 def resolve_run(options: RunOptions) -> tuple[RunOptions, Path, float, float]:
     """Check a run's options and scenario; return the options, scenario, duration, period.
 
-    Every section and key of the scenario and of the -p parameters is checked, and the
-    leader's trajectory against the duration, before anything starts. The options come back
-    with the strategy set (the scenario's own, else the default); duration and control
-    period in seconds.
+    Every section and key of the scenario and of the -p parameters is checked, then each
+    node's values against each other as it will run (the run's control period among them),
+    the leader's trajectory against the duration, the domain id, and the report and bag
+    folders (check_outputs), before anything starts. The options come back with the strategy
+    set (the scenario's own, else the default); duration and control period in seconds.
     """
     from dualarm_control.scenario_check import (
+        REAL_CELL_NODES,
         ScenarioError,
         check_values,
         node_parameters,
         scenario_sections,
     )
+    from dualarm_control.starter.dds_environment import check_domain_id
 
     check_namespace(options.namespace)
+    if options.domain_id is not None:
+        check_domain_id(options.domain_id)
     if options.strategy is not None and options.strategy not in STRATEGIES:
         raise ValueError(f'strategy must be one of {STRATEGIES}, got {options.strategy!r}')
     scenario = scenario_path(options.scenario)
@@ -81,7 +90,88 @@ def resolve_run(options: RunOptions) -> tuple[RunOptions, Path, float, float]:
     check_trajectory({**sections.get('leader_position_controller', {}),
                       **options.parameters.get('leader_position_controller', {})},
                      duration)
-    return options, scenario, duration, run_control_period(options, plant)
+    period = run_control_period(options, plant)
+    # what the starter sets itself, and where a problem with it comes from
+    starter = {'control_period': period, 'duration': duration}
+    where = '' if options.control_period is None else f'--rate {1.0 / period:g} Hz: '
+    problems = [line for node in specs if node not in REAL_CELL_NODES
+                for line in check_values(node, {}, specs[node], where, {
+                    **sections.get(node, {}), **options.parameters.get(node, {}),
+                    **starter})]
+    if problems:
+        raise ScenarioError('\n'.join(problems))
+    check_outputs(options)
+    return options, scenario, duration, period
+
+
+def check_outputs(options: RunOptions) -> None:
+    """Refuse a report or bag folder the run could not write, in one line naming it.
+
+    A bag folder that exists and holds anything is refused unless ``overwrite`` (rosbag2
+    writes a new bag only); it is then replaced by prepare_outputs.
+    """
+    report = options.report
+    _check_folder(report, f'--report {report}')
+    bag = options.bag
+    if bag is None:
+        return
+    said = f'--bag {bag}' if bag != report / 'run' else f'the bag folder {bag}'
+    if bag.suffix == '.mcap':           # a bag file of its own (bag.bag_layout), not a folder
+        if bag.exists() and not options.overwrite:
+            raise ValueError(f'{said}: the file exists: give another path, or --overwrite '
+                             'to replace it')
+        _check_folder(bag.parent, said)
+        return
+    if bag.exists() and not bag.is_dir():
+        raise ValueError(f'{said}: a file, not a bag folder')
+    if _inside(report, bag):
+        raise ValueError(f'{said}: holds the report folder {report}: give the bag its own')
+    if bag.is_dir() and any(bag.iterdir()) and not options.overwrite:
+        raise ValueError(f'{said}: the folder exists and is not empty (an earlier bag?): '
+                         'give another path, or --overwrite to replace it')
+    _check_folder(bag, said)
+
+
+def prepare_outputs(options: RunOptions) -> None:
+    """Create the report and bag folders, the bag's empty (replaced: check_outputs said so).
+
+    What the file system still refuses (a read-only one; root passes os.access) is a
+    ValueError in one line.
+    """
+    folders = [(options.report, f'--report {options.report}')]
+    bag = options.bag
+    if bag is not None:
+        folder = bag.parent if bag.suffix == '.mcap' else bag
+        folders.append((folder, f'--bag {bag}' if bag != options.report / 'run'
+                        else f'the bag folder {bag}'))
+        if bag.suffix == '.mcap':
+            bag.unlink(missing_ok=True)
+        elif bag.is_dir() and any(bag.iterdir()):
+            shutil.rmtree(bag)
+    for folder, said in folders:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise ValueError(f'{said}: cannot create the folder: {error.strerror}') from None
+
+
+def _check_folder(folder: Path, said: str) -> None:
+    """Refuse ``folder`` if it, or what it would be created in, is not a writable folder."""
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        where = '' if existing == folder else f'{existing} '
+        raise ValueError(f'{said}: {where}is a file, not a folder')
+    if not os.access(existing, os.W_OK | os.X_OK):
+        where = '' if existing == folder else f' ({existing})'
+        raise ValueError(f'{said}: not writable{where}: permission denied')
+
+
+def _inside(folder: Path, outer: Path) -> bool:
+    """Whether ``folder`` is ``outer`` or inside it."""
+    folder, outer = folder.absolute(), outer.absolute()
+    return folder == outer or outer in folder.parents
 
 
 def check_namespace(namespace: str) -> None:
