@@ -57,7 +57,7 @@ def test_every_field_of_the_report_is_documented_and_every_documented_one_is_the
 def test_enums_are_names(run):
     _, _, report = run
     assert report['verdict']['verdict'] in ('within_bounds', 'degraded', 'protective_stop',
-                                            'failed')
+                                            'failed', 'interrupted')
     assert report['load_estimate']['status'] in ('collecting', 'converged', 'ill_conditioned',
                                                  'frozen', 'inconsistent')
     assert report['load_truth']['status'] == 'ground_truth'

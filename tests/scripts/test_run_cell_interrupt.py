@@ -1,9 +1,10 @@
 """Ctrl-C (SIGINT), SIGTERM or SIGHUP stop scripts/run_cell.py cleanly at any moment.
 
 The starter runs in its own session, as from a terminal; the signal goes to its whole
-process group (a terminal's Ctrl-C: the starter and every node at once) or to the starter
-alone (`kill -INT <pid>`). Before the signal every process of the starter's tree is read
-from /proc; after the starter exits each of them must be gone within a few seconds.
+process group (a terminal's Ctrl-C) or to the starter alone (`kill -INT <pid>`): the same,
+since every node runs in a session of its own and hears only the starter. Before the
+signal every process of the starter's tree is read from /proc; after the starter exits
+each of them must be gone within a few seconds, and so when the starter is SIGKILLed.
 """
 
 import json
@@ -52,6 +53,18 @@ def alive(pid: int, start: int) -> bool:
     """Return whether that process (not a later one with its pid) still runs (not a zombie)."""
     stat = _stat(pid)
     return stat is not None and stat[2] == start and stat[1] != 'Z'
+
+
+def left_behind(tree: dict[int, int], grace: float) -> list[int]:
+    """Return the processes of ``tree`` still there after ``grace`` s (SIGKILLed after)."""
+    deadline = time.monotonic() + grace
+    while any(alive(pid, start) for pid, start in tree.items()) and (
+            time.monotonic() < deadline):
+        time.sleep(0.05)
+    left = [pid for pid, start in tree.items() if alive(pid, start)]
+    for pid in left:                            # do not leave them to the next test
+        os.kill(pid, signal.SIGKILL)
+    return left
 
 
 def wait_for(condition, timeout: float, what: str, process: subprocess.Popen) -> None:
@@ -120,13 +133,7 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
         if cell.poll() is None:
             os.killpg(cell.pid, signal.SIGKILL)
             cell.wait()
-    deadline = time.monotonic() + 5.0
-    while any(alive(pid, start) for pid, start in tree.items()) and (
-            time.monotonic() < deadline):
-        time.sleep(0.05)
-    left = [pid for pid, start in tree.items() if alive(pid, start)]
-    for pid in left:                            # do not leave them to the next test
-        os.kill(pid, signal.SIGKILL)
+    left = left_behind(tree, 5.0)
     assert not left, f'processes left behind: {left}\n{output}'
     name = signal.Signals(signal_number).name
     assert cell.returncode == INTERRUPTED, output
@@ -134,7 +141,10 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
     result = json.loads((report / 'report.json').read_text())
     assert result['interrupted'] == name and not result['ok']
     assert result['failure'] == f'interrupted by {name}'
-    assert 'verdict                      failed: interrupted by' in output
+    assert result['verdict']['verdict'] == 'interrupted'
+    steps = result['steps']
+    assert result['verdict']['reasons'][0] == f'stopped by {name} after {steps} steps'
+    assert f'verdict                      interrupted: stopped by {name}' in output
     if moment == 'running':
         assert result['steps'] > 0                  # it was stepping
     if record and moment == 'running':
@@ -142,19 +152,35 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
         from dualarm_control.bag import read_messages
 
         assert sum(1 for _ in read_messages(report / 'run')) > 0
-        # the report covers what the bag holds: signalled alone, the starter stops the nodes
-        # first and the recorder last, and the steps the plant took meanwhile are in both
-        # (a Ctrl-C of the group stops the recorder at once: the report may hold more)
+        # the report covers what the bag holds: the starter stops the nodes first and the
+        # recorder last, and the steps the plant took meanwhile are in both
         stamps = bag_stamps(report / 'run')
         period = result['control_period_s']
-        if target == 'starter':
-            assert result['steps'] == len(stamps['/leader/tracking']) > 0
-            ticked = round(max(stamps['/leader/joint_states']) * 1e-9 / period)
-            assert result['record']['ticked'] == ticked
-            applied = [s for s in stamps['/leader/tracking'] if s * 1e-9 < (ticked - 0.5) * period]
-            assert result['record']['steps'] == len(applied)
-        else:
-            assert result['steps'] >= len(stamps['/leader/tracking'])
+        assert result['steps'] == len(stamps['/leader/tracking']) > 0
+        ticked = round(max(stamps['/leader/joint_states']) * 1e-9 / period)
+        assert result['record']['ticked'] == ticked
+        applied = [s for s in stamps['/leader/tracking'] if s * 1e-9 < (ticked - 0.5) * period]
+        assert result['record']['steps'] == len(applied)
+
+
+def test_no_node_outlives_a_starter_killed_mid_run(tmp_path):
+    """SIGKILL leaves the starter no chance to stop anyone: each node, in a session of its
+    own, gets SIGTERM as the starter ends (processes.launch) and stops by itself."""
+    report = tmp_path / 'run'
+    cell = start_cell(report, '--scenario', 'heavy_gravity', '--duration', '60')
+    try:
+        wait_for(lambda: log_says(report / 'plant_simulator.log', 'started by /sim/start'),
+                 120.0, 'the plant to start stepping', cell)
+        tree = descendants(cell.pid)
+        assert len(tree) >= NODES + 1, tree                 # with the recorder
+        cell.kill()
+        cell.communicate(timeout=60.0)
+    finally:
+        if cell.poll() is None:
+            os.killpg(cell.pid, signal.SIGKILL)
+            cell.wait()
+    left = left_behind(tree, 30.0)
+    assert not left, f'processes left behind: {left}'
 
 
 def bag_stamps(bag: Path) -> dict[str, set[int]]:

@@ -10,9 +10,12 @@
   its rate by more than RATE_TOLERANCE or more than LATE_LIMIT of an arm's commands came
   late (its ``timing`` reasons, kept apart from the control's in ``timing_reasons``);
 - ``protective_stop``: the plant (a driver) stopped the arms (its reason and time);
-- ``failed``: the software failed (a node died, a timeout): the figures are not the cell's.
+- ``failed``: the software failed (a node died, a timeout): the figures are not the cell's;
+- ``interrupted``: a stop signal (Ctrl-C, a kill) ended the run before its end: its
+  figures are the cell's up to then, and the reasons say what they showed so far.
 
-scripts/run_cell.py exits with :data:`EXIT_CODES` of the verdict (130 when interrupted).
+scripts/run_cell.py exits with :data:`EXIT_CODES` of the verdict (130, as a shell gives a
+process SIGINT ended, when interrupted).
 The starter and the twin (dualarm_sim/closed_loop.py) give their runs the same verdict.
 """
 
@@ -20,8 +23,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-VERDICTS = ('within_bounds', 'degraded', 'protective_stop', 'failed')
-EXIT_CODES = {'within_bounds': 0, 'failed': 1, 'degraded': 3, 'protective_stop': 4}
+VERDICTS = ('within_bounds', 'degraded', 'protective_stop', 'failed', 'interrupted')
+EXIT_CODES = {'within_bounds': 0, 'failed': 1, 'degraded': 3, 'protective_stop': 4,
+              'interrupted': 130}
 DELTA_TOLERANCE = 0.1      # eps may pass delta by this fraction and still be within bounds
 RATE_TOLERANCE = 0.02      # a realtime run keeps its rate at >= 98 % of the target
 LATE_LIMIT = 0.05          # ... and at most 5 % of each arm's commands late (or missing)
@@ -31,7 +35,7 @@ def run_verdict(eps_max: float, delta: float, torque_ratio_max: float,
                 steps_at_limit: Mapping[str, int], protective_stop: Mapping | None = None,
                 failure: str | None = None, time_past_bound: float = 0.0,
                 record: Mapping[str, int] | None = None,
-                timing: Mapping | None = None) -> dict:
+                timing: Mapping | None = None, interrupted: str | None = None) -> dict:
     """Return the verdict of a run and what it rests on.
 
     :param eps_max: the leader's largest error [m]; :param delta: its bound [m];
@@ -41,7 +45,10 @@ def run_verdict(eps_max: float, delta: float, torque_ratio_max: float,
     :param failure: what failed in the software, None if nothing;
     :param time_past_bound: how long eps was past delta (1 + DELTA_TOLERANCE) [s];
     :param record: the run's completeness (:func:`record_reason`), None if not known;
-    :param timing: a realtime run's rate and late commands (:func:`timing_reasons`).
+    :param timing: a realtime run's rate and late commands (:func:`timing_reasons`);
+    :param interrupted: how a stop signal ended the run ('stopped by SIGINT after 512
+        steps'), None if none: the verdict ``interrupted`` unless the software failed or
+        the plant stopped first.
     """
     reasons = []
     incomplete = record_reason(record) if record is not None else None
@@ -54,13 +61,16 @@ def run_verdict(eps_max: float, delta: float, torque_ratio_max: float,
         reasons.append(f"protective stop at {protective_stop['time_s']:.3f} s: "
                        f"{protective_stop['reason']}")
     else:
+        if interrupted is not None:
+            reasons.append(interrupted)
         if eps_max > delta * (1.0 + DELTA_TOLERANCE):
             reasons.append(f'eps max {eps_max / delta:.2f} delta for {time_past_bound:.3f} s')
         for role, steps in steps_at_limit.items():
             if steps:
                 reasons.append(f'{role} at a torque limit in {steps} steps')
         reasons.extend(([incomplete] if incomplete else []) + late)
-        verdict = 'degraded' if reasons else 'within_bounds'
+        verdict = ('interrupted' if interrupted is not None
+                   else 'degraded' if reasons else 'within_bounds')
     result = {'verdict': verdict, 'reasons': reasons,
               'eps_max_in_delta': eps_max / delta if delta > 0 else float('inf'),
               'leader_torque_ratio_max': torque_ratio_max,

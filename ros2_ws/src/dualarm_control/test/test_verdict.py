@@ -2,7 +2,13 @@
 
 import pytest
 
-from dualarm_control.verdict import LATE_LIMIT, RATE_TOLERANCE, record_reason, run_verdict
+from dualarm_control.verdict import (
+    EXIT_CODES,
+    LATE_LIMIT,
+    RATE_TOLERANCE,
+    record_reason,
+    run_verdict,
+)
 
 DELTA = 1e-4
 CALM = dict(eps_max=0.5e-4, delta=DELTA, torque_ratio_max=0.5,
@@ -63,3 +69,20 @@ def test_a_failure_or_a_stop_keeps_its_own_verdict():
 
 def test_the_twin_verdict_has_no_record_or_timing_keys():
     assert 'incomplete' not in run_verdict(**CALM)
+
+
+def test_a_run_a_stop_signal_ended_is_interrupted_with_what_it_showed_so_far():
+    calm = run_verdict(**CALM, interrupted='stopped by SIGINT after 12 steps')
+    assert calm['verdict'] == 'interrupted' and EXIT_CODES['interrupted'] == 130
+    assert calm['reasons'] == ['stopped by SIGINT after 12 steps']
+    far = run_verdict(**dict(CALM, eps_max=2.0 * CALM['delta']), time_past_bound=0.1,
+                      interrupted='stopped by SIGTERM after 400 steps')
+    assert far['verdict'] == 'interrupted'
+    assert far['reasons'][0] == 'stopped by SIGTERM after 400 steps'
+    assert far['reasons'][1].startswith('eps max 2.00 delta')
+    # a failure or a protective stop before the signal keeps its own verdict
+    assert run_verdict(**CALM, failure='nodes died', interrupted='stopped by SIGINT after '
+                       '1 steps')['verdict'] == 'failed'
+    stop = {'time_s': 1.0, 'reason': 'leader error past its safety bound'}
+    assert run_verdict(**CALM, protective_stop=stop, interrupted='stopped by SIGINT after '
+                       '250 steps')['verdict'] == 'protective_stop'

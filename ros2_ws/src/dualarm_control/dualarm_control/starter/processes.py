@@ -1,15 +1,25 @@
 """The cell's processes: starting them, stop signals, stopping them, what they used.
 
+Every process the starter starts runs in a session of its own, bound to the starter:
+- **its own session** (``setsid``): Linux's scheduler shares the CPU between sessions
+  first (autogroups, ``/proc/sys/kernel/sched_autogroup_enabled``), then between the
+  tasks of one. In the starter's session each node would be one task among whatever that
+  session runs, and the graph as a whole one session against each busy session elsewhere;
+  in its own, a node that wakes for its step is served as one session against the others.
+  Ordinary users gain most (docs/realtime.md, "Beside other work, as an ordinary user");
+- **bound to the starter**: it gets SIGTERM if the starter ends without stopping it (a
+  SIGKILL, a crash), so no node outlives its run.
+
 SIGINT, SIGTERM or SIGHUP (Ctrl-C, a kill, a closed terminal) at any moment stop the run:
-the nodes started so far (in the starter's process group, so a terminal's Ctrl-C reaches
-them too) get 2 s to end on their own, then SIGINT, then SIGKILL after 10 s (at once on a
-second signal).
+they reach the starter alone, which sends every node started so far SIGINT, then SIGKILL
+after 10 s (at once on a second signal).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 import contextlib
+import ctypes
 import os
 from pathlib import Path
 import signal
@@ -21,7 +31,8 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 STOP_TIMEOUT = 10.0    # [s] from SIGINT to SIGKILL
 HANG_SIGNAL = signal.SIGUSR1   # runner.HANG_SIGNAL: a hung node writes its stacks to its log
 HANG_DUMP_WAIT = 0.5   # [s] given to that before the SIGKILL
-STOP_GRACE = 2.0       # [s] after a stop signal, for the nodes that had it too to end
+PR_SET_PDEATHSIG = 1   # prctl(2): the signal a process gets when its parent thread ends
+_LIBC = ctypes.CDLL(None, use_errno=True)   # loaded here: a child after fork only calls it
 
 
 class Interruption:
@@ -85,13 +96,26 @@ class Interruption:
 
 def launch(args: Sequence[str], env: Mapping[str, str], log: Path,
            preexec_fn: Callable[[], None] | None = None) -> subprocess.Popen:
-    """Start a process with its output (stdout and stderr) written to the file ``log``.
+    """Start a process in its own session, bound to this one, its output in the file ``log``.
 
-    Call it inside :meth:`Interruption.deferred`, recording the process there too.
+    ``preexec_fn`` runs in the child after those two (scheduling.preexec). Call it inside
+    :meth:`Interruption.deferred`, recording the process there too.
     """
     with open(log, 'w') as output:
         return subprocess.Popen(args, env=env, stdout=output, stderr=subprocess.STDOUT,
-                                preexec_fn=preexec_fn)
+                                start_new_session=True,
+                                preexec_fn=_bound_to(os.getpid(), preexec_fn))
+
+
+def _bound_to(parent: int, then: Callable[[], None] | None) -> Callable[[], None]:
+    """Return a child's set-up: SIGTERM when ``parent`` ends, then ``then``."""
+    def set_up() -> None:
+        _LIBC.prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM))
+        if os.getppid() != parent:      # the parent ended before the line above
+            os._exit(1)
+        if then is not None:
+            then()
+    return set_up
 
 
 def process_usage(pid) -> dict[str, float]:
@@ -127,17 +151,13 @@ def process_cpu_seconds(pid) -> float:
 
 
 def stop_processes(processes, interruption: Interruption | None = None,
-                   grace_until: float | None = None,
                    usage: dict[str, dict[str, float]] | None = None) -> dict[str, int]:
     """SIGINT every process, as Ctrl-C would; SIGKILL what is still there after STOP_TIMEOUT.
 
-    Until ``grace_until`` (monotonic time) the processes are first given the chance to end
-    on their own: a terminal's Ctrl-C reached them already, and a second SIGINT would cut
-    their own shutdown short (the recorder's closing of its bag). A second stop signal noted
-    by ``interruption`` (a second Ctrl-C) kills at once; a first one that comes while the
-    processes stop (a run that ended as a Ctrl-C came) only joins the stop: killed at once,
-    the nodes that stopped cleanly were reported failed. Just before its SIGINT,
-    each process's peak memory and CPU time go into ``usage`` (by name).
+    A second stop signal noted by ``interruption`` (a second Ctrl-C) kills at once; a first
+    one that comes while the processes stop (a run that ended as a Ctrl-C came) only joins
+    the stop: killed at once, the nodes that stopped cleanly were reported failed. Just
+    before its SIGINT, each process's peak memory and CPU time go into ``usage`` (by name).
     """
     def hurry() -> bool:
         return interruption is not None and interruption.count > 1
@@ -149,8 +169,6 @@ def stop_processes(processes, interruption: Interruption | None = None,
             except subprocess.TimeoutExpired:
                 pass
 
-    for _, process in processes:
-        wait(process, grace_until or 0.0)
     for name, process in processes:
         if process.poll() is None:
             if usage is not None:

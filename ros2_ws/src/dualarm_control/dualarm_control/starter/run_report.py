@@ -36,12 +36,16 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
     counters = plant.get('counters', {})
     record = run_record(monitor, tracking, period, stop)
     realtime = realtime_report(plant, period) if options.realtime else None
+    # a stop signal is not the software's failure: the run's figures hold up to it
+    stopped = (f'stopped by {interrupted} after {len(tracking)} steps'
+               if interrupted and failure == f'interrupted by {interrupted}'
+               else None)
     verdict = run_verdict(
         eps_max, delta, ratio,
         {role: int(counters.get(f'{role}_at_limit', 0)) for role in ('leader', 'follower')},
-        stop, failure or (None if tracking else 'no step was answered'),
+        stop, None if stopped else failure or (None if tracking else 'no step was answered'),
         period * sum(m.position_error_norm > delta * (1.0 + DELTA_TOLERANCE)
-                     for m in tracking), record=record, timing=realtime)
+                     for m in tracking), record=record, timing=realtime, interrupted=stopped)
     report = {
         'scenario': str(scenario),
         'strategy': options.strategy,
@@ -49,7 +53,8 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
         'namespace': options.namespace,
         'ok': failure is None,
         'failure': failure,
-        # within_bounds | degraded | protective_stop | failed, and what it rests on
+        # within_bounds | degraded | protective_stop | failed | interrupted, and what it
+        # rests on
         # (dualarm_control/verdict.py); run_cell.py exits with its code
         'verdict': verdict,
         'interrupted': interrupted,          # the stop signal's name, or None
