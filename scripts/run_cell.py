@@ -4,7 +4,8 @@
     python scripts/run_cell.py [--scenario paper_section4] [--strategy force_compensation]
                                [--duration S] [--report DIR] [--domain-id N] [--composed]
                                [--namespace /NS]
-                               [--bag PATH | --no-record] [--realtime] [--rate HZ]
+                               [--bag PATH [--overwrite] | --no-record] [--realtime]
+                               [--rate HZ]
                                [--live [PORT]] [-p NODE.NAME:=VALUE ...]
 
 Starts plant_simulator, leader_position_controller, follower_force_controller,
@@ -56,7 +57,14 @@ def main() -> int:
     parser.add_argument('--bag', type=Path, default=None,
                         help='record every topic to this bag folder, as rosbag2 writes one '
                              '(BAG/BAG_0.mcap and metadata.yaml; default: DIR/run)')
+    parser.add_argument('--overwrite', action='store_true',
+                        help='replace a --bag folder that exists (refused otherwise; the '
+                             'default DIR/run is replaced run after run)')
     parser.add_argument('--no-record', action='store_true', help='do not record a bag')
+    parser.add_argument('--allow-others', action='store_true',
+                        help="start even when nodes it did not start publish the cell's "
+                             'topics on its domain and namespace (refused otherwise; the '
+                             'nodes still refuse a topic with two publishers)')
     parser.add_argument('--composed', action='store_true',
                         help='every node in this one process, on one executor')
     parser.add_argument('--domain-id', type=int, default=None,

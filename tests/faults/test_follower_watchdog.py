@@ -41,8 +41,10 @@ def test_without_wrist_readings_the_follower_holds_and_says_so(env):
     config = plant.config
     arm = load_arm('puma560', 'follower_', base_placement=config.follower_base,
                    gravity=config.gravity)
+    # the test's node plays the plant: a publisher of another name than the plant's, which
+    # the follower would refuse (tests/faults/test_strangers.py)
     node = start_node('dualarm_control', 'follower_force_controller', env, [],
-                      [f'wrench_timeout:={TIMEOUT}'])
+                      [f'wrench_timeout:={TIMEOUT}', 'one_publisher:=false'])
     listener = Listener(env, {'/follower/effort_command': JointState,
                               '/diagnostics': DiagnosticArray})
     states = listener.node.create_publisher(JointState, '/follower/joint_states', 10)

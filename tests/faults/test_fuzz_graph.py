@@ -6,7 +6,8 @@ a reader's queue holds 100), the test publishes messages with NaN, Inf, no joint
 unknown joint names, wrong lengths, implausibly large values, a wrong frame, or an old
 stamp. Every node must stay alive and keep the cell stepping, count every malformed message
 it received (its /diagnostics), and no command may leave its bounds: the plant applies
-nothing beyond a joint's limit and no NaN anywhere.
+nothing beyond a joint's limit and no NaN anywhere. The nodes take a second publisher's
+messages here (``one_publisher:=false``): the test's, on the same topics as the cell's.
 """
 
 import math
@@ -147,7 +148,10 @@ def test_malformed_messages_are_counted_and_change_nothing(env):
     listener = Listener(env, {'/leader/joint_states': JointState,
                               '/follower/joint_states': JointState,
                               '/diagnostics': DiagnosticArray}, depth=100_000)
-    processes = {name: start_node(package, name, env, files, overrides)
+    # the test's publishers are a second one of each topic: a stranger, whose topic every
+    # node would refuse whole (tests/faults/test_strangers.py); here each message is checked
+    processes = {name: start_node(package, name, env, files,
+                                  [*overrides, 'one_publisher:=false'])
                  for name, (package, files, overrides) in NODES.items()}
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,

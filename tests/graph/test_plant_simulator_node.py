@@ -43,7 +43,10 @@ def env():
 
 
 def start_simulator(env, *parameters):
-    return start_node('dualarm_sim', 'plant_simulator', env, [PARAMS_FILE], parameters)
+    # the test's node plays the controllers: a publisher of another name than theirs, which
+    # the plant would refuse (tests/faults/test_strangers.py)
+    return start_node('dualarm_sim', 'plant_simulator', env, [PARAMS_FILE],
+                      [*parameters, 'one_publisher:=false'])
 
 
 class Controllers:

@@ -4,42 +4,33 @@ from __future__ import annotations
 
 from collections.abc import Callable
 import contextlib
-import fcntl
 import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 
 import pytest
 
-from dualarm_control.starter.dds_environment import localhost_environment, use_dds_environment
-
-# Fast DDS maps a domain id to UDP ports; ids up to 232 fit on Linux. Tests take 100-199 and
-# leave the low ids to people's own graphs.
-DOMAIN_RANGE = range(100, 200)
+from dualarm_control.starter.dds_environment import (
+    DomainLock,
+    localhost_environment,
+    use_dds_environment,
+)
 
 
 @contextlib.contextmanager
 def private_domain():
-    """Hold a ROS_DOMAIN_ID that no other test process on this machine holds."""
-    lock_dir = Path(tempfile.gettempdir())
-    for domain_id in DOMAIN_RANGE:
-        handle = open(lock_dir / f'dualarm-ros-domain-{domain_id}.lock', 'w')
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        try:
-            yield domain_id
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            handle.close()
-        return
-    pytest.fail(f'no free ROS domain id in {DOMAIN_RANGE}')
+    """Hold a ROS_DOMAIN_ID that no other test process or cell on this machine holds.
+
+    The starter's own lock (DomainLock: 100-199, one released long ago where it can).
+    """
+    lock = DomainLock()
+    try:
+        yield lock.domain_id
+    finally:
+        lock.release()
 
 
 def graph_environment(domain_id: int) -> dict[str, str]:

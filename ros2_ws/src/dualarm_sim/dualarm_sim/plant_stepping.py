@@ -245,6 +245,13 @@ class PlantStepping:
             commands = dict.fromkeys(ARM_ROLES)
         return tripped, commands
 
+    def distrust(self, reason: str) -> ProtectiveStop | None:
+        """Stop the arms at the present state for ``reason`` (a command nobody can trust).
+
+        :return: the stop if this call tripped it.
+        """
+        return self.safety.trip(self.state_stamp() * 1e-9, self.step, reason)
+
     def advance(self, commands: Commands) -> dict[str, bool]:
         """Step the plant one control period with ``commands`` (holding where None).
 
@@ -285,7 +292,8 @@ class PlantStepping:
     def status(self) -> dict:
         """Return what /sim/status says (JSON-ready).
 
-        The clock mode, the control period, the step, whether it finished, the protective
+        The clock mode, the control period, the step, whether it runs (started) and whether
+        it finished, the protective
         stop (reason, time, step, or None), the counters, the leader's largest following
         error seen, and the wall-clock period between steps (count, mean, std, min, max,
         p50, p99, and p50 and p99 of its deviation from the control period,
@@ -302,7 +310,7 @@ class PlantStepping:
         return {
             'clock_mode': self.params.clock_mode, 'dt': self.params.plant.dt,
             'control_period': self.params.control_period,
-            'step': self.step, 'finished': self.finished,
+            'step': self.step, 'running': self.running, 'finished': self.finished,
             'protective_stop': None if stop is None else stop.as_dict(),
             'position_error_max_m': self.safety.position_error_max,
             'counters': self.counters,

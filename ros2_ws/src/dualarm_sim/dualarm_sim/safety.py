@@ -168,6 +168,16 @@ class SafetyMonitor:
             return self.stop
         return None
 
+    def trip(self, time: float, step: int, reason: str) -> ProtectiveStop | None:
+        """Stop the arms for a reason found outside the state (an input nobody can trust).
+
+        :return: the stop if this call tripped it (None: stopped already).
+        """
+        if self.stop is not None:
+            return None
+        self.stop = ProtectiveStop(reason, time, step)
+        return self.stop
+
     def _reason(self, time, state, commands, q_reference) -> str | None:
         limits = self.limits
         arms = state.arms

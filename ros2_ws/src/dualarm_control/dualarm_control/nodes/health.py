@@ -13,6 +13,19 @@ every topic's order is forgotten and the node's ``on_restart`` runs (it drops wh
 of the old run). :meth:`NodeHealth.watch` gives
 an input a :class:`Watchdog`; its transitions (stale, back) are logged once each.
 
+Every topic of the loop has one publisher in a cell (ONE_PUBLISHER: the plant's states, each
+controller's commands, the supervisor's wrenches, the estimate, each with the node that may
+publish it): twice a second the node looks at the publishers of those it takes. One of
+another name (a controller or a replay started by hand: without DDS-Security anything on
+the domain may publish), or two of the names allowed (the simulator and a driver), puts
+the node in a fault naming them (:attr:`NodeHealth.contested`); its messages are refused
+by :meth:`NodeHealth.in_order` while it lasts (nobody can tell whose is whose: rclpy gives no
+message its writer), and ``on_contested`` runs (the plant stops the arms). Back to one,
+the node says so and takes the topic again. A second publisher of the same node's name is
+not told from the one a killed node left behind (DDS forgets it when its lease ends) and
+is left to the starter, which refuses or fails a run beside one (starter/strangers.py). A
+publisher whose node discovery has not named yet waits for its name.
+
 Once a second (wall time) the node publishes ``/diagnostics`` (diagnostic_msgs/
 DiagnosticArray, the ROS convention that rqt_robot_monitor and Foxglove show): one
 DiagnosticStatus named after the node (its full name, without the root's slash:
@@ -30,6 +43,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from dualarm_control.config import ParameterSpec
+from dualarm_control.nodes.parameters import declare_all
 
 
 def wall_timer(node, period: float, callback):
@@ -44,8 +58,31 @@ def wall_timer(node, period: float, callback):
     return node.create_timer(period, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 DIAGNOSTICS_PERIOD = 1.0   # [s] wall time between /diagnostics messages
+PUBLISHERS_PERIOD = 0.5    # [s] wall time between two counts of the inputs' publishers
+# the loop's topics by their names in the cell, each with the nodes that may publish it: one
+# of them at a time (the states: the simulator, or on a real cell its drivers' adapter)
+DRIVERS = ('plant_simulator', 'ros2_control_adapter')
+ONE_PUBLISHER = {
+    'leader/joint_states': DRIVERS, 'follower/joint_states': DRIVERS,
+    'leader/wrench': DRIVERS, 'follower/wrench': DRIVERS,
+    'leader/effort_command': ('leader_position_controller',),
+    'leader/joint_reference': ('leader_position_controller',),
+    'leader/tracking': ('leader_position_controller',),
+    'follower/effort_command': ('follower_force_controller',),
+    'follower/compensation_wrench': ('compensation_supervisor',),
+    'leader/feedforward_wrench': ('compensation_supervisor',),
+    'compensation/status': ('compensation_supervisor',),
+    'load_estimate': ('load_estimator',),
+}
 RESTART_AFTER = 10         # non-decreasing stamps in a row behind the newest: a new run
 HARDWARE_ID = 'dualarm_cell'
+# what every node with a NodeHealth declares (NodeHealth itself)
+INPUT_PARAMETERS = (
+    ParameterSpec('one_publisher', True,
+                  'refuse a loop input with more than one publisher (a stranger on the '
+                  'domain: the plant stops the arms); false: take every message (a test '
+                  'that injects them)'),
+)
 # the watchdog setting of a node whose inputs all come every step
 WATCHDOG_PARAMETERS = (
     ParameterSpec('input_timeout', 0.5,
@@ -107,8 +144,19 @@ class NodeHealth:
         self.restarts = 0
         self._group_timers = []    # of watch_together
         self._resolved: dict[str, str] = {}   # input name -> its name in the graph
+        # an input of ONE_PUBLISHER with more publishers (resolved) -> their full names
+        self.contested: dict[str, list[str]] = {}
+        self.on_contested = None   # called with (resolved topic, publishers) when one is
+        self._counted: dict[str, int] = {}     # each input's publishers at the last look
+        self._unnamed: set[str] = set()        # inputs with a publisher not named yet
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._timer = wall_timer(node, period, self.publish)
+        # declared here, unless the node's table (scenario_check.node_parameters) had it
+        if not node.has_parameter('one_publisher'):
+            declare_all(node, INPUT_PARAMETERS)
+        if node.get_parameter('one_publisher').value:
+            self._publishers_timer = wall_timer(node, PUBLISHERS_PERIOD,
+                                                self.count_publishers)
 
     @property
     def rejected_total(self) -> int:
@@ -135,7 +183,13 @@ class NodeHealth:
                                         throttle_duration_sec=1.0)
 
     def in_order(self, topic: str, stamp_ns: int) -> bool:
-        """Accept a stamp not older than the newest of ``topic``; reject (False) one that is."""
+        """Accept a stamp not older than the newest of ``topic``; reject (False) one that is.
+
+        While ``topic`` has more publishers than the cell's one, reject every message.
+        """
+        if self.contested and self.resolved(topic) in self.contested:
+            self.reject(topic, self._contest_text(self.resolved(topic)))
+            return False
         newest = self._newest.get(topic)
         if newest is not None and stamp_ns < newest:
             behind = self._behind.setdefault(topic, [])
@@ -157,6 +211,45 @@ class NodeHealth:
         self._behind.pop(topic, None)
         self._newest[topic] = stamp_ns
         return True
+
+    def count_publishers(self) -> None:
+        """Look at the publishers of every ONE_PUBLISHER input (the timer calls it)."""
+        node = self._node
+        logger = node.get_logger()
+        for topic in {subscription.topic_name for subscription in node.subscriptions}:
+            allowed = ONE_PUBLISHER.get(self._cell_name(topic))
+            if allowed is None:
+                continue
+            # the names only when the count moved or one was not named yet: 8 against 40 us
+            count = node.count_publishers(topic)
+            if count == self._counted.get(topic) and topic not in self._unnamed:
+                continue
+            self._counted[topic] = count
+            publishers = sorted(endpoint_node(info)
+                                for info in node.get_publishers_info_by_topic(topic))
+            if UNNAMED in publishers:
+                self._unnamed.add(topic)
+            else:
+                self._unnamed.discard(topic)
+            if not strangers_among(publishers, allowed):
+                if self.contested.pop(topic, None) is not None:
+                    logger.info(f'{topic}: one publisher again; its messages are taken')
+                continue
+            if self.contested.get(topic) == publishers:
+                continue
+            self.contested[topic] = publishers
+            logger.error(f'{self._contest_text(topic)}: its messages are refused')
+            if self.on_contested is not None:
+                self.on_contested(topic, publishers)
+
+    def _cell_name(self, topic: str) -> str:
+        """Return a resolved topic's name in the cell (without the node's namespace)."""
+        namespace = self._node.get_namespace().rstrip('/') + '/'
+        return topic[len(namespace):] if topic.startswith(namespace) else topic.lstrip('/')
+
+    def _contest_text(self, topic: str) -> str:
+        publishers = self.contested[topic]
+        return f"publishers of {topic}, where the cell has one: {', '.join(publishers)}"
 
     def forget_order(self) -> None:
         """Accept any stamp again (the plant was reset, a bag loops)."""
@@ -203,6 +296,9 @@ class NodeHealth:
         if self.fault is not None:
             status.level = DiagnosticStatus.ERROR
             status.message = self.fault
+        elif self.contested:
+            status.level = DiagnosticStatus.ERROR
+            status.message = '; '.join(self._contest_text(t) for t in sorted(self.contested))
         elif stale:
             status.level = DiagnosticStatus.ERROR
             status.message = 'stale input: ' + ', '.join(stale)
@@ -234,6 +330,26 @@ class NodeHealth:
         msg.status = [self.status()]
         self._pub.publish(msg)
         self._reported = self.rejected_total
+
+
+UNNAMED = 'a node not named yet (still being discovered)'
+
+
+def strangers_among(publishers: list[str], allowed: tuple[str, ...]) -> bool:
+    """Whether a topic's publishers (full names) are more than its one allowed publisher.
+
+    A named one not ``allowed``, or two of the ``allowed`` names; not a second of the same
+    name (a killed node's, until DDS forgets it), nor one not named yet.
+    """
+    names = {p.rsplit('/', 1)[-1] for p in publishers if p != UNNAMED}
+    return bool(names - set(allowed)) or len(names & set(allowed)) > 1
+
+
+def endpoint_node(endpoint) -> str:
+    """Return an endpoint's node's full name, or UNNAMED (discovery may know it first)."""
+    if endpoint.node_name == '_NODE_NAME_UNKNOWN_':
+        return UNNAMED
+    return f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name}"
 
 
 def log_function(logger):

@@ -14,9 +14,9 @@ controllers answer without waiting for each other, and the run ends when the pla
 achieved, its step period's jitter and the commands it found late or missing.
 
 SIGINT, SIGTERM or SIGHUP (Ctrl-C, a kill, a closed terminal) at any moment stop the run:
-the nodes started so far (in the starter's process group, so a terminal's Ctrl-C reaches
-them too) get 2 s to end on their own, then SIGINT, then SIGKILL after 10 s (at once on a
-second signal); the recorder goes last; the report says ``interrupted by SIG...``, and no
+they reach the starter alone (every node runs in a session of its own: processes.py),
+which sends the nodes started so far SIGINT, then SIGKILL after 10 s (at once on a second
+signal); the recorder goes last; the report says ``interrupted by SIG...``, and no
 process is left behind.
 """
 
@@ -50,13 +50,12 @@ from dualarm_control.starter.node_arguments import (
     write_run_files,
 )
 from dualarm_control.starter.processes import (
-    STOP_GRACE,
     Interruption,
     launch,
     process_usage,
     stop_processes,
 )
-from dualarm_control.starter.run_options import RunOptions, resolve_run
+from dualarm_control.starter.run_options import RunOptions, prepare_outputs, resolve_run
 from dualarm_control.starter.run_plots import plot_run
 from dualarm_control.starter.run_progress import ProgressLines, progress_bar
 from dualarm_control.starter.run_report import write_report
@@ -72,6 +71,7 @@ from dualarm_control.starter.step_cost import (
     twin_step_cpu,
     twin_values,
 )
+from dualarm_control.starter.strangers import StrangerWatch, refusal
 
 
 def run(options: RunOptions) -> dict:
@@ -89,7 +89,7 @@ def run(options: RunOptions) -> dict:
         options, scenario, duration, period = resolve_run(options)
         plan = _plan(options, scenario, duration, period)
         period = plan.period
-        options.report.mkdir(parents=True, exist_ok=True)
+        prepare_outputs(options)          # checked by resolve_run; a replaced bag cleared
         lock = DomainLock(options.domain_id, options.namespace)
         if options.progress:
             where = '' if options.namespace == '/' else f', namespace {options.namespace}'
@@ -203,14 +203,14 @@ def _run(options: RunOptions, scenario: Path, duration: float, period: float,
     cpu_after: dict[str, float] = {}           # ... and at its end
     try:
         _start(graph, options, files, overrides, env, interruption, prioritized)
-        _wait_for_every_node(graph, options)
+        _wait_for_every_node(graph, options, domain_id)
         if prioritized:
             scheduled = _scheduling(graph)
         elif options.realtime and options.composed:
             scheduled = {'composed': scheduling.applied(os.getpid())}
         _start_plant(graph, options)
         cpu_before = cpu_seconds(graph.pids())
-        sim_wall = _follow(graph, options, steps, period, duration)
+        sim_wall = _follow(graph, options, steps, period, duration, domain_id)
         cpu_after = cpu_seconds(graph.pids())
         _wait_for_the_recorder(graph, options, steps, period)
         if graph.died():
@@ -273,16 +273,42 @@ def _start(graph: _Graph, options: RunOptions, files: RunFiles,
                 scheduling.preexec(node) if prioritized else None)))
 
 
-def _wait_for_every_node(graph: _Graph, options: RunOptions) -> None:
-    """Wait until every data path is up and recorded; raise RuntimeError if a node died."""
+def _wait_for_every_node(graph: _Graph, options: RunOptions, domain_id: int) -> None:
+    """Wait until every data path is up and recorded; raise RuntimeError if a node died.
+
+    Or if nodes it did not start publish the loop's topics (:mod:`strangers`; the nodes
+    refuse such a topic, so its data path would never come up): RuntimeError naming them,
+    unless ``allow_others``, which says them and goes on.
+    """
     monitor = graph.monitor
-    monitor.spin_until(lambda: monitor.heard_all(bool) and monitor.estimates
-                       and graph.recording_everything() or graph.died(), 60.0,
-                       'every node (a first message on each loop topic and an estimate, '
-                       'recorded)')
+    watch = StrangerWatch(monitor.node, _cell_nodes(), monitor.plant_status)
+
+    def up_or_ended() -> bool:
+        watch.look()
+        return (monitor.heard_all(bool) and monitor.estimates
+                and graph.recording_everything() and watch.settled()
+                or graph.died() or (watch.found and not options.allow_others)
+                or monitor.plant_status().get('running'))
+
+    monitor.spin_until(up_or_ended, 60.0, 'every node (a first message on each loop topic '
+                       'and an estimate, recorded)')
     if graph.died():
         raise RuntimeError(f'nodes died at start: {graph.died()} (see their logs in '
                            f'{options.report})')
+    if monitor.plant_status().get('running'):
+        start = monitor.node.resolve_service_name('sim/start')
+        raise RuntimeError(f'the plant was started before the starter called {start}: by '
+                           f'another caller on ROS_DOMAIN_ID {domain_id} (or autostart)')
+    # a look now: every data path up, the graph has discovered every node of the cell
+    found = watch.confirm(monitor.spin_a_little)
+    if found and not options.allow_others:
+        raise RuntimeError(refusal(found, domain_id, options.namespace))
+    for line in found:
+        print(f'run_cell: --allow-others: {line}', file=sys.stderr)
+
+
+def _cell_nodes() -> set[str]:
+    return {node for _, node in NODES}
 
 
 def _scheduling(graph: _Graph) -> dict[str, str]:
@@ -308,9 +334,15 @@ def _start_plant(graph: _Graph, options: RunOptions) -> None:
 
 
 def _follow(graph: _Graph, options: RunOptions, steps: int, period: float,
-            duration: float) -> float:
-    """Follow the run to its end, showing its progress; return its wall time [s]."""
+            duration: float, domain_id: int) -> float:
+    """Follow the run to its end, showing its progress; return its wall time [s].
+
+    RuntimeError when a stranger starts publishing the loop's topics meanwhile (unless
+    ``allow_others``): the run's figures would not be its own.
+    """
     monitor, died = graph.monitor, graph.died
+    watch = None if options.allow_others else StrangerWatch(monitor.node, _cell_nodes(),
+                                                            monitor.plant_status)
     sim_start = time.monotonic()
     last = (steps - 1) * to_nanoseconds(period)
     tracking = monitor.messages['/leader/tracking']
@@ -318,6 +350,9 @@ def _follow(graph: _Graph, options: RunOptions, steps: int, period: float,
     lines = None if sys.stderr.isatty() else ProgressLines()
 
     def tick(final=False):
+        if watch is not None and watch.look():
+            raise RuntimeError('a node the starter did not start joined the run: ' + refusal(
+                watch.named(monitor.spin_a_little), domain_id, options.namespace))
         if options.progress:
             newest = max(tracking) * 1e-9 if tracking else 0.0
             if lines is None:
@@ -340,6 +375,11 @@ def _follow(graph: _Graph, options: RunOptions, steps: int, period: float,
         if monitor.plant_status().get('protective_stop'):
             monitor.spin_while_busy()       # the answers to the stop's last states
     sim_wall = time.monotonic() - sim_start
+    # one that came as the run ended (the plant, first to see it, stopped the arms)
+    found = watch.confirm(monitor.spin_a_little) if watch is not None else []
+    if found:
+        raise RuntimeError('a node the starter did not start joined the run: '
+                           + refusal(found, domain_id, options.namespace))
     if options.progress:
         tick(final=True)
         if lines is None:
@@ -363,17 +403,15 @@ def _stop(graph: _Graph, interruption: Interruption,
 
     # from here on signals are only noted; a second one hurries the clean-up (SIGKILL)
     interruption.hold()
-    # a terminal's Ctrl-C (or a kill of the process group) reached every node too
-    grace_until = time.monotonic() + STOP_GRACE if interruption.received else None
     exits: dict[str, int] = {}
     try:
-        exits.update(stop_processes(graph.processes, interruption, grace_until, usage))
+        exits.update(stop_processes(graph.processes, interruption, usage))
         composed.drain(graph.monitor, graph.in_process)
         exits.update(composed.destroy(graph.monitor, graph.in_process))
     finally:
         if graph.recorder is not None:             # last, so it keeps the final messages
             exits.update(stop_processes([('bag_recorder', graph.recorder)], interruption,
-                                        grace_until, usage))
+                                        usage))
         graph.monitor.node.destroy_node()
         rclpy.try_shutdown()
     return exits

@@ -7,6 +7,7 @@ import fcntl
 import os
 from pathlib import Path
 import tempfile
+import time
 
 from dualarm_control.starter.install_paths import share
 
@@ -24,6 +25,19 @@ PROFILE_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'     # Fast DDS 2.14 (Jazzy) 
 DDS_VARIABLES = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS',
                  'ROS_LOCALHOST_ONLY', PROFILE_VARIABLE, 'FASTDDS_BUILTIN_TRANSPORTS',
                  'RMW_FASTRTPS_USE_QOS_FROM_XML')
+# the highest ROS_DOMAIN_ID whose UDP ports (the default port mapping, 7400 + 250 * id + ...)
+# stay below 65536; 0-101 are clear of Linux's ephemeral ports too (docs.ros.org, Jazzy,
+# Concepts: About Domain ID)
+MAX_DOMAIN_ID = 232
+# [s] Fast DDS's default lease: how long a SIGKILLed node's participant stays in the graph
+GHOST_TIME = 20.0
+
+
+def check_domain_id(domain_id: int) -> None:
+    """Refuse a ROS_DOMAIN_ID Fast DDS has no ports for (ValueError, one line)."""
+    if not 0 <= domain_id <= MAX_DOMAIN_ID:
+        raise ValueError(f'--domain-id {domain_id}: ROS_DOMAIN_ID must be 0-{MAX_DOMAIN_ID} '
+                         "(DDS's UDP ports for it end at 65535; 0-101 are safe on Linux)")
 
 
 class DomainLock:
@@ -34,30 +48,48 @@ class DomainLock:
     domain_coordinator does not do this job: it reserves a whole id (1-100) by binding TCP
     port 32768 + id for a ``with`` block, so it can neither let cells in other namespaces
     share a requested id nor see the lock files the tests take (tests/ros_graph.py).
+
+    Of the free ids it takes one released more than GHOST_TIME ago where there is one: a
+    node SIGKILLed there (a fault test's) stays in the graph until its DDS lease ends, and
+    a run beside it would take it for a stranger (starter/strangers.py).
     """
 
     def __init__(self, requested: int | None = None, namespace: str = '/') -> None:
-        """Take ``requested`` (if given and free) or the lowest free id."""
-        ids = [requested] if requested is not None else list(range(100, 200))
+        """Take ``requested`` (if given and free) or the lowest free id, long released first."""
         shared = requested is not None and namespace != '/'
         suffix = namespace.replace('/', '-') if shared else ''
+        if requested is not None:
+            ids = [requested]
+        else:
+            quiet = time.time() - GHOST_TIME
+            ids = sorted(range(100, 200), key=lambda i: _released(i, suffix) > quiet)
         for domain_id in ids:
-            handle = open(Path(tempfile.gettempdir()) /
-                          f'dualarm-ros-domain-{domain_id}{suffix}.lock', 'w')
+            path = Path(tempfile.gettempdir()) / f'dualarm-ros-domain-{domain_id}{suffix}.lock'
+            handle = open(path, 'a')
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 handle.close()
                 continue
-            self.domain_id, self._handle = domain_id, handle
+            self.domain_id, self._handle, self._path = domain_id, handle, path
             return
         held = f' (namespace {namespace})' if shared else ''
         raise RuntimeError(f'no free ROS domain id among {ids}{held}')
 
     def release(self) -> None:
-        """Let the id go."""
+        """Let the id go, noting when (its lock file's time)."""
+        os.utime(self._path)
         fcntl.flock(self._handle, fcntl.LOCK_UN)
         self._handle.close()
+
+
+def _released(domain_id: int, suffix: str) -> float:
+    """Return when a domain id's lock was last released (0: never)."""
+    try:
+        return (Path(tempfile.gettempdir()) /
+                f'dualarm-ros-domain-{domain_id}{suffix}.lock').stat().st_mtime
+    except OSError:
+        return 0.0
 
 
 def localhost_environment(env: Mapping[str, str]) -> dict[str, str]:

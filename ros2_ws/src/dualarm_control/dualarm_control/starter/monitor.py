@@ -209,6 +209,10 @@ class Monitor:
             else:
                 self.executor.spin_once(timeout_sec=timeout)
 
+    def spin_a_little(self) -> None:
+        """Spin once, waiting up to 50 ms: for a caller that waits on the graph."""
+        self.spin_once(0.05)
+
     def spin_until(self, done, timeout: float, what: str, tick=None) -> None:
         """Spin until ``done()``; raise TimeoutError naming ``what`` after ``timeout`` s.
 

@@ -14,7 +14,7 @@ from dualarm_control.starter.run_options import RunOptions
 from dualarm_control.starter.step_cost import cpu_rows
 from dualarm_control.verdict import EXIT_CODES
 
-INTERRUPTED = 130     # the shell's code for a process stopped by SIGINT (128 + 2)
+INTERRUPTED = EXIT_CODES['interrupted']   # a shell's for a process SIGINT ended: 128 + 2
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -29,6 +29,9 @@ def run_command(args: argparse.Namespace) -> int:
             node, name, value = parse_assignment(text)
             parameters.setdefault(node, {})[name] = value
         bag = None if args.no_record else _bag_folder(args.bag or args.report / 'run')
+        # the default bag, in the report folder the starter owns, is replaced run after run;
+        # a --bag that exists is refused unless --overwrite
+        overwrite = args.bag is None or args.overwrite
         if args.live is not None:
             print(f'run_cell: {connection_hint(port=args.live)}', file=sys.stderr, flush=True)
         report = run(RunOptions(scenario=args.scenario, strategy=args.strategy,
@@ -36,9 +39,11 @@ def run_command(args: argparse.Namespace) -> int:
                                 duration=args.duration, report=args.report,
                                 domain_id=args.domain_id, namespace=args.namespace,
                                 progress=True,
-                                bag=bag, composed=args.composed, realtime=args.realtime,
+                                bag=bag, overwrite=overwrite, composed=args.composed,
+                                realtime=args.realtime,
                                 control_period=None if args.rate is None else 1.0 / args.rate,
-                                keep_rate=args.keep_rate, live=args.live))
+                                keep_rate=args.keep_rate, live=args.live,
+                                allow_others=args.allow_others))
     except KeyboardInterrupt as interrupt:        # before any node was started
         print(f'run_cell: interrupted by {str(interrupt) or "SIGINT"} before the graph '
               'started', file=sys.stderr)

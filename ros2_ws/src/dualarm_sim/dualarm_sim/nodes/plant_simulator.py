@@ -53,6 +53,7 @@ class PlantSimulator(Node):
         self._sensor_frames = {role: arms[role].sensor_frame for role in ARM_ROLES}
         self.health = NodeHealth(self)
         self.health.extra = stepping.diagnostics
+        self.health.on_contested = self._contested
         # shown on /diagnostics: stale while that arm's drives hold for want of a command
         self._holding = {role: self.health.watch(f'{role}/effort_command', math.inf,
                                                  'drives hold') for role in ARM_ROLES}
@@ -107,7 +108,12 @@ class PlantSimulator(Node):
         """Start stepping (autostart false): answers to state 0 from before are dropped."""
         del request
         if not self._stepping.start():
-            response.success, response.message = True, 'already running'
+            # a second call: whoever made it is not the one who started the run
+            self.get_logger().warning(f"{self.resolve_service_name('sim/start')} called "
+                                      'again while running: refused')
+            response.success = False
+            response.message = ('already running: started by an earlier call (autostart, '
+                                'or another caller on this domain)')
             return response
         self.health.waiting = None
         self._publish_state()                 # state 0 again, for everyone now listening
@@ -152,6 +158,16 @@ class PlantSimulator(Node):
         if len(data) >= 12:
             sec, nanosec = _CDR_STAMP.unpack_from(data, 4)     # the header's, first field
             self._stepping.note(name, sec * conversions.NANOSECONDS + nanosec)
+
+    def _contested(self, topic: str, publishers: list[str]) -> None:
+        """More than one node commands an arm (or gives its reference): stop both arms."""
+        reason = f"publishers of {topic}, where the cell has one: {', '.join(publishers)}"
+        if self._stepping.distrust(reason) is not None:
+            self.get_logger().error(f'protective stop at step {self._stepping.step}: '
+                                    f'{reason}; both arms hold')
+            self.health.fault = f'protective stop: {reason}'
+            self.health.publish()
+            self._publish_status()
 
     def _reject(self, role: str, reason: str) -> None:
         self._stepping.rejected(role)
@@ -226,7 +242,10 @@ class PlantSimulator(Node):
         self._sim_topics.publish_state(state, stamp)
 
     def _publish_status(self) -> None:
-        self._sim_topics.publish_status(self._stepping.status())
+        status = self._stepping.status()
+        if self.health.contested:       # inputs with more publishers than the cell's one
+            status['contested'] = dict(self.health.contested)
+        self._sim_topics.publish_status(status)
 
 
 def main(args=None):
