@@ -95,6 +95,11 @@ class PlantConfig:
     :ivar load_push: a bump against the load (a collision): this force [N], world axes, at
         its centre of mass, as a half sine over ``load_push_window`` = (start, duration) [s];
         no duration: none. The wrists do not measure it, the load's motion does.
+    :ivar physics: the engine that steps the cell: ``pinocchio`` (this module) or
+        ``mujoco`` (dualarm_sim/mujoco_plant.py); dualarm_sim/physics.py builds either.
+    :ivar model_error: the plant's links differ from the URDF the controllers use: each
+        link's mass, centre of mass and inertia scaled by 1 + U(-spread, spread), drawn
+        from ``model_error_seed`` (dualarm_sim/model_error.py); 0: the URDF's exactly.
     """
 
     leader_arm: str = 'puma560'
@@ -121,6 +126,9 @@ class PlantConfig:
     leader_sensor: SensorSpec = field(default_factory=SensorSpec)
     follower_sensor: SensorSpec = field(default_factory=SensorSpec)
     seed: int = 0
+    physics: str = 'pinocchio'
+    model_error: float = 0.0
+    model_error_seed: int = 0
 
     def __post_init__(self) -> None:
         """Refuse a configuration the integrator cannot run."""
@@ -324,25 +332,14 @@ class DualArmPlant:
     def _load_force(self, t: float) -> Vector | None:
         """Return what acts on the load at time t besides the arms, in its axes [N].
 
-        The fixture's force (``load_lift_time``) and the push (``load_push``); None when the
-        cell has neither. The free-flyer's generalized force is the body wrench at the load
-        frame (its centre of mass) in its own axes: the fixture pushes up there with (1 - w)
-        of the weight.
+        :func:`load_force` in the load's axes: the free-flyer's generalized force is the
+        body wrench at the load frame (its centre of mass) in its own axes.
         """
-        config = self.config
-        lift, (start, duration) = config.load_lift_time, config.load_push_window
-        if not (lift > 0 or duration > 0):
+        force = load_force(self.config, t)
+        if force is None:
             return None
-        force = np.zeros(3)
-        if lift > 0:
-            x = min(max(t / lift, 0.0), 1.0)
-            share = 1.0 - x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x)
-            force = -share * (config.load.mass * np.asarray(config.gravity, dtype=float))
-        if duration > 0 and start <= t < start + duration:
-            force = force + np.sin(np.pi * (t - start) / duration) * np.asarray(config.load_push)
         rotation = pin.XYZQUATToSE3(self.q[self._load_q:self._load_q + 7]).rotation
         return rotation.T @ force
-
 
     def constraint_jacobian(self, q: Vector) -> NDArray[np.float64]:
         """Return the (12, nv) Jacobian of the two grasp constraints at ``q``."""
@@ -377,18 +374,11 @@ class DualArmPlant:
 
     def true_load_parameters(self, role: str = 'follower') -> tuple[float, Vector, Matrix3,
                                                                   Vector]:
-        """Return the load's mass, CoM, inertia about the CoM and L, in a sensor frame.
+        """Return the load's mass, CoM, inertia about the CoM and L in ``role``'s sensor frame.
 
-        The frame is ``role``'s wrist-sensor frame while grasped (the paper expresses L in
-        the follower's end-effector frame): origin and axes of that frame.
+        :func:`true_load_parameters` of this plant's configuration.
         """
-        grasp = (self.config.loadMfollower_grasp if role == 'follower'
-                 else self.config.loadMleader_grasp)
-        sensorMload = grasp.inverse()
-        inertia = sensorMload.act(self.config.load.pinocchio_inertia())
-        mass, com = float(inertia.mass), np.array(inertia.lever)
-        inertia_com = np.array(inertia.inertia)
-        return mass, com, inertia_com, parameter_vector(mass, com, inertia_com)
+        return true_load_parameters(self.config, role)
 
     def _make_state(self, step: int, time: float, acceleration: Vector, command: Vector,
                     forces: Vector) -> PlantState:
@@ -422,3 +412,37 @@ class DualArmPlant:
             coulomb = np.where(qd >= 0, coulomb_positive, coulomb_negative)
             torque[self._slices[role]] = viscous * qd + coulomb * np.tanh(qd / 1e-3)
         return torque
+
+
+def load_force(config: PlantConfig, t: float) -> Vector | None:
+    """Return what acts on the load at time t besides the arms, world axes [N].
+
+    The fixture's force (``load_lift_time``: it pushes up at the centre of mass with
+    (1 - w) of the weight, w the smoothstep of t / T) and the push (``load_push``); None
+    when the cell has neither.
+    """
+    lift, (start, duration) = config.load_lift_time, config.load_push_window
+    if not (lift > 0 or duration > 0):
+        return None
+    force = np.zeros(3)
+    if lift > 0:
+        x = min(max(t / lift, 0.0), 1.0)
+        share = 1.0 - x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x)
+        force = -share * (config.load.mass * np.asarray(config.gravity, dtype=float))
+    if duration > 0 and start <= t < start + duration:
+        force = force + np.sin(np.pi * (t - start) / duration) * np.asarray(config.load_push)
+    return force
+
+
+def true_load_parameters(config: PlantConfig, role: str = 'follower') -> tuple[
+        float, Vector, Matrix3, Vector]:
+    """Return the load's mass, CoM, inertia about the CoM and L, in a sensor frame.
+
+    The frame is ``role``'s wrist-sensor frame while grasped (the paper expresses L in
+    the follower's end-effector frame): origin and axes of that frame.
+    """
+    grasp = config.loadMfollower_grasp if role == 'follower' else config.loadMleader_grasp
+    inertia = grasp.inverse().act(config.load.pinocchio_inertia())
+    mass, com = float(inertia.mass), np.array(inertia.lever)
+    inertia_com = np.array(inertia.inertia)
+    return mass, com, inertia_com, parameter_vector(mass, com, inertia_com)

@@ -38,7 +38,8 @@ import numpy as np
 from dualarm_control.config import ConfigError
 from dualarm_control.exchange import NANOSECONDS, CommandChoice, LockstepGate
 from dualarm_sim.drives import HoldingDrives
-from dualarm_sim.plant import ARM_ROLES, DualArmPlant
+from dualarm_sim.physics import make_plant
+from dualarm_sim.plant import ARM_ROLES
 from dualarm_sim.safety import ProtectiveStop, References, SafetyMonitor
 from dualarm_sim.simulator_parameters import SimulatorSettings
 from dualarm_sim.timing import TimingRecord
@@ -80,7 +81,9 @@ class PlantStepping:
         """Build and place the plant; ConfigError naming the parameter that cannot be."""
         self.params = params
         try:
-            self.plant = DualArmPlant(params.plant)
+            self.plant = make_plant(params.plant)
+        except ConfigError:
+            raise
         except (ValueError, KeyError, FileNotFoundError) as error:
             raise ConfigError(f'cannot build the plant: {error}') from error
         arms = self.plant.arms
@@ -292,14 +295,14 @@ class PlantStepping:
     def status(self) -> dict:
         """Return what /sim/status says (JSON-ready).
 
-        The clock mode, the control period, the step, whether it runs (started) and whether
-        it finished, the protective
-        stop (reason, time, step, or None), the counters, the leader's largest following
-        error seen, and the wall-clock period between steps (count, mean, std, min, max,
-        p50, p99, and p50 and p99 of its deviation from the control period,
-        ``deviation_p50`` and ``deviation_p99`` [s]; kept in an array preallocated for the
-        run) with the wall time from the start to that step: what a run achieved in
-        ``realtime``, where ``timing`` holds what :func:`dualarm_sim.timing.fit` reads.
+        The physics, the clock mode, the control period, the step, whether it runs
+        (started) and whether it finished, the protective stop (reason, time, step, or
+        None), the counters, the leader's largest following error seen, and the wall-clock
+        period between steps (count, mean, std, min, max, p50, p99, and p50 and p99 of its
+        deviation from the control period, ``deviation_p50`` and ``deviation_p99`` [s];
+        kept in an array preallocated for the run) with the wall time from the start to
+        that step: what a run achieved in ``realtime``, where ``timing`` holds what
+        :func:`dualarm_sim.timing.fit` reads.
         """
         stop = self.safety.stop
         count, total, squares, low, high = self._periods
@@ -308,6 +311,7 @@ class PlantStepping:
                   'std': math.sqrt(max(squares / count - mean * mean, 0.0)) if count else 0.0,
                   'min': low if count else 0.0, 'max': high, **self._period_percentiles()}
         return {
+            'physics': self.params.plant.physics,
             'clock_mode': self.params.clock_mode, 'dt': self.params.plant.dt,
             'control_period': self.params.control_period,
             'step': self.step, 'running': self.running, 'finished': self.finished,

@@ -16,6 +16,7 @@ import pinocchio as pin
 from dualarm_control.config import ConfigError, ParameterSpec, floats, resolve
 from dualarm_control.exchange import CLOCK_MODES, control_period_parameter, substeps
 from dualarm_sim.drives import HOLD_MODES, HoldSpec
+from dualarm_sim.physics import PHYSICS
 from dualarm_sim.plant import ARM_ROLES, PAPER_Q_I_DEG, LoadSpec, PlantConfig
 from dualarm_sim.safety import SafetyLimits, safety_limits, safety_parameters
 from dualarm_sim.sensors import SensorSpec
@@ -53,6 +54,15 @@ def _specs() -> tuple[ParameterSpec, ...]:
         ParameterSpec('duration', 0.0,
                       'stop stepping after this much simulated time [s]; 0: never', 0.0, 1e9),
         ParameterSpec('seed', plant.seed, 'seed of the sensor noise [1]', 0, 2 ** 31 - 1),
+        ParameterSpec('physics', plant.physics,
+                      "the engine that steps the cell: 'pinocchio' or 'mujoco' (an independent "
+                      'physics built from the same URDFs; docs/physics.md)', choices=PHYSICS),
+        ParameterSpec('model_error', plant.model_error,
+                      "spread of the plant's link masses, centres of mass and inertias about "
+                      "the URDF's, each scaled by 1 + U(-spread, spread) [1]; 0: none",
+                      0.0, 0.9),
+        ParameterSpec('model_error_seed', plant.model_error_seed,
+                      'seed of the model error draw [1]', 0, 2 ** 31 - 1),
         ParameterSpec('leader_arm', plant.leader_arm,
                       "leader arm: 'puma560', 'ur5', 'panda' or a URDF path"),
         ParameterSpec('follower_arm', plant.follower_arm, 'follower arm, as leader_arm'),
@@ -174,7 +184,8 @@ def simulator_settings(values: Mapping[str, Any]) -> SimulatorSettings:
             follower_sensor=SensorSpec(floats(p['follower_sensor_noise_sigma']),
                                        floats(p['follower_sensor_bias']),
                                        float(p['follower_sensor_cutoff_hz'])),
-            seed=int(p['seed']))
+            seed=int(p['seed']), physics=p['physics'], model_error=float(p['model_error']),
+            model_error_seed=int(p['model_error_seed']))
     except ValueError as error:
         raise ConfigError(f'plant parameters: {error}') from error
     try:

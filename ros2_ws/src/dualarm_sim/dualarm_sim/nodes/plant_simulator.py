@@ -95,7 +95,7 @@ class PlantSimulator(Node):
         self._publish_state()
         self.get_logger().info(
             f'{params.clock_mode} every {params.control_period * 1e3:g} ms '
-            f'(physics dt {params.plant.dt * 1e3:g} ms), load '
+            f'({params.plant.physics} physics, dt {params.plant.dt * 1e3:g} ms), load '
             f'{params.plant.load.mass:g} kg, gravity {list(params.plant.gravity)}, '
             f'follower closed the chain with residual {stepping.residual:.1e}')
 

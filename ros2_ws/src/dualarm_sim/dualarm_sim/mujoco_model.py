@@ -1,0 +1,306 @@
+"""The cell as a MuJoCo model, built by MuJoCo's own URDF compiler from the arms' URDFs.
+
+What comes from where:
+
+- Each arm's kinematics and link inertias: its URDF (the PUMA 560's, or example-robot-data's
+  UR5), read by MuJoCo, not by pinocchio. Visual and collision geometry is left out: the
+  cell is contact-free, and meshes are ``package://`` paths MuJoCo cannot resolve. Fixed
+  joints are not fused, so the sensor frame stays a body of its own (``leader_ft_sensor``).
+- What a URDF cannot hold, from the cell's configuration (the same :class:`PlantConfig`
+  and arm data the pinocchio plant takes): bases, torque limits (motor actuators whose
+  ``ctrlrange`` is the limit, so MuJoCo clamps), the drives' armature, joint friction
+  (``damping`` viscous, ``frictionloss`` Coulomb), gravity and the step ``dt``.
+- The load: a free body at its centre of mass with the scenario's mass and inertia, held
+  by two weld equality constraints (body1 the load, body2 each arm's sensor body,
+  ``relpose`` the grasp ``loadM*_grasp``). MuJoCo's constraints are soft: WELD_SOLREF and
+  WELD_SOLIMP make them as stiff as MuJoCo integrates stably (a time constant of two
+  steps, impedance 0.9999); docs/physics.md gives the drift this leaves.
+- The wrist sensors: MuJoCo force and torque sensors at a site on each sensor body's
+  origin, in its axes. They report the interaction between the sensor body and its parent
+  link, which for a massless sensor body is the force the arm exerts on the load side:
+  the wrench the load exerts on the arm (docs/hardware.md) is its negative.
+
+A link whose URDF inertia MuJoCo refuses (the PUMA 560's link 1: no mass, inertia only
+about its axis) gets :func:`_treat_degenerate_link`, exact where it applies and refused
+elsewhere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+import xml.etree.ElementTree as ElementTree
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+import pinocchio as pin
+
+from dualarm_control.arm_model import (
+    EXAMPLE_ROBOTS,
+    ArmModel,
+    example_robot_data_dir,
+    puma560_urdf_path,
+)
+from dualarm_control.config import ConfigError
+from dualarm_sim.plant_state import ARM_ROLES
+
+Vector = NDArray[np.float64]
+
+WELD_SOLREF = (2.0, 1.0)       # time constant [physics steps], damping ratio
+WELD_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)   # impedance: as hard as MuJoCo allows
+MIN_MOMENT = 1e-12             # [kg m^2] a principal moment below this is degenerate
+
+
+@dataclass(frozen=True)
+class CellModel:
+    """The compiled MuJoCo model and where each of the cell's quantities sits in it.
+
+    :ivar qpos: the arms' joint positions in ``qpos``, leader then follower, each arm in
+        its pinocchio model's joint order (the order of the cell's JointState messages).
+    :ivar dofs: the same joints in ``qvel`` / ``qacc``; the actuators are in this order.
+    :ivar load_qpos: the load's free joint in ``qpos`` (position, then w x y z).
+    :ivar load_dof: the load's free joint in ``qvel`` (world linear, then body angular).
+    :ivar sensors: the 12 entries of ``sensordata`` of both wrists [f; tau], leader first.
+    :ivar treated: the links whose inertia :func:`_treat_degenerate_link` replaced.
+    """
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec
+    qpos: NDArray[np.intp]
+    dofs: NDArray[np.intp]
+    load_body: int
+    load_qpos: int
+    load_dof: int
+    sensors: NDArray[np.intp]
+    sensor_bodies: tuple[int, int]
+    treated: tuple[str, ...]
+
+
+def arm_urdf(description: str) -> tuple[Path, tuple[str, ...]]:
+    """Return the URDF an arm description names and the joints its model locks."""
+    if description == 'puma560':
+        return puma560_urdf_path(), ()
+    if description in EXAMPLE_ROBOTS:
+        robot = EXAMPLE_ROBOTS[description]
+        return example_robot_data_dir() / robot.urdf, tuple(robot.locked_joints)
+    if description.endswith('.urdf'):
+        return Path(description), ()
+    raise ConfigError(f'unknown arm {description!r}: expected puma560, one of '
+                      f'{sorted(EXAMPLE_ROBOTS)}, or a path ending in .urdf')
+
+
+def _urdf_without_geometry(path: Path) -> str:
+    """Return the URDF's text without its visual and collision elements."""
+    root = ElementTree.parse(path).getroot()
+    for link in root.iter('link'):
+        for child in list(link):
+            if child.tag in ('visual', 'collision'):
+                link.remove(child)
+    return ElementTree.tostring(root, encoding='unicode')
+
+
+def _arm_spec(description: str, prefix: str) -> tuple[mujoco.MjSpec, list[str]]:
+    """Return one arm's spec from its URDF, locked joints removed, degenerate links treated."""
+    path, locked = arm_urdf(description)
+    if not path.is_file():
+        raise ConfigError(f'URDF not found: {path}')
+    spec = mujoco.MjSpec.from_string(_urdf_without_geometry(path))
+    spec.compiler.fusestatic = False
+    for name in locked:                 # held at 0, as pinocchio's reduced model holds them
+        joint = spec.joint(name)
+        if joint is None:
+            raise ConfigError(f'{path}: joint to lock {name!r} is not in the URDF')
+        spec.delete(joint)
+    treated = [prefix + body.name for body in spec.bodies
+               if body.name != 'world' and _treat_degenerate_link(body)]
+    return spec, treated
+
+
+def _moments(body: mujoco.MjsBody) -> NDArray[np.float64]:
+    """Return the body's inertia about its centre of mass, 3x3 in the body's axes."""
+    xx, yy, zz, xy, xz, yz = body.fullinertia
+    if np.isnan(xx):                    # principal moments, in the axes of iquat
+        inertia = np.diag(body.inertia)
+    else:                               # the URDF's full matrix
+        inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, np.asarray(body.iquat, dtype=float))
+    rotation = rotation.reshape(3, 3)
+    return rotation @ inertia @ rotation.T
+
+
+def _treat_degenerate_link(body: mujoco.MjsBody) -> bool:
+    """Give a link MuJoCo refuses a mass and inertia it accepts, where that changes nothing.
+
+    MuJoCo wants every moving body's mass > 0 and its principal moments > 0 with
+    A + B >= C. The PUMA 560's link 1 has mass 0 and inertia diag(0, 0, 0.35): it turns
+    about one hinge fixed in the world (its parent has no joint), with its centre of mass
+    on that axis. Such a link's angular velocity is always qd a (a the axis), its centre of
+    mass never moves: its kinetic energy is qd^2 a.I.a / 2 and its potential energy is
+    constant, whatever its mass and its inertia across the axis. So it is given 1 kg on the
+    axis and the flat disk's inertia I_a a a^T + (I_a / 2) (1 - a a^T) (a.I.a = I_a kept):
+    the same joint dynamics to rounding (tested against pinocchio's mass matrix). A
+    degenerate link anywhere else is refused: there no such choice is exact.
+
+    :return: whether the body was treated.
+    """
+    if not body.joints:                 # a frame on its parent: MuJoCo takes it massless
+        return False
+    moments = np.linalg.eigvalsh(_moments(body))
+    if body.mass > 0 and moments[0] > MIN_MOMENT and moments[0] + moments[1] >= moments[2]:
+        return False
+    joints = body.joints
+    where = f'link {body.name!r} (mass {body.mass:g} kg, principal moments {moments})'
+    parent = body.parent
+    fixed_parent = parent.name == 'world' or (not parent.joints and _fixed_to_world(parent))
+    if len(joints) != 1 or joints[0].type != mujoco.mjtJoint.mjJNT_HINGE or not fixed_parent:
+        raise ConfigError(f'{where}: MuJoCo needs a positive mass and inertia, and no '
+                          'inertia can be chosen that leaves the dynamics unchanged here '
+                          '(only for a hinge on a fixed base): give the URDF a physical one')
+    axis = np.asarray(joints[0].axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    offset = np.asarray(body.ipos, dtype=float) - np.asarray(joints[0].pos, dtype=float)
+    if np.linalg.norm(offset - axis * offset.dot(axis)) > 1e-12:
+        raise ConfigError(f'{where}: its centre of mass is off its joint axis, so its mass '
+                          'matters and cannot be chosen: give the URDF a physical one')
+    about_axis = float(axis @ _moments(body) @ axis)
+    if about_axis <= MIN_MOMENT:
+        raise ConfigError(f'{where}: no inertia about its joint axis either')
+    across = np.eye(3) - np.outer(axis, axis)
+    _set_inertia(body, 1.0, about_axis * np.outer(axis, axis) + 0.5 * about_axis * across)
+    return True
+
+
+def _set_inertia(body: mujoco.MjsBody, mass: float, inertia: NDArray[np.float64]) -> None:
+    """Give ``body`` this mass and inertia about its centre of mass (3x3, body axes).
+
+    As principal moments and the quaternion of their axes: a ``fullinertia`` set from
+    Python on a body of an MjSpec compiles (mujoco 4.2) with its moments sorted but the
+    axes left as the body's, which turns a load of inertia diag(0.02, 0.17, 0.17) into one
+    of diag(0.17, 0.17, 0.02) (caught by the test of the mass matrix against pinocchio's).
+    """
+    moments, axes = np.linalg.eigh(inertia)
+    if np.linalg.det(axes) < 0:
+        axes[:, 0] = -axes[:, 0]
+    quaternion = np.zeros(4)
+    mujoco.mju_mat2Quat(quaternion, axes.ravel())
+    body.mass = float(mass)
+    body.fullinertia = [np.nan] * 6
+    body.inertia = moments.tolist()
+    body.iquat = quaternion.tolist()
+    body.explicitinertial = True
+
+
+def _fixed_to_world(body: mujoco.MjsBody) -> bool:
+    """Return whether no joint lies between ``body`` and the world."""
+    while body.name != 'world':
+        if body.joints:
+            return False
+        body = body.parent
+    return True
+
+
+def _wxyz(placement: pin.SE3) -> list[float]:
+    x, y, z, w = pin.Quaternion(placement.rotation).coeffs()
+    return [w, x, y, z]
+
+
+def build_cell_model(config, arms: dict[str, ArmModel]) -> CellModel:
+    """Return the MuJoCo model of the cell ``config`` (a PlantConfig) describes.
+
+    ``arms``: the cell's arm data by role (joint order, torque limits, armature, drive
+    data; their dynamics are not used).
+    """
+    spec = mujoco.MjSpec()
+    spec.modelname = 'dualarm_cell'
+    spec.compiler.fusestatic = False
+    option = spec.option
+    option.timestep = config.dt
+    option.gravity = list(config.gravity)
+    option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    treated: list[str] = []
+    for role, description, base in (('leader', config.leader_arm, config.leader_base),
+                                    ('follower', config.follower_arm, config.follower_base)):
+        prefix = f'{role}_'
+        arm_spec, arm_treated = _arm_spec(description, prefix)
+        treated += arm_treated
+        frame = spec.worldbody.add_frame(pos=base.translation, quat=_wxyz(base))
+        frame.attach_body(arm_spec.worldbody.first_body(), prefix, '')
+    load = spec.worldbody.add_body(name='load')
+    load.add_freejoint(name='load_joint')
+    _set_inertia(load, config.load.mass, np.asarray(config.load.inertia, dtype=float))
+    _add_drives(spec, arms, config.friction)
+    for role, grasp in (('leader', config.loadMleader_grasp),
+                        ('follower', config.loadMfollower_grasp)):
+        _add_grasp(spec, arms[role].sensor_frame, grasp, config.dt)
+    try:
+        model = spec.compile()
+    except ValueError as error:
+        raise ConfigError(f'MuJoCo cannot compile the cell: {error}') from error
+    joints = [name for role in ARM_ROLES for name in arms[role].joint_names]
+    sensors = np.concatenate([
+        np.arange(model.sensor_adr[model.sensor(f'{frame}_{kind}').id],
+                  model.sensor_adr[model.sensor(f'{frame}_{kind}').id] + 3)
+        for frame in (arms['leader'].sensor_frame, arms['follower'].sensor_frame)
+        for kind in ('force', 'torque')])
+    load_joint = model.joint('load_joint')
+    return CellModel(
+        model=model, spec=spec,
+        qpos=np.array([model.joint(name).qposadr[0] for name in joints], dtype=np.intp),
+        dofs=np.array([model.joint(name).dofadr[0] for name in joints], dtype=np.intp),
+        load_body=model.body('load').id, load_qpos=int(load_joint.qposadr[0]),
+        load_dof=int(load_joint.dofadr[0]), sensors=sensors,
+        sensor_bodies=(model.body(arms['leader'].sensor_frame).id,
+                       model.body(arms['follower'].sensor_frame).id),
+        treated=tuple(treated))
+
+
+def _add_drives(spec: mujoco.MjSpec, arms: dict[str, ArmModel], friction: bool) -> None:
+    """One motor per joint, clamped at its torque limit; armature and friction per joint."""
+    for role in ARM_ROLES:
+        arm = arms[role]
+        if friction and arm.drive is None:
+            raise ConfigError(f'friction needs drive data, which the {role} arm lacks')
+        limits, armature = arm.torque_limits, arm.armature
+        for index, name in enumerate(arm.joint_names):
+            joint = spec.joint(name)
+            if joint is None:
+                raise ConfigError(f'joint {name!r} of the {role} arm is not in the MuJoCo '
+                                  'model MuJoCo built from its URDF')
+            joint.armature = float(armature[index])
+            if friction:
+                drive = arm.drive
+                gear = abs(float(drive.gear_ratio[index]))
+                joint.damping = gear ** 2 * float(drive.viscous_friction_motor[index])
+                coulomb = np.abs(drive.coulomb_friction_motor[index])
+                joint.frictionloss = gear * float(coulomb.mean())
+            actuator = spec.add_actuator(name=f'{name}_motor', target=name,
+                                         trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            actuator.set_to_motor()
+            actuator.ctrllimited = True
+            actuator.ctrlrange = [-float(limits[index]), float(limits[index])]
+
+
+def _add_grasp(spec: mujoco.MjSpec, sensor_body: str, grasp: pin.SE3, dt: float) -> None:
+    """Weld ``sensor_body`` to the load at ``grasp`` (loadMsensor); its F/T sensors."""
+    body = spec.body(sensor_body)
+    if body is None:
+        raise ConfigError(f'sensor frame {sensor_body!r} is no body of the MuJoCo model '
+                          '(it must be a URDF link)')
+    weld = spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                             name1='load', name2=sensor_body, name=f'{sensor_body}_grasp')
+    data = np.zeros(11)                 # anchor, relpose (pos, w x y z), torquescale
+    data[3:6] = grasp.translation
+    data[6:10] = _wxyz(grasp)
+    data[10] = 1.0
+    weld.data[:11] = data
+    weld.solref = [WELD_SOLREF[0] * dt, WELD_SOLREF[1]]
+    weld.solimp = list(WELD_SOLIMP)
+    site = body.add_site(name=f'{sensor_body}_site')
+    for kind, sensor_type in (('force', mujoco.mjtSensor.mjSENS_FORCE),
+                              ('torque', mujoco.mjtSensor.mjSENS_TORQUE)):
+        spec.add_sensor(name=f'{sensor_body}_{kind}', type=sensor_type,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
