@@ -24,7 +24,7 @@ from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate import estimate_errors
 from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
-from dualarm_sim.plant import DualArmPlant
+from dualarm_sim.plant import true_load_parameters
 from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS, simulator_settings
 
 SCENARIO = 'estimation'
@@ -67,14 +67,16 @@ LOADS = (
 
 
 def scenario_for(load: Load, trajectory: dict[str, Any], seed: int, duration: float,
-                 publish_period: float) -> dict[str, dict[str, Any]]:
-    """Return estimation.yaml's sections with the load, the leader's path and the seed."""
+                 publish_period: float,
+                 physics: str = 'pinocchio') -> dict[str, dict[str, Any]]:
+    """Return estimation.yaml's sections with the load, the path, the seed and the physics."""
     values = scenario_values(scenario_path(SCENARIO))
     plant = values['plant_simulator']
     defaults = resolve(SIMULATOR_PARAMETERS, {})
     offset = np.asarray(load.com_offset, dtype=float)
     plant.update({
         'duration': float(duration), 'seed': int(seed), 'load_mass': float(load.mass),
+        'physics': physics,
         'load_inertia': np.asarray(load.inertia, dtype=float).ravel().tolist()})
     for role in ('leader', 'follower'):
         xyz = np.asarray(plant.get(f'{role}_grasp_xyz', defaults[f'{role}_grasp_xyz']),
@@ -100,14 +102,17 @@ RUN_FIGURES = ('leader_torque_over_limit_max', 'follower_torque_over_limit_max',
 
 
 def run(load: Load, trajectory: dict[str, Any], seed: int, duration: float = 1.0,
-        publish_period: float = 0.01) -> History:
-    """Run the estimation scenario with ``load`` and the leader parameters ``trajectory``."""
-    values = scenario_for(load, trajectory, seed, duration, publish_period)
+        publish_period: float = 0.01, physics: str = 'pinocchio') -> History:
+    """Run the estimation scenario with ``load`` and the leader parameters ``trajectory``.
+
+    ``physics``: the plant's, ``pinocchio`` or ``mujoco`` (the estimator on MuJoCo's
+    sensors).
+    """
+    values = scenario_for(load, trajectory, seed, duration, publish_period, physics)
     records = []
     summary = run_scenario(values, on_step=lambda record: records.append(record)
                            if record.estimate is not None else None)
-    plant = DualArmPlant(simulator_settings(values['plant_simulator']).plant)
-    truth = plant.true_load_parameters('follower')[:3]
+    truth = true_load_parameters(simulator_settings(values['plant_simulator']).plant)[:3]
     times, rows, condition = [], [], []
     for record in records:
         estimate = record.estimate

@@ -5,7 +5,8 @@ and torque limits (the follower closing the chain by inverse kinematics, either 
 carrying the whole 4 kg bar), its regressor is better conditioned and more informative
 than the faded sines' over the first second (noise alone would leave the bar's estimate
 well inside the targets at 0.5 s), and in the twin (the estimation scenario,
-lockstep, one seed) it identifies the bar within the targets by 1 s.
+lockstep, one seed) it identifies the bar within the targets by 1 s, on pinocchio's plant
+and on MuJoCo's.
 """
 
 import numpy as np
@@ -71,9 +72,11 @@ def test_the_design_is_better_conditioned_than_the_old_excitation(cell, paths):
         assert noise_only[key] < limit / 5, (key, noise_only)
 
 
-def test_the_twin_identifies_the_bar_within_the_targets_by_1_s():
+@pytest.mark.parametrize('physics', ['pinocchio', 'mujoco'])
+def test_the_twin_identifies_the_bar_within_the_targets_by_1_s(physics):
+    """On either plant: on MuJoCo's the sensors are MuJoCo's own force/torque sensors."""
     history = identification.run(BAR, {'trajectory': 'fourier', 'fourier_duration': 10.0},
-                                 seed=0, duration=1.02, publish_period=0.05)
+                                 seed=0, duration=1.02, publish_period=0.05, physics=physics)
     errors = identification.at(history, 1.0)
     for key, limit in identification.TARGETS.items():
         assert errors[key] <= limit, (key, errors)

@@ -58,6 +58,7 @@ def run_command(args: argparse.Namespace) -> int:
         ('scenario', Path(report['scenario']).stem),
         ('strategy', report['strategy']),
         ('clock', report['clock_mode']),
+        ('physics', report['physics'] or 'unknown (the plant never said)'),
         ('simulated time', f"{report['sim_time_s']:.3f} s ({_steps_text(report['record'])})"),
         ('wall time', _wall_text(report)),
         *_realtime_rows(report['realtime']),

@@ -50,6 +50,7 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
         'scenario': str(scenario),
         'strategy': options.strategy,
         'clock_mode': 'realtime' if options.realtime else 'lockstep',
+        'physics': plant.get('physics'),      # the plant's, from its /sim/status
         'namespace': options.namespace,
         'ok': failure is None,
         'failure': failure,

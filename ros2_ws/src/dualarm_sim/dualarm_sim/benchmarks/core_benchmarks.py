@@ -2,7 +2,8 @@
 
 Each figure is the median of repeats (:func:`core_figures` names them):
   plant_steps_per_s   core plant steps per second at a 1 ms step (8 kg load, gravity,
-                      holding torques, sensor noise on): target >= 20,000 (20x real time)
+                      holding torques, sensor noise on): target >= 20,000 (20x real time);
+                      mujoco_plant_steps_per_s the same cell on MuJoCo (docs/physics.md)
   estimator_update_us the recursive estimator's update per sample: one QR of
                       [R; 6 whitened rows], the residual ring, and the solve for L (16
                       unknowns): target <= 50
@@ -33,14 +34,16 @@ import sys
 import tempfile
 import time
 
+from dualarm_sim.physics import make_plant
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 from dualarm_sim.sensors import SensorSpec
 
 
-def bench_plant(steps: int, repeats: int) -> float:
+def bench_plant(steps: int, repeats: int, physics: str = 'pinocchio') -> float:
     """Return the median plant steps per second over ``repeats`` runs of ``steps``."""
     spec = SensorSpec(noise_sigma=(0.5,) * 3 + (0.05,) * 3, cutoff_hz=200.0)
-    plant = DualArmPlant(PlantConfig(dt=1e-3, leader_sensor=spec, follower_sensor=spec))
+    plant = make_plant(PlantConfig(dt=1e-3, leader_sensor=spec, follower_sensor=spec,
+                                   physics=physics))
     rates = []
     for _ in range(repeats):
         plant.reset()
@@ -219,6 +222,7 @@ def core_figures(quick: bool, repeats: int) -> dict:
     steps = 2000 if quick else 10_000
     figures = {'plant_steps_per_s': bench_plant(steps, repeats)}
     figures['plant_real_time_factor_at_1ms'] = figures['plant_steps_per_s'] * 1e-3
+    figures['mujoco_plant_steps_per_s'] = bench_plant(steps, repeats, 'mujoco')
     update, whole = bench_estimator(500 if quick else 2000, repeats)
     figures['estimator_update_us'] = update
     figures['estimator_sample_us'] = whole
