@@ -2,16 +2,21 @@
 """Compare the strategies: every scenario under every strategy in the twin, one table.
 
     python scripts/compare_strategies.py [--scenarios ...] [--strategies ...] [--jobs 2]
+                                         [--physics pinocchio|mujoco]
                                          [--json docs/strategies.json]
                                          [--markdown docs/strategies.md README.md]
                                          [--figures docs/figures]
+                                         [--against docs/strategies.json]
 
 Runs dualarm_sim.comparison (lockstep, each scenario's own duration: the graph's runs to the
 bit; and each again in the twin under the 250 Hz five-process graph's measured timing, the
 realtime columns), prints the table, writes the JSON, rewrites the table between the markers
 ``<!-- strategies: begin`` ... ``<!-- strategies: end -->`` of each markdown file, and
 draws one figure per scenario (eps and the leader's torque ratio over time, the
-strategies overlaid).
+strategies overlaid). With ``--physics mujoco`` the plant is MuJoCo's (docs/physics.md) and
+the markers are ``<!-- strategies on mujoco: begin`` ... ``<!-- strategies on mujoco: end
+-->``; ``--against`` a pinocchio JSON also rewrites the figures that part by more than 10 %
+between ``<!-- physics differences: begin`` ... ``<!-- physics differences: end -->``.
 """
 
 import argparse
@@ -21,17 +26,33 @@ from pathlib import Path
 import sys
 
 from dualarm_control.starter.install_paths import scenario_path
-from dualarm_sim.comparison import SCENARIOS, STRATEGIES, compare, replace_between, table
+from dualarm_sim.comparison import (
+    SCENARIOS,
+    STRATEGIES,
+    Row,
+    compare,
+    difference_table,
+    differences,
+    replace_between,
+    table,
+)
 
-BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'
+
+def markers(physics: str) -> tuple[str, str]:
+    """Return the begin and end markers of ``physics``' table in a markdown file."""
+    name = 'strategies' if physics == 'pinocchio' else f'strategies on {physics}'
+    return f'<!-- {name}: begin', f'<!-- {name}: end -->'
+
+
+DIFFERENCES = ('<!-- physics differences: begin', '<!-- physics differences: end -->')
 
 
 def _one(job):
-    scenario, strategy = job
-    return compare(scenario, strategy, scenario_path(scenario))
+    scenario, strategy, physics = job
+    return compare(scenario, strategy, scenario_path(scenario), physics)
 
 
-def _figure(scenario: str, runs: list, delta: float, path: Path) -> None:
+def _figure(scenario: str, runs: list, delta: float, path: Path, physics: str) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -47,7 +68,7 @@ def _figure(scenario: str, runs: list, delta: float, path: Path) -> None:
     bottom.set_ylabel('leader torque / limit, max')
     bottom.set_xlabel('t [s]')
     top.legend(fontsize=8)
-    top.set_title(f'{scenario}: the strategies in the twin (lockstep)')
+    top.set_title(f'{scenario}: the strategies in the twin (lockstep, {physics} physics)')
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -59,11 +80,14 @@ def main() -> int:
     parser.add_argument('--scenarios', nargs='+', default=list(SCENARIOS))
     parser.add_argument('--strategies', nargs='+', default=list(STRATEGIES))
     parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--physics', choices=('pinocchio', 'mujoco'), default='pinocchio')
+    parser.add_argument('--against', type=Path, default=None,
+                        help="a pinocchio run's JSON: list where this run's figures part")
     parser.add_argument('--json', type=Path, default=None)
     parser.add_argument('--markdown', type=Path, nargs='*', default=[])
     parser.add_argument('--figures', type=Path, default=None)
     args = parser.parse_args()
-    jobs = [(s, st) for s in args.scenarios for st in args.strategies]
+    jobs = [(s, st, args.physics) for s in args.scenarios for st in args.strategies]
     with Pool(args.jobs) as pool:
         results = pool.map(_one, jobs)
     rows = [row for row, _ in results]
@@ -71,8 +95,17 @@ def main() -> int:
     print(text)
     if args.json is not None:
         args.json.write_text(json.dumps([r.as_dict() for r in rows], indent=1) + '\n')
+    begin, end = markers(args.physics)
+    found = None
+    if args.against is not None:
+        found = difference_table(differences(
+            [Row(**row) for row in json.loads(args.against.read_text())], rows))
+        print(found)
     for path in args.markdown:
-        path.write_text(replace_between(path.read_text(), BEGIN, END, text))
+        written = replace_between(path.read_text(), begin, end, text)
+        if found is not None:
+            written = replace_between(written, *DIFFERENCES, found)
+        path.write_text(written)
     if args.figures is not None:
         from dualarm_control.config import load_parameters_file
         args.figures.mkdir(parents=True, exist_ok=True)
@@ -80,7 +113,9 @@ def main() -> int:
             runs = [r for r in results if r[0].scenario == scenario]
             leader = load_parameters_file(scenario_path(scenario), 'leader_position_controller')
             delta = float(leader.get('position_error_bound', 0.004 * 0.0254))
-            _figure(scenario, runs, delta, args.figures / f'strategies_{scenario}.png')
+            suffix = '' if args.physics == 'pinocchio' else f'_{args.physics}'
+            _figure(scenario, runs, delta,
+                    args.figures / f'strategies_{scenario}{suffix}.png', args.physics)
     return 0
 
 

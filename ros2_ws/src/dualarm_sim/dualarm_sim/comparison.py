@@ -9,7 +9,9 @@ real time: the twin under the five-process graph's measured timing at 250 Hz
 (:func:`dualarm_sim.timing.fitted_model`, seed 0), its torque ratio, eps and verdict.
 ``scripts/compare_strategies.py`` writes them to docs/strategies.json, the tables of
 docs/strategies.md and the README, and one figure per scenario with the strategies
-overlaid.
+overlaid. ``physics`` runs the same rows on the MuJoCo plant (docs/physics.md):
+docs/strategies_mujoco.json and its table, and :func:`differences` says where the two
+physics' figures part by more than DIFFERENCE.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from dualarm_sim.timing import fitted_model
 SCENARIOS = ('paper_section4', 'light_load', 'lift_and_carry', 'heavy_gravity', 'ur5_pair',
              'estimation')
 REALTIME_MODEL = 'processes_250hz'   # the realtime columns' timing model
+DIFFERENCE = 0.10     # a figure of MuJoCo's that parts from pinocchio's by more is listed
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,7 @@ class Row:
     realtime_leader_ratio_max: float
     realtime_eps_max_delta: float
     realtime_verdict: str
+    physics: str = 'pinocchio'
 
     def as_dict(self) -> dict[str, Any]:
         """Return the row as JSON-ready data."""
@@ -67,15 +71,26 @@ class Series:
     leader_ratio: np.ndarray
 
 
-def compare(scenario: str, strategy: str, path) -> tuple[Row, Series]:
-    """Run ``scenario`` (its file at ``path``) under ``strategy``; return its row and series."""
+def _values(path, physics: str) -> dict[str, dict[str, Any]]:
+    values = scenario_values(path)
+    values['plant_simulator'] = {**values['plant_simulator'], 'physics': physics}
+    return values
+
+
+def compare(scenario: str, strategy: str, path,
+            physics: str = 'pinocchio') -> tuple[Row, Series]:
+    """Run ``scenario`` (its file at ``path``) under ``strategy``; return its row and series.
+
+    ``physics``: the plant's (``plant_simulator.physics``), over the scenario's.
+    """
     records = []
-    summary = run_scenario(scenario_values(path), strategy=strategy, on_step=records.append)
+    summary = run_scenario(_values(path, physics), strategy=strategy,
+                           on_step=records.append)
     verdict = summary['verdict']
     errors = summary['load_estimate_error'] or {}
     stop = summary['protective_stop']
     model = fitted_model(REALTIME_MODEL)
-    realtime = run_scenario(scenario_values(path), strategy=strategy,
+    realtime = run_scenario(_values(path, physics), strategy=strategy,
                             control_period=model.control_period, timing=model, seed=0)
     row = Row(
         scenario=scenario, strategy=strategy,
@@ -94,7 +109,7 @@ def compare(scenario: str, strategy: str, path) -> tuple[Row, Series]:
         verdict=verdict['verdict'], protective_stop=None if stop is None else stop['reason'],
         realtime_leader_ratio_max=realtime['leader_torque_over_limit_max'],
         realtime_eps_max_delta=realtime['verdict']['eps_max_in_delta'],
-        realtime_verdict=realtime['verdict']['verdict'])
+        realtime_verdict=realtime['verdict']['verdict'], physics=physics)
     series = Series(np.array([r.time for r in records]),
                     np.array([r.position_error for r in records]),
                     np.array([r.leader_ratio for r in records]))
@@ -125,6 +140,55 @@ def table(rows: list[Row]) -> str:
     return '\n'.join(lines) + '\n'
 
 
+COMPARED = (('leader_ratio_max', 'leader torque / limit'), ('eps_max_m', 'eps max'),
+            ('follower_ratio_max', 'follower torque / limit'),
+            ('estimate_mass_rel', 'estimate mass error'),
+            ('estimate_com_mm', 'estimate CoM error'),
+            ('estimate_inertia_rel', 'estimate inertia error'),
+            ('realtime_leader_ratio_max', 'realtime torque / limit'),
+            ('realtime_eps_max_delta', 'realtime eps'))
+# below these the figures are at their noise floor: a relative difference says nothing
+FLOORS = {'estimate_mass_rel': 1e-3, 'estimate_com_mm': 0.5, 'estimate_inertia_rel': 0.01,
+          'eps_max_m': 1e-6}
+
+
+def differences(rows: list[Row], others: list[Row]) -> list[tuple[str, str, str, float,
+                                                                   float]]:
+    """Return (scenario, strategy, figure, pinocchio's, MuJoCo's) where they part.
+
+    Figures of the same scenario and strategy whose relative difference is over DIFFERENCE
+    (each above its noise floor, FLOORS), and a verdict that differs (as 0 / 1).
+    """
+    found = []
+    ours = {(r.scenario, r.strategy): r for r in rows}
+    for other in others:
+        row = ours.get((other.scenario, other.strategy))
+        if row is None:
+            continue
+        for name, label in COMPARED:
+            a, b = getattr(row, name), getattr(other, name)
+            if a is None or b is None:
+                continue
+            floor = FLOORS.get(name, 0.0)
+            if max(abs(a), abs(b)) > floor and abs(b - a) > DIFFERENCE * max(abs(a), floor):
+                found.append((row.scenario, row.strategy, label, a, b))
+        for name in ('verdict', 'realtime_verdict'):
+            if getattr(row, name) != getattr(other, name):
+                found.append((row.scenario, row.strategy, name.replace('_', ' '),
+                              getattr(row, name), getattr(other, name)))
+    return found
+
+
+def difference_table(found: list[tuple]) -> str:
+    """Return the markdown table of :func:`differences`."""
+    lines = ['| scenario | strategy | figure | pinocchio | MuJoCo |', '|---|---|---|---|---|']
+    for scenario, strategy, label, a, b in found:
+        shown = [f'{x:.4g}' if isinstance(x, float) else str(x).replace('_', ' ')
+                 for x in (a, b)]
+        lines.append(f'| {scenario} | {strategy} | {label} | {shown[0]} | {shown[1]} |')
+    return '\n'.join(lines) + '\n'
+
+
 def replace_between(text: str, begin: str, end: str, body: str) -> str:
     """Return ``text`` with what lies between the marker lines ``begin`` and ``end`` replaced.
 
@@ -137,4 +201,5 @@ def replace_between(text: str, begin: str, end: str, body: str) -> str:
     return head + body + text[stop:]
 
 
-__all__ = ['SCENARIOS', 'STRATEGIES', 'Row', 'Series', 'compare', 'replace_between', 'table']
+__all__ = ['DIFFERENCE', 'SCENARIOS', 'STRATEGIES', 'Row', 'Series', 'compare', 'difference_table',
+           'differences', 'replace_between', 'table']

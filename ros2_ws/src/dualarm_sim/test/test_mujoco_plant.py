@@ -37,6 +37,21 @@ def _ur5_config() -> tuple[PlantConfig, np.ndarray]:
             np.asarray(settings.leader_initial_q))
 
 
+def _held_on_both(config: PlantConfig, steps: int):
+    """Step both plants ``steps`` times with pinocchio's holding torques.
+
+    Return the MuJoCo plant and both plants' last states (pinocchio's first).
+    """
+    ours, theirs = DualArmPlant(config), MujocoPlant(config)
+    ours.reset()
+    theirs.reset()
+    hold = ours.holding_torques()
+    for _ in range(steps):
+        a = ours.step(hold['leader'], hold['follower'])
+        b = theirs.step(hold['leader'], hold['follower'])
+    return theirs, a, b
+
+
 def _mujoco_state(plant: MujocoPlant, q: np.ndarray, v: np.ndarray) -> None:
     """Put pinocchio's (q, v) of the chain into MuJoCo's data."""
     data, cell = plant.data, plant.cell
@@ -159,14 +174,7 @@ def test_sensor_frames_and_signs_are_the_hardware_contract():
     frame, force and moment: the wrench the load exerts on the arm (the negative of what
     MuJoCo's sensors report); bias adds on and noise stays the scenario's."""
     bias = (1.0, -2.0, 3.0, 0.1, -0.2, 0.3)
-    config = PlantConfig(leader_sensor=SensorSpec(bias=bias))
-    ours, theirs = DualArmPlant(config), MujocoPlant(config)
-    ours.reset()
-    theirs.reset()
-    hold = ours.holding_torques()
-    for _ in range(200):
-        a = ours.step(hold['leader'], hold['follower'])
-        b = theirs.step(hold['leader'], hold['follower'])
+    theirs, a, b = _held_on_both(PlantConfig(leader_sensor=SensorSpec(bias=bias)), 200)
     for role in ROLES:
         assert_allclose(b.arms[role].true_wrench, a.arms[role].true_wrench, atol=1e-4)
     assert_allclose(b.arms['leader'].true_wrench[:3], [0.0, 0.0, -39.24], atol=1e-4)
@@ -197,14 +205,7 @@ def test_the_fixture_and_the_push_act_on_the_load_as_on_pinocchio_s(acting):
     """With the load on its fixture (lift-off over 0.5 s: the holding torques and the fixture
     throw it up) or a 40 N push, the same torques give both plants the same load motion
     within 10 (1 - d) of it, as the open-loop test, and the same wrist wrenches."""
-    config = PlantConfig(**acting)
-    ours, theirs = DualArmPlant(config), MujocoPlant(config)
-    ours.reset()
-    theirs.reset()
-    hold = ours.holding_torques()
-    for _ in range(200):
-        a = ours.step(hold['leader'], hold['follower'])
-        b = theirs.step(hold['leader'], hold['follower'])
+    _, a, b = _held_on_both(PlantConfig(**acting), 200)
     motion = np.abs(a.load_twist).max()
     assert motion > 0.04
     assert np.abs(b.load_twist - a.load_twist).max() < 10 * (1 - WELD_SOLIMP[0]) * motion
