@@ -66,6 +66,11 @@ def to_nanoseconds(seconds: float) -> int:
     return int(round(seconds * NANOSECONDS))
 
 
+def stamp_nanoseconds(sec: int, nanosec: int) -> int:
+    """Return a stamp's seconds and nanoseconds (builtin_interfaces/Time) as nanoseconds."""
+    return sec * NANOSECONDS + nanosec
+
+
 def substeps(control_period: float, dt: float) -> int:
     """Return the physics steps of ``dt`` in one ``control_period``; ValueError if not whole."""
     count = round(control_period / dt)

@@ -157,7 +157,7 @@ class _Cell:
                                 'follower_'),
             supervisor_settings(supervisor_values))
         self.stream = EstimationStream(estimator_from_parameters(estimator_values),
-                                       int(round(estimator_values['publish_period'] * 1e9)))
+                                       to_nanoseconds(estimator_values['publish_period']))
         self.bound = float(leader_values['position_error_bound'])     # delta [m]
         self.trajectory = trajectory_from_parameters(leader_values)
         self.start = float(leader_values['trajectory_start'])

@@ -36,7 +36,7 @@ import time
 import numpy as np
 
 from dualarm_control.config import ConfigError
-from dualarm_control.exchange import NANOSECONDS, CommandChoice, LockstepGate
+from dualarm_control.exchange import CommandChoice, LockstepGate, to_nanoseconds
 from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.physics import make_plant
 from dualarm_sim.plant import ARM_ROLES
@@ -100,7 +100,7 @@ class PlantStepping:
                               f'inverse kinematics residual {self.residual:.3g} (> 1e-6); '
                               'check the bases, the grasps or follower_initial_q_guess')
         self._clock = clock
-        self._dt_ns = int(round(params.plant.dt * NANOSECONDS))
+        self._dt_ns = to_nanoseconds(params.plant.dt)
         self._substeps = params.substeps
         # the state at t = duration (in control periods): the plant stops stepping there
         self._last_step = (round(params.duration / params.control_period)

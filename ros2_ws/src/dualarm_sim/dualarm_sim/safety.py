@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import ParameterSpec
+from dualarm_control.exchange import to_nanoseconds
 
 Vector = NDArray[np.float64]
 
@@ -88,7 +89,7 @@ class References:
 
     def __init__(self, keep: int = 8, max_age: float = 0.1) -> None:
         """Keep the newest ``keep`` references."""
-        self.keep, self.max_age_ns = keep, int(round(max_age * 1e9))
+        self.keep, self.max_age_ns = keep, to_nanoseconds(max_age)
         self._references: dict[int, tuple[Vector, Vector]] = {}
 
     def add(self, stamp: int, q: Vector, qd: Vector) -> None:

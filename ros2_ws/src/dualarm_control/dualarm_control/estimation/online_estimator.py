@@ -48,6 +48,7 @@ from dualarm_control.estimation.uncertainty import (
     DriftCheck,
     serial_correlation_factor,
 )
+from dualarm_control.exchange import to_nanoseconds
 from dualarm_control.lean_linalg import cholesky, inv, solve
 
 Vector = NDArray[np.float64]
@@ -93,7 +94,7 @@ class LoadEstimator:
         self._ranges = tuple(float(v) for v in settings.leader_sensor_range
                              + settings.follower_sensor_range)
         self._gating = bool(np.isfinite(settings.outlier_gate))
-        self._dt_ns = int(round(settings.dt * 1e9))
+        self._dt_ns = to_nanoseconds(settings.dt)
         self._start_ns = settings.start_time * 1e9
         self._measured_index = settings.filter_half_window + self._rows.delay_samples
         self._kinematic_length = 2 * settings.filter_half_window + 1

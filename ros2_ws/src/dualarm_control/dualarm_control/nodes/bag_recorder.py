@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-import struct
 import time
 
 from rclpy.node import Node
@@ -59,6 +58,7 @@ from dualarm_control.bag import (
     qos_yaml,
 )
 from dualarm_control.config import ParameterSpec
+from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
@@ -163,8 +163,7 @@ class BagRecorder(Node):
         received = time.time_ns()
         published = None
         if self._stamped[topic] and len(data) >= 12:
-            sec, nanosec = struct.unpack_from('<iI', data, 4)     # after the CDR header
-            published = sec * 1_000_000_000 + nanosec
+            published = cdr_stamp(data)
             self._newest[topic] = max(published, self._newest.get(topic, published))
         self._writer.write(topic, data, received, published)
 

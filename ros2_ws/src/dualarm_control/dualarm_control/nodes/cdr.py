@@ -23,6 +23,8 @@ import sys
 
 import numpy as np
 
+from dualarm_control.exchange import stamp_nanoseconds
+
 _CDR_LE = b'\x00\x01\x00\x00'     # encapsulation: plain CDR, little endian, no options
 _NAMES_KEPT = 64      # string sequences an encoder remembers per field (names repeat)
 _NAMES_RECENT = 4     # and a decoder: one type serves the topics of both arms in a node
@@ -37,6 +39,7 @@ _BASIC = {
     'int64': ('q', 8, 'q', np.int64), 'uint64': ('Q', 8, 'Q', np.uint64),
 }
 _U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')     # builtin_interfaces/Time: sec, nanosec
 _ZEROS = tuple(bytes(n) for n in range(8))
 
 
@@ -415,3 +418,12 @@ def deserialize(data: bytes, msg_type: type):
 
         return deserialize_message(data, msg_type)
     return codec.decode(data)
+
+
+def cdr_stamp(data: bytes) -> int:
+    """Return a serialized stamped message's header stamp [ns].
+
+    The stamp is its first field, after the 4-byte CDR encapsulation; little-endian, as
+    every writer of the cell's graph sends.
+    """
+    return stamp_nanoseconds(*_STAMP.unpack_from(data, 4))

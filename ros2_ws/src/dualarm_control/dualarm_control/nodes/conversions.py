@@ -17,10 +17,10 @@ from std_msgs.msg import Header
 
 from dualarm_control.distribution.spatial import in_frame
 from dualarm_control.estimation.uncertainty import standard_deviations
+from dualarm_control.exchange import NANOSECONDS, stamp_nanoseconds
 from dualarm_msgs.msg import LoadEstimate
 
 Vector = NDArray[np.float64]
-NANOSECONDS = 1_000_000_000
 # No joint value, wrench component or tracking figure of this cell comes near this in SI
 # units (rad, rad/s, N m, N, m); a larger one is a corrupt message, not a measurement.
 MAX_MAGNITUDE = 1e6
@@ -43,7 +43,7 @@ class MessageError(ValueError):
 
 def stamp_to_nanoseconds(stamp: Time) -> int:
     """Return a header stamp as integer nanoseconds (exact, for lockstep comparisons)."""
-    return stamp.sec * NANOSECONDS + stamp.nanosec
+    return stamp_nanoseconds(stamp.sec, stamp.nanosec)
 
 
 # --- building the loop's messages -----------------------------------------------------

@@ -36,7 +36,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import arm_from_parameters, resolve
-from dualarm_control.exchange import PreviousStepInput, StepPeriod
+from dualarm_control.exchange import PreviousStepInput, StepPeriod, to_nanoseconds
 from dualarm_control.force_control import (
     FOLLOWER_PARAMETERS,
     FollowerController,
@@ -70,7 +70,7 @@ class FollowerForceController(Node):
         self._states: dict[int, tuple[np.ndarray, np.ndarray, object]] = {}
         self._wrenches: dict[int, np.ndarray] = {}
         self._desired: WrenchStamped | None = None
-        self._step_ns = int(round(period * conversions.NANOSECONDS))
+        self._step_ns = to_nanoseconds(period)
         # state k uses the compensating wrench of step k-1, as the design's lockstep says
         lockstep = values['clock_mode'] == 'lockstep'
         self._compensations = PreviousStepInput(

@@ -28,7 +28,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from dualarm_control.config import ConfigError, arm_from_parameters, resolve
-from dualarm_control.exchange import PreviousStepInput
+from dualarm_control.exchange import PreviousStepInput, to_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
 from dualarm_control.nodes.parameters import declare_all
@@ -70,7 +70,7 @@ class LeaderPositionController(Node):
         self._state_sub = self.create_subscription(JointState, 'leader/joint_states',
                                                    self.joint_state_callback, inputs)
         self._feedforward = PreviousStepInput(
-            int(round(float(values['control_period']) * conversions.NANOSECONDS)),
+            to_nanoseconds(float(values['control_period'])),
             float(values['feedforward_timeout']),
             lockstep and bool(values['wait_for_feedforward']),
             self.resolve_topic_name('leader/feedforward_wrench'), log_function(self.get_logger()))

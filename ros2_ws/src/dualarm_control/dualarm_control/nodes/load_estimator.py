@@ -27,6 +27,7 @@ from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.estimation.online_estimator import estimator_from_parameters
+from dualarm_control.exchange import to_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
@@ -73,7 +74,7 @@ class LoadEstimatorNode(Node):
         self._estimator = estimator_from_parameters(values)
         self._frame = self._estimator.follower.sensor_frame
         self._stream = EstimationStream(self._estimator,
-                                        int(round(values['publish_period'] * 1e9)))
+                                        to_nanoseconds(values['publish_period']))
         self.health = NodeHealth(self)
         self.health.watch_together([topic for _, topic in INPUTS.values()],
                                    float(values['input_timeout']),

@@ -16,6 +16,7 @@ from dualarm_control.bag import read_messages, run_namespace
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.estimation.online_estimator import estimator_from_parameters
+from dualarm_control.exchange import stamp_nanoseconds, to_nanoseconds
 
 TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
@@ -32,7 +33,7 @@ def replay(bag: Path, values: dict):
     from dualarm_msgs.msg import LoadEstimate
 
     estimator = estimator_from_parameters(values)
-    stream = EstimationStream(estimator, int(round(values['publish_period'] * 1e9)))
+    stream = EstimationStream(estimator, to_nanoseconds(values['publish_period']))
     types = {'leader_state': JointState, 'follower_state': JointState,
              'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
     estimates, live, rejected, inputs = [], [], 0, []
@@ -85,7 +86,7 @@ def summary(estimate, frame: str) -> dict:
 
 def live_comparison(estimates: list, last) -> dict:
     """Return the live node's ``last`` /load_estimate beside the offline one at its stamp."""
-    stamp = last.header.stamp.sec * 1_000_000_000 + last.header.stamp.nanosec
+    stamp = stamp_nanoseconds(last.header.stamp.sec, last.header.stamp.nanosec)
     same = [e for e in estimates if e.stamp_ns == stamp and e.samples == last.sample_count]
     live = {'stamp_ns': stamp, 'mass_kg': last.mass, 'samples': last.sample_count,
             'offline_at_same_stamp': bool(same)}

@@ -6,26 +6,18 @@ import contextlib
 import gc
 import json
 import math
-import struct
 import time
 
+from dualarm_control.exchange import stamp_nanoseconds
+from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.starter.processes import Interruption
 
 CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
 DRAIN_BUDGET = 2e-2    # [s] composed: intra-process deliveries between two looks at DDS
 
-_CDR_STAMP = struct.Struct('<iI')    # builtin_interfaces/Time in little-endian CDR
-
-
-def cdr_stamp(data: bytes) -> int:
-    """Return a serialized message's header stamp [ns] (its first field, after the CDR one)."""
-    sec, nanosec = _CDR_STAMP.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
-
-
 def message_stamp(msg) -> int:
     """Return a message's header stamp [ns]."""
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    return stamp_nanoseconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
 
 
 class Monitor:

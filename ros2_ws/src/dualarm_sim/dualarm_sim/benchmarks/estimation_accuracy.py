@@ -18,6 +18,7 @@ from dualarm_control.estimation.estimate import Sample, estimate_errors
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimator_settings import EstimatorSettings
 from dualarm_control.estimation.online_estimator import LoadEstimator
+from dualarm_control.exchange import to_nanoseconds
 from dualarm_control.trajectory import (
     EXCITATION_AMPLITUDES,
     EXCITATION_FREQUENCIES,
@@ -73,7 +74,7 @@ def accuracy_figures(mass_kg: float, duration: float, seed: int, spike_fraction:
         readings = leader.wrench.copy(), follower.wrench.copy()
         if state.step >= 100 and spikes.random() < spike_fraction:
             readings[spikes.integers(2)][spikes.integers(3)] += spikes.choice([-SPIKE, SPIKE])
-        sample = Sample(int(round(state.time * 1e9)), leader.q, leader.qd, follower.q,
+        sample = Sample(to_nanoseconds(state.time), leader.q, leader.qd, follower.q,
                         follower.qd, *readings)
         start, cpu_start = time.perf_counter(), time.thread_time()
         if estimator.add(sample):

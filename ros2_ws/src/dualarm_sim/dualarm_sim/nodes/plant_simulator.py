@@ -26,6 +26,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from dualarm_control.exchange import stamp_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
@@ -157,7 +158,7 @@ class PlantSimulator(Node):
         """Note when the leader's tracking or the supervisor's wrench of a step came (raw)."""
         if len(data) >= 12:
             sec, nanosec = _CDR_STAMP.unpack_from(data, 4)     # the header's, first field
-            self._stepping.note(name, sec * conversions.NANOSECONDS + nanosec)
+            self._stepping.note(name, stamp_nanoseconds(sec, nanosec))
 
     def _contested(self, topic: str, publishers: list[str]) -> None:
         """More than one node commands an arm (or gives its reference): stop both arms."""
