@@ -32,6 +32,14 @@ STARTER_PARAMETERS = {'duration': '--duration', 'control_period': '--rate',
 
 # nodes of a real cell that the starter does not run (it runs the simulator instead): their
 # sections are checked in a parameters file, not set by -p, not in a run's parameters
+# the cell's nodes as (package, executable), in the order the starter starts them
+CELL_NODES = (
+    ('dualarm_control', 'leader_position_controller'),
+    ('dualarm_control', 'follower_force_controller'),
+    ('dualarm_control', 'compensation_supervisor'),
+    ('dualarm_control', 'load_estimator'),
+    ('dualarm_sim', 'plant_simulator'),
+)
 REAL_CELL_NODES = ('ros2_control_adapter',)
 
 

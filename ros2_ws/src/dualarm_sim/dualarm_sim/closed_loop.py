@@ -39,6 +39,7 @@ from dualarm_control.exchange import (
 )
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
+from dualarm_control.scenario_check import CELL_NODES
 from dualarm_control.supervisor import (
     Supervisor,
     TrackingInput,
@@ -93,8 +94,7 @@ def run_closed_loop(config: PlantConfig, trajectory, duration: float,
 
 # --- the whole graph in one loop: every node's core object, built from a scenario -------
 
-NODES = ('plant_simulator', 'leader_position_controller', 'follower_force_controller',
-         'compensation_supervisor', 'load_estimator')
+NODES = tuple(node for _, node in CELL_NODES)
 ROLES = ('leader', 'follower')
 
 

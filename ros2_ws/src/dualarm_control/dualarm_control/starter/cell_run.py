@@ -32,6 +32,7 @@ import time
 
 from dualarm_control.exchange import to_nanoseconds
 from dualarm_control.nodes import scheduling
+from dualarm_control.scenario_check import CELL_NODES
 from dualarm_control.starter import composed
 from dualarm_control.starter.dds_environment import (
     DomainLock,
@@ -40,7 +41,6 @@ from dualarm_control.starter.dds_environment import (
 )
 from dualarm_control.starter.monitor import Monitor, recording_target
 from dualarm_control.starter.node_arguments import (
-    NODES,
     RunFiles,
     composed_arguments,
     live_view_command,
@@ -265,7 +265,7 @@ def _start(graph: _Graph, options: RunOptions, files: RunFiles,
             graph.processes.append(('live_view', launch(
                 live_view_command(options), env, options.report / 'live_view.log',
                 scheduling.preexec('live_view'))))
-    for package, node in NODES if not options.composed else ():
+    for package, node in CELL_NODES if not options.composed else ():
         args = node_command(options, files, overrides, package, node)
         with interruption.deferred():
             graph.processes.append((node, launch(
@@ -308,7 +308,7 @@ def _wait_for_every_node(graph: _Graph, options: RunOptions, domain_id: int) -> 
 
 
 def _cell_nodes() -> set[str]:
-    return {node for _, node in NODES}
+    return {node for _, node in CELL_NODES}
 
 
 def _scheduling(graph: _Graph) -> dict[str, str]:

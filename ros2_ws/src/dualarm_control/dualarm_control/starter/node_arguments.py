@@ -7,16 +7,10 @@ from dataclasses import dataclass
 import json
 from pathlib import Path
 
+from dualarm_control.scenario_check import CELL_NODES
 from dualarm_control.starter.install_paths import executable, share
 from dualarm_control.starter.run_options import RunOptions
 
-NODES = (  # (package, executable): the order they start in
-    ('dualarm_control', 'leader_position_controller'),
-    ('dualarm_control', 'follower_force_controller'),
-    ('dualarm_control', 'compensation_supervisor'),
-    ('dualarm_control', 'load_estimator'),
-    ('dualarm_sim', 'plant_simulator'),
-)
 # parameters by node that make a controller wait for another node's output of the previous
 # step: lockstep only (in realtime nobody waits, the plant takes what has come)
 # The wall-clock timeouts are fault detectors; in lockstep a loaded machine can stall a
@@ -82,7 +76,7 @@ def starter_overrides(options: RunOptions, duration: float,
         'dualarm_sim/plant_simulator': ['autostart:=false', f'duration:={duration}',
                                         f'clock_mode:={clock_mode}'],
     }
-    for package, node in NODES:             # every node runs at the run's one period
+    for package, node in CELL_NODES:        # every node runs at the run's one period
         overrides.setdefault(f'{package}/{node}', []).append(f'control_period:={period!r}')
     for node, values in (REALTIME_SETTINGS if options.realtime else LOCKSTEP_WAITS).items():
         overrides.setdefault(node, []).extend(values)
@@ -103,7 +97,7 @@ def describe_run(options: RunOptions, scenario: Path,
     from dualarm_control.scenario_check import assignment_values, resolved_parameters
 
     files = {node: ([share('dualarm_sim', 'config', 'plant_simulator.yaml')]
-                    if node == 'plant_simulator' else []) + [scenario] for _, node in NODES}
+                    if node == 'plant_simulator' else []) + [scenario] for _, node in CELL_NODES}
     starter = {key.split('/')[-1]: assignment_values(values) for key, values in
                overrides.items()}
     for node, values in options.extra.items():
