@@ -32,6 +32,7 @@ import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel, load_arm
 from dualarm_control.estimation.regressor import parameter_vector
+from dualarm_sim.model_error import ArmModelError, apply_model_error
 from dualarm_sim.plant_state import ARM_ROLES, PlantState, StateFields
 from dualarm_sim.sensors import SensorBank, SensorSpec
 
@@ -158,6 +159,13 @@ class DualArmPlant:
             'follower': load_arm(config.follower_arm, 'follower_',
                                  base_placement=config.follower_base, gravity=config.gravity),
         }
+        # the links as they are, not as the URDF says: leader then follower, from one seed
+        self.model_error: dict[str, ArmModelError] = {}
+        if config.model_error > 0:
+            rng = np.random.default_rng(config.model_error_seed)
+            for role in ('leader', 'follower'):
+                self.model_error[role] = apply_model_error(self.arms[role],
+                                                           config.model_error, rng)
         for role, limits in (('leader', config.leader_torque_limits),
                              ('follower', config.follower_torque_limits)):
             if limits is not None:
