@@ -17,10 +17,12 @@ in world axes about the world origin [N, N m]. The strategies:
   ``feedforward_filter``, the follower is asked for ``feedforward_share`` of it and the
   leader feeds forward the rest, so that its position loop only sees what changed. A
   wrench scaled is the same at every point: each arm takes its share of F0's force and
-  of its moment about any point. An internal wrench (w1 = -w2) cancels in F0; fed forward
-  from the leader's own reading instead, it was held by both arms and grew until both were
-  at their limits (in the twin). F0 holds the load's inertial reaction to the arms' own
-  pushes: unfiltered, the loop through it diverged on the paper's panel (no gravity).
+  of its moment about any point. F0 is fed forward, not one wrist's reading, because an
+  internal wrench (w1 = -w2) cancels in it: fed from one wrist, an internal wrench is held
+  by both arms against each other and grows to their limits. The low-pass is part of the
+  law, not a smoothing: F0 holds the load's inertial reaction to the arms' own pushes, so
+  the loop through it closes on itself, and unfiltered it diverges (the paper's panel, no
+  gravity).
 
 The reference's acceleration is a backward difference of its velocity (the reference is
 smooth; it belongs half a step back, which is the period's resolution anyway). What

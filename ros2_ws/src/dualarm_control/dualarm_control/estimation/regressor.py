@@ -91,10 +91,10 @@ def regressor_entries(linear_acceleration: list[float], angular_velocity: list[f
                       angular_acceleration: list[float], gravity: list[float]) -> list[float]:
     """Return :func:`regressor`'s entries at REGRESSOR_NONZEROS, from 3-lists of floats.
 
-    Written out entry by entry, as floats ([w x][w x] = w w^T - |w|^2 E, and [w x] L(w)
-    with L(w) = [[x, y, z, 0, 0, 0], [0, x, 0, y, z, 0], [0, 0, x, 0, y, z]], I w = L(w) I'):
-    a few dozen float operations instead of the matrix products, which test_estimation
-    keeps as the reference.
+    Eqs. 14 and 17 written out entry by entry, as floats ([w x][w x] = w w^T - |w|^2 E, and
+    [w x] L(w) with L(w) = [[x, y, z, 0, 0, 0], [0, x, 0, y, z, 0], [0, 0, x, 0, y, z]],
+    I w = L(w) I'): a few dozen float operations per sample. They equal the matrix products
+    of those equations, which test_estimation keeps as the reference.
     """
     gx, gy, gz = gravity
     ax, ay, az = linear_acceleration

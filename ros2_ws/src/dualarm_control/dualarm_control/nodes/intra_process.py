@@ -1,10 +1,11 @@
 """Intra-process delivery for a composed cell: messages between its nodes without DDS.
 
-rclpy, unlike rclcpp, has no intra-process communication. A message published to a
+rclpy, unlike rclcpp, has no intra-process communication: a message published to a
 subscription of the same process is converted to C, serialized, passed through Fast DDS,
-taken, deserialized and converted back to Python; and an executor's ``spin_once`` runs
-one callback for about 45 us of its own. In a composed lockstep cell (every node in one
-process, ``run_cell.py --composed``) that was most of a step's time.
+taken, deserialized and converted back to Python, and each one costs a turn of the
+executor. In a composed cell (every node in one process, ``run_cell.py --composed``) that
+is most of a step's cost; what the bus buys is measured by
+``scripts/bench_infrastructure.py`` (docs/performance.md; off: DUALARM_INTRA_PROCESS=off).
 
 :class:`IntraProcessBus` takes over the topics that have a publisher and a subscription
 among the given nodes, as rclcpp's intra-process manager does:
@@ -19,15 +20,14 @@ among the given nodes, as rclcpp's intra-process manager does:
 - each subscription keeps at most its QoS depth of messages not yet delivered (KEEP_LAST:
   the oldest is dropped, as DDS would);
 - a subscription or publisher one of these nodes creates later (a recorder subscribes to
-  each topic it discovers) is taken over as it is created, on the same terms: over DDS, an
-  in-process recorder got one message per spin of the executor and, behind by more than its
-  depth after ~1000 steps, lost the oldest (measured: 190 of the first 200 steps of a 1.2 s
-  composed run missing from the bag);
+  each topic it discovers) is taken over as it is created, on the same terms, so that an
+  in-process recorder gets every message (over DDS it would get one per turn of the
+  executor, fall behind by more than its depth and lose the oldest);
 - the publisher still publishes to DDS when a subscription outside these nodes matches it
   (a recorder or a viewer in another process, or in a node not given here); its
   ``get_subscription_count()`` counts both. The DDS count is asked at most every
-  MATCH_CHECK_PERIOD (it cost ~3 us a publish, some 15 a step): a reader that appears is
-  served within that (volatile: it could not have the earlier messages anyway);
+  MATCH_CHECK_PERIOD (asking is a call into DDS, too dear for every publish): a reader that
+  appears is served within that (volatile: it could not have the earlier messages anyway);
 - only topics whose every endpoint here is volatile are taken over: a latched topic stays
   on DDS, so that a late subscriber still gets its last message;
 - the subscriptions taken over no longer listen to DDS: a publisher outside the process on

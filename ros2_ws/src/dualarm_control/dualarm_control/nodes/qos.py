@@ -3,11 +3,10 @@
 - LOOP_QOS: state, command and wrench topics of the control loop, as published, and as
   taken in lockstep. Reliable: in lockstep a lost message stalls a step until it is
   resent. Depth 1000: a reliable KEEP_LAST writer can repair only what is still in its
-  history, and drops its oldest sample even if a reader has not acknowledged it, so a
-  reader that falls behind (the recorder flushing a chunk, a monitor or a test's listener
-  on a loaded machine) lost samples: 24 of 1494 in a 1.5 s run with depth 10, and with
-  depth 100 a test listener still lost /leader/tracking samples on a machine loaded 14
-  deep. 1000 steps cost about 1 MB more per node.
+  history, and drops its oldest sample even if a reader has not acknowledged it, so the
+  depth is how many steps a reader may fall behind (the recorder flushing a chunk, a
+  monitor or a test's listener on a loaded machine) and still get every sample. Depths of
+  10 and 100 are too few on a loaded machine; 1000 costs about 1 MB a node.
 - :func:`loop_input_qos` ``realtime``: what a node of a realtime loop takes its inputs
   with: best effort, the newest ``depth`` messages only (the exchange protocol's
   "newest state answered, older ones dropped"; a reliable reader would hold a newer

@@ -2,8 +2,8 @@
 
 Every process of the cell (each node's executable, and the starter with its monitor and,
 ``--composed``, every node) spins on :func:`make_executor`: rclpy's EventsExecutor, which
-dispatches from C++ without rebuilding a wait set per callback (the SingleThreadedExecutor
-spent about half of each step's CPU doing that), or the SingleThreadedExecutor when
+dispatches from C++ without rebuilding a wait set per callback (which costs the
+SingleThreadedExecutor about half of a step's CPU), or the SingleThreadedExecutor when
 ``DUALARM_EXECUTOR=single`` is set (for comparison; see scripts/bench.py). The
 EventsExecutor's own ``spin()`` busy-loops at 100 % CPU and does not return on SIGINT,
 SIGTERM or ``rclpy.shutdown()`` in this rclpy; :func:`spin` therefore calls ``spin_once``
@@ -11,8 +11,8 @@ with a timeout while the context is up, which stops within SPIN_TIMEOUT of any o
 
 Before it spins, every process moves what it built at start (modules, pinocchio models,
 parameters: some 10^5 objects) out of reach of Python's cyclic garbage collector
-(:func:`freeze_heap`). A full collection traversed all of them again: measured in a
-composed --realtime run, 4 of 20-70 ms in 2 s, each one 20-70 steps of 1 ms missed.
+(:func:`freeze_heap`). A full collection would traverse all of them again, for tens of
+milliseconds each time: tens of 1 ms steps missed in a composed --realtime run.
 """
 
 from __future__ import annotations

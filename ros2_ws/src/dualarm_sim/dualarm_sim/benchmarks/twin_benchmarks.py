@@ -4,8 +4,8 @@
 strategy and duration), the process CPU time one 4 ms control step of every node's law
 takes in the twin (closed_loop.run_scenario in lockstep: the laws with no ROS), over the
 whole run but its first 20 steps, the median of repeats. Each checkout measures it with its
-own code in a fresh process, the checkouts taking turns, so that a baseline's figure (e.g.
-``bench.py --baseline dd6c953``) comes from the same minutes of the machine.
+own code in a fresh process, the checkouts taking turns, so that a baseline's figure
+(``bench.py --baseline REF``) comes from the same minutes of the machine.
 """
 
 import json
