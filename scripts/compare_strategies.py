@@ -107,11 +107,11 @@ def main() -> int:
             written = replace_between(written, *DIFFERENCES, found)
         path.write_text(written)
     if args.figures is not None:
-        from dualarm_control.config import load_parameters_file
+        from dualarm_control.scenario_check import node_section
         args.figures.mkdir(parents=True, exist_ok=True)
         for scenario in args.scenarios:
             runs = [r for r in results if r[0].scenario == scenario]
-            leader = load_parameters_file(scenario_path(scenario), 'leader_position_controller')
+            leader = node_section(scenario_path(scenario), 'leader_position_controller')
             delta = float(leader.get('position_error_bound', 0.004 * 0.0254))
             suffix = '' if args.physics == 'pinocchio' else f'_{args.physics}'
             _figure(scenario, runs, delta,

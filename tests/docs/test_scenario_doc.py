@@ -23,6 +23,7 @@ def test_the_key_tables_are_generated_from_the_specs():
 
 
 def test_every_key_of_every_scenario_is_declared_by_its_node():
+    """A node's section holds its own keys; the cell's ``/**`` section keys some node takes."""
     declared = {node: {spec.name for spec in specs} for node, specs in scenario_keys.NODES}
     scenarios = sorted((ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios')
                        .glob('*.yaml'))
@@ -30,6 +31,11 @@ def test_every_key_of_every_scenario_is_declared_by_its_node():
     for path in scenarios:
         content = yaml.safe_load(path.read_text())
         for key, section in content.items():
+            if key == '/**':                  # the cell's section: every node takes it
+                every = set().union(*declared.values())
+                unknown = set(section['ros__parameters']) - every
+                assert not unknown, f'{path.name}: no node declares {sorted(unknown)}'
+                continue
             assert key.startswith('/**/'), f'{path.name}: {key!r} reaches the root only'
             node = key.removeprefix('/**/')
             assert node in declared, f'{path.name}: unknown node {node!r}'

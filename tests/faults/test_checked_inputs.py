@@ -12,8 +12,12 @@ import sys
 
 import pytest
 
-from dualarm_control.config import load_parameters_file
-from dualarm_control.scenario_check import ScenarioError, parse_assignment, scenario_sections
+from dualarm_control.scenario_check import (
+    ScenarioError,
+    node_section,
+    parse_assignment,
+    scenario_sections,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
@@ -84,7 +88,7 @@ def test_a_parameter_set_with_p_reaches_its_node(tmp_path):
 
 
 def test_the_scenario_s_own_strategy_runs_unless_one_is_asked_for(tmp_path):
-    assert load_parameters_file(SCENARIOS / 'lift_and_carry.yaml',
+    assert node_section(SCENARIOS / 'lift_and_carry.yaml',
                                 'compensation_supervisor')['strategy'] == 'load_estimation'
     result = run_cell('--scenario', 'lift_and_carry', '--duration', '0.1', '--no-record',
                       '--composed', '--report', tmp_path)
@@ -112,7 +116,7 @@ def test_every_shipped_parameters_file_passes_and_floats_read_as_ros_reads_them(
         assert scenario_sections(path), path
     path = scenario(tmp_path, 'plant_simulator:\n  ros__parameters:\n    dt: 1e-3\n')
     assert scenario_sections(path)['plant_simulator']['dt'] == 0.001
-    assert load_parameters_file(path, 'plant_simulator')['dt'] == 0.001
+    assert node_section(path, 'plant_simulator')['dt'] == 0.001
     assert parse_assignment('load_estimator.wrench_delay:=2e-3')[2] == 0.002
     with pytest.raises(ScenarioError, match='expected only ros__parameters'):
         scenario_sections(scenario(tmp_path, 'plant_simulator:\n  load_mass: 3.0\n'))
@@ -128,3 +132,45 @@ def test_the_bag_scripts_check_their_parameters_files_the_same_way(tmp_path, scr
                             timeout=120)
     assert result.returncode == 2
     assert "unknown parameter 'wrench_delai'; did you mean wrench_delay?" in result.stderr
+
+
+def test_the_cell_section_reaches_every_node_that_declares_its_keys(tmp_path):
+    """``/**``: gravity to the plant, both controllers, the supervisor and the estimator;
+    leader_torque_limits to the plant and the supervisor; no one else gets either."""
+    path = scenario(tmp_path, '/**/plant_simulator:\n  ros__parameters:\n    load_mass: 3.0\n'
+                    '/**:\n  ros__parameters:\n    gravity: [0.0, 0.0, -1.0]\n'
+                    '    leader_torque_limits: [1.0, 1.0, 1.0, 1.0, 1.0, 2.0]\n')
+    sections = scenario_sections(path)
+    takers = {node for node, values in sections.items() if 'gravity' in values}
+    assert takers == {'plant_simulator', 'leader_position_controller',
+                      'follower_force_controller', 'compensation_supervisor',
+                      'load_estimator'}
+    assert {node for node, values in sections.items()
+            if 'leader_torque_limits' in values} == {'plant_simulator',
+                                                     'compensation_supervisor'}
+    assert sections['plant_simulator']['load_mass'] == 3.0
+    assert node_section(path, 'load_estimator') == {'gravity': [0.0, 0.0, -1.0]}
+
+
+@pytest.mark.parametrize(('text', 'expected'), [
+    ('/**:\n  ros__parameters:\n    gravty: [0.0, 0.0, 0.0]\n',
+     "/**: no node declares 'gravty'; did you mean gravity?"),
+    ('/**/plant_simulator:\n  ros__parameters:\n    gravity: [0.0, 0.0, -9.81]\n'
+     '/**:\n  ros__parameters:\n    gravity: [0.0, 0.0, 0.0]\n',
+     'plant_simulator: gravity said in /** too: say each once'),
+    ('/**:\n  ros__parameters:\n    gravity: [0, 0, 0]\n',
+     'gravity: [0, 0, 0]: a list of floats'),
+])
+def test_a_bad_cell_section_is_refused_naming_what_is_wrong(tmp_path, text, expected):
+    with pytest.raises(ScenarioError) as refused:
+        scenario_sections(scenario(tmp_path, text))
+    assert expected in str(refused.value), str(refused.value)
+
+
+def test_the_cell_section_must_come_last(tmp_path):
+    """rcl merges a command line's -p into the /** entry: with a node's section after it,
+    that section would win over -p (a hand-started node's -p strategy:=... lost)."""
+    path = scenario(tmp_path, '/**:\n  ros__parameters:\n    gravity: [0.0, 0.0, 0.0]\n'
+                    '/**/plant_simulator:\n  ros__parameters:\n    load_mass: 3.0\n')
+    with pytest.raises(ScenarioError, match='the /\\*\\* section must come last'):
+        scenario_sections(path)

@@ -10,7 +10,7 @@ import subprocess
 from rcl_interfaces.srv import GetParameters
 from ros_graph import Listener, executable, graph_environment, private_domain, share, stop
 
-from dualarm_control.config import load_parameters_file
+from dualarm_control.scenario_check import node_section
 
 SCENARIO = share('dualarm_control', 'scenarios', 'paper_section4.yaml')
 PLANT_DEFAULTS = share('dualarm_sim', 'config', 'plant_simulator.yaml')
@@ -28,12 +28,12 @@ def _start_by_hand(package: str, node: str, env: dict, *params_files) -> subproc
 
 
 def test_nodes_started_by_hand_in_a_namespace_take_their_scenario():
-    scenario = {node: load_parameters_file(SCENARIO, node)
+    scenario = {node: node_section(SCENARIO, node)
                 for node in ('plant_simulator', 'leader_position_controller')}
     # what the scenario sets differs from the defaults, or the test could not fail
     assert scenario['leader_position_controller']['gravity'] == [0.0, 0.0, 0.0]
     assert scenario['leader_position_controller']['trajectory'] == 'paper_printed'
-    assert load_parameters_file(PLANT_DEFAULTS, 'plant_simulator')['gravity'][2] == -9.81
+    assert node_section(PLANT_DEFAULTS, 'plant_simulator')['gravity'][2] == -9.81
     with private_domain() as domain_id:
         env = graph_environment(domain_id)
         processes = [

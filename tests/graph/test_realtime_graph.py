@@ -74,9 +74,9 @@ def test_a_loop_made_to_diverge_ends_in_a_protective_stop(tmp_path):
     # the follower's force integral 100 times its default: the follower winds up against
     # the leader through the grasp until its drives sit at their limits
     scenario = yaml.safe_load(scenario_path('paper_section4').read_text())
-    scenario['/**/follower_force_controller']['ros__parameters']['force_ki'] = 200.0
-    path = tmp_path / 'diverging.yaml'
-    path.write_text(yaml.safe_dump(scenario))
+    follower = {'/**/follower_force_controller': {'ros__parameters': {'force_ki': 200.0}}}
+    path = tmp_path / 'diverging.yaml'        # its /** cell section stays last (rcl's -p)
+    path.write_text(yaml.safe_dump({**follower, **scenario}, sort_keys=False))
     result, report = run_cell(tmp_path, '--keep-rate', '--scenario', str(path))
     assert result.returncode == 4, result.stdout + result.stderr
     verdict = report['verdict']

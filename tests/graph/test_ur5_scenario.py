@@ -21,24 +21,24 @@ SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'ur5_pai
 
 def test_every_key_of_the_scenario_is_one_its_node_declares():
     """A misspelled key would be dropped by rclpy without a word: check them all here."""
-    from dualarm_control.config import load_parameters_file, resolve
-    from dualarm_control.scenario_check import node_parameters
+    from dualarm_control.config import resolve
+    from dualarm_control.scenario_check import node_parameters, node_section
 
     for node in ('plant_simulator', 'leader_position_controller', 'follower_force_controller',
                  'compensation_supervisor', 'load_estimator'):
         specs = node_parameters()[node]          # what the node declares
-        section = load_parameters_file(SCENARIO, node)
+        section = node_section(SCENARIO, node)
         assert section, node
         resolve(specs, section)           # ConfigError naming an unknown or refused key
 
 
 def test_the_ur5_pair_closes_its_chain_far_from_singularities():
     """The plant's start: the follower's inverse kinematics closes the chain at q_i."""
-    from dualarm_control.config import load_parameters_file
+    from dualarm_control.scenario_check import node_section
     from dualarm_sim.plant import DualArmPlant
     from dualarm_sim.simulator_parameters import simulator_settings
 
-    values = load_parameters_file(SCENARIO, 'plant_simulator')
+    values = node_section(SCENARIO, 'plant_simulator')
     settings = simulator_settings(values)
     plant = DualArmPlant(settings.plant)
     assert plant.reset(np.asarray(settings.leader_initial_q)) < 1e-9
@@ -59,7 +59,7 @@ def test_the_ur5_pair_closes_its_chain_far_from_singularities():
                          ('follower_force_controller', ''),
                          ('compensation_supervisor', 'follower_'),
                          ('load_estimator', 'follower_')):
-        section = load_parameters_file(SCENARIO, node)
+        section = node_section(SCENARIO, node)
         arm = section.get(f'{prefix}arm') or section.get('arm')
         assert arm == 'ur5', node
         if node != 'leader_position_controller':

@@ -50,7 +50,7 @@ import pytest
 from ros_graph import ROOT, executable, graph_environment, private_domain, share
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.config import load_parameters_file
+from dualarm_control.scenario_check import node_section
 
 HERE = Path(__file__).resolve().parent
 SCENARIO = share('dualarm_control', 'scenarios', 'paper_section4.yaml')
@@ -352,7 +352,7 @@ def _rose(phase: dict, kind: str) -> dict[str, int]:
 def check_safe(run: Run) -> dict:
     """Assert the arms stayed safe over the whole run; return the extremes."""
     limits = {
-        'leader': np.array(load_parameters_file(SCENARIO, 'plant_simulator')[
+        'leader': np.array(node_section(SCENARIO, 'plant_simulator')[
             'leader_torque_limits']),                         # joint 6: 3 N m
         'follower': load_arm('puma560', 'follower_').torque_limits,
     }

@@ -9,7 +9,6 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 import math
-from pathlib import Path
 import re
 from typing import Any
 
@@ -141,20 +140,6 @@ def section_node(key: Any) -> str | None:
             for index, part in enumerate(namespace)):
         return None
     return node
-
-
-def load_parameters_file(path: str | Path, node: str) -> dict[str, Any]:
-    """Return ``node``'s ros__parameters from a ROS 2 parameters YAML (empty if absent).
-
-    Every section for ``node`` (:func:`section_node`) counts, a later one over an earlier.
-    """
-    with open(path, encoding='utf-8') as stream:
-        content = yaml.load(stream, Loader=RosYamlLoader) or {}     # noqa: S506 - safe
-    values: dict[str, Any] = {}
-    for key, section in content.items():
-        if section_node(key) == node:
-            values.update((section or {}).get('ros__parameters') or {})
-    return values
 
 
 def floats(values: Sequence[Any]) -> tuple[float, ...]:

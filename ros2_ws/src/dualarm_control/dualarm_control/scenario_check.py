@@ -30,8 +30,6 @@ STARTER_PARAMETERS = {'duration': '--duration', 'control_period': '--rate',
                       'clock_mode': '--realtime', 'autostart': None, 'strategy': '--strategy'}
 
 
-# nodes of a real cell that the starter does not run (it runs the simulator instead): their
-# sections are checked in a parameters file, not set by -p, not in a run's parameters
 # the cell's nodes as (package, executable), in the order the starter starts them
 CELL_NODES = (
     ('dualarm_control', 'leader_position_controller'),
@@ -40,7 +38,10 @@ CELL_NODES = (
     ('dualarm_control', 'load_estimator'),
     ('dualarm_sim', 'plant_simulator'),
 )
+# nodes of a real cell that the starter does not run (it runs the simulator instead): their
+# sections are checked in a parameters file, not set by -p, not in a run's parameters
 REAL_CELL_NODES = ('ros2_control_adapter',)
+CELL_SECTION = '/**'    # a parameters file's section for every node (rcl's wildcard)
 
 
 class ScenarioError(ConfigError):
@@ -207,10 +208,17 @@ def _flatten(values: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 def scenario_sections(path: str | Path) -> dict[str, dict[str, Any]]:
     """Return each node's ros__parameters of a parameters file, checked; ScenarioError if not.
 
-    Every section must name a node of the cell (``name``, ``/name``, ``/**/name`` or
-    ``/ns/name``: config.section_node) and hold only ``ros__parameters``; every key must be
-    one its node declares, of its type and range. Two sections of one node merge, the later
-    over the earlier, as rcl applies them.
+    The one reader of a scenario, for the starter, the twin and the scripts (the nodes read
+    the same file the same way through rcl). Every section must name a node of the cell
+    (``name``, ``/name``, ``/**/name`` or ``/ns/name``: config.section_node), or be the
+    cell's own ``/**`` section (CELL_SECTION: rcl gives its keys to every node), and hold
+    only ``ros__parameters``. Every key of a node's section must be one its node declares,
+    of its type and range; every key of the cell's section one that some node declares, and
+    it goes to each node that does (checked against each). Two sections of one node merge,
+    the later over the earlier, as rcl applies them; a key said in the cell's section and
+    again in a node's is refused: each fact is said once. The cell's section comes last
+    in the file (rcl merges a command line's ``-p`` into it: before a node's own section,
+    that section would win over ``-p``).
     """
     content = read_yaml(path)
     if content is None:
@@ -219,13 +227,22 @@ def scenario_sections(path: str | Path) -> dict[str, dict[str, Any]]:
         raise ScenarioError(f'{path}: expected node sections (node: ros__parameters: ...), '
                             f'got a {type(content).__name__}')
     nodes = node_parameters()
-    sections, problems = {}, []
+    sections: dict[str, dict[str, Any]] = {}
+    cell: dict[str, Any] = {}
+    own: dict[str, set[str]] = {}
+    problems = []
+    keys = [str(section) for section in content]
+    if CELL_SECTION in keys and keys[-1] != CELL_SECTION:
+        problems.append(f'{path}: the {CELL_SECTION} section must come last: rcl keeps it '
+                        "and a command line's -p NAME:=VALUE in one entry, so with a node's "
+                        'section after it that section would win over -p')
     for section, body in content.items():
-        node = section_node(section)
-        if node not in nodes:
+        node = CELL_SECTION if str(section) == CELL_SECTION else section_node(section)
+        if node not in nodes and node != CELL_SECTION:
             named = str(node or section).lstrip('/')
             problems.append(f'{path}: unknown node section {section!r}'
-                            f'{closest(named, nodes)} (nodes: {", ".join(nodes)})')
+                            f'{closest(named, nodes)} (nodes: {", ".join(nodes)}; '
+                            f'{CELL_SECTION}: the whole cell)')
             continue
         if not isinstance(body, Mapping) or set(body) - {'ros__parameters'}:
             problems.append(f'{path}: {node}: expected only ros__parameters under it')
@@ -235,11 +252,47 @@ def scenario_sections(path: str | Path) -> dict[str, dict[str, Any]]:
             problems.append(f'{path}: {node}: ros__parameters must map names to values')
             continue
         values = _flatten(values)
+        if node == CELL_SECTION:
+            problems += _cell_problems(values, nodes, f'{path}: ')
+            cell.update(values)
+            for name, value in values.items():
+                for other, specs in nodes.items():
+                    if any(spec.name == name for spec in specs):
+                        sections.setdefault(other, {})[name] = value
+            continue
         problems += check_values(node, values, nodes[node], f'{path}: ')
+        own.setdefault(node, set()).update(values)
         sections[node] = {**sections.get(node, {}), **values}
+    for node, names in own.items():
+        twice = sorted(names & set(cell))
+        if twice:
+            problems.append(f'{path}: {node}: {", ".join(twice)} said in {CELL_SECTION} '
+                            f'too: say each once (in {CELL_SECTION} if every node that '
+                            'declares it takes the same value)')
     if problems:
         raise ScenarioError('\n'.join(problems))
     return sections
+
+
+def _cell_problems(values: Mapping[str, Any], nodes: Mapping[str, tuple[ParameterSpec, ...]],
+                   where: str) -> list[str]:
+    """Return one line per key of the cell's section that no node takes, or one refuses."""
+    problems = []
+    every = {spec.name for specs in nodes.values() for spec in specs}
+    for name, value in values.items():
+        takers = [node for node, specs in nodes.items()
+                  if any(spec.name == name for spec in specs)]
+        if not takers and name not in ROS_PARAMETERS:
+            problems.append(f'{where}{CELL_SECTION}: no node declares {name!r}'
+                            f'{closest(name, every)}')
+        for node in takers:
+            problems += check_values(node, {name: value}, nodes[node], where)
+    return problems
+
+
+def node_section(path: str | Path, node: str) -> dict[str, Any]:
+    """Return ``node``'s parameters of a scenario file, its cell section's included, checked."""
+    return scenario_sections(path).get(node, {})
 
 
 def parse_assignment(text: str) -> tuple[str, str, Any]:

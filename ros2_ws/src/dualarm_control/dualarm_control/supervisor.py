@@ -38,7 +38,9 @@ separate processes, the same to the bit); a real cell has such a latency anyway.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,7 +52,13 @@ from dualarm_control.compensation import (
     ForceCompensation,
     SaturationCompensation,
 )
-from dualarm_control.config import ParameterSpec, role_arm_parameters
+from dualarm_control.config import (
+    ParameterSpec,
+    arm_from_parameters,
+    arm_parameters,
+    role_arm_parameters,
+    role_arm_values,
+)
 from dualarm_control.distribution.known_load_strategy import (
     KnownLoadStrategy,
     StrategyOneStep,
@@ -308,10 +316,12 @@ class LowPass:
 def supervisor_parameters():
     """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
     d = SupervisorSettings()
-    leader = role_arm_parameters('leader')
+    leader = role_arm_parameters('leader', exclude=('gravity',))
     follower = role_arm_parameters('follower', (0.8, 0.0, 0.3),
                                    exclude=('gravity', 'torque_limits'))
+    gravity = next(spec for spec in arm_parameters() if spec.name == 'gravity')
     return leader + follower + (
+        replace(gravity, description="gravity of both arms' models [m/s^2]; zeros: off"),
         ParameterSpec('strategy', 'force_compensation',
                       "'none' (no compensation), 'force_compensation' (Strategy 2) or "
                       "'load_estimation' (Strategy 1: Strategy 2 until the load is estimated, "
@@ -370,6 +380,17 @@ def supervisor_parameters():
                       'compensation stays on this long after the leader is calm [s]',
                       0.0, 1e3),
     )
+
+
+def supervisor_arms(values: Mapping[str, Any]) -> tuple[ArmModel, ArmModel]:
+    """Return the leader's and the follower's models the supervisor's ``values`` describe.
+
+    What the node, the twin and the offline replay build: both arms in ``gravity``, the
+    leader with its torque limits, the follower with its arm's own.
+    """
+    defaults = {'gravity': values['gravity'], 'torque_limits': []}
+    return (arm_from_parameters(role_arm_values(values, 'leader', defaults), 'leader_'),
+            arm_from_parameters(role_arm_values(values, 'follower', defaults), 'follower_'))
 
 
 def supervisor_settings(values) -> SupervisorSettings:

@@ -8,7 +8,6 @@
 /**/plant_simulator:
   ros__parameters:
     duration: 10.0                    # [s] the excitation
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     load_mass: 4.0                    # [kg]
     load_inertia: [0.01, 0.0, 0.0, 0.0, 0.085, 0.0, 0.0, 0.0, 0.085]   # [kg m^2] about CoM
     leader_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]   # [N, N m]
@@ -17,20 +16,14 @@
     follower_sensor_bias: [-0.5, 0.2, 0.8, -0.01, 0.02, 0.015] # [N, N m]
 /**/leader_position_controller:
   ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     trajectory: excitation            # faded sines about q_i
     excitation_duration: 10.0         # [s]
     excitation_ramp: 1.0              # [s]
-/**/follower_force_controller:
-  ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 /**/compensation_supervisor:
   ros__parameters:
-    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
 /**/load_estimator:
   ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
                                       # its period (docs/strategies.md, Alignment)
@@ -38,3 +31,6 @@
     leader_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]    # [N, N m]
     follower_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N m]
     publish_period: 0.1               # [s] of data time
+/**:
+  ros__parameters:   # the whole cell: every node that declares a key takes it
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]

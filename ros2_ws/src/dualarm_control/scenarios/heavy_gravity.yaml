@@ -10,25 +10,21 @@
 /**/plant_simulator:
   ros__parameters:
     duration: 3.9                     # [s]
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     load_mass: 8.0                    # [kg]
     load_lift_time: 0.5               # [s] the fixture lets go within this
 /**/leader_position_controller:
   ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2] its own model's gravity (no load in it)
     trajectory: paper
-/**/follower_force_controller:
-  ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 /**/compensation_supervisor:
   ros__parameters:
     measured_gravity: true            # the wrists' weight fed forward from the lift-off on
-    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation
 /**/load_estimator:
   ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
                                       # its period (docs/strategies.md, Alignment)
     start_time: 0.6                   # [s] after the fixture let go
+/**:
+  ros__parameters:   # the whole cell: every node that declares a key takes it
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]

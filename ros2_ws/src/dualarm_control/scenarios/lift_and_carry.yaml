@@ -9,28 +9,23 @@
 /**/plant_simulator:
   ros__parameters:
     duration: 6.0                     # [s] the path ends at rest at 5.6 s
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     load_mass: 8.0                    # [kg]
     load_lift_time: 0.5               # [s] the fixture lets go within this
-    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]   # [N m]
 /**/leader_position_controller:
   ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2] its own model's (no load in it)
     torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]          # [N m]
     trajectory: paper
-/**/follower_force_controller:
-  ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 /**/compensation_supervisor:
   ros__parameters:
     measured_gravity: true            # the wrists' weight fed forward from the lift-off on
-    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
-    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]   # [N m]
     strategy: load_estimation         # none | force_compensation | load_estimation
 /**/load_estimator:
   ros__parameters:
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
                                       # its period (docs/strategies.md, Alignment)
     start_time: 0.6                   # [s] after the fixture let go
+/**:
+  ros__parameters:   # the whole cell: every node that declares a key takes it
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]   # [N m]

@@ -4,7 +4,6 @@
 /**/plant_simulator:
   ros__parameters:
     duration: 3.9                     # [s] the joints reach q_f at 3.963 s (a velocity step)
-    gravity: [0.0, 0.0, 0.0]          # [m/s^2] neglected, as in the paper
     load_mass: 2.0                    # [kg]
     load_inertia: [0.42666666666666667, 0.0, 0.0,
                    0.0, 0.42666666666666667, 0.0,
@@ -13,26 +12,21 @@
     leader_grasp_rpy: [0.0, 0.0, 0.0]              # [rad]
     follower_grasp_xyz: [-0.25, 0.7, 0.0]          # [m]
     follower_grasp_rpy: [0.0, -1.5707963267948966, 0.0]   # [rad] sensor z along -x
-    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]   # [N m] joint 6: 3 N m
 /**/leader_position_controller:
   ros__parameters:
-    gravity: [0.0, 0.0, 0.0]          # [m/s^2] its own model, as the plant's
     torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]          # [N m]
     trajectory: paper_printed         # Eqs. 47-50 as printed (ends before their stop)
-    position_error_bound: 1.016e-4    # [m] delta = 0.004 in
-/**/follower_force_controller:
-  ros__parameters:
-    gravity: [0.0, 0.0, 0.0]          # [m/s^2]
 /**/compensation_supervisor:
   ros__parameters:
-    leader_gravity: [0.0, 0.0, 0.0]   # [m/s^2] the leader's model, as its controller's
-    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]   # [N m]
-    position_error_bound: 1.016e-4    # [m] delta = 0.004 in
     strategy: force_compensation      # none | force_compensation
     direction: saturation             # saturation | paper (Eqs. 42-46 as printed)
 /**/load_estimator:
   ros__parameters:
-    gravity: [0.0, 0.0, 0.0]          # [m/s^2] the plant's: neglected
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
                                       # its period (docs/strategies.md, Alignment)
+/**:
+  ros__parameters:   # the whole cell: every node that declares a key takes it
+    gravity: [0.0, 0.0, 0.0]          # [m/s^2] neglected, as in the paper
+    leader_torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]   # [N m] joint 6: 3 N m
+    position_error_bound: 1.016e-4    # [m] delta = 0.004 in

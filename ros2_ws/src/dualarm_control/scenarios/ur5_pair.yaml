@@ -27,12 +27,6 @@
 /**/plant_simulator:
   ros__parameters:
     duration: 10.0                    # [s] the excitation
-    leader_arm: ur5                   # example-robot-data ur5_robot.urdf, sensor = tool0
-    follower_arm: ur5
-    leader_base_xyz: [0.0, 0.0, 0.0]              # [m] in world
-    leader_base_rpy: [0.0, 0.0, 0.0]              # [rad]
-    follower_base_xyz: [1.3641498, 0.2183, 0.0]   # [m] twice the CoM's (x, y): symmetric
-    follower_base_rpy: [0.0, 0.0, 3.141592653589793]   # [rad] facing the leader
     load_mass: 2.5                    # [kg]
     load_lift_time: 0.5               # [s] the bar starts on a fixture that lets go within
                                       # this, as lift_and_carry's does
@@ -50,7 +44,6 @@
                                                   # [rad] = the leader's q_i
     follower_initial_q_guess: [0.0, -1.3, 1.9, -2.1707963267948966, -1.5707963267948966,
                                0.0]               # [rad] the same pose closes the chain
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
     leader_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]   # [N, N m]
     follower_sensor_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002] # [N, N m]
     leader_sensor_bias: [0.4, -0.3, 1.2, 0.02, -0.03, 0.01]    # [N, N m]
@@ -60,7 +53,6 @@
     arm: ur5
     base_xyz: [0.0, 0.0, 0.0]         # [m] as the plant's leader_base_xyz
     base_rpy: [0.0, 0.0, 0.0]         # [rad]
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2] its own model's (no load in it)
     q_i: [0.0, -1.3, 1.9, -2.1707963267948966, -1.5707963267948966, 0.0]   # [rad]
     trajectory: excitation            # the default faded sines about q_i
     excitation_duration: 10.0         # [s]
@@ -70,30 +62,15 @@
     arm: ur5
     base_xyz: [1.3641498, 0.2183, 0.0]            # [m] as the plant's follower_base_xyz
     base_rpy: [0.0, 0.0, 3.141592653589793]       # [rad]
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
 /**/compensation_supervisor:
   ros__parameters:
     measured_gravity: true            # the wrists' weight fed forward from the lift-off on
-    leader_arm: ur5
-    leader_base_xyz: [0.0, 0.0, 0.0]              # [m]
-    leader_base_rpy: [0.0, 0.0, 0.0]              # [rad]
-    follower_arm: ur5
-    follower_base_xyz: [1.3641498, 0.2183, 0.0]   # [m]
-    follower_base_rpy: [0.0, 0.0, 3.141592653589793]   # [rad]
-    leader_gravity: [0.0, 0.0, -9.81] # [m/s^2]
     strategy: force_compensation      # none | force_compensation
     error_gain: 200000.0              # [N/(m s)] the default 5e5 (tuned on the PUMA 560s)
                                       # rings here: 13 peaks of eps over 0.2 mm until
                                       # 1.04 s; 2e5: 2, 1e5: 1 (but a 2.0 mm peak)
 /**/load_estimator:
   ros__parameters:
-    leader_arm: ur5
-    leader_base_xyz: [0.0, 0.0, 0.0]              # [m]
-    leader_base_rpy: [0.0, 0.0, 0.0]              # [rad]
-    follower_arm: ur5
-    follower_base_xyz: [1.3641498, 0.2183, 0.0]   # [m]
-    follower_base_rpy: [0.0, 0.0, 3.141592653589793]   # [rad]
-    gravity: [0.0, 0.0, -9.81]        # [m/s^2] the plant's
     wrench_delay: 0.0                 # [s] the simulator's readings have no latency
     wrench_delay_periods: 0.5         # [1] a held command: the reading goes with the middle of
                                       # its period (docs/strategies.md, Alignment)
@@ -101,3 +78,12 @@
     start_time: 0.6                   # [s] after the fixture let go
     leader_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]    # [N, N m]
     follower_noise_sigma: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N m]
+/**:
+  ros__parameters:   # the whole cell: every node that declares a key takes it
+    follower_arm: ur5
+    follower_base_rpy: [0.0, 0.0, 3.141592653589793]   # [rad] facing the leader
+    follower_base_xyz: [1.3641498, 0.2183, 0.0]   # [m] twice the CoM's (x, y): symmetric
+    gravity: [0.0, 0.0, -9.81]        # [m/s^2]
+    leader_arm: ur5                   # example-robot-data ur5_robot.urdf, sensor = tool0
+    leader_base_rpy: [0.0, 0.0, 0.0]              # [rad]
+    leader_base_xyz: [0.0, 0.0, 0.0]              # [m] in world

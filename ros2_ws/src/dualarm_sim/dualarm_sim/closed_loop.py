@@ -19,9 +19,7 @@ import numpy as np
 from dualarm_control.arm_model import load_arm
 from dualarm_control.config import (
     arm_from_parameters,
-    load_parameters_file,
     resolve,
-    role_arm_values,
 )
 from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.distribution.spatial import in_frame
@@ -39,10 +37,11 @@ from dualarm_control.exchange import (
 )
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
-from dualarm_control.scenario_check import CELL_NODES
+from dualarm_control.scenario_check import CELL_NODES, scenario_sections
 from dualarm_control.supervisor import (
     Supervisor,
     TrackingInput,
+    supervisor_arms,
     supervisor_parameters,
     supervisor_settings,
 )
@@ -113,8 +112,13 @@ class StepRecord:
 
 
 def scenario_values(path: str | Path) -> dict[str, dict[str, Any]]:
-    """Return every node's ros__parameters of a scenario file (empty where absent)."""
-    return {node: load_parameters_file(path, node) for node in NODES}
+    """Return every node's ros__parameters of a scenario file (empty where absent).
+
+    Read and checked as the starter reads it (scenario_check.scenario_sections: the cell's
+    ``/**`` section included), so that the twin runs what the graph would.
+    """
+    sections = scenario_sections(path)
+    return {node: dict(sections.get(node, {})) for node in NODES}
 
 
 def run_values(values: Mapping[str, Mapping[str, Any]],
@@ -149,12 +153,8 @@ class _Cell:
         estimator_values = resolve(estimator_parameters(), dict(values['load_estimator']))
         self.leader = arm_from_parameters(leader_values, 'leader_')
         self.follower = arm_from_parameters(follower_values, 'follower_')
-        defaults = {'gravity': supervisor_values['leader_gravity'], 'torque_limits': []}
         self.supervisor = Supervisor(
-            arm_from_parameters(role_arm_values(supervisor_values, 'leader', defaults),
-                                'leader_'),
-            arm_from_parameters(role_arm_values(supervisor_values, 'follower', defaults),
-                                'follower_'),
+            *supervisor_arms(supervisor_values),
             supervisor_settings(supervisor_values))
         self.stream = EstimationStream(estimator_from_parameters(estimator_values),
                                        to_nanoseconds(estimator_values['publish_period']))

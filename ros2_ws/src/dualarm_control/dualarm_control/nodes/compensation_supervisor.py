@@ -42,7 +42,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.config import arm_from_parameters, role_arm_values
 from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH
@@ -55,6 +54,7 @@ from dualarm_control.scenario_check import node_parameters
 from dualarm_control.supervisor import (
     STRATEGIES,
     TrackingInput,
+    supervisor_arms,
     supervisor_settings,
 )
 from dualarm_control.supervisor_exchange import SupervisorExchange
@@ -79,11 +79,7 @@ class CompensationSupervisor(Node):
         """Declare parameters, load both arms' models, subscribe the step's inputs."""
         super().__init__('compensation_supervisor')
         values = declare_all(self, node_parameters()['compensation_supervisor'])
-        defaults = {'gravity': values['leader_gravity'], 'torque_limits': []}
-        self._leader = arm_from_parameters(role_arm_values(values, 'leader', defaults),
-                                           'leader_')
-        self._follower = arm_from_parameters(role_arm_values(values, 'follower', defaults),
-                                             'follower_')
+        self._leader, self._follower = supervisor_arms(values)
         self._exchange = SupervisorExchange(self._leader, self._follower,
                                             supervisor_settings(values),
                                             realtime=values['clock_mode'] == 'realtime')

@@ -13,11 +13,15 @@ from pathlib import Path
 import numpy as np
 
 from dualarm_control.bag import read_messages, run_namespace
-from dualarm_control.config import arm_from_parameters, role_arm_values
 from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import StampJoin
-from dualarm_control.supervisor import Supervisor, TrackingInput, supervisor_settings
+from dualarm_control.supervisor import (
+    Supervisor,
+    TrackingInput,
+    supervisor_arms,
+    supervisor_settings,
+)
 
 INPUTS = {'/leader/joint_states': 'leader_state', '/leader/joint_reference': 'leader_reference',
           '/leader/tracking': 'tracking', '/follower/joint_states': 'follower_state',
@@ -26,9 +30,7 @@ SENT = {'/follower/compensation_wrench': 'follower', '/leader/feedforward_wrench
 
 
 def _supervisors(values: dict, strategies: list[str]):
-    defaults = {'gravity': values['leader_gravity'], 'torque_limits': []}
-    leader = arm_from_parameters(role_arm_values(values, 'leader', defaults), 'leader_')
-    follower = arm_from_parameters(role_arm_values(values, 'follower', defaults), 'follower_')
+    leader, follower = supervisor_arms(values)
     return leader, follower, {s: Supervisor(leader, follower, supervisor_settings(
         {**values, 'strategy': s})) for s in strategies}
 

@@ -67,6 +67,36 @@ def in_namespace(path: Path, options: RunOptions) -> Path:
     return target
 
 
+def nodes_file(scenario: Path, options: RunOptions) -> Path:
+    """Return the scenario as the starter's nodes take it: each node's own section.
+
+    A scenario's cell section (``/**``) reaches every node through rcl as well; but rcl
+    merges a command line's ``-p NAME:=VALUE`` into that same entry, which a file's node
+    section after it would win over, and a later params file's node section loses to it.
+    So the starter gives its nodes the scenario with the cell's keys written into each
+    node's section (scenario_check.scenario_sections: the values the checks and the twin
+    use), in ``scenario_nodes.yaml`` of the report folder; a scenario without a cell
+    section is passed as it is.
+    """
+    import yaml
+
+    from dualarm_control.scenario_check import CELL_SECTION, read_yaml, scenario_sections
+
+    content = read_yaml(scenario)
+    if not isinstance(content, dict) or CELL_SECTION not in map(str, content):
+        return scenario
+    class NoAliases(yaml.SafeDumper):      # rcl's parser refuses YAML aliases
+        def ignore_aliases(self, data):
+            return True
+
+    target = options.report / 'scenario_nodes.yaml'
+    target.write_text(yaml.dump(
+        {f'/**/{node}': {'ros__parameters': values}
+         for node, values in scenario_sections(scenario).items()},
+        Dumper=NoAliases, sort_keys=False, default_flow_style=None))
+    return target
+
+
 def starter_overrides(options: RunOptions, duration: float,
                       period: float) -> dict[str, list[str]]:
     """Return the parameters the starter sets, by package/node, over the scenario's."""
@@ -146,7 +176,7 @@ def write_run_files(options: RunOptions, scenario: Path,
     # the params files as the nodes read them: in a namespace, addressed to its nodes
     plant_defaults = in_namespace(share('dualarm_sim', 'config', 'plant_simulator.yaml'),
                                   options)
-    scenario_file = in_namespace(scenario, options)
+    scenario_file = in_namespace(nodes_file(scenario, options), options)
     given = in_namespace(given, options) if given is not None else None
     return RunFiles(plant_defaults, scenario_file, given, described)
 
