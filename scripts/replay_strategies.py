@@ -30,6 +30,9 @@ from dualarm_control.offline.supervisor_replay import agreement, figures, replay
 from dualarm_control.scenario_check import scenario_sections
 from dualarm_control.supervisor import STRATEGIES, supervisor_parameters
 
+# the supervisor's parameters renamed since: the old name a bag may hold -> the new
+RENAMED = {'leader_gravity': 'gravity'}
+
 
 def _plot(result: dict, path: Path) -> None:
     import matplotlib
@@ -72,6 +75,9 @@ def main() -> int:
         return 1
     run = read_run(args.bag) if args.params_file is None else None
     recorded = (run or {}).get('parameters', {}).get('compensation_supervisor')
+    for old, new in RENAMED.items():          # a bag recorded before a parameter's rename
+        if recorded and old in recorded and new not in recorded:
+            recorded[new] = recorded.pop(old)
     try:
         section = (scenario_sections(args.params_file).get('compensation_supervisor', {})
                    if args.params_file is not None else
