@@ -21,8 +21,8 @@ What comes from where:
   the wrench the load exerts on the arm (docs/hardware.md) is its negative.
 
 A link whose URDF inertia MuJoCo refuses (the PUMA 560's link 1: no mass, inertia only
-about its axis) gets :func:`_treat_degenerate_link`, exact where it applies and refused
-elsewhere.
+about its axis) takes the rigid body the model-error knob completes it to
+(:func:`dualarm_sim.model_error.physical_body`): exact where it applies, refused elsewhere.
 """
 
 from __future__ import annotations
@@ -43,13 +43,13 @@ from dualarm_control.arm_model import (
     puma560_urdf_path,
 )
 from dualarm_control.config import ConfigError
+from dualarm_sim.model_error import physical_body
 from dualarm_sim.plant_state import ARM_ROLES
 
 Vector = NDArray[np.float64]
 
 WELD_SOLREF = (2.0, 1.0)       # time constant [physics steps], damping ratio
 WELD_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)   # impedance: as hard as MuJoCo allows
-MIN_MOMENT = 1e-12             # [kg m^2] a principal moment below this is degenerate
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,7 @@ class CellModel:
     :ivar load_qpos: the load's free joint in ``qpos`` (position, then w x y z).
     :ivar load_dof: the load's free joint in ``qvel`` (world linear, then body angular).
     :ivar sensors: the 12 entries of ``sensordata`` of both wrists [f; tau], leader first.
-    :ivar treated: the links whose inertia :func:`_treat_degenerate_link` replaced.
+    :ivar treated: the links whose inertia :func:`_arm_spec` completed.
     """
 
     model: mujoco.MjModel
@@ -100,8 +100,15 @@ def _urdf_without_geometry(path: Path) -> str:
     return ElementTree.tostring(root, encoding='unicode')
 
 
-def _arm_spec(description: str, prefix: str) -> tuple[mujoco.MjSpec, list[str]]:
-    """Return one arm's spec from its URDF, locked joints removed, degenerate links treated."""
+def _arm_spec(description: str, arm: ArmModel, prefix: str) -> tuple[mujoco.MjSpec,
+                                                                     list[str]]:
+    """Return one arm's spec from its URDF, locked joints removed, degenerate links completed.
+
+    A link MuJoCo would refuse (no mass, or moments that no rigid body has) takes the body
+    :func:`dualarm_sim.model_error.physical_body` completes it to: the same joint dynamics,
+    where that exists (a hinge on the fixed base); a ConfigError naming it elsewhere.
+    ``arm``: the same URDF as pinocchio reads it (its joints' names, ``prefix`` on them).
+    """
     path, locked = arm_urdf(description)
     if not path.is_file():
         raise ConfigError(f'URDF not found: {path}')
@@ -112,68 +119,28 @@ def _arm_spec(description: str, prefix: str) -> tuple[mujoco.MjSpec, list[str]]:
         if joint is None:
             raise ConfigError(f'{path}: joint to lock {name!r} is not in the URDF')
         spec.delete(joint)
-    treated = [prefix + body.name for body in spec.bodies
-               if body.name != 'world' and _treat_degenerate_link(body)]
-    return spec, treated
+    completed = []
+    for body in spec.bodies:
+        if body.name == 'world' or not body.joints:
+            continue                    # a frame on its parent: MuJoCo takes it massless
+        joint_id = arm.model.getJointId(prefix + body.joints[0].name)
+        try:
+            inertia, changed = physical_body(arm.model, joint_id)
+        except ValueError as error:
+            raise ConfigError(f'link {body.name!r}: MuJoCo needs a rigid body: {error}') \
+                from error
+        if changed:
+            _set_inertia(body, inertia.mass, np.asarray(inertia.inertia),
+                         np.asarray(inertia.lever))
+            completed.append(prefix + body.name)
+    return spec, completed
 
 
-def _moments(body: mujoco.MjsBody) -> NDArray[np.float64]:
-    """Return the body's inertia about its centre of mass, 3x3 in the body's axes."""
-    xx, yy, zz, xy, xz, yz = body.fullinertia
-    if np.isnan(xx):                    # principal moments, in the axes of iquat
-        inertia = np.diag(body.inertia)
-    else:                               # the URDF's full matrix
-        inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-    rotation = np.zeros(9)
-    mujoco.mju_quat2Mat(rotation, np.asarray(body.iquat, dtype=float))
-    rotation = rotation.reshape(3, 3)
-    return rotation @ inertia @ rotation.T
-
-
-def _treat_degenerate_link(body: mujoco.MjsBody) -> bool:
-    """Give a link MuJoCo refuses a mass and inertia it accepts, where that changes nothing.
-
-    MuJoCo wants every moving body's mass > 0 and its principal moments > 0 with
-    A + B >= C. The PUMA 560's link 1 has mass 0 and inertia diag(0, 0, 0.35): it turns
-    about one hinge fixed in the world (its parent has no joint), with its centre of mass
-    on that axis. Such a link's angular velocity is always qd a (a the axis), its centre of
-    mass never moves: its kinetic energy is qd^2 a.I.a / 2 and its potential energy is
-    constant, whatever its mass and its inertia across the axis. So it is given 1 kg on the
-    axis and the flat disk's inertia I_a a a^T + (I_a / 2) (1 - a a^T) (a.I.a = I_a kept):
-    the same joint dynamics to rounding (tested against pinocchio's mass matrix). A
-    degenerate link anywhere else is refused: there no such choice is exact.
-
-    :return: whether the body was treated.
-    """
-    if not body.joints:                 # a frame on its parent: MuJoCo takes it massless
-        return False
-    moments = np.linalg.eigvalsh(_moments(body))
-    if body.mass > 0 and moments[0] > MIN_MOMENT and moments[0] + moments[1] >= moments[2]:
-        return False
-    joints = body.joints
-    where = f'link {body.name!r} (mass {body.mass:g} kg, principal moments {moments})'
-    parent = body.parent
-    fixed_parent = parent.name == 'world' or (not parent.joints and _fixed_to_world(parent))
-    if len(joints) != 1 or joints[0].type != mujoco.mjtJoint.mjJNT_HINGE or not fixed_parent:
-        raise ConfigError(f'{where}: MuJoCo needs a positive mass and inertia, and no '
-                          'inertia can be chosen that leaves the dynamics unchanged here '
-                          '(only for a hinge on a fixed base): give the URDF a physical one')
-    axis = np.asarray(joints[0].axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    offset = np.asarray(body.ipos, dtype=float) - np.asarray(joints[0].pos, dtype=float)
-    if np.linalg.norm(offset - axis * offset.dot(axis)) > 1e-12:
-        raise ConfigError(f'{where}: its centre of mass is off its joint axis, so its mass '
-                          'matters and cannot be chosen: give the URDF a physical one')
-    about_axis = float(axis @ _moments(body) @ axis)
-    if about_axis <= MIN_MOMENT:
-        raise ConfigError(f'{where}: no inertia about its joint axis either')
-    across = np.eye(3) - np.outer(axis, axis)
-    _set_inertia(body, 1.0, about_axis * np.outer(axis, axis) + 0.5 * about_axis * across)
-    return True
-
-
-def _set_inertia(body: mujoco.MjsBody, mass: float, inertia: NDArray[np.float64]) -> None:
+def _set_inertia(body: mujoco.MjsBody, mass: float, inertia: NDArray[np.float64],
+                 centre: NDArray[np.float64] | None = None) -> None:
     """Give ``body`` this mass and inertia about its centre of mass (3x3, body axes).
+
+    ``centre``: where its centre of mass is, in the body's frame (None: as it was).
 
     As principal moments and the quaternion of their axes: a ``fullinertia`` set from
     Python on a body of an MjSpec compiles (mujoco 4.2) with its moments sorted but the
@@ -186,19 +153,12 @@ def _set_inertia(body: mujoco.MjsBody, mass: float, inertia: NDArray[np.float64]
     quaternion = np.zeros(4)
     mujoco.mju_mat2Quat(quaternion, axes.ravel())
     body.mass = float(mass)
+    if centre is not None:
+        body.ipos = np.asarray(centre, dtype=float).tolist()
     body.fullinertia = [np.nan] * 6
     body.inertia = moments.tolist()
     body.iquat = quaternion.tolist()
     body.explicitinertial = True
-
-
-def _fixed_to_world(body: mujoco.MjsBody) -> bool:
-    """Return whether no joint lies between ``body`` and the world."""
-    while body.name != 'world':
-        if body.joints:
-            return False
-        body = body.parent
-    return True
 
 
 def _wxyz(placement: pin.SE3) -> list[float]:
@@ -225,7 +185,7 @@ def build_cell_model(config, arms: dict[str, ArmModel]) -> CellModel:
     for role, description, base in (('leader', config.leader_arm, config.leader_base),
                                     ('follower', config.follower_arm, config.follower_base)):
         prefix = f'{role}_'
-        arm_spec, arm_treated = _arm_spec(description, prefix)
+        arm_spec, arm_treated = _arm_spec(description, arms[role], prefix)
         treated += arm_treated
         frame = spec.worldbody.add_frame(pos=base.translation, quat=_wxyz(base))
         frame.attach_body(arm_spec.worldbody.first_body(), prefix, '')

@@ -22,38 +22,26 @@ parent, which for the massless sensor body is the arm's force on the load side).
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
-from dualarm_control.arm_model import ArmModel, load_arm
 from dualarm_control.config import ConfigError
 from dualarm_sim.mujoco_model import build_cell_model
-from dualarm_sim.plant import PAPER_Q_I_DEG, SENSOR_BLOCK, PlantConfig, load_force
+from dualarm_sim.plant import (
+    PAPER_Q_I_DEG,
+    SENSOR_BLOCK,
+    PlantConfig,
+    cell_arms,
+    checked_command,
+    load_force,
+)
 from dualarm_sim.plant import true_load_parameters as load_parameters
 from dualarm_sim.plant_state import ARM_ROLES, PlantState, StateFields
 from dualarm_sim.sensors import SensorBank
 
 Vector = NDArray[np.float64]
-
-
-def _cell_arms(config: PlantConfig) -> dict[str, ArmModel]:
-    arms = {}
-    for role, description, base, limits in (
-            ('leader', config.leader_arm, config.leader_base, config.leader_torque_limits),
-            ('follower', config.follower_arm, config.follower_base,
-             config.follower_torque_limits)):
-        arm = load_arm(description, f'{role}_', base_placement=base, gravity=config.gravity)
-        if limits is not None:
-            if len(limits) != arm.nv or min(limits) <= 0:
-                raise ValueError(f'{role}_torque_limits needs {arm.nv} values > 0 N m, '
-                                 f'got {limits!r}')
-            arm.model.effortLimit = np.asarray(limits, dtype=float)
-        arms[role] = arm
-    return arms
 
 
 def _cross(a: Vector, b: Vector) -> Vector:
@@ -72,7 +60,7 @@ class MujocoPlant:
         if config.model_error:
             raise ConfigError('model_error is a knob of the pinocchio plant: the MuJoCo '
                               "plant's model is MuJoCo's reading of the URDFs as they are")
-        self.arms = _cell_arms(config)
+        self.arms = cell_arms(config)
         self.cell = cell = build_cell_model(config, self.arms)
         self.model, self.data = cell.model, mujoco.MjData(cell.model)
         leader, follower = self.arms['leader'], self.arms['follower']
@@ -182,13 +170,7 @@ class MujocoPlant:
     def _take_command(self, leader_effort: Vector, follower_effort: Vector) -> Vector:
         """Check the efforts and hand them to the actuators; return them as asked."""
         assert self.state is not None, 'call reset() first'
-        command = np.concatenate((leader_effort, follower_effort), dtype=float,
-                                 casting='unsafe')
-        if command.shape != self._command_shape or not (
-                math.isfinite(command.dot(command)) or np.isfinite(command).all()):
-            raise ValueError(f'efforts must be {self.arms["leader"].nv} + '
-                             f'{self.arms["follower"].nv} finite values, got '
-                             f'{leader_effort!r}, {follower_effort!r}')
+        command = checked_command(self.arms, leader_effort, follower_effort)
         self._ctrl[:] = command         # the actuators' ctrlrange clamps it
         return command
 

@@ -153,12 +153,7 @@ class DualArmPlant:
     def __init__(self, config: PlantConfig | None = None) -> None:
         """Build the model; call :meth:`reset` to place it."""
         self.config = config = config or PlantConfig()
-        self.arms: dict[str, ArmModel] = {
-            'leader': load_arm(config.leader_arm, 'leader_', base_placement=config.leader_base,
-                               gravity=config.gravity),
-            'follower': load_arm(config.follower_arm, 'follower_',
-                                 base_placement=config.follower_base, gravity=config.gravity),
-        }
+        self.arms: dict[str, ArmModel] = cell_arms(config)
         # the links as they are, not as the URDF says: leader then follower, from one seed
         self.model_error: dict[str, ArmModelError] = {}
         if config.model_error > 0:
@@ -166,14 +161,6 @@ class DualArmPlant:
             for role in ('leader', 'follower'):
                 self.model_error[role] = apply_model_error(self.arms[role],
                                                            config.model_error, rng)
-        for role, limits in (('leader', config.leader_torque_limits),
-                             ('follower', config.follower_torque_limits)):
-            if limits is not None:
-                arm = self.arms[role]
-                if len(limits) != arm.nv or min(limits) <= 0:
-                    raise ValueError(f'{role}_torque_limits needs {arm.nv} values > 0 N m, '
-                                     f'got {limits!r}')
-                arm.model.effortLimit = np.asarray(limits, dtype=float)
         leader, follower = self.arms['leader'], self.arms['follower']
         model = pin.appendModel(leader.model, follower.model, 0, pin.SE3.Identity())
         self._load_joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(),
@@ -302,14 +289,7 @@ class DualArmPlant:
     def _take_command(self, leader_effort: Vector, follower_effort: Vector) -> Vector:
         """Check the efforts, clamp them into the joint torques; return them as asked (nv,)."""
         assert self.state is not None, 'call reset() first'
-        command = np.concatenate((leader_effort, follower_effort), dtype=float,
-                                 casting='unsafe')
-        # a dot product is finite only if every term is (one that overflows is checked again)
-        if command.shape != self._command_shape or not (
-                math.isfinite(command.dot(command)) or np.isfinite(command).all()):
-            raise ValueError(f'efforts must be {self.arms["leader"].nv} + '
-                             f'{self.arms["follower"].nv} finite values, got '
-                             f'{leader_effort!r}, {follower_effort!r}')
+        command = checked_command(self.arms, leader_effort, follower_effort)
         applied = self._applied
         np.maximum(command, self._negative_limit, out=applied)
         np.minimum(applied, self._limit, out=applied)
@@ -454,3 +434,35 @@ def true_load_parameters(config: PlantConfig, role: str = 'follower') -> tuple[
     mass, com = float(inertia.mass), np.array(inertia.lever)
     inertia_com = np.array(inertia.inertia)
     return mass, com, inertia_com, parameter_vector(mass, com, inertia_com)
+
+
+def cell_arms(config: PlantConfig) -> dict[str, ArmModel]:
+    """Return both arms of the cell by role, placed, in its gravity, with its torque limits."""
+    arms = {}
+    for role, description, base, limits in (
+            ('leader', config.leader_arm, config.leader_base, config.leader_torque_limits),
+            ('follower', config.follower_arm, config.follower_base,
+             config.follower_torque_limits)):
+        arm = load_arm(description, f'{role}_', base_placement=base, gravity=config.gravity)
+        if limits is not None:
+            if len(limits) != arm.nv or min(limits) <= 0:
+                raise ValueError(f'{role}_torque_limits needs {arm.nv} values > 0 N m, '
+                                 f'got {limits!r}')
+            arm.model.effortLimit = np.asarray(limits, dtype=float)
+        arms[role] = arm
+    return arms
+
+
+def checked_command(arms: dict[str, ArmModel], leader_effort: Vector,
+                    follower_effort: Vector) -> Vector:
+    """Return both arms' efforts as one array (leader first); ValueError if not finite.
+
+    A dot product is finite only if every term is (one that overflows is checked again).
+    """
+    command = np.concatenate((leader_effort, follower_effort), dtype=float, casting='unsafe')
+    leader, follower = arms['leader'].nv, arms['follower'].nv
+    if command.shape != (leader + follower,) or not (
+            math.isfinite(command.dot(command)) or np.isfinite(command).all()):
+        raise ValueError(f'efforts must be {leader} + {follower} finite values, got '
+                         f'{leader_effort!r}, {follower_effort!r}')
+    return command

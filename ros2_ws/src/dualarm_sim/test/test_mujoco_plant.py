@@ -16,10 +16,10 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.arm_model import puma560_urdf_path
+from dualarm_control.arm_model import load_arm, load_urdf, puma560_urdf_path
 from dualarm_control.config import ConfigError
 from dualarm_sim.closed_loop import scenario_values
-from dualarm_sim.mujoco_model import WELD_SOLIMP
+from dualarm_sim.mujoco_model import WELD_SOLIMP, build_cell_model
 from dualarm_sim.mujoco_plant import MujocoPlant
 from dualarm_sim.physics import make_plant
 from dualarm_sim.plant import DualArmPlant, PlantConfig
@@ -228,16 +228,17 @@ def test_the_protective_stop_holds_a_mujoco_cell():
 
 
 def test_a_degenerate_link_away_from_the_base_is_refused(tmp_path):
+    """A massless link 3 (its joint not on the fixed base): no body is exact, so none."""
     root = ElementTree.parse(puma560_urdf_path()).getroot()
     link3 = next(link for link in root.iter('link') if link.get('name') == 'link3')
     link3.find('inertial/mass').set('value', '0.0')
     path = tmp_path / 'broken.urdf'
     path.write_text(ElementTree.tostring(root, encoding='unicode'))
     config = PlantConfig(leader_arm=str(path))
-    with pytest.raises(ConfigError, match="link 'link3'.*give the URDF a physical one"):
-        from dualarm_sim.mujoco_model import build_cell_model
-        from dualarm_sim.mujoco_plant import _cell_arms
-        build_cell_model(config, _cell_arms(replace(config, leader_arm='puma560')))
+    arms = {'leader': load_urdf(path, 'tool0', 'ft_sensor', prefix='leader_'),
+            'follower': load_arm('puma560', 'follower_')}
+    with pytest.raises(ConfigError, match="link 'link3'.*physical inertia in its URDF"):
+        build_cell_model(config, arms)
 
 
 def test_model_error_is_refused_on_mujoco():
