@@ -27,24 +27,17 @@ import sys
 
 from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.comparison import (
+    DIFFERENCES,
     SCENARIOS,
     STRATEGIES,
     Row,
     compare,
     difference_table,
     differences,
+    markers,
     replace_between,
     table,
 )
-
-
-def markers(physics: str) -> tuple[str, str]:
-    """Return the begin and end markers of ``physics``' table in a markdown file."""
-    name = 'strategies' if physics == 'pinocchio' else f'strategies on {physics}'
-    return f'<!-- {name}: begin', f'<!-- {name}: end -->'
-
-
-DIFFERENCES = ('<!-- physics differences: begin', '<!-- physics differences: end -->')
 
 
 def _one(job):

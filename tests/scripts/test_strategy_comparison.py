@@ -14,21 +14,22 @@ import pytest
 
 from dualarm_control.starter.install_paths import scenario_path
 from dualarm_sim.comparison import (
+    DIFFERENCES,
     SCENARIOS,
     STRATEGIES,
     Row,
     compare,
     difference_table,
     differences,
+    markers,
     table,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
 JSON = ROOT / 'docs' / 'strategies.json'
 MUJOCO_JSON = ROOT / 'docs' / 'strategies_mujoco.json'
-BEGIN, END = '<!-- strategies: begin', '<!-- strategies: end -->'
-MUJOCO = ('<!-- strategies on mujoco: begin', '<!-- strategies on mujoco: end -->')
-DIFFERENCES = ('<!-- physics differences: begin', '<!-- physics differences: end -->')
+BEGIN, END = markers()
+MUJOCO = markers('mujoco')
 # the cheapest row of each kind: the baseline with gravity, Strategy 2 with the measured
 # weight, the paper's Strategy 2, Strategy 1
 RECOMPUTED = (('lift_and_carry', 'wrench_feedforward'), ('heavy_gravity', 'force_compensation'),

@@ -29,6 +29,8 @@ SCENARIOS = ('paper_section4', 'light_load', 'lift_and_carry', 'heavy_gravity', 
              'estimation')
 REALTIME_MODEL = 'processes_250hz'   # the realtime columns' timing model
 DIFFERENCE = 0.10     # a figure of MuJoCo's that parts from pinocchio's by more is listed
+# the markers of the differences' table in a markdown file (docs/physics.md)
+DIFFERENCES = ('<!-- physics differences: begin', '<!-- physics differences: end -->')
 
 
 @dataclass(frozen=True)
@@ -189,6 +191,12 @@ def difference_table(found: list[tuple]) -> str:
     return '\n'.join(lines) + '\n'
 
 
+def markers(physics: str = 'pinocchio') -> tuple[str, str]:
+    """Return the begin and end markers of ``physics``' table in a markdown file."""
+    name = 'strategies' if physics == 'pinocchio' else f'strategies on {physics}'
+    return f'<!-- {name}: begin', f'<!-- {name}: end -->'
+
+
 def replace_between(text: str, begin: str, end: str, body: str) -> str:
     """Return ``text`` with what lies between the marker lines ``begin`` and ``end`` replaced.
 
@@ -201,5 +209,5 @@ def replace_between(text: str, begin: str, end: str, body: str) -> str:
     return head + body + text[stop:]
 
 
-__all__ = ['DIFFERENCE', 'SCENARIOS', 'STRATEGIES', 'Row', 'Series', 'compare', 'difference_table',
-           'differences', 'replace_between', 'table']
+__all__ = ['DIFFERENCE', 'DIFFERENCES', 'SCENARIOS', 'STRATEGIES', 'Row', 'Series', 'compare',
+           'difference_table', 'differences', 'markers', 'replace_between', 'table']

@@ -33,6 +33,7 @@ from dualarm_sim.plant import (
     PAPER_Q_I_DEG,
     SENSOR_BLOCK,
     PlantConfig,
+    SteppedPlant,
     cell_arms,
     checked_command,
     load_force,
@@ -51,7 +52,7 @@ def _cross(a: Vector, b: Vector) -> Vector:
     return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
 
 
-class MujocoPlant:
+class MujocoPlant(SteppedPlant):
     """The cell on MuJoCo physics, stepped at a fixed ``config.dt``."""
 
     def __init__(self, config: PlantConfig | None = None) -> None:
@@ -155,18 +156,6 @@ class MujocoPlant:
         return {role: tau[self._slices[role]] for role in ARM_ROLES}
 
     # --- the step ----------------------------------------------------------------------
-    def step(self, leader_effort: Vector, follower_effort: Vector) -> PlantState:
-        """Apply the two efforts (clamped at the limits) for one ``dt``; return the state."""
-        return self._physics_step(self._take_command(leader_effort, follower_effort))
-
-    def advance(self, leader_effort: Vector, follower_effort: Vector,
-                substeps: int = 1) -> PlantState:
-        """Hold the two efforts over ``substeps`` steps of ``dt`` (one control period)."""
-        command = self._take_command(leader_effort, follower_effort)
-        for _ in range(substeps):
-            state = self._physics_step(command)
-        return state
-
     def _take_command(self, leader_effort: Vector, follower_effort: Vector) -> Vector:
         """Check the efforts and hand them to the actuators; return them as asked."""
         assert self.state is not None, 'call reset() first'

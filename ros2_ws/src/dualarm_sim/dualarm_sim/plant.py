@@ -147,7 +147,32 @@ class PlantConfig:
                              f'rad/s, got {self.baumgarte_omega!r}')
 
 
-class DualArmPlant:
+class SteppedPlant:
+    """A plant as PlantStepping, the node and the twin step it, whatever its physics.
+
+    A subclass (DualArmPlant, MujocoPlant) has ``arms``, ``config``, ``state``,
+    ``reset``, ``holding_torques`` and ``true_load_parameters``, and gives
+    ``_take_command`` (check the efforts, hand them to its drives) and ``_physics_step``
+    (one ``dt``, the state after it).
+    """
+
+    def step(self, leader_effort: Vector, follower_effort: Vector) -> PlantState:
+        """Apply the two efforts (clamped at the limits) for one ``dt``; return the state."""
+        return self._physics_step(self._take_command(leader_effort, follower_effort))
+
+    def advance(self, leader_effort: Vector, follower_effort: Vector,
+                substeps: int = 1) -> PlantState:
+        """Hold the two efforts over ``substeps`` steps of ``dt`` (one control period).
+
+        The same as ``substeps`` calls of :meth:`step`, the efforts checked and clamped once.
+        """
+        command = self._take_command(leader_effort, follower_effort)
+        for _ in range(substeps):
+            state = self._physics_step(command)
+        return state
+
+
+class DualArmPlant(SteppedPlant):
     """The closed chain leader - load - follower, stepped at a fixed ``config.dt``."""
 
     def __init__(self, config: PlantConfig | None = None) -> None:
@@ -271,21 +296,6 @@ class DualArmPlant:
         return {role: tau[self._slices[role]] for role in ARM_ROLES}
 
     # --- the step ----------------------------------------------------------------------
-    def step(self, leader_effort: Vector, follower_effort: Vector) -> PlantState:
-        """Apply the two efforts (clamped at the limits) for one ``dt``; return the state."""
-        return self._physics_step(self._take_command(leader_effort, follower_effort))
-
-    def advance(self, leader_effort: Vector, follower_effort: Vector,
-                substeps: int = 1) -> PlantState:
-        """Hold the two efforts over ``substeps`` steps of ``dt`` (one control period).
-
-        The same as ``substeps`` calls of :meth:`step`, the efforts checked and clamped once.
-        """
-        command = self._take_command(leader_effort, follower_effort)
-        for _ in range(substeps):
-            state = self._physics_step(command)
-        return state
-
     def _take_command(self, leader_effort: Vector, follower_effort: Vector) -> Vector:
         """Check the efforts, clamp them into the joint torques; return them as asked (nv,)."""
         assert self.state is not None, 'call reset() first'
