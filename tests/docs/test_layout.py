@@ -42,3 +42,48 @@ def test_every_module_and_script_is_in_the_layout():
         if (in_package or script) and Path(path).name not in basenames:
             unlisted.append(path)
     assert not unlisted, f'docs/development.md does not show: {unlisted}'
+
+
+def _imports() -> dict[str, set[str]]:
+    """Return each module of the two Python packages with the package modules it imports
+    (anywhere in it: a function's import counts as the module's)."""
+    import ast
+
+    roots = [ROOT / 'ros2_ws' / 'src' / name for name in ('dualarm_control', 'dualarm_sim')]
+    files = {}
+    for root in roots:
+        for path in (root / root.name).rglob('*.py'):
+            name = '.'.join(path.relative_to(root).with_suffix('').parts)
+            files[name.removesuffix('.__init__')] = path
+    graph = {}
+    for name, path in files.items():
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                found |= {m for m in [node.module] + [f'{node.module}.{a.name}'
+                                                       for a in node.names] if m in files}
+            elif isinstance(node, ast.Import):
+                found |= {a.name for a in node.names if a.name in files}
+        graph[name] = found - {name}
+    return graph
+
+
+def test_no_module_imports_itself_through_others():
+    """No import cycle between the packages' modules (a function's import included)."""
+    graph = _imports()
+    state: dict[str, int] = {}          # 1: on the path, 2: done
+    cycles = []
+
+    def visit(name: str, path: list[str]) -> None:
+        state[name] = 1
+        for other in sorted(graph[name]):
+            if state.get(other) == 1:
+                cycles.append(path[path.index(other):] + [other])
+            elif other not in state:
+                visit(other, path + [other])
+        state[name] = 2
+
+    for name in sorted(graph):
+        if name not in state:
+            visit(name, [name])
+    assert not cycles, f'import cycles: {cycles}'

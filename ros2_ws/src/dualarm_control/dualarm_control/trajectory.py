@@ -18,6 +18,7 @@ import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import ConfigError, floats
+from dualarm_control.excitation.design_file import Design, load_design
 
 Vector = NDArray[np.float64]
 
@@ -267,6 +268,13 @@ class FourierTrajectory:
     meant to be designed (:mod:`dualarm_control.excitation.optimiser`), not set by hand.
     """
 
+    @classmethod
+    def from_design(cls, design: Design, duration: float,
+                    q0: Sequence[float] | None = None) -> FourierTrajectory:
+        """Return a stored design's path over ``duration`` [s] about ``q0`` (default: its)."""
+        return cls(design.q0 if q0 is None else q0, design.sine, design.cosine,
+                   design.base_frequency, duration)
+
     def __init__(self, q0: Sequence[float], sine: Sequence[Sequence[float]],
                  cosine: Sequence[Sequence[float]], base_frequency: float,
                  duration: float, tolerance: float = 1e-9) -> None:
@@ -377,12 +385,11 @@ def _fourier(values, q_i: Vector) -> FourierTrajectory:
     frequency, duration = float(values['fourier_base_frequency']), float(
         values['fourier_duration'])
     if not sine and not cosine:
-        from dualarm_control.excitation.design_file import load_design  # reads a data file
         design = load_design()
         if frequency not in (0.0, design.base_frequency):
             raise ValueError(f'fourier_base_frequency {frequency} with the stored design, '
                              f'made for {design.base_frequency} Hz: give 0 or coefficients')
-        return design.trajectory(duration, q_i)
+        return FourierTrajectory.from_design(design, duration, q_i)
     n = q_i.size
     if len(sine) != len(cosine) or len(sine) % n or not sine:
         raise ValueError(f'fourier_sine and fourier_cosine need K x {n} values each (K >= 1), '

@@ -34,7 +34,7 @@ def random_fourier(seed: int, harmonics: int = 4, frequency: float = 1.5,
 
 @pytest.fixture(scope='module')
 def stored():
-    return load_design().trajectory(3.0, Q_I)
+    return FourierTrajectory.from_design(load_design(), 3.0, Q_I)
 
 
 def test_the_stored_design_is_a_fourier_path_at_rest_at_t0(stored):

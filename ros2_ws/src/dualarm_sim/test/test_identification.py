@@ -26,6 +26,7 @@ from dualarm_control.trajectory import (
     EXCITATION_PHASES,
     PAPER_Q_I_DEG,
     ExcitationTrajectory,
+    FourierTrajectory,
 )
 from dualarm_sim import identification
 from dualarm_sim.plant import PlantConfig
@@ -42,7 +43,7 @@ def cell():
 
 @pytest.fixture(scope='module')
 def paths():
-    return {'fourier': load_design().trajectory(1.0, Q_I),
+    return {'fourier': FourierTrajectory.from_design(load_design(), 1.0, Q_I),
             'excitation': ExcitationTrajectory(Q_I, EXCITATION_AMPLITUDES,
                                                EXCITATION_FREQUENCIES, EXCITATION_PHASES,
                                                10.0, 1.0)}

@@ -2,19 +2,19 @@
 
 The design is computed offline (``scripts/design_excitation.py``, with
 :mod:`dualarm_control.excitation.optimiser`) and stored as data
-(``config/fourier_excitation.yaml``, :func:`load_design`); nodes only read it.
+(``config/fourier_excitation.yaml``, :func:`load_design`); nodes only read it, as a path
+(``trajectory.FourierTrajectory.from_design``). It is data: this module imports no
+trajectory.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 from dualarm_control.arm_model import share_dir
-from dualarm_control.trajectory import FourierTrajectory
 
 DESIGN_FILE = 'fourier_excitation.yaml'
 
@@ -32,12 +32,6 @@ class Design:
     base_frequency: float                     # f_f [Hz]
     sine: tuple[tuple[float, ...], ...]       # (n, K) a_jk [rad]
     cosine: tuple[tuple[float, ...], ...]     # (n, K) b_jk [rad]
-
-    def trajectory(self, duration: float, q0: Sequence[float] | None = None
-                   ) -> FourierTrajectory:
-        """Return the path over ``duration`` [s] about ``q0`` (default: the design's)."""
-        return FourierTrajectory(self.q0 if q0 is None else q0, self.sine, self.cosine,
-                                 self.base_frequency, duration)
 
 
 def load_design(path: str | Path | None = None) -> Design:
