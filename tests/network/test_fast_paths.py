@@ -24,8 +24,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.nodes.runner import EXECUTOR_VARIABLE, executor_kind
-from dualarm_control.starter.monitor import _CDR_STAMP
 
 ROOT = Path(__file__).resolve().parents[2]
 NAMES = [f'leader_joint_{j}' for j in range(1, 7)]
@@ -89,12 +89,13 @@ def test_built_messages_equal_hand_built_ones_and_survive_cdr():
         assert isinstance(conversions.array_to_wrench(wrench, Wrench()), Wrench)
 
 
-def test_the_monitor_reads_the_header_stamp_from_raw_cdr():
+def test_the_header_stamp_is_read_from_raw_cdr():
+    """What the starter's monitor and the recorder read of every stamped message."""
     for sec, nanosec in ((0, 0), (3, 999_999_999), (2 ** 31 - 1, 1)):
         msg = WrenchStamped()
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
         msg.header.frame_id = 'world'
-        assert _CDR_STAMP.unpack_from(serialize_message(msg), 4) == (sec, nanosec)
+        assert cdr_stamp(serialize_message(msg)) == sec * 1_000_000_000 + nanosec
 
 
 def test_the_executor_is_chosen_by_the_environment(monkeypatch):

@@ -32,13 +32,15 @@ period late at 4 ms. Without the acceleration feed-forward every case grew.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.config import ParameterSpec, arm_parameters
+from dualarm_control.config import ParameterSpec, arm_from_parameters, arm_parameters
 from dualarm_control.exchange import clock_mode_parameter, control_period_parameter
 
 Vector = NDArray[np.float64]
@@ -70,6 +72,16 @@ class FollowerOutput:
 
 class FollowerController:
     """Hold the grasp and exert a desired wrench on the load with the follower arm."""
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> FollowerController:
+        """Return the law the follower's checked parameters describe (FOLLOWER_PARAMETERS).
+
+        What the node and the twin both build: its own arm model (``follower_`` names), the
+        control period as its step, its gains.
+        """
+        return cls(arm_from_parameters(values, 'follower_'), float(values['control_period']),
+                   FollowerGains(values['force_kp'], values['force_ki']))
 
     def __init__(self, arm: ArmModel, dt: float, gains: FollowerGains | None = None) -> None:
         """Use ``arm``'s own model and limits; ``dt`` is the control period [s]."""

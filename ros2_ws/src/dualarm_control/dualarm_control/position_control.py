@@ -16,14 +16,16 @@ and the split miss.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.config import ParameterSpec, arm_parameters
+from dualarm_control.config import ParameterSpec, arm_from_parameters, arm_parameters
 from dualarm_control.exchange import clock_mode_parameter, control_period_parameter
 from dualarm_control.trajectory import (
     EXCITATION_AMPLITUDES,
@@ -75,6 +77,16 @@ class LeaderOutput:
 
 class LeaderController:
     """Track a joint trajectory with the leader arm."""
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> LeaderController:
+        """Return the law the leader's checked parameters describe (LEADER_PARAMETERS).
+
+        What the node and the twin both build: its own arm model (``leader_`` names), its
+        gains omega and zeta.
+        """
+        return cls(arm_from_parameters(values, 'leader_'),
+                   LeaderGains(values['omega'], values['zeta']))
 
     def __init__(self, arm: ArmModel, gains: LeaderGains | None = None) -> None:
         """Use ``arm``'s own model (no load) and torque limits."""

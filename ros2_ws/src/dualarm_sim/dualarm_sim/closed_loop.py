@@ -18,7 +18,6 @@ import numpy as np
 
 from dualarm_control.arm_model import load_arm
 from dualarm_control.config import (
-    arm_from_parameters,
     resolve,
 )
 from dualarm_control.distribution.load_sharing import KnownLoad
@@ -27,7 +26,6 @@ from dualarm_control.estimation.estimate import estimate_errors
 from dualarm_control.estimation.estimate_status import CONVERGED, STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.estimation.estimator_settings import estimator_parameters
-from dualarm_control.estimation.online_estimator import estimator_from_parameters
 from dualarm_control.exchange import (
     DEFAULT_CONTROL_PERIOD,
     SUPERVISOR_INPUT_DEPTH,
@@ -35,7 +33,7 @@ from dualarm_control.exchange import (
     StepPeriod,
     to_nanoseconds,
 )
-from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController, FollowerGains
+from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
 from dualarm_control.scenario_check import CELL_NODES, scenario_sections
 from dualarm_control.supervisor import (
@@ -151,21 +149,16 @@ class _Cell:
             supervisor_values['strategy'] = strategy
         supervisor_values = resolve(supervisor_parameters(), supervisor_values)
         estimator_values = resolve(estimator_parameters(), dict(values['load_estimator']))
-        self.leader = arm_from_parameters(leader_values, 'leader_')
-        self.follower = arm_from_parameters(follower_values, 'follower_')
         self.supervisor = Supervisor(
             *supervisor_arms(supervisor_values),
             supervisor_settings(supervisor_values))
-        self.stream = EstimationStream(estimator_from_parameters(estimator_values),
-                                       to_nanoseconds(estimator_values['publish_period']))
+        self.stream = EstimationStream.from_parameters(estimator_values)
         self.bound = float(leader_values['position_error_bound'])     # delta [m]
         self.trajectory = trajectory_from_parameters(leader_values)
         self.start = float(leader_values['trajectory_start'])
-        self.leader_law = LeaderController(self.leader, LeaderGains(leader_values['omega'],
-                                                                    leader_values['zeta']))
-        self.follower_law = FollowerController(
-            self.follower, self.period, FollowerGains(follower_values['force_kp'],
-                                                      follower_values['force_ki']))
+        self.leader_law = LeaderController.from_parameters(leader_values)
+        self.follower_law = FollowerController.from_parameters(follower_values)
+        self.leader, self.follower = self.leader_law.arm, self.follower_law.arm
         self.follower_period = StepPeriod(self.period)
         self.timeouts = {'leader': float(leader_values['feedforward_timeout']),
                          'follower': float(follower_values['compensation_timeout'])}

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from dualarm_control.estimation.estimate import Estimate, Sample
-from dualarm_control.estimation.online_estimator import LoadEstimator
+from dualarm_control.estimation.online_estimator import LoadEstimator, estimator_from_parameters
+from dualarm_control.exchange import to_nanoseconds
 
 
 class EstimationStream:
@@ -24,6 +28,15 @@ class EstimationStream:
     INPUTS = ('leader_state', 'follower_state', 'leader_wrench', 'follower_wrench')
     PENDING_WINDOW_NS = 2_000_000_000    # [ns] how long in data time a stamp waits
     _PRUNE_AT = 64                       # incomplete stamps kept before the window is applied
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> EstimationStream:
+        """Return the stream the estimator's checked parameters describe.
+
+        What the node, the twin and the offline replay build: its estimator, published
+        every ``publish_period``.
+        """
+        return cls(estimator_from_parameters(values), to_nanoseconds(values['publish_period']))
 
     def __init__(self, estimator: LoadEstimator, period_ns: int) -> None:
         """Wrap ``estimator``; publish every ``period_ns`` of data time [ns]."""

@@ -35,7 +35,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.config import arm_from_parameters, resolve
+from dualarm_control.config import resolve
 from dualarm_control.exchange import PreviousStepInput, StepPeriod, to_nanoseconds
 from dualarm_control.force_control import (
     FOLLOWER_PARAMETERS,
@@ -59,12 +59,11 @@ class FollowerForceController(Node):
         """Declare parameters, load the follower's own model, subscribe its inputs."""
         super().__init__('follower_force_controller')
         self._values = values = declare_all(self, FOLLOWER_PARAMETERS)
-        self._arm = arm_from_parameters(values, 'follower_')
+        self._controller = FollowerController.from_parameters(values)
+        self._arm = self._controller.arm
         self._names = self._arm.joint_names
         self._sensor_frame = self._arm.sensor_frame
         period = float(values['control_period'])
-        self._controller = FollowerController(
-            self._arm, period, FollowerGains(values['force_kp'], values['force_ki']))
         self._period = StepPeriod(period)           # what the law's step spans
         # the newest state by stamp: (q, qd, its header stamp)
         self._states: dict[int, tuple[np.ndarray, np.ndarray, object]] = {}

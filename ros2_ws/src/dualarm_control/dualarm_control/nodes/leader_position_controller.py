@@ -27,7 +27,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.config import ConfigError, arm_from_parameters, resolve
+from dualarm_control.config import ConfigError, resolve
 from dualarm_control.exchange import PreviousStepInput, to_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
@@ -48,15 +48,14 @@ class LeaderPositionController(Node):
         """Declare parameters, load the leader's own model, subscribe its joint states."""
         super().__init__('leader_position_controller')
         self._values = values = declare_all(self, LEADER_PARAMETERS)
-        self._arm = arm_from_parameters(values, 'leader_')
+        self._controller = LeaderController.from_parameters(values)
+        self._arm = self._controller.arm
         self._names = self._arm.joint_names
         if len(values['q_i']) != self._arm.nq:
             raise ConfigError(f"parameter 'q_i' needs {self._arm.nq} values, got "
                               f"{len(values['q_i'])}")
         self._trajectory = trajectory_from_parameters(values)
         self._start = float(values['trajectory_start'])
-        self._controller = LeaderController(self._arm, LeaderGains(values['omega'],
-                                                                   values['zeta']))
         self._bound = float(values['position_error_bound'])
         self._torque_limits = self._arm.torque_limits.tolist()
         self.health = NodeHealth(self)

@@ -26,8 +26,6 @@ from std_srvs.srv import Trigger
 from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
-from dualarm_control.estimation.online_estimator import estimator_from_parameters
-from dualarm_control.exchange import to_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
@@ -71,10 +69,9 @@ class LoadEstimatorNode(Node):
         super().__init__('load_estimator', **kwargs)
         self._specs = node_parameters()['load_estimator']
         self._values = values = declare_all(self, self._specs)
-        self._estimator = estimator_from_parameters(values)
+        self._stream = EstimationStream.from_parameters(values)
+        self._estimator = self._stream.estimator
         self._frame = self._estimator.follower.sensor_frame
-        self._stream = EstimationStream(self._estimator,
-                                        to_nanoseconds(values['publish_period']))
         self.health = NodeHealth(self)
         self.health.watch_together([topic for _, topic in INPUTS.values()],
                                    float(values['input_timeout']),

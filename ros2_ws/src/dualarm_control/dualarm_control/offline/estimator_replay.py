@@ -15,8 +15,7 @@ import numpy as np
 from dualarm_control.bag import read_messages, run_namespace
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
-from dualarm_control.estimation.online_estimator import estimator_from_parameters
-from dualarm_control.exchange import stamp_nanoseconds, to_nanoseconds
+from dualarm_control.exchange import stamp_nanoseconds
 
 TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}
@@ -32,8 +31,8 @@ def replay(bag: Path, values: dict):
     from dualarm_control.nodes.load_estimator import estimator_input
     from dualarm_msgs.msg import LoadEstimate
 
-    estimator = estimator_from_parameters(values)
-    stream = EstimationStream(estimator, to_nanoseconds(values['publish_period']))
+    stream = EstimationStream.from_parameters(values)
+    estimator = stream.estimator
     types = {'leader_state': JointState, 'follower_state': JointState,
              'leader_wrench': WrenchStamped, 'follower_wrench': WrenchStamped}
     estimates, live, rejected, inputs = [], [], 0, []
