@@ -19,15 +19,14 @@ stop says why on /diagnostics (ERROR) and /sim/status (std_msgs/String, JSON, la
 from __future__ import annotations
 
 import math
-import struct
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from dualarm_control.exchange import stamp_nanoseconds
 from dualarm_control.nodes import conversions
+from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.nodes.health import NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
@@ -37,8 +36,6 @@ from dualarm_sim.nodes.simulator_topics import SimulatorTopics
 from dualarm_sim.plant import ARM_ROLES
 from dualarm_sim.plant_stepping import RESEND_PERIOD, Commands, PlantStepping
 from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS, simulator_settings
-
-_CDR_STAMP = struct.Struct('<iI')   # builtin_interfaces/Time in little-endian CDR
 
 
 class PlantSimulator(Node):
@@ -157,8 +154,7 @@ class PlantSimulator(Node):
     def probe_callback(self, name: str, data: bytes) -> None:
         """Note when the leader's tracking or the supervisor's wrench of a step came (raw)."""
         if len(data) >= 12:
-            sec, nanosec = _CDR_STAMP.unpack_from(data, 4)     # the header's, first field
-            self._stepping.note(name, stamp_nanoseconds(sec, nanosec))
+            self._stepping.note(name, cdr_stamp(data))
 
     def _contested(self, topic: str, publishers: list[str]) -> None:
         """More than one node commands an arm (or gives its reference): stop both arms."""
