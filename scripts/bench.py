@@ -18,8 +18,8 @@ The JSON gets ``baseline`` (its figures) and ``speedup`` (current over baseline 
 baseline over current for times).
 
 --env KEY=VALUE goes to the graph's processes, e.g. DUALARM_EXECUTOR=single (rclpy's
-SingleThreadedExecutor instead of the EventsExecutor, see nodes/runner.py),
-DUALARM_CDR=rclpy (rclpy's message conversions on DDS instead of nodes/cdr.py's codecs) or
+SingleThreadedExecutor instead of the EventsExecutor, see transport/runner.py),
+DUALARM_CDR=rclpy (rclpy's message conversions on DDS instead of transport/cdr.py's codecs) or
 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (the starter's default is its Fast DDS profile, UDP
 on 127.0.0.1 under SYSTEM_DEFAULT; under LOCALHOST rmw_fastrtps would add shared memory).
 """

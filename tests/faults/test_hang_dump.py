@@ -13,8 +13,8 @@ import time
 
 from ros_graph import graph_environment, private_domain, start_node
 
-from dualarm_control.nodes import runner
 from dualarm_control.starter import processes
+from dualarm_control.transport import runner
 
 HUNG = """
 import faulthandler, signal, sys, time

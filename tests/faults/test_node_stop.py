@@ -19,7 +19,7 @@ from ros_graph import graph_environment, private_domain
 NODE = """
 import os, signal, sys, time
 from rclpy.node import Node
-from dualarm_control.nodes.runner import run_node
+from dualarm_control.transport.runner import run_node
 
 class Busy(Node):
     def __init__(self):

@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 import websockets
 
-from dualarm_control.nodes.qos import LATCHED_QOS
+from dualarm_control.transport.qos import LATCHED_QOS
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'

@@ -45,9 +45,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.nodes import scheduling
 from dualarm_control.nodes.conversions import make_joint_state, nanoseconds_to_stamp
 from dualarm_control.starter.node_arguments import REALTIME_SETTINGS
+from dualarm_control.transport import scheduling
 from dualarm_msgs.msg import LeaderTracking
 from dualarm_sim.closed_loop import run_scenario
 from dualarm_sim.margin import EPS_ALLOWANCE
@@ -85,7 +85,7 @@ def stamp_of(msg) -> int:
 
 
 def start(name: str, args: list[str], env: dict[str, str]) -> subprocess.Popen:
-    """Start a process of the graph with the class the starter gives it (nodes/scheduling.py)."""
+    """Start a process of the graph with the class the starter gives it (scheduling.py)."""
     return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, preexec_fn=scheduling.preexec(name))
 

@@ -36,9 +36,9 @@ from rosidl_parser.definition import (
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from dualarm_control.nodes import cdr, cdr_endpoints
-from dualarm_control.nodes.intra_process import IntraProcessBus
-from dualarm_control.nodes.runner import make_executor
+from dualarm_control.transport import cdr, cdr_endpoints
+from dualarm_control.transport.intra_process import IntraProcessBus
+from dualarm_control.transport.runner import make_executor
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
 
 CELL_TYPES = [JointState, WrenchStamped, LeaderTracking, CompensationStatus, LoadEstimate,

@@ -24,8 +24,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.cdr import cdr_stamp
-from dualarm_control.nodes.runner import EXECUTOR_VARIABLE, executor_kind
+from dualarm_control.transport.cdr import cdr_stamp
+from dualarm_control.transport.runner import EXECUTOR_VARIABLE, executor_kind
 
 ROOT = Path(__file__).resolve().parents[2]
 NAMES = [f'leader_joint_{j}' for j in range(1, 7)]

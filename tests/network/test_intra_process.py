@@ -16,8 +16,8 @@ from rclpy.serialization import deserialize_message
 from ros_graph import graph_context, graph_nodes
 from std_msgs.msg import Float64, String
 
-from dualarm_control.nodes.intra_process import IntraProcessBus
-from dualarm_control.nodes.runner import make_executor
+from dualarm_control.transport.intra_process import IntraProcessBus
+from dualarm_control.transport.runner import make_executor
 
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -55,7 +55,7 @@ def test_messages_go_in_order_by_reference_and_raw_as_bytes(context):
         assert bus.pending and got == []                   # delivered by drain, not publish
         assert bus.drain(1.0) == 40 and not bus.pending
         assert all(a is b for a, b in zip(got, sent, strict=True))
-        assert all(type(data) is bytes for data in raw)     # the codec's CDR (nodes/cdr.py)
+        assert all(type(data) is bytes for data in raw)     # the codec's CDR (transport/cdr.py)
         assert [deserialize_message(data, Float64) for data in raw] == sent
         assert publisher.get_subscription_count() == 2     # the two taken over, no DDS one
 

@@ -37,7 +37,7 @@ from std_msgs.msg import Float64MultiArray
 
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import wall_timer
-from dualarm_control.nodes.runner import run_node
+from dualarm_control.transport.runner import run_node
 from dualarm_sim.drives import HoldingDrives
 from dualarm_sim.plant import ARM_ROLES, DualArmPlant
 from dualarm_sim.simulator_parameters import simulator_settings

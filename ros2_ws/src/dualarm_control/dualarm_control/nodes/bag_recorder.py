@@ -58,12 +58,12 @@ from dualarm_control.bag import (
     qos_yaml,
 )
 from dualarm_control.config import ParameterSpec
-from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
-from dualarm_control.nodes.runner import run_node
+from dualarm_control.transport.cdr import cdr_stamp
+from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.transport.runner import run_node
 
 RECORDER_PARAMETERS = (
     ParameterSpec('path', 'bags/run',

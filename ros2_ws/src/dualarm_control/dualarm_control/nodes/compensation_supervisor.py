@@ -48,8 +48,6 @@ from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
-from dualarm_control.nodes.runner import run_node
 from dualarm_control.scenario_check import node_parameters
 from dualarm_control.supervisor import (
     STRATEGIES,
@@ -58,6 +56,8 @@ from dualarm_control.supervisor import (
     supervisor_settings,
 )
 from dualarm_control.supervisor_exchange import SupervisorExchange
+from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
+from dualarm_control.transport.runner import run_node
 from dualarm_msgs.msg import CompensationStatus, LeaderTracking, LoadEstimate
 
 # the step's inputs (supervisor_exchange.STEP_INPUTS): name -> (type, topic); a step is

@@ -46,8 +46,8 @@ from dualarm_control.force_control import (
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
-from dualarm_control.nodes.runner import run_node
+from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS, loop_input_qos
+from dualarm_control.transport.runner import run_node
 
 TUNABLE = ('force_kp', 'force_ki')
 

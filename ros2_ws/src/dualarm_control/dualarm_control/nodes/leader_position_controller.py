@@ -32,10 +32,10 @@ from dualarm_control.exchange import PreviousStepInput, to_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
-from dualarm_control.nodes.runner import run_node
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
 from dualarm_control.trajectory import trajectory_from_parameters
+from dualarm_control.transport.qos import LOOP_QOS, loop_input_qos
+from dualarm_control.transport.runner import run_node
 from dualarm_msgs.msg import LeaderTracking
 
 TUNABLE = ('omega', 'zeta', 'position_error_bound')

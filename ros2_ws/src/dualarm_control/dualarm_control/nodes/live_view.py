@@ -44,8 +44,8 @@ from dualarm_control.config import ConfigError, ParameterSpec
 from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.runner import run_node
 from dualarm_control.nodes.subprotocol_relay import SubprotocolRelay
+from dualarm_control.transport.runner import run_node
 
 DEFAULT_PORT = 8765        # Foxglove's default connection
 LOOPBACK = '127.0.0.1'     # where the SDK's server listens, behind the relay

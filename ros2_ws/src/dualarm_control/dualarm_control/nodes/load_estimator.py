@@ -29,9 +29,9 @@ from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
-from dualarm_control.nodes.runner import run_node
 from dualarm_control.scenario_check import node_parameters
+from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.transport.runner import run_node
 from dualarm_msgs.msg import LoadEstimate
 
 # one sample: name -> (type, topic); a sample is taken once all four share a stamp

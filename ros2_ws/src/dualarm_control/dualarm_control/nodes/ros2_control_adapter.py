@@ -33,14 +33,14 @@ from std_msgs.msg import Float64MultiArray
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
-from dualarm_control.nodes.runner import run_node
 from dualarm_control.ros2_control_mapping import (
     ADAPTER_PARAMETERS,
     ROLES,
     MappingError,
     Ros2ControlMapping,
 )
+from dualarm_control.transport.qos import LOOP_QOS, loop_input_qos
+from dualarm_control.transport.runner import run_node
 
 # ros2_control's broadcasters publish reliable (rclcpp's SystemDefaultsQoS): taken best
 # effort, which any writer matches, as the cell's realtime loop takes its inputs; its

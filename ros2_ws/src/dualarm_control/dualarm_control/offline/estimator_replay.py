@@ -27,8 +27,8 @@ def replay(bag: Path, values: dict):
     from sensor_msgs.msg import JointState
 
     from dualarm_control.nodes import conversions
-    from dualarm_control.nodes.cdr import deserialize
     from dualarm_control.nodes.load_estimator import estimator_input
+    from dualarm_control.transport.cdr import deserialize
     from dualarm_msgs.msg import LoadEstimate
 
     stream = EstimationStream.from_parameters(values)

@@ -41,7 +41,7 @@ def replay(bag: Path, values: dict, strategies: list[str]) -> dict:
     from sensor_msgs.msg import JointState
 
     from dualarm_control.nodes import conversions
-    from dualarm_control.nodes.cdr import deserialize
+    from dualarm_control.transport.cdr import deserialize
     from dualarm_msgs.msg import LeaderTracking, LoadEstimate
 
     leader, follower, supervisors = _supervisors(values, strategies)

@@ -31,7 +31,6 @@ import sys
 import time
 
 from dualarm_control.exchange import to_nanoseconds
-from dualarm_control.nodes import scheduling
 from dualarm_control.scenario_check import CELL_NODES
 from dualarm_control.starter import composed
 from dualarm_control.starter.dds_environment import (
@@ -72,6 +71,7 @@ from dualarm_control.starter.step_cost import (
     twin_values,
 )
 from dualarm_control.starter.strangers import StrangerWatch, refusal
+from dualarm_control.transport import scheduling
 
 
 def run(options: RunOptions) -> dict:
@@ -312,7 +312,7 @@ def _cell_nodes() -> set[str]:
 
 
 def _scheduling(graph: _Graph) -> dict[str, str]:
-    """Return the priority class each process runs with (nodes/scheduling.py)."""
+    """Return the priority class each process runs with (transport/scheduling.py)."""
     scheduled = {name: scheduling.applied(p.pid) for name, p in graph.processes}
     if graph.recorder is not None:
         scheduled['bag_recorder'] = scheduling.applied(graph.recorder.pid)
@@ -325,7 +325,7 @@ def _start_plant(graph: _Graph, options: RunOptions) -> None:
     A run that records in separate processes: once started the monitor hears the tracking
     (its progress, and the lockstep's last step), the rest comes from the bag.
     """
-    from dualarm_control.nodes.runner import freeze_heap
+    from dualarm_control.transport.runner import freeze_heap
 
     freeze_heap()
     graph.monitor.start_plant(30.0)

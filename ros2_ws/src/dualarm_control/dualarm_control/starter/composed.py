@@ -21,12 +21,12 @@ def compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
     """
     import rclpy
 
-    from dualarm_control.nodes import cdr_endpoints
     from dualarm_control.nodes.compensation_supervisor import CompensationSupervisor
     from dualarm_control.nodes.follower_force_controller import FollowerForceController
-    from dualarm_control.nodes.intra_process import IntraProcessBus
     from dualarm_control.nodes.leader_position_controller import LeaderPositionController
     from dualarm_control.nodes.load_estimator import LoadEstimatorNode
+    from dualarm_control.transport import cdr_endpoints
+    from dualarm_control.transport.intra_process import IntraProcessBus
     from dualarm_sim.nodes.plant_simulator import PlantSimulator
 
     nodes = [LeaderPositionController(), FollowerForceController(), CompensationSupervisor(),

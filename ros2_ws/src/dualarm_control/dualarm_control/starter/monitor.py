@@ -9,8 +9,8 @@ import math
 import time
 
 from dualarm_control.exchange import stamp_nanoseconds
-from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.starter.processes import Interruption
+from dualarm_control.transport.cdr import cdr_stamp
 
 CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
 DRAIN_BUDGET = 2e-2    # [s] composed: intra-process deliveries between two looks at DDS
@@ -62,7 +62,7 @@ class Monitor:
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-        from dualarm_control.nodes.runner import make_executor
+        from dualarm_control.transport.runner import make_executor
 
         self.node = rclpy.create_node('cell_monitor', namespace=namespace)
         self.executor = make_executor()
@@ -79,7 +79,7 @@ class Monitor:
         self._recorder_status = '{}'
         from std_msgs.msg import String
 
-        from dualarm_control.nodes.qos import LATCHED_QOS
+        from dualarm_control.transport.qos import LATCHED_QOS
         self.node.create_subscription(String, 'recorder/status', self._recorder_callback,
                                       LATCHED_QOS)
         self._plant_status: dict = {}
@@ -162,7 +162,7 @@ class Monitor:
 
     def decoded(self, topic: str) -> dict[int, object]:
         """Return the messages kept of ``topic`` by stamp, the raw ones deserialized in place."""
-        from dualarm_control.nodes import cdr
+        from dualarm_control.transport import cdr
 
         kept, msg_type = self.messages[topic], self._types[topic]
         for stamp, data in kept.items():

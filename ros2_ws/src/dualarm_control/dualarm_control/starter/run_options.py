@@ -36,7 +36,7 @@ class RunOptions:
     composed: bool = False           # every node in this process, on one executor
     realtime: bool = False           # the plant on its wall-clock timer (clock_mode realtime)
     control_period: float | None = None   # [s] the exchange; None: the scenario's
-    priorities: bool = True          # realtime: each process's class (nodes/scheduling.py)
+    priorities: bool = True          # realtime: each process's class (transport/scheduling.py)
     keep_rate: bool = False          # realtime: run at the rate even if predicted not kept
     namespace: str = '/'             # the cell's: its nodes, topics and service under it
     live: int | None = None          # the Foxglove live view's port (nodes/live_view.py)

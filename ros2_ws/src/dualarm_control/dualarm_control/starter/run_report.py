@@ -89,7 +89,7 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
         # the plant's last word: its counters (rejected, stale, late, missed commands per
         # arm) and its wall-clock step period
         'plant_status': monitor.plant_status() or None,
-        # realtime: what each process ran with (nodes/scheduling.py: 'rr 20', 'nice 10')
+        # realtime: what each process ran with (transport/scheduling.py: 'rr 20', 'nice 10')
         'scheduling': scheduled,
         'realtime': realtime,
         # what a step cost: each process's CPU per step while the plant stepped, the total

@@ -115,7 +115,7 @@ def free_cores(composed: bool, busy_elsewhere: float, privileged: bool) -> float
 
     ``busy_elsewhere``: the cores other processes kept busy (:class:`BusyWatch`);
     ``privileged``: the loop's processes may take real-time priority, ahead of that work
-    (nodes/scheduling.py). Otherwise they share the machine with it at the same priority,
+    (transport/scheduling.py). Otherwise they share the machine with it at the same priority,
     and keep at least MIN_FREE_CORES.
     """
     cores = float(usable_cores(composed))

@@ -21,7 +21,7 @@ Each figure is the median of repeats (:func:`core_figures` names them):
   bag_write_msgs_per_s, bag_read_msgs_per_s  bag.py writing and reading JointState
                       messages (CDR, 6 joints) in the rosbag2 MCAP profile
   cdr_<type>_encode_us, cdr_<type>_decode_us  a loop message (joint_state: 6 joints;
-                      wrench_stamped) to and from CDR by nodes/cdr.py's codec, what every
+                      wrench_stamped) to and from CDR by transport/cdr.py's codec, what every
                       node's DDS endpoint does; rclpy_<type>_serialize_us and
                       rclpy_<type>_deserialize_us the same by rclpy (its typed path)
 """
@@ -192,7 +192,7 @@ def bench_cdr(calls: int, repeats: int) -> dict[str, float]:
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
 
-    from dualarm_control.nodes import cdr
+    from dualarm_control.transport import cdr
 
     joints = [f'leader_joint_{j}' for j in range(1, 7)]
     samples = {'joint_state': JointState(name=joints, position=[0.1] * 6, velocity=[0.2] * 6,

@@ -10,9 +10,9 @@ its figures gains at least KEEP_GAIN.
 
 The pieces (:data:`PIECES`):
   cdr              messages to and from CDR bytes in Python at every DDS endpoint
-                   (nodes/cdr.py; off: DUALARM_CDR=rclpy)
+                   (transport/cdr.py; off: DUALARM_CDR=rclpy)
   intra_process    the composed cell's messages between its nodes by reference, not over
-                   DDS (nodes/intra_process.py; off: DUALARM_INTRA_PROCESS=off)
+                   DDS (transport/intra_process.py; off: DUALARM_INTRA_PROCESS=off)
 
 The slot-filling message builders and the spread estimate were measured so too, did not
 pay, and were removed (docs/performance.md).

@@ -26,11 +26,11 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.cdr import cdr_stamp
 from dualarm_control.nodes.health import NodeHealth, wall_timer
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.nodes.qos import LOOP_QOS, loop_input_qos
-from dualarm_control.nodes.runner import run_node
+from dualarm_control.transport.cdr import cdr_stamp
+from dualarm_control.transport.qos import LOOP_QOS, loop_input_qos
+from dualarm_control.transport.runner import run_node
 from dualarm_msgs.msg import LeaderTracking
 from dualarm_sim.nodes.simulator_topics import SimulatorTopics
 from dualarm_sim.plant import ARM_ROLES
@@ -224,7 +224,7 @@ class PlantSimulator(Node):
 
         /clock and /sim/load_* go out only while someone subscribes (simulator_topics.py).
         Every message is a new one: a composed cell hands it to its subscribers as it is
-        (nodes/intra_process.py).
+        (transport/intra_process.py).
         """
         state = self._stepping.plant.state
         self._stepping.note_published()

@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from dualarm_control.nodes import conversions
-from dualarm_control.nodes.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.plant import DualArmPlant
 from dualarm_sim.plant_state import PlantState

@@ -15,7 +15,7 @@ from collections.abc import Callable
 import os
 import weakref
 
-from dualarm_control.nodes.cdr import Codec, codec_for
+from dualarm_control.transport.cdr import Codec, codec_for
 
 CDR_VARIABLE = 'DUALARM_CDR'
 _TYPED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

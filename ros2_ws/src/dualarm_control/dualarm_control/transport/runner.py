@@ -30,8 +30,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from dualarm_control.nodes import cdr_endpoints, scheduling
 from dualarm_control.nodes.parameters import STARTUP_PARAMETER_ERRORS
+from dualarm_control.transport import cdr_endpoints, scheduling
 
 EXECUTORS = ('events', 'single')
 EXECUTOR_VARIABLE = 'DUALARM_EXECUTOR'

@@ -48,7 +48,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.subscription import Subscription
 
-from dualarm_control.nodes import cdr, cdr_endpoints
+from dualarm_control.transport import cdr, cdr_endpoints
 
 CHECK_EVERY = 16    # deliveries between two looks at the clock in drain()
 MATCH_CHECK_PERIOD = 0.05   # [s] wall time between two looks at a publisher's DDS readers
