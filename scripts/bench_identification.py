@@ -19,7 +19,7 @@ import argparse
 import json
 from pathlib import Path
 
-from dualarm_control.starter.install_paths import scenario_path
+from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_sim import identification
 from dualarm_sim.benchmarks.identification_benchmark import (
     EXCITATIONS,

@@ -25,7 +25,7 @@ from multiprocessing import Pool
 from pathlib import Path
 import sys
 
-from dualarm_control.starter.install_paths import scenario_path
+from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_sim.comparison import (
     DIFFERENCES,
     SCENARIOS,

@@ -24,9 +24,9 @@ import sys
 
 import numpy as np
 
-from dualarm_control.bag import bag_file, read_run
+from dualarm_control.bringup.bag import bag_file, read_run
+from dualarm_control.bringup.offline.supervisor_replay import agreement, figures, replay
 from dualarm_control.config import ConfigError, resolve
-from dualarm_control.offline.supervisor_replay import agreement, figures, replay
 from dualarm_control.scenario_check import scenario_sections
 from dualarm_control.supervisor import STRATEGIES, supervisor_parameters
 

@@ -32,8 +32,8 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.nodes.live_view import DEFAULT_PORT
-from dualarm_control.starter.run_command import run_command
+from dualarm_control.bringup.live_view import DEFAULT_PORT
+from dualarm_control.bringup.starter.run_command import run_command
 from dualarm_control.supervisor import STRATEGIES
 
 

@@ -4,7 +4,7 @@ Real graphs, each executable started as `ros2 run` starts it: the plant_simulato
 mode at its default rate (1 ms steps, seven stamped topics a step, the chunks fill fast),
 and a heartbeat at 20 Hz from the test process (no chunk ever fills: a timer must close
 them). The test process notes when each message was sent or came. The recorder is killed (no
-chance to finish its file); the file is then read with ``dualarm_control.bag.read_messages``
+chance to finish its file); the file is then read with ``bringup.bag.read_messages``
 and, independently, with mcap's non-seeking reader and mcap_ros2's decoder. What it must
 hold: the last message written within 1 s of the kill, and every message published up to
 1 s before the kill.
@@ -23,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 
-from dualarm_control.bag import read_messages
+from dualarm_control.bringup.bag import read_messages
 
 SECOND = 1_000_000_000
 DT_NS = 1_000_000                       # the plant's default step
@@ -228,8 +228,8 @@ def test_a_bag_writer_closes_its_chunk_on_time_and_the_open_file_reads(tmp_path,
 
     from rclpy.serialization import serialize_message
 
-    import dualarm_control.bag as bag_module
-    from dualarm_control.bag import BagWriter
+    import dualarm_control.bringup.bag as bag_module
+    from dualarm_control.bringup.bag import BagWriter
 
     now = [100.0]
     monkeypatch.setattr(bag_module, 'time', SimpleNamespace(monotonic=lambda: now[0]))

@@ -13,7 +13,7 @@ import time
 
 from ros_graph import graph_environment, private_domain, start_node
 
-from dualarm_control.starter import processes
+from dualarm_control.bringup.starter import processes
 from dualarm_control.transport import runner
 
 HUNG = """

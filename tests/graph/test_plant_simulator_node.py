@@ -25,8 +25,8 @@ from ros_graph import (
 )
 from sensor_msgs.msg import JointState
 
+from dualarm_control.bringup.starter.dds_environment import use_dds_environment
 from dualarm_control.nodes import conversions
-from dualarm_control.starter.dds_environment import use_dds_environment
 from dualarm_msgs.msg import LoadEstimate
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 

@@ -29,7 +29,13 @@ def test_sample_bag_decodes_and_matches_its_metadata():
 
 
 def test_sample_bag_says_its_qos_and_its_run():
-    from dualarm_control.bag import TRANSIENT_LOCAL, VOLATILE, offered_qos, read_run, read_topics
+    from dualarm_control.bringup.bag import (
+        TRANSIENT_LOCAL,
+        VOLATILE,
+        offered_qos,
+        read_run,
+        read_topics,
+    )
 
     topics = read_topics(BAG)
     for topic in ('/load_estimate', '/sim/load_parameters', '/sim/status'):

@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-from dualarm_control.bag import read_run
+from dualarm_control.bringup.bag import read_run
 from dualarm_control.scenario_check import REAL_CELL_NODES, node_parameters
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -31,8 +31,8 @@ setup(
             'dualarm_control.nodes.compensation_supervisor:main',
             'load_estimator = dualarm_control.nodes.load_estimator:main',
             'ros2_control_adapter = dualarm_control.nodes.ros2_control_adapter:main',
-            'bag_recorder = dualarm_control.nodes.bag_recorder:main',
-            'live_view = dualarm_control.nodes.live_view:main',
+            'bag_recorder = dualarm_control.bringup.bag_recorder:main',
+            'live_view = dualarm_control.bringup.live_view:main',
         ],
     },
 )

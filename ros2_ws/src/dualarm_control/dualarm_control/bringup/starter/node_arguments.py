@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import json
 from pathlib import Path
 
+from dualarm_control.bringup.starter.install_paths import executable, share
+from dualarm_control.bringup.starter.run_options import RunOptions
 from dualarm_control.scenario_check import CELL_NODES
-from dualarm_control.starter.install_paths import executable, share
-from dualarm_control.starter.run_options import RunOptions
 
 # parameters by node that make a controller wait for another node's output of the previous
 # step: lockstep only (in realtime nobody waits, the plant takes what has come)

@@ -20,11 +20,11 @@ Five times a second it publishes ``recorder/status`` (std_msgs/String, JSON:
 newest header stamp written), so that whoever stops it can first wait for the last message of
 a run to be on disk; on SIGINT it finishes the file and writes metadata.yaml beside it.
 
-Killed (SIGKILL, a crash), it leaves a file that ``dualarm_control.bag.read_messages`` reads
+Killed (SIGKILL, a crash), it leaves a file that ``bringup.bag.read_messages`` reads
 up to its last closed chunk: chunks close as they fill (64 KiB), and at the latest
 ``flush_period`` (0.5 s) after the oldest message not yet written out, when a timer closes,
 writes out and fsyncs the open one even if no message comes. So a kill loses at most the last
-``flush_period`` of messages. The bag format is in dualarm_control/bag.py.
+``flush_period`` of messages. The bag format is in dualarm_control/bringup/bag.py.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from dualarm_control.bag import (
+from dualarm_control.bringup.bag import (
     BEST_EFFORT,
     GRAPH_TOPICS,
     KEEP_ALL,

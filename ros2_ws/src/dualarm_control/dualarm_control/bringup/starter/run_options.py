@@ -10,8 +10,8 @@ from pathlib import Path
 import shutil
 from typing import Any
 
+from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_control.exchange import DEFAULT_CONTROL_PERIOD
-from dualarm_control.starter.install_paths import scenario_path
 from dualarm_control.supervisor import STRATEGIES
 
 # five processes in real time exchange at 250 Hz (physics still at the scenario's dt): on a
@@ -39,7 +39,7 @@ class RunOptions:
     priorities: bool = True          # realtime: each process's class (transport/scheduling.py)
     keep_rate: bool = False          # realtime: run at the rate even if predicted not kept
     namespace: str = '/'             # the cell's: its nodes, topics and service under it
-    live: int | None = None          # the Foxglove live view's port (nodes/live_view.py)
+    live: int | None = None          # the Foxglove live view's port (bringup/live_view.py)
     allow_others: bool = False       # nodes it did not start may publish the loop's topics
     extra: dict[str, list[str]] = field(default_factory=dict)
     # run_cell.py -p NODE.NAME:=VALUE, checked (scenario_check.parse_assignment): by node
@@ -55,6 +55,7 @@ def resolve_run(options: RunOptions) -> tuple[RunOptions, Path, float, float]:
     folders (check_outputs), before anything starts. The options come back with the strategy
     set (the scenario's own, else the default); duration and control period in seconds.
     """
+    from dualarm_control.bringup.starter.dds_environment import check_domain_id
     from dualarm_control.scenario_check import (
         REAL_CELL_NODES,
         ScenarioError,
@@ -62,7 +63,6 @@ def resolve_run(options: RunOptions) -> tuple[RunOptions, Path, float, float]:
         node_parameters,
         scenario_sections,
     )
-    from dualarm_control.starter.dds_environment import check_domain_id
 
     check_namespace(options.namespace)
     if options.domain_id is not None:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dualarm_control.bringup.starter.monitor import Monitor, message_stamp, topic_series
 from dualarm_control.exchange import to_nanoseconds
-from dualarm_control.starter.monitor import Monitor, message_stamp, topic_series
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 
 

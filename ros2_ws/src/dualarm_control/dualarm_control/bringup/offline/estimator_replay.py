@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarm_control.bag import read_messages, run_namespace
+from dualarm_control.bringup.bag import read_messages, run_namespace
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.exchange import stamp_nanoseconds
