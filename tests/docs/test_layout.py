@@ -87,3 +87,40 @@ def test_no_module_imports_itself_through_others():
         if name not in state:
             visit(name, [name])
     assert not cycles, f'import cycles: {cycles}'
+
+
+ROS_SIDE = ('rclpy', 'mcap', 'mcap_ros2', 'rosidl_runtime_py', 'foxglove', 'builtin_interfaces',
+            'diagnostic_msgs', 'geometry_msgs', 'rcl_interfaces', 'rosgraph_msgs',
+            'sensor_msgs', 'std_msgs', 'std_srvs', 'dualarm_msgs')
+LAYERS = ('nodes', 'transport', 'bringup')      # dualarm_control's packages above its core
+
+
+def _external_imports(path: Path) -> set[str]:
+    import ast
+
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            found.add(node.module)
+    return found
+
+
+def test_the_core_imports_no_ros_and_no_layer_above_it():
+    """dualarm_control's core (the model, the laws, estimation, distribution, the exchange
+    protocol, the parameter specs) imports no rclpy, mcap or ROS message, and none of
+    nodes/, transport/, bringup/; nodes/ and transport/ import no bringup/."""
+    package = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'dualarm_control'
+    wrong = []
+    for path in package.rglob('*.py'):
+        layer = path.relative_to(package).parts[0]
+        imports = _external_imports(path)
+        if layer not in LAYERS:
+            wrong += [(str(path.relative_to(package)), name) for name in imports
+                      if name.split('.')[0] in ROS_SIDE
+                      or any(name.startswith(f'dualarm_control.{up}') for up in LAYERS)]
+        elif layer in ('nodes', 'transport'):
+            wrong += [(str(path.relative_to(package)), name) for name in imports
+                      if name.startswith('dualarm_control.bringup')]
+    assert not wrong, f'imports across the layers: {wrong}'

@@ -44,6 +44,21 @@ CLOCK_MODES = ('lockstep', 'realtime')
 DEFAULT_CONTROL_PERIOD = 1e-3      # [s]
 
 
+# what every node that takes loop inputs declares (nodes/health.py's NodeHealth does it)
+INPUT_PARAMETERS = (
+    ParameterSpec('one_publisher', True,
+                  'refuse a loop input with more than one publisher (a stranger on the '
+                  'domain: the plant stops the arms); false: take every message (a test '
+                  'that injects them)'),
+)
+# the watchdog setting of a node whose inputs all come every step
+WATCHDOG_PARAMETERS = (
+    ParameterSpec('input_timeout', 0.5,
+                  'an input silent this long (wall time) while the others come is stale [s]',
+                  1e-3, 1e3),
+)
+
+
 def control_period_parameter() -> ParameterSpec:
     """Return the ``control_period`` spec every loop node declares (the starter sets it)."""
     return ParameterSpec(

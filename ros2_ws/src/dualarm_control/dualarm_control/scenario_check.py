@@ -51,8 +51,8 @@ class ScenarioError(ConfigError):
 def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
     """Return every node of the cell by name with the specs it declares (one map)."""
     from dualarm_control.estimation.estimator_settings import estimator_parameters
+    from dualarm_control.exchange import INPUT_PARAMETERS, WATCHDOG_PARAMETERS
     from dualarm_control.force_control import FOLLOWER_PARAMETERS
-    from dualarm_control.nodes.health import INPUT_PARAMETERS, WATCHDOG_PARAMETERS
     from dualarm_control.position_control import LEADER_PARAMETERS
     from dualarm_control.ros2_control_mapping import ADAPTER_PARAMETERS
     from dualarm_control.supervisor import supervisor_parameters

@@ -42,7 +42,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from dualarm_control.config import ParameterSpec
+from dualarm_control.exchange import INPUT_PARAMETERS
 from dualarm_control.nodes.parameters import declare_all
 
 
@@ -76,21 +76,6 @@ ONE_PUBLISHER = {
 }
 RESTART_AFTER = 10         # non-decreasing stamps in a row behind the newest: a new run
 HARDWARE_ID = 'dualarm_cell'
-# what every node with a NodeHealth declares (NodeHealth itself)
-INPUT_PARAMETERS = (
-    ParameterSpec('one_publisher', True,
-                  'refuse a loop input with more than one publisher (a stranger on the '
-                  'domain: the plant stops the arms); false: take every message (a test '
-                  'that injects them)'),
-)
-# the watchdog setting of a node whose inputs all come every step
-WATCHDOG_PARAMETERS = (
-    ParameterSpec('input_timeout', 0.5,
-                  'an input silent this long (wall time) while the others come is stale [s]',
-                  1e-3, 1e3),
-)
-
-
 class Watchdog:
     """An input that must come at least every ``timeout`` seconds of wall time."""
 
