@@ -3,7 +3,7 @@
 Fast DDS's shared-memory transport stalls every writer of a topic when a reader's process
 is SIGKILLed (Fast-DDS issue 5053), so the graph must not use it; and a graph must not
 reach beyond this machine, nor another graph on another ROS_DOMAIN_ID. The starter and
-the tests set this up with starter/dds_environment.py (config/fastdds_localhost.xml);
+the tests set this up with bringup/starter/dds_environment.py (config/fastdds_localhost.xml);
 scripts/env.sh does the same for a shell.
 
 The signals, per process, while the lockstep loop runs: Fast DDS maps its shared-memory

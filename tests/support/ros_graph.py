@@ -36,7 +36,7 @@ def private_domain():
 def graph_environment(domain_id: int) -> dict[str, str]:
     """Return os.environ for a process of a private graph: its domain, localhost only.
 
-    The starter's DDS set-up (starter/dds_environment.py, localhost_environment): UDP on
+    The starter's DDS set-up (bringup/starter/dds_environment.py, localhost_environment): UDP on
     127.0.0.1, no shared memory, whatever the shell chose.
     """
     env = localhost_environment(os.environ)
@@ -268,7 +268,7 @@ def run_lockstep_graph(env: dict[str, str], nodes: list[tuple[str, str, list, li
 def lockstep_cell(scenario: Path, *plant_overrides: str) -> dict[str, tuple[str, list, list]]:
     """Return the five nodes of a lockstep cell as (package, params files, overrides) by name.
 
-    As the starter runs them (starter/node_arguments.py): the plant waits for /sim/start and
+    As the starter runs them (node_arguments.py): the plant waits for /sim/start and
     runs long (a test stops it), both arms wait for the supervisor's wrenches of the step
     before.
     """

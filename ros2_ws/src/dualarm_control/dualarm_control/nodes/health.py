@@ -23,7 +23,7 @@ by :meth:`NodeHealth.in_order` while it lasts (nobody can tell whose is whose: r
 message its writer), and ``on_contested`` runs (the plant stops the arms). Back to one,
 the node says so and takes the topic again. A second publisher of the same node's name is
 not told from the one a killed node left behind (DDS forgets it when its lease ends) and
-is left to the starter, which refuses or fails a run beside one (starter/strangers.py). A
+is left to the starter, which refuses or fails a run beside one (bringup/starter/strangers.py). A
 publisher whose node discovery has not named yet waits for its name.
 
 Once a second (wall time) the node publishes ``/diagnostics`` (diagnostic_msgs/

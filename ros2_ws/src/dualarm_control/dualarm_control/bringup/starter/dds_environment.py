@@ -51,7 +51,7 @@ class DomainLock:
 
     Of the free ids it takes one released more than GHOST_TIME ago where there is one: a
     node SIGKILLed there (a fault test's) stays in the graph until its DDS lease ends, and
-    a run beside it would take it for a stranger (starter/strangers.py).
+    a run beside it would take it for a stranger (bringup/starter/strangers.py).
     """
 
     def __init__(self, requested: int | None = None, namespace: str = '/') -> None:

@@ -93,7 +93,7 @@ def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exit
         'scheduling': scheduled,
         'realtime': realtime,
         # what a step cost: each process's CPU per step while the plant stepped, the total
-        # against the twin's (its laws alone) and the machine's load (starter/step_cost.py)
+        # against the twin's (its laws alone) and the machine's load (bringup/starter/step_cost.py)
         'cpu': cpu,
         # the rate check before the start: the twin's step here, the load it predicted
         'rate_plan': None if plan is None else {
