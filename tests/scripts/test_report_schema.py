@@ -34,7 +34,9 @@ def documented() -> dict[str, set[str]]:
 @pytest.fixture(scope='module', params=['lockstep', 'realtime'])
 def run(request, tmp_path_factory):
     folder = tmp_path_factory.mktemp(request.param)
-    extra = ['--realtime'] if request.param == 'realtime' else []
+    # --keep-rate: the report's fields are the matter here, not whether this machine keeps
+    # the rate now (the rate check has its own tests); a run late in places is degraded
+    extra = ['--realtime', '--keep-rate'] if request.param == 'realtime' else []
     result = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'run_cell.py'), '--composed', '--duration',
          '0.3', '--report', str(folder), '-p', 'plant_simulator.load_mass:=7.5', *extra],
