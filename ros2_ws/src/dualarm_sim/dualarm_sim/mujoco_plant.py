@@ -38,7 +38,6 @@ from dualarm_sim.plant import (
     checked_command,
     load_force,
 )
-from dualarm_sim.plant import true_load_parameters as load_parameters
 from dualarm_sim.plant_state import ARM_ROLES, PlantState, StateFields
 from dualarm_sim.sensors import SensorBank
 
@@ -69,7 +68,6 @@ class MujocoPlant(SteppedPlant):
                         'follower': slice(leader.nv, leader.nv + follower.nv)}
         self._arm_nv = leader.nv + follower.nv
         self._limit = np.concatenate([leader.torque_limits, follower.torque_limits])
-        self._command_shape = self._limit.shape
         self._sensors = SensorBank((config.leader_sensor, config.follower_sensor), config.dt,
                                    np.random.default_rng(config.seed), SENSOR_BLOCK)
         self._state_fields = StateFields(self._slices, self._limit, self._arm_nv,
@@ -232,11 +230,6 @@ class MujocoPlant(SteppedPlant):
     def load_placement(self) -> pin.SE3:
         """Return worldMload (the load frame, at its centre of mass)."""
         return pin.XYZQUATToSE3(self.q[self._arm_nv:])
-
-    def true_load_parameters(self, role: str = 'follower') -> tuple[float, Vector,
-                                                                  NDArray[np.float64], Vector]:
-        """Return the load's mass, CoM, inertia about the CoM and L, in a sensor frame."""
-        return load_parameters(self.config, role)
 
     def to_xml(self) -> str:
         """Return the cell's model as MJCF (to look at, or to load in MuJoCo's viewer)."""

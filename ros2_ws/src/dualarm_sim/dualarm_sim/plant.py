@@ -150,10 +150,9 @@ class PlantConfig:
 class SteppedPlant:
     """A plant as PlantStepping, the node and the twin step it, whatever its physics.
 
-    A subclass (DualArmPlant, MujocoPlant) has ``arms``, ``config``, ``state``,
-    ``reset``, ``holding_torques`` and ``true_load_parameters``, and gives
-    ``_take_command`` (check the efforts, hand them to its drives) and ``_physics_step``
-    (one ``dt``, the state after it).
+    A subclass (DualArmPlant, MujocoPlant) has ``arms``, ``config``, ``state``, ``reset``
+    and ``holding_torques``, and gives ``_take_command`` (check the efforts, hand them to
+    its drives) and ``_physics_step`` (one ``dt``, the state after it).
     """
 
     def step(self, leader_effort: Vector, follower_effort: Vector) -> PlantState:
@@ -170,6 +169,14 @@ class SteppedPlant:
         for _ in range(substeps):
             state = self._physics_step(command)
         return state
+
+    def true_load_parameters(self, role: str = 'follower') -> tuple[float, Vector, Matrix3,
+                                                                  Vector]:
+        """Return the load's mass, CoM, inertia about the CoM and L in ``role``'s sensor frame.
+
+        :func:`true_load_parameters` of this plant's configuration.
+        """
+        return true_load_parameters(self.config, role)
 
 
 class DualArmPlant(SteppedPlant):
@@ -203,7 +210,6 @@ class DualArmPlant(SteppedPlant):
         self._load_v = model.idx_vs[self._load_joint]
         self._limit = np.concatenate([leader.torque_limits, follower.torque_limits])
         self._negative_limit = -self._limit
-        self._command_shape = self._limit.shape
         self._tau = np.zeros(model.nv)
         self._applied = self._tau[:self._limit.shape[0]]      # the clamped efforts, in tau
 
@@ -369,14 +375,6 @@ class DualArmPlant(SteppedPlant):
     def load_placement(self) -> pin.SE3:
         """Return worldMload (the load frame, at its centre of mass)."""
         return pin.XYZQUATToSE3(self.q[self._load_q:self._load_q + 7])
-
-    def true_load_parameters(self, role: str = 'follower') -> tuple[float, Vector, Matrix3,
-                                                                  Vector]:
-        """Return the load's mass, CoM, inertia about the CoM and L in ``role``'s sensor frame.
-
-        :func:`true_load_parameters` of this plant's configuration.
-        """
-        return true_load_parameters(self.config, role)
 
     def _make_state(self, step: int, time: float, acceleration: Vector, command: Vector,
                     forces: Vector) -> PlantState:
