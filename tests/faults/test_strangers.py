@@ -137,13 +137,16 @@ def test_a_plant_given_two_commanders_stops_the_arms_and_says_who():
         env = graph_environment(domain_id)
         plant = start_node('dualarm_sim', 'plant_simulator', env, [PLANT_DEFAULTS],
                            ['clock_mode:=realtime', 'autostart:=true'])
-        strays = [_python(EFFORT_PUBLISHER.replace("'stray_effort'", f"'stray_{i}'"), env)
-                  for i in range(2)]
         from diagnostic_msgs.msg import DiagnosticArray
         from std_msgs.msg import String
         listener = Listener(env, {'/diagnostics': DiagnosticArray, '/sim/status': String},
                             latched=('/sim/status',))
+        strays = []
+        reason = 'publishers of /leader/effort_command, where the cell has one: '
         try:
+            # one stray commands the arms: a stranger alone is one publisher too many
+            strays.append(_python(EFFORT_PUBLISHER.replace("'stray_effort'", "'stray_0'"), env))
+
             def stopped() -> bool:
                 return any(json.loads(m.data).get('protective_stop')
                            for m in listener.messages['/sim/status'])
@@ -152,20 +155,22 @@ def test_a_plant_given_two_commanders_stops_the_arms_and_says_who():
             stop_ = next(json.loads(m.data)['protective_stop']
                          for m in listener.messages['/sim/status']
                          if json.loads(m.data).get('protective_stop'))
+            # a second joins after the stop: /diagnostics names who contests the input now
+            strays.append(_python(EFFORT_PUBLISHER.replace("'stray_effort'", "'stray_1'"), env))
 
             def said() -> bool:
                 return any(s.name == 'plant_simulator' and s.level == s.ERROR
-                           and 'publishers of /leader/effort_command' in s.message
+                           and s.message == (f'protective stop: {reason}/stray_0; '
+                                             f'{reason}/stray_0, /stray_1')
                            for m in listener.messages['/diagnostics'] for s in m.status)
 
-            listener.wait(said, 30.0, "the plant's ERROR on /diagnostics")
+            listener.wait(said, 30.0, "the plant's ERROR on /diagnostics naming both")
         finally:
             listener.close()
             for process in strays:
                 stop(process)
             _, output = stop(plant)
-    assert stop_['reason'] == ('publishers of /leader/effort_command, where the cell has '
-                               'one: /stray_0, /stray_1'), stop_
+    assert stop_['reason'] == f'{reason}/stray_0', stop_
     assert 'protective stop' in output
 
 

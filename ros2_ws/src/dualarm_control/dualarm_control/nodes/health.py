@@ -279,8 +279,11 @@ class NodeHealth:
         status = DiagnosticStatus(name=self._node.get_fully_qualified_name().lstrip('/'),
                                   hardware_id=HARDWARE_ID)
         if self.fault is not None:
+            # and who contests an input now (a stop names those seen when it came)
+            contests = [self._contest_text(t) for t in sorted(self.contested)]
             status.level = DiagnosticStatus.ERROR
-            status.message = self.fault
+            status.message = '; '.join([self.fault] + [c for c in contests
+                                                       if c not in self.fault])
         elif self.contested:
             status.level = DiagnosticStatus.ERROR
             status.message = '; '.join(self._contest_text(t) for t in sorted(self.contested))
