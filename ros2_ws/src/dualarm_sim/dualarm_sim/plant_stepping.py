@@ -108,7 +108,8 @@ class PlantStepping:
         self.gate = LockstepGate(ARM_ROLES, params.lockstep_timeout)
         self.choice = CommandChoice(ARM_ROLES, params.command_timeout)
         self.safety = SafetyMonitor(params.safety, arms['leader'],
-                                    {role: arms[role].torque_limits for role in ARM_ROLES})
+                                    {role: arms[role].torque_limits for role in ARM_ROLES},
+                                    {role: arms[role].position_limits for role in ARM_ROLES})
         self.references = References(REFERENCES_KEPT)
         self.period_ns = self._dt_ns * self._substeps
         self.timing = TimingRecord(self._last_step + 1 if self._last_step else 0)

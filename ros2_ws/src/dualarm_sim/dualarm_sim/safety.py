@@ -14,6 +14,9 @@ them, whatever the graph asks, when one of these holds (each bound a parameter):
   steps in breaks too short for a spell to last 0.5 s);
 - either grasp carries more than ``grasp_force`` or ``grasp_torque`` (what the object and
   the wrists tolerate; the simulator knows the true grasp wrench, a driver its sensors');
+- a joint of either arm is outside its position limits (the arm's URDF: a driver's soft
+  limits, inside the arm's hard stops; MuJoCo's joint limits are such stops, pinocchio's
+  plant has none, so this is what makes both stop where a real arm would);
 - the state is not finite.
 
 Once tripped the stop holds: both arms' drives hold (``hold_mode``: position or brake)
@@ -45,6 +48,7 @@ class SafetyLimits:
     saturation_time: float = 0.5      # [s] a drive at its torque limit, net of breaks
     grasp_force: float = 1000.0       # [N] |f| of either grasp wrench
     grasp_torque: float = 250.0       # [N m] |tau| of either grasp wrench
+    joint_limits: bool = True         # a joint outside its position limits
     stop_time: float = 0.2            # [s] the drives hold this long after a trip
 
 
@@ -64,6 +68,9 @@ def safety_parameters() -> tuple[ParameterSpec, ...]:
         ParameterSpec('safety_grasp_torque', d.grasp_torque,
                       'protective stop when either grasp carries a torque above this; 0: '
                       'off [N m]', 0.0, 1e6),
+        ParameterSpec('safety_joint_limits', d.joint_limits,
+                      'protective stop when a joint of either arm is outside its position '
+                      "limits (the arm's URDF)"),
         ParameterSpec('safety_stop_time', d.stop_time,
                       'after a protective stop the drives hold this long, then the run '
                       'ends [s]', 0.0, 1e3),
@@ -76,6 +83,7 @@ def safety_limits(values: Mapping) -> SafetyLimits:
                         float(values['safety_saturation_time']),
                         float(values['safety_grasp_force']),
                         float(values['safety_grasp_torque']),
+                        bool(values['safety_joint_limits']),
                         float(values['safety_stop_time']))
 
 
@@ -126,14 +134,19 @@ class SafetyMonitor:
     """Watch every state and the commands that answered it; trip once a bound is passed."""
 
     def __init__(self, limits: SafetyLimits, leader: ArmModel,
-                 torque_limits: Mapping[str, Vector]) -> None:
-        """``leader``: the driver's model of the leader (its end effector's placement)."""
+                 torque_limits: Mapping[str, Vector],
+                 position_limits: Mapping[str, tuple[Vector, Vector]]) -> None:
+        """``leader``: the driver's model of the leader (its end effector's placement);
+        ``position_limits``: per arm, its joints' (lower, upper) [rad]."""
         self.limits = limits
         self.leader = leader
         self.torque_limits = {role: np.asarray(v, dtype=float)
                               for role, v in torque_limits.items()}
         # the limits as floats, read once: a command is checked against them every step
         self._limit_values = {role: limit.tolist() for role, limit in self.torque_limits.items()}
+        self._position_limits = {role: (np.asarray(low, dtype=float).tolist(),
+                                        np.asarray(high, dtype=float).tolist())
+                                 for role, (low, high) in position_limits.items()}
         self.stop: ProtectiveStop | None = None
         # per arm: the time at a limit net of the time off it (>= 0), and the last check's
         # (time, whether at a limit)
@@ -187,6 +200,14 @@ class SafetyMonitor:
             if not math.isfinite(sum(arm.q.tolist()) + sum(arm.qd.tolist())
                                  + sum(arm.true_wrench.tolist())):
                 return f'the {role} state is not finite'
+        if limits.joint_limits:
+            for role, arm in arms.items():
+                outside = _outside(arm.q.tolist(), *self._position_limits[role])
+                if outside is not None:
+                    joint, value, low, high = outside
+                    return (f'{role} joint {joint} is at {math.degrees(value):.2f} deg, '
+                            f'outside its limits [{math.degrees(low):.1f}, '
+                            f'{math.degrees(high):.1f}] deg')
         for role, arm in arms.items():
             f0, f1, f2, n0, n1, n2 = arm.true_wrench.tolist()
             force = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
@@ -220,6 +241,14 @@ class SafetyMonitor:
                 return (f'the {role} drives were asked for their torque limit for '
                         f'{held:.3f} s net (>= {limits.saturation_time:g} s)')
         return None
+
+
+def _outside(q: list[float], low: list[float], high: list[float]):
+    """Return (joint number from 1, q, low, high) of the first joint outside, or None."""
+    for joint, (value, lower, upper) in enumerate(zip(q, low, high, strict=True), start=1):
+        if not lower <= value <= upper:
+            return joint, value, lower, upper
+    return None
 
 
 def _at_limit(command: Vector, limits: list[float]) -> bool:

@@ -21,7 +21,8 @@ def plant():
 def monitor(plant, **limits):
     arms = plant.arms
     return SafetyMonitor(SafetyLimits(**limits), arms['leader'],
-                         {role: arms[role].torque_limits for role in arms})
+                         {role: arms[role].torque_limits for role in arms},
+                         {role: arms[role].position_limits for role in arms})
 
 
 def holding(plant):
@@ -94,6 +95,26 @@ def test_a_grasp_wrench_past_what_the_object_takes_stops_the_arms(plant):
                                true_wrench=np.array([0.0, 0.0, 1200.0, 0.0, 0.0, 0.0]))
     stop = monitor(plant).check(1.0, 1000, replace(state, arms=arms), holding(plant), None)
     assert stop is not None and 'follower grasp carries 1200.0 N' in stop.reason
+
+
+def test_a_joint_outside_its_position_limits_stops_the_arms(plant):
+    """At its limit is inside; a hair past it trips, naming the arm and the joint."""
+    state = plant.state
+    low, high = plant.arms['follower'].position_limits
+    for q5, trips in ((high[4], False), (np.nextafter(high[4], np.inf), True),
+                      (low[4], False), (low[4] - 1e-9, True)):
+        arms = dict(state.arms)
+        q = arms['follower'].q.copy()
+        q[4] = q5
+        arms['follower'] = replace(arms['follower'], q=q)
+        stop = monitor(plant).check(1.0, 1000, replace(state, arms=arms), holding(plant), None)
+        assert (stop is not None) == trips, (q5, stop)
+        if trips:
+            assert stop.reason.startswith('follower joint 5 is at '), stop.reason
+            assert f'outside its limits [{math.degrees(low[4]):.1f}, ' in stop.reason
+    off = monitor(plant, joint_limits=False).check(1.0, 1000, replace(state, arms=arms),
+                                                   holding(plant), None)
+    assert off is None
 
 
 def test_a_state_that_is_not_finite_stops_the_arms(plant):
