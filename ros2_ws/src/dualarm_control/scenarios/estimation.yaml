@@ -17,6 +17,10 @@
 /**/leader_position_controller:
   ros__parameters:
     trajectory: excitation            # faded sines about q_i
+    # [rad] small enough that both arms keep 3 deg inside their joint limits (q_i has the
+    # leader's and the follower's joint 5 10 deg from theirs, and leader joints 1 and 6 swing
+    # the follower's joint 3 most): the defaults left them 7-18 deg past, a protective stop
+    excitation_amplitudes: [0.02, 0.1, 0.15, 0.1, 0.12, 0.05]
     excitation_duration: 10.0         # [s]
     excitation_ramp: 1.0              # [s]
 /**/compensation_supervisor:
