@@ -117,6 +117,22 @@ def test_values_wrong_together_are_refused_before_any_node_starts(tmp_path, args
     assert not report.exists()                      # nothing was started or written
 
 
+def test_a_leader_path_outside_the_joint_limits_is_refused_unless_the_stop_is_off(tmp_path):
+    """The estimation scenario with its old amplitudes: leader joint 5 passes 100 deg."""
+    report = tmp_path / 'report'
+    wide = ('--scenario', 'estimation', '--duration', '2', '--report', report,
+            '-p', 'leader_position_controller.excitation_amplitudes:=[0.1, 0.1, 0.15, 0.3, '
+                  '0.3, 0.3]')
+    line = refused_in_one_line(run_cell(*wide), tmp_path)
+    assert ("the leader's reference takes joint 5 to 100.03 deg at 1.250 s, outside its "
+            'limits [-100.0, 100.0] deg') in line, line
+    assert not report.exists()
+    # with the plant's joint-limit stop off the starter lets it run (the arms pass)
+    ran = run_cell(*wide, '-p', 'plant_simulator.safety_joint_limits:=false', '--duration',
+                   '0.05', timeout=300)
+    assert ran.returncode in (0, 3), ran.stdout + ran.stderr
+
+
 def test_a_hand_started_node_checks_the_same_relation():
     # the plant's settings and any resolve() of a node's specs refuse what the starter does
     with pytest.raises(ConfigError, match='must be a whole number of the physics step'):

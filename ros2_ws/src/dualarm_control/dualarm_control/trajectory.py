@@ -416,6 +416,31 @@ def check_duration(trajectory, start: float, duration: float) -> None:
             "trajectory 'paper', which decelerates into the bounds and holds")
 
 
+def check_joint_limits(trajectory, start: float, duration: float, lower, upper,
+                       step: float = 0.01) -> None:
+    """Refuse a run whose reference leaves the arm's joint position limits.
+
+    The plant's protective stop would stop the arms there (dualarm_sim/safety.py); this
+    says so before the run, from the reference sampled every ``step`` [s] (what passes a
+    limit between two samples only is left to the stop, which watches every state).
+
+    :param start: when the trajectory starts [s]; :param duration: the run's length [s];
+    :param lower, upper: the joints' limits [rad].
+    :raises ConfigError: naming the joint, the time, the value and its limits.
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    for t in np.arange(0.0, duration + 0.5 * step, step):
+        q = trajectory.sample(max(t - start, 0.0)).q
+        outside = np.flatnonzero((q < lower) | (q > upper))
+        if outside.size:
+            j = int(outside[0])
+            raise ConfigError(
+                f"the leader's reference takes joint {j + 1} to {np.degrees(q[j]):.2f} deg at "
+                f'{t:.3f} s, outside its limits [{np.degrees(lower[j]):.1f}, '
+                f'{np.degrees(upper[j]):.1f}] deg: the protective stop would stop the arms '
+                'there; keep the path inside (its amplitudes, q_i, q_f)')
+
+
 def trajectory_from_parameters(values):
     """Build the leader's trajectory from its parameters (see LEADER_PARAMETERS)."""
     kind = values['trajectory']

@@ -13,6 +13,7 @@ from dualarm_control.trajectory import (
     JointSpline,
     PaperTrajectory,
     check_duration,
+    check_joint_limits,
     end_effector_motion,
 )
 
@@ -63,6 +64,19 @@ def test_a_run_past_the_printed_profile_s_velocity_step_is_refused():
     with pytest.raises(ConfigError, match='4.463 s'):
         check_duration(printed, 0.5, 4.5)
     check_duration(PaperTrajectory(), 0.0, 1e6)            # the default path: any duration
+
+
+def test_a_reference_outside_the_joint_limits_is_refused_naming_joint_and_time():
+    """The paper's path takes joint 3 from 0 to 90 deg: a limit of 60 deg refuses it."""
+    paper = PaperTrajectory()
+    lower, upper = np.full(6, -np.pi), np.full(6, np.pi)
+    check_joint_limits(paper, 0.0, 10.0, lower, upper)
+    upper[2] = np.radians(60.0)
+    with pytest.raises(ConfigError, match=r'joint 3 to 60\.\d\d deg at [1-4]\.\d{3} s, '
+                                          r'outside its limits \[-180\.0, 60\.0\] deg'):
+        check_joint_limits(paper, 0.0, 10.0, lower, upper)
+    check_joint_limits(paper, 10.0, 10.0, lower, upper)     # it would start as the run ends
+    check_joint_limits(paper, 0.0, 0.5, lower, upper)       # the run ends before it gets there
 
 
 def test_paper_trajectory_integrates_eqs_49_50_with_the_previous_velocity():

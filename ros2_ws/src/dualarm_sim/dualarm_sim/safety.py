@@ -136,8 +136,11 @@ class SafetyMonitor:
     def __init__(self, limits: SafetyLimits, leader: ArmModel,
                  torque_limits: Mapping[str, Vector],
                  position_limits: Mapping[str, tuple[Vector, Vector]]) -> None:
-        """``leader``: the driver's model of the leader (its end effector's placement);
-        ``position_limits``: per arm, its joints' (lower, upper) [rad]."""
+        """Watch with the driver's model of the leader and each arm's limits.
+
+        ``leader``: its end effector's placement; ``torque_limits``: per arm [N m];
+        ``position_limits``: per arm, its joints' (lower, upper) [rad].
+        """
         self.limits = limits
         self.leader = leader
         self.torque_limits = {role: np.asarray(v, dtype=float)

@@ -89,7 +89,7 @@ def resolve_run(options: RunOptions) -> tuple[RunOptions, Path, float, float]:
         raise ValueError('the run needs a duration > 0 s (--duration or the scenario)')
     check_trajectory({**sections.get('leader_position_controller', {}),
                       **options.parameters.get('leader_position_controller', {})},
-                     duration)
+                     duration, plant)
     period = run_control_period(options, plant)
     # what the starter sets itself, and where a problem with it comes from
     starter = {'control_period': period, 'duration': duration}
@@ -186,16 +186,29 @@ def check_namespace(namespace: str) -> None:
         raise ValueError(f'--namespace {namespace!r}: {reason}') from None
 
 
-def check_trajectory(section: Mapping[str, Any], duration: float) -> None:
-    """Refuse a run the leader's trajectory cannot make safely (trajectory.check_duration)."""
-    from dualarm_control.config import resolve
+def check_trajectory(section: Mapping[str, Any], duration: float,
+                     plant: Mapping[str, Any]) -> None:
+    """Refuse a run the leader's trajectory cannot make safely.
+
+    The printed profile past its velocity step (trajectory.check_duration), and a reference
+    outside the leader's joint limits while the plant stops there (``safety_joint_limits``,
+    trajectory.check_joint_limits).
+    """
+    from dualarm_control.config import arm_from_parameters, resolve
     from dualarm_control.position_control import LEADER_PARAMETERS
-    from dualarm_control.trajectory import check_duration, trajectory_from_parameters
+    from dualarm_control.trajectory import (
+        check_duration,
+        check_joint_limits,
+        trajectory_from_parameters,
+    )
 
     values = resolve(LEADER_PARAMETERS, {k: v for k, v in section.items()
                                          if k not in ('use_sim_time',)})
-    check_duration(trajectory_from_parameters(values), float(values['trajectory_start']),
-                   duration)
+    trajectory, start = trajectory_from_parameters(values), float(values['trajectory_start'])
+    check_duration(trajectory, start, duration)
+    if plant.get('safety_joint_limits', True):
+        arm = arm_from_parameters(values, 'leader_')
+        check_joint_limits(trajectory, start, duration, *arm.position_limits)
 
 
 def run_control_period(options: RunOptions, plant: Mapping) -> float:
