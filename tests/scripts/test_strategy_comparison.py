@@ -79,8 +79,8 @@ def test_docs_physics_shows_the_mujoco_table_and_where_the_physics_part():
     assert _between(physics, *MUJOCO) == table(_rows(MUJOCO_JSON))
     found = differences(_rows(), _rows(MUJOCO_JSON))
     assert _between(physics, *DIFFERENCES) == difference_table(found)
-    # the one scenario whose path leaves the PUMA's joint ranges (docs/physics.md says why)
-    assert {scenario for scenario, *_ in found} == {'estimation'}
+    # every path stays inside the arms' joint limits: the two physics agree to 10 %
+    assert found == []
 
 
 def test_a_mujoco_row_recomputed_now_gives_the_json_s_figures():
