@@ -7,7 +7,7 @@ scripts and the tests read the same specs and scenario files without ROS.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 import math
 import re
 from typing import Any
@@ -82,6 +82,58 @@ class ParameterSpec:
             return None
         names, problem = self.relation
         return problem(values[self.name], *(values[name] for name in names))
+
+
+_SPEC = 'parameter_spec'      # the metadata key of a settings field that is a parameter
+
+
+def setting(default: Any, description: str, low: float | None = None,
+            high: float | None = None, **spec: Any) -> Any:
+    """Declare a settings dataclass field that is also a node parameter of the same name.
+
+    The field's default is the parameter's (a tuple field's parameter takes a list);
+    ``description`` (with the unit), ``low``, ``high`` and the other ParameterSpec fields
+    (choices, lengths, read_only, relation) make its spec. :func:`setting_specs` returns
+    the specs of a settings class, :func:`settings_from` builds it from checked values:
+    each parameter is said once, in its settings class.
+    """
+    return field(default=default,
+                 metadata={_SPEC: dict(description=description, low=low, high=high, **spec)})
+
+
+def setting_specs(settings_class, prefix: str = '') -> tuple[ParameterSpec, ...]:
+    """Return the ParameterSpec of every :func:`setting` field of ``settings_class``.
+
+    ``prefix``: put before each field's name in its parameter's (``safety_``, say).
+    """
+    return tuple(ParameterSpec(prefix + f.name, list(f.default) if isinstance(f.default, tuple)
+                               else f.default, **f.metadata[_SPEC])
+                 for f in fields(settings_class) if _SPEC in f.metadata)
+
+
+def settings_from(settings_class, values: Mapping[str, Any], prefix: str = '',
+                  **others: Any):
+    """Return ``settings_class`` from a node's checked values (names of :func:`setting_specs`).
+
+    Each value takes its field's type (YAML gives ints where floats are meant, lists where
+    the settings keep tuples); ``others``: the fields that are not parameters, or a
+    parameter's value as the settings take it (derived from others).
+    """
+    taken = {f.name: _as_type(f.default, values[prefix + f.name])
+             for f in fields(settings_class) if _SPEC in f.metadata}
+    return settings_class(**{**taken, **others})
+
+
+def _as_type(default: Any, value: Any) -> Any:
+    if isinstance(default, bool):
+        return bool(value)
+    if isinstance(default, int):
+        return int(value)
+    if isinstance(default, float):
+        return float(value)
+    if isinstance(default, tuple):
+        return tuple(float(v) for v in value)
+    return value
 
 
 def resolve(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> dict[str, Any]:

@@ -40,18 +40,36 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.config import ParameterSpec, arm_from_parameters, arm_parameters
+from dualarm_control.config import (
+    ParameterSpec,
+    arm_from_parameters,
+    arm_parameters,
+    setting,
+    setting_specs,
+    settings_from,
+)
 from dualarm_control.exchange import clock_mode_parameter, control_period_parameter
 
 Vector = NDArray[np.float64]
+
+
+def _integral_step_problem(ki: float, period: float) -> str | None:
+    """Return why ``ki`` [1/s] over ``period`` [s] is no stable integral step, or None."""
+    if ki * period < 1.0:
+        return None
+    return (f'force_ki * control_period must stay below 1 (the integral of the wrench '
+            f'error), got {ki:g} 1/s * {period:g} s = {ki * period:g}')
 
 
 @dataclass(frozen=True)
 class FollowerGains:
     """Force-loop gains: proportional [1] and integral [1/s] on the wrench error."""
 
-    kp: float = 0.8
-    ki: float = 2.0
+    kp: float = setting(0.8, 'proportional gain on the wrench error [1]', 0.0, 0.999,
+                        read_only=False)
+    ki: float = setting(2.0, 'integral gain on the wrench error [1/s]', 0.0, 1e5,
+                        read_only=False,
+                        relation=(('control_period',), _integral_step_problem))
 
     def __post_init__(self) -> None:
         """Refuse gains outside the stable range of a rigid grasp (see the module doc)."""
@@ -81,7 +99,7 @@ class FollowerController:
         control period as its step, its gains.
         """
         return cls(arm_from_parameters(values, 'follower_'), float(values['control_period']),
-                   FollowerGains(values['force_kp'], values['force_ki']))
+                   settings_from(FollowerGains, values, 'force_'))
 
     def __init__(self, arm: ArmModel, dt: float, gains: FollowerGains | None = None) -> None:
         """Use ``arm``'s own model and limits; ``dt`` is the control period [s]."""
@@ -150,20 +168,8 @@ def hold_torque(arm: ArmModel, q: Vector, qd: Vector, q_hold: Vector,
     return np.minimum(np.maximum(required, -limit), limit), required
 
 
-def _integral_step_problem(ki: float, period: float) -> str | None:
-    """Return why ``ki`` [1/s] over ``period`` [s] is no stable integral step, or None."""
-    if ki * period < 1.0:
-        return None
-    return (f'force_ki * control_period must stay below 1 (the integral of the wrench '
-            f'error), got {ki:g} 1/s * {period:g} s = {ki * period:g}')
-
-
-FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + (
-    ParameterSpec('force_kp', FollowerGains().kp, 'proportional gain on the wrench error [1]',
-                  0.0, 0.999, read_only=False),
-    ParameterSpec('force_ki', FollowerGains().ki, 'integral gain on the wrench error [1/s]',
-                  0.0, 1e5, read_only=False,
-                  relation=(('control_period',), _integral_step_problem)),
+FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + setting_specs(
+    FollowerGains, 'force_') + (
     control_period_parameter(),
     clock_mode_parameter(),
     ParameterSpec('wait_for_compensation', False,

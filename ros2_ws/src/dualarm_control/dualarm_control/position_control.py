@@ -25,7 +25,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.config import ParameterSpec, arm_from_parameters, arm_parameters
+from dualarm_control.config import (
+    ParameterSpec,
+    arm_from_parameters,
+    arm_parameters,
+    setting,
+    setting_specs,
+    settings_from,
+)
 from dualarm_control.exchange import clock_mode_parameter, control_period_parameter
 from dualarm_control.trajectory import (
     EXCITATION_AMPLITUDES,
@@ -55,8 +62,9 @@ class LeaderGains:
     :ivar omega: closed-loop natural frequency [rad/s]; :ivar zeta: damping ratio [1].
     """
 
-    omega: float = 60.0
-    zeta: float = 3.0
+    omega: float = setting(60.0, 'closed-loop natural frequency [rad/s]', 1e-3, 1e4,
+                           read_only=False)
+    zeta: float = setting(3.0, 'closed-loop damping ratio [1]', 1e-3, 10.0, read_only=False)
 
     def __post_init__(self) -> None:
         """Refuse gains that do not make a stable loop."""
@@ -85,8 +93,7 @@ class LeaderController:
         What the node and the twin both build: its own arm model (``leader_`` names), its
         gains omega and zeta.
         """
-        return cls(arm_from_parameters(values, 'leader_'),
-                   LeaderGains(values['omega'], values['zeta']))
+        return cls(arm_from_parameters(values, 'leader_'), settings_from(LeaderGains, values))
 
     def __init__(self, arm: ArmModel, gains: LeaderGains | None = None) -> None:
         """Use ``arm``'s own model (no load) and torque limits."""
@@ -129,11 +136,7 @@ def position_error_norm(error: Vector) -> float:
 
 DELTA_PAPER = 0.004 * 0.0254   # the paper's bound: 0.004 in = 1.016e-4 m (PUMA 560 precision)
 
-LEADER_PARAMETERS = arm_parameters() + (
-    ParameterSpec('omega', LeaderGains().omega, 'closed-loop natural frequency [rad/s]',
-                  1e-3, 1e4, read_only=False),
-    ParameterSpec('zeta', LeaderGains().zeta, 'closed-loop damping ratio [1]', 1e-3, 10.0,
-                  read_only=False),
+LEADER_PARAMETERS = arm_parameters() + setting_specs(LeaderGains) + (
     ParameterSpec('position_error_bound', DELTA_PAPER,
                   'delta: bound of the end-effector position error eps [m]', 1e-9, 1.0,
                   read_only=False),

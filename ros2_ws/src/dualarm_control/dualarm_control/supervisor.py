@@ -53,11 +53,13 @@ from dualarm_control.compensation import (
     SaturationCompensation,
 )
 from dualarm_control.config import (
-    ParameterSpec,
     arm_from_parameters,
     arm_parameters,
     role_arm_parameters,
     role_arm_values,
+    setting,
+    setting_specs,
+    settings_from,
 )
 from dualarm_control.distribution.known_load_strategy import (
     KnownLoadStrategy,
@@ -66,7 +68,12 @@ from dualarm_control.distribution.known_load_strategy import (
 )
 from dualarm_control.distribution.load_sharing import KnownLoad, LoadSharing
 from dualarm_control.distribution.spatial import about_origin, cross
-from dualarm_control.exchange import StepPeriod, clock_mode_parameter, control_period_parameter
+from dualarm_control.exchange import (
+    DEFAULT_CONTROL_PERIOD,
+    StepPeriod,
+    clock_mode_parameter,
+    control_period_parameter,
+)
 from dualarm_control.measured_gravity import MeasuredGravity
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.trajectory import JointSample, end_effector_motion
@@ -79,27 +86,59 @@ FALLBACKS = ('force_compensation', 'none')
 
 @dataclass(frozen=True)
 class SupervisorSettings:
-    """The supervisor's settings (see ``supervisor_parameters`` for units and ranges)."""
+    """The supervisor's settings, each a parameter of the node (its spec beside it)."""
 
-    strategy: str = 'force_compensation'
-    direction: str = 'saturation'
-    fallback: str = 'force_compensation'
-    bound: float = DELTA_PAPER
-    dt: float = 1e-3
-    kp: float = 2.0e4
-    damping: float = 0.05
-    margin: float = 0.9
-    excess_rate: float = 50.0
-    error_gain: float = 5.0e5
-    release_time: float = 1.0
-    handover_time: float = 0.2
-    estimate_latency: float = 0.05
-    feedforward_share: float = 0.5
-    feedforward_filter: float = 0.05
-    measured_gravity: bool = False
-    measured_gravity_time: float = 0.05
-    measured_gravity_acceleration: bool = True
-    internal_wrench: tuple[float, ...] = (0.0,) * 6
+    strategy: str = setting(
+        'force_compensation',
+        "'none' (no compensation), 'force_compensation' (Strategy 2) or 'load_estimation' "
+        '(Strategy 1: Strategy 2 until the load is estimated, then its optimal distribution) '
+        "or 'wrench_feedforward' (the leader feeds forward its wrist reading, the follower "
+        "takes a share of both arms' readings)", choices=STRATEGIES, read_only=False)
+    fallback: str = setting(
+        'force_compensation',
+        "load_estimation: what runs until the load is known, 'force_compensation' or 'none'",
+        choices=FALLBACKS)
+    handover_time: float = setting(
+        0.2, 'load_estimation: the distribution fades in over this time [s]', 1e-3, 100.0)
+    estimate_latency: float = setting(
+        0.05, 'load_estimation: an estimate is used this long (sim time) after its newest '
+        'sample [s]', 0.0, 100.0)
+    feedforward_share: float = setting(
+        0.5, "wrench_feedforward: the follower's share of the load's measured wrench [1]",
+        0.0, 1.0)
+    feedforward_filter: float = setting(
+        0.05, "wrench_feedforward: time constant of the measured wrench's low-pass [s]",
+        0.0, 100.0)
+    measured_gravity: bool = setting(
+        False, "force_compensation (direction 'saturation') and load_estimation until the "
+        "known load's split is in: the load's weight measured by both wrists "
+        "(measured_gravity.py) shared as feedforward_share says; off: the leader's model "
+        "lacks it until Strategy 2's integral or the estimate carries it "
+        '(docs/strategies.md) [bool]')
+    measured_gravity_time: float = setting(
+        0.05, 'measured_gravity: time constant of its weighted least squares [s]', 1e-3, 100.0)
+    measured_gravity_acceleration: bool = setting(
+        True, "measured_gravity: fit the weight to the wrists' F0 less what the leader's "
+        "sensor acceleration (its measured joint velocities' difference) explains; off: the "
+        "fit takes the arms' own push for weight, which diverged under real timing [bool]")
+    internal_wrench: tuple[float, ...] = setting(
+        (0.0,) * 6, 'load_estimation: internal wrench z the leader exerts on the load at its '
+        'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,))
+    direction: str = setting(
+        'saturation', "'saturation' (the follower takes the leader's excess and missing "
+        "force) or 'paper' (Eqs. 42-46 as printed)", choices=DIRECTIONS)
+    position_error_bound: float = setting(DELTA_PAPER, 'delta of Eq. 24 [m]', 1e-9, 1.0)
+    kp: float = setting(2.0e4, "paper: Eq. 25's gain [N/m]", 0.0, 1e9)
+    damping: float = setting(0.05, "Eq. 26's damped inverse: lambda [m]", 0.0, 10.0)
+    margin: float = setting(0.9, 'saturation: fraction of the limit a joint may use [1]',
+                            1e-3, 1.0)
+    excess_rate: float = setting(50.0, 'saturation: integral rate of the excess [1/s]',
+                                 0.0, 999.0)
+    error_gain: float = setting(
+        5.0e5, 'saturation: integral gain of the position error [N/(m s)]', 0.0, 1e9)
+    release_time: float = setting(
+        1.0, 'compensation stays on this long after the leader is calm [s]', 0.0, 1e3)
+    control_period: float = DEFAULT_CONTROL_PERIOD    # [s] the exchange's parameter
 
     def __post_init__(self) -> None:
         """Refuse names that are not strategies (numbers are checked where they are used)."""
@@ -134,28 +173,38 @@ class SupervisorOutput:
 class Supervisor:
     """The strategy switch and the laws behind it, for two arm models."""
 
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> Supervisor:
+        """Return the supervisor its node's checked parameters describe (supervisor_parameters).
+
+        What the node's exchange, the twin and the offline replay build: both arms' models
+        (:func:`supervisor_arms`) and the settings (:func:`supervisor_settings`).
+        """
+        return cls(*supervisor_arms(values), supervisor_settings(values))
+
     def __init__(self, leader: ArmModel, follower: ArmModel,
                  settings: SupervisorSettings) -> None:
         """Use both arms' own models (limits, gravity of the leader's)."""
         self.leader, self.follower = leader, follower
         self.settings = settings
         self.strategy = settings.strategy
-        release_steps = int(round(settings.release_time / settings.dt))
-        self._paper = ForceCompensation(settings.bound, settings.kp, settings.damping,
+        release_steps = int(round(settings.release_time / settings.control_period))
+        bound, period = settings.position_error_bound, settings.control_period
+        self._paper = ForceCompensation(bound, settings.kp, settings.damping,
                                         release_steps=release_steps)
         self._saturation = SaturationCompensation(
-            settings.bound, settings.dt, settings.margin, settings.excess_rate,
+            bound, period, settings.margin, settings.excess_rate,
             settings.error_gain, settings.damping, release_steps=release_steps)
         fallback = self._saturation if settings.fallback == 'force_compensation' else None
         self._strategy1 = KnownLoadStrategy(
             LoadSharing(leader, follower,
                         internal_wrench=np.asarray(settings.internal_wrench, dtype=float)),
-            fallback, max(1, int(round(settings.handover_time / settings.dt))))
+            fallback, max(1, int(round(settings.handover_time / settings.control_period))))
         self._previous_qd_reference: Vector | None = None
         self._previous_qd1: Vector | None = None
         self._measured = LowPass(settings.feedforward_filter)
         self._gravity = MeasuredGravity(leader.gravity, settings.measured_gravity_time)
-        self._period = StepPeriod(settings.dt)
+        self._period = StepPeriod(settings.control_period)
         self._offered: list[tuple[int, KnownLoad]] = []   # (stamp it applies at [ns], load)
         self._latency_ns = int(round(settings.estimate_latency * 1e9))
 
@@ -315,71 +364,14 @@ class LowPass:
 
 def supervisor_parameters():
     """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
-    d = SupervisorSettings()
     leader = role_arm_parameters('leader', exclude=('gravity',))
     follower = role_arm_parameters('follower', (0.8, 0.0, 0.3),
                                    exclude=('gravity', 'torque_limits'))
     gravity = next(spec for spec in arm_parameters() if spec.name == 'gravity')
     return leader + follower + (
         replace(gravity, description="gravity of both arms' models [m/s^2]; zeros: off"),
-        ParameterSpec('strategy', 'force_compensation',
-                      "'none' (no compensation), 'force_compensation' (Strategy 2) or "
-                      "'load_estimation' (Strategy 1: Strategy 2 until the load is estimated, "
-                      "then its optimal distribution) or 'wrench_feedforward' (the leader "
-                      'feeds forward its wrist reading, the follower takes a share of both '
-                      "arms' readings)", choices=STRATEGIES, read_only=False),
-        ParameterSpec('fallback', 'force_compensation',
-                      "load_estimation: what runs until the load is known, 'force_compensation' "
-                      "or 'none'", choices=FALLBACKS),
-        ParameterSpec('handover_time', d.handover_time,
-                      'load_estimation: the distribution fades in over this time [s]',
-                      1e-3, 100.0),
-        ParameterSpec('estimate_latency', d.estimate_latency,
-                      'load_estimation: an estimate is used this long (sim time) after its '
-                      'newest sample [s]', 0.0, 100.0),
-        ParameterSpec('feedforward_share', d.feedforward_share,
-                      "wrench_feedforward: the follower's share of the load's measured wrench "
-                      '[1]', 0.0, 1.0),
-        ParameterSpec('feedforward_filter', d.feedforward_filter,
-                      "wrench_feedforward: time constant of the measured wrench's low-pass [s]",
-                      0.0, 100.0),
-        ParameterSpec('measured_gravity', d.measured_gravity,
-                      "force_compensation (direction 'saturation') and load_estimation until "
-                      "the known load's split is in: the load's weight measured by both "
-                      "wrists (measured_gravity.py) shared as feedforward_share says; off: "
-                      "the leader's model lacks it until Strategy 2's integral or the "
-                      'estimate carries it (docs/strategies.md) [bool]'),
-        ParameterSpec('measured_gravity_time', d.measured_gravity_time,
-                      'measured_gravity: time constant of its weighted least squares [s]',
-                      1e-3, 100.0),
-        ParameterSpec('measured_gravity_acceleration', d.measured_gravity_acceleration,
-                      "measured_gravity: fit the weight to the wrists' F0 less what the "
-                      "leader's sensor acceleration (its measured joint velocities' "
-                      "difference) explains; off: the fit takes the arms' own push for "
-                      'weight, which diverged under real timing [bool]'),
-        ParameterSpec('internal_wrench', [0.0] * 6,
-                      'load_estimation: internal wrench z the leader exerts on the load at its '
-                      'grasp, world axes, the follower the opposite [N, N m]', lengths=(6,)),
-        ParameterSpec('direction', 'saturation',
-                      "'saturation' (the follower takes the leader's excess and missing "
-                      "force) or 'paper' (Eqs. 42-46 as printed)", choices=DIRECTIONS),
-        ParameterSpec('position_error_bound', DELTA_PAPER, 'delta of Eq. 24 [m]', 1e-9, 1.0),
-        control_period_parameter(),
-        clock_mode_parameter(),
-        ParameterSpec('kp', d.kp, "paper: Eq. 25's gain [N/m]",
-                      0.0, 1e9),
-        ParameterSpec('damping', d.damping,
-                      "Eq. 26's damped inverse: lambda [m]", 0.0, 10.0),
-        ParameterSpec('margin', d.margin,
-                      'saturation: fraction of the limit a joint may use [1]', 1e-3, 1.0),
-        ParameterSpec('excess_rate', d.excess_rate,
-                      'saturation: integral rate of the excess [1/s]', 0.0, 999.0),
-        ParameterSpec('error_gain', d.error_gain,
-                      'saturation: integral gain of the position error [N/(m s)]', 0.0, 1e9),
-        ParameterSpec('release_time', d.release_time,
-                      'compensation stays on this long after the leader is calm [s]',
-                      0.0, 1e3),
-    )
+    ) + setting_specs(SupervisorSettings) + (control_period_parameter(),
+                                             clock_mode_parameter())
 
 
 def supervisor_arms(values: Mapping[str, Any]) -> tuple[ArmModel, ArmModel]:
@@ -395,18 +387,5 @@ def supervisor_arms(values: Mapping[str, Any]) -> tuple[ArmModel, ArmModel]:
 
 def supervisor_settings(values) -> SupervisorSettings:
     """Return the settings from the node's parameter values (names of supervisor_parameters)."""
-    return SupervisorSettings(
-        strategy=values['strategy'], direction=values['direction'],
-        fallback=values['fallback'], bound=float(values['position_error_bound']),
-        dt=float(values['control_period']), kp=float(values['kp']),
-        damping=float(values['damping']),
-        margin=float(values['margin']), excess_rate=float(values['excess_rate']),
-        error_gain=float(values['error_gain']), release_time=float(values['release_time']),
-        handover_time=float(values['handover_time']),
-        estimate_latency=float(values['estimate_latency']),
-        feedforward_share=float(values['feedforward_share']),
-        feedforward_filter=float(values['feedforward_filter']),
-        measured_gravity=bool(values['measured_gravity']),
-        measured_gravity_time=float(values['measured_gravity_time']),
-        measured_gravity_acceleration=bool(values['measured_gravity_acceleration']),
-        internal_wrench=tuple(float(v) for v in values['internal_wrench']))
+    return settings_from(SupervisorSettings, values,
+                         control_period=float(values['control_period']))

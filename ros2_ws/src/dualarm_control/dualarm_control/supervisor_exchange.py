@@ -108,7 +108,7 @@ class SupervisorExchange:
             fields, strategy=supervisor.strategy,
             compensation_active=bool(result is not None and result.active),
             position_error=float(np.linalg.norm(output.error)),
-            position_error_bound=supervisor.settings.bound,
+            position_error_bound=supervisor.settings.position_error_bound,
             joint_names=self.leader.joint_names,
             joint_at_torque_limit=[bool(v) for v in tracking.at_limit],
             load_known=load_known, load_mass=float(load.mass) if load_known else 0.0)

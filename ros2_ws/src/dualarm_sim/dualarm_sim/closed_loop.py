@@ -39,9 +39,7 @@ from dualarm_control.scenario_check import CELL_NODES, scenario_sections
 from dualarm_control.supervisor import (
     Supervisor,
     TrackingInput,
-    supervisor_arms,
     supervisor_parameters,
-    supervisor_settings,
 )
 from dualarm_control.trajectory import (
     check_duration,
@@ -153,9 +151,7 @@ class _Cell:
             supervisor_values['strategy'] = strategy
         supervisor_values = resolve(supervisor_parameters(), supervisor_values)
         estimator_values = resolve(estimator_parameters(), dict(values['load_estimator']))
-        self.supervisor = Supervisor(
-            *supervisor_arms(supervisor_values),
-            supervisor_settings(supervisor_values))
+        self.supervisor = Supervisor.from_parameters(supervisor_values)
         self.stream = EstimationStream.from_parameters(estimator_values)
         self.bound = float(leader_values['position_error_bound'])     # delta [m]
         self.trajectory = trajectory_from_parameters(leader_values)

@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
-from dualarm_control.config import ParameterSpec
+from dualarm_control.config import ParameterSpec, setting, setting_specs, settings_from
 from dualarm_control.exchange import to_nanoseconds
 
 Vector = NDArray[np.float64]
@@ -42,49 +42,36 @@ Vector = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class SafetyLimits:
-    """The bounds of the protective stop (0 turns a bound off)."""
+    """The bounds of the protective stop (0 turns a bound off), each a parameter ``safety_*``."""
 
-    position_error: float = 0.01      # [m] the leader's following error
-    saturation_time: float = 0.5      # [s] a drive at its torque limit, net of breaks
-    grasp_force: float = 1000.0       # [N] |f| of either grasp wrench
-    grasp_torque: float = 250.0       # [N m] |tau| of either grasp wrench
-    joint_limits: bool = True         # a joint outside its position limits
-    stop_time: float = 0.2            # [s] the drives hold this long after a trip
+    position_error: float = setting(
+        0.01, "protective stop when the leader's end effector is this far from its reference "
+        '(/leader/joint_reference); 0: off [m]', 0.0, 10.0)
+    saturation_time: float = setting(
+        0.5, 'protective stop when a drive is asked for its torque limit or more for this '
+        'long, net of the time off it; 0: off [s]', 0.0, 1e3)
+    grasp_force: float = setting(
+        1000.0, 'protective stop when either grasp carries a force above this; 0: off [N]',
+        0.0, 1e6)
+    grasp_torque: float = setting(
+        250.0, 'protective stop when either grasp carries a torque above this; 0: off [N m]',
+        0.0, 1e6)
+    joint_limits: bool = setting(
+        True, "protective stop when a joint of either arm is outside its position limits "
+        "(the arm's URDF)")
+    stop_time: float = setting(
+        0.2, 'after a protective stop the drives hold this long, then the run ends [s]',
+        0.0, 1e3)
 
 
 def safety_parameters() -> tuple[ParameterSpec, ...]:
     """Return the plant's protective-stop parameter specs."""
-    d = SafetyLimits()
-    return (
-        ParameterSpec('safety_position_error', d.position_error,
-                      "protective stop when the leader's end effector is this far from its "
-                      'reference (/leader/joint_reference); 0: off [m]', 0.0, 10.0),
-        ParameterSpec('safety_saturation_time', d.saturation_time,
-                      'protective stop when a drive is asked for its torque limit or more '
-                      'for this long, net of the time off it; 0: off [s]', 0.0, 1e3),
-        ParameterSpec('safety_grasp_force', d.grasp_force,
-                      'protective stop when either grasp carries a force above this; 0: '
-                      'off [N]', 0.0, 1e6),
-        ParameterSpec('safety_grasp_torque', d.grasp_torque,
-                      'protective stop when either grasp carries a torque above this; 0: '
-                      'off [N m]', 0.0, 1e6),
-        ParameterSpec('safety_joint_limits', d.joint_limits,
-                      'protective stop when a joint of either arm is outside its position '
-                      "limits (the arm's URDF)"),
-        ParameterSpec('safety_stop_time', d.stop_time,
-                      'after a protective stop the drives hold this long, then the run '
-                      'ends [s]', 0.0, 1e3),
-    )
+    return setting_specs(SafetyLimits, 'safety_')
 
 
 def safety_limits(values: Mapping) -> SafetyLimits:
     """Return the limits from parameter values (names of :func:`safety_parameters`)."""
-    return SafetyLimits(float(values['safety_position_error']),
-                        float(values['safety_saturation_time']),
-                        float(values['safety_grasp_force']),
-                        float(values['safety_grasp_torque']),
-                        bool(values['safety_joint_limits']),
-                        float(values['safety_stop_time']))
+    return settings_from(SafetyLimits, values, 'safety_')
 
 
 class References:

@@ -35,7 +35,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.config import resolve
+from dualarm_control.config import resolve, settings_from
 from dualarm_control.exchange import PreviousStepInput, StepPeriod, to_nanoseconds
 from dualarm_control.force_control import (
     FOLLOWER_PARAMETERS,
@@ -113,7 +113,7 @@ class FollowerForceController(Node):
             return SetParametersResult(successful=True)
         try:
             values = resolve(FOLLOWER_PARAMETERS, {**self._values, **changed})
-            self._controller.set_gains(FollowerGains(values['force_kp'], values['force_ki']))
+            self._controller.set_gains(settings_from(FollowerGains, values, 'force_'))
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
         self._values = values

@@ -27,7 +27,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from dualarm_control.config import ConfigError, resolve
+from dualarm_control.config import ConfigError, resolve, settings_from
 from dualarm_control.exchange import PreviousStepInput, to_nanoseconds
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth, log_function, wall_timer
@@ -90,7 +90,7 @@ class LeaderPositionController(Node):
         changed = {p.name: p.value for p in parameters if p.name in TUNABLE}
         try:
             values = resolve(LEADER_PARAMETERS, {**self._values, **changed})
-            gains = LeaderGains(values['omega'], values['zeta'])
+            gains = settings_from(LeaderGains, values)
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
         self._values = values
