@@ -100,11 +100,13 @@ def test_a_value_only_a_model_can_check_is_refused_before_any_node_starts(tmp_pa
     # a string the spec takes but no arm model has: the starter's twin builds each node's
     # core object from the same parameters before the start (step_cost.py) and says so in
     # one line; no node is started to find it out (before, the leader died at start)
-    result = run_cell('-p', 'leader_position_controller.arm:=nosucharm', '--duration', '0.2',
+    result = run_cell('-p', 'leader_position_controller.leader_arm:=nosucharm', '--duration',
+                      '0.2',
                       '--no-record', '--report', tmp_path)
     assert result.returncode == 1
     assert result.stderr.splitlines() == [
-        "run_cell: parameter arm = 'nosucharm': unknown arm 'nosucharm': expected puma560, "
+        "run_cell: parameter leader_arm = 'nosucharm': unknown arm 'nosucharm': expected "
+        "puma560, "
         "one of ['panda', 'ur5'], or a path ending in .urdf"], result.stderr
     assert not list(tmp_path.glob('*.log')) and 'leader torque' not in result.stdout
 
@@ -136,7 +138,8 @@ def test_the_bag_scripts_check_their_parameters_files_the_same_way(tmp_path, scr
 
 def test_the_cell_section_reaches_every_node_that_declares_its_keys(tmp_path):
     """``/**``: gravity to the plant, both controllers, the supervisor and the estimator;
-    leader_torque_limits to the plant and the supervisor; no one else gets either."""
+    leader_torque_limits to the plant, the leader's controller and the supervisor (one name
+    for the leader's limits in every node that models them); no one else gets either."""
     path = scenario(tmp_path, '/**/plant_simulator:\n  ros__parameters:\n    load_mass: 3.0\n'
                     '/**:\n  ros__parameters:\n    gravity: [0.0, 0.0, -1.0]\n'
                     '    leader_torque_limits: [1.0, 1.0, 1.0, 1.0, 1.0, 2.0]\n')
@@ -147,6 +150,7 @@ def test_the_cell_section_reaches_every_node_that_declares_its_keys(tmp_path):
                       'load_estimator'}
     assert {node for node, values in sections.items()
             if 'leader_torque_limits' in values} == {'plant_simulator',
+                                                     'leader_position_controller',
                                                      'compensation_supervisor'}
     assert sections['plant_simulator']['load_mass'] == 3.0
     assert node_section(path, 'load_estimator') == {'gravity': [0.0, 0.0, -1.0]}

@@ -136,8 +136,8 @@ def test_a_bad_value_at_run_time_is_refused_and_the_old_one_stays(env):
         # structure is read-only at run time, in every node; so is the supervisor's delta
         # (its core object has no setter for it: nodes/compensation_supervisor.py)
         for target, name, value in (('plant_simulator', 'dt', _double(0.002)),
-                                    ('leader_position_controller', 'arm', _string('ur5')),
-                                    (follower, 'arm', _string('ur5')),
+                                    ('leader_position_controller', 'leader_arm', _string('ur5')),
+                                    (follower, 'follower_arm', _string('ur5')),
                                     (follower, 'control_period', _double(0.002)),
                                     ('load_estimator', 'filter_half_window', _integer(3)),
                                     ('compensation_supervisor', 'follower_arm',
@@ -146,7 +146,7 @@ def test_a_bad_value_at_run_time_is_refused_and_the_old_one_stays(env):
                                      _double(1e-3))):
             result = set_one(target, name, value)
             assert not result.successful and 'read-only' in result.reason, (target, result)
-        assert get_one(follower, 'arm').string_value == 'puma560'
+        assert get_one(follower, 'follower_arm').string_value == 'puma560'
         assert get_one('compensation_supervisor', 'position_error_bound').double_value == \
             pytest.approx(1.016e-4, rel=1e-12)
         assert all(p.poll() is None for p in processes.values())

@@ -76,9 +76,9 @@ def test_the_paper_8kg_load_saturates_joint_6(env):
     ('leader_position_controller', 'omega:=-1.0', 'omega'),
     ('leader_position_controller', 'trajectory:=circle', 'trajectory'),
     ('leader_position_controller', 'q_i:=[0.0]', 'q_i'),
-    ('leader_position_controller', 'torque_limits:=[1.0, 2.0]', 'torque_limits'),
+    ('leader_position_controller', 'leader_torque_limits:=[1.0, 2.0]', 'leader_torque_limits'),
     ('follower_force_controller', 'force_kp:=1.5', 'force_kp'),
-    ('follower_force_controller', 'arm:=puma600', 'arm'),
+    ('follower_force_controller', 'follower_arm:=puma600', 'follower_arm'),
 ])
 def test_controllers_refuse_bad_parameters(env, node, parameter, named):
     result = subprocess.run([str(executable('dualarm_control', node)), '--ros-args', '-p',

@@ -54,17 +54,17 @@ def test_the_ur5_pair_closes_its_chain_far_from_singularities():
     # the symmetric layout: the follower holds the bar with the leader's own joint angles
     np.testing.assert_allclose(plant.state.arms['follower'].q, settings.leader_initial_q,
                                atol=1e-5)
-    # every node of the scenario models the same two arms where the plant has them
-    for node, prefix in (('leader_position_controller', ''),
-                         ('follower_force_controller', ''),
-                         ('compensation_supervisor', 'follower_'),
-                         ('load_estimator', 'follower_')):
+    # every node of the scenario models the same two arms where the plant has them, by
+    # the plant's names (the cell's /** section says each once)
+    for node, roles in (('leader_position_controller', ('leader',)),
+                        ('follower_force_controller', ('follower',)),
+                        ('compensation_supervisor', ('leader', 'follower')),
+                        ('load_estimator', ('leader', 'follower'))):
         section = node_section(SCENARIO, node)
-        arm = section.get(f'{prefix}arm') or section.get('arm')
-        assert arm == 'ur5', node
-        if node != 'leader_position_controller':
-            assert section[f'{prefix}base_xyz'] == values['follower_base_xyz'], node
-            assert section[f'{prefix}base_rpy'] == values['follower_base_rpy'], node
+        for role in roles:
+            for key in ('arm', 'base_xyz', 'base_rpy'):
+                assert section[f'{role}_{key}'] == values[f'{role}_{key}'], (node, key)
+            assert section[f'{role}_arm'] == 'ur5', node
 
 
 def test_the_ur5_pair_runs_stably_and_the_load_is_identified(tmp_path):

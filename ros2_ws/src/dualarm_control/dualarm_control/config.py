@@ -199,9 +199,13 @@ def floats(values: Sequence[Any]) -> tuple[float, ...]:
     return tuple(float(v) for v in values)
 
 
+GRAVITY_PARAMETER = ParameterSpec('gravity', [0.0, 0.0, -9.81],
+                                  'gravity in world [m/s^2]; zeros: off', lengths=(3,))
+
+
 def arm_parameters(base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
                    base_rpy: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[ParameterSpec, ...]:
-    """Return the specs that describe a controller's own arm model (no load in it)."""
+    """Return the specs that describe one arm's model (no load in it), unprefixed."""
     return (
         ParameterSpec('arm', 'puma560', "arm model: 'puma560', 'ur5', 'panda' or a URDF"),
         ParameterSpec('base_xyz', list(base_xyz), 'arm base origin in world [m]', lengths=(3,)),
@@ -209,18 +213,33 @@ def arm_parameters(base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
                       lengths=(3,)),
         ParameterSpec('torque_limits', [], "joint torque limits [N m]; empty: the arm's",
                       1e-9, 1e6),
-        ParameterSpec('gravity', [0.0, 0.0, -9.81], 'gravity of the model [m/s^2]; zeros: off',
-                      lengths=(3,)),
     )
 
 
 def role_arm_parameters(role: str, base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
                         exclude: Iterable[str] = ()) -> tuple[ParameterSpec, ...]:
-    """Return :func:`arm_parameters` named ``<role>_...``, for a node that models two arms."""
+    """Return :func:`arm_parameters` named ``<role>_...``, as every node that models it has.
+
+    One name per fact of the cell: the leader's arm is ``leader_arm`` in the plant, the
+    leader's controller, the supervisor and the estimator alike, so a scenario's ``/**``
+    section says it once.
+    """
     exclude = set(exclude)
     return tuple(ParameterSpec(f'{role}_{s.name}', s.default, f'{role} {s.description}',
                                s.low, s.high, s.choices, s.lengths)
                  for s in arm_parameters(base_xyz) if s.name not in exclude)
+
+
+def role_arm(values: Mapping[str, Any], role: str) -> ArmModel:
+    """Load ``role``'s arm from a node's ``<role>_*`` values (:func:`role_arm_parameters`).
+
+    What every node that models that arm calls (its own arm for a controller): the model in
+    the node's ``gravity``, with ``<role>_torque_limits`` where the node declares them (the
+    arm's own where it does not, or they are empty), its frames named ``<role>_...``.
+    """
+    return arm_from_parameters(
+        role_arm_values(values, role, {'gravity': values['gravity'], 'torque_limits': []}),
+        f'{role}_')
 
 
 def role_arm_values(values: Mapping[str, Any], role: str,
@@ -234,18 +253,21 @@ def role_arm_values(values: Mapping[str, Any], role: str,
 
 
 def arm_from_parameters(values: Mapping[str, Any], prefix: str) -> ArmModel:
-    """Load the arm that :func:`arm_parameters` describe, with ``prefix`` on its names."""
+    """Load the arm that :func:`arm_parameters` describe, with ``prefix`` on its names.
+
+    ``prefix`` names its frames and, in an error, the parameters (``leader_arm``, say).
+    """
     base = pin.SE3(pin.rpy.rpyToMatrix(*floats(values['base_rpy'])),
                    np.asarray(floats(values['base_xyz'])))
     try:
         arm = load_arm(values['arm'], prefix, base_placement=base,
                        gravity=floats(values['gravity']))
     except (ValueError, KeyError, FileNotFoundError) as error:
-        raise ConfigError(f'parameter arm = {values["arm"]!r}: {error}') from error
+        raise ConfigError(f'parameter {prefix}arm = {values["arm"]!r}: {error}') from error
     limits = floats(values['torque_limits'])
     if limits:
         if len(limits) != arm.nv:
-            raise ConfigError(f"parameter 'torque_limits' needs {arm.nv} values, got "
+            raise ConfigError(f"parameter '{prefix}torque_limits' needs {arm.nv} values, got "
                               f'{len(limits)}')
         arm.model.effortLimit = np.asarray(limits)
     return arm

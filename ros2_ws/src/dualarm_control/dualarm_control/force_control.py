@@ -41,9 +41,10 @@ from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import (
+    GRAVITY_PARAMETER,
     ParameterSpec,
-    arm_from_parameters,
-    arm_parameters,
+    role_arm,
+    role_arm_parameters,
     setting,
     setting_specs,
     settings_from,
@@ -98,7 +99,7 @@ class FollowerController:
         What the node and the twin both build: its own arm model (``follower_`` names), the
         control period as its step, its gains.
         """
-        return cls(arm_from_parameters(values, 'follower_'), float(values['control_period']),
+        return cls(role_arm(values, 'follower'), float(values['control_period']),
                    settings_from(FollowerGains, values, 'force_'))
 
     def __init__(self, arm: ArmModel, dt: float, gains: FollowerGains | None = None) -> None:
@@ -168,8 +169,8 @@ def hold_torque(arm: ArmModel, q: Vector, qd: Vector, q_hold: Vector,
     return np.minimum(np.maximum(required, -limit), limit), required
 
 
-FOLLOWER_PARAMETERS = arm_parameters(base_xyz=(0.8, 0.0, 0.3)) + setting_specs(
-    FollowerGains, 'force_') + (
+FOLLOWER_PARAMETERS = role_arm_parameters('follower', (0.8, 0.0, 0.3)) + (
+    GRAVITY_PARAMETER,) + setting_specs(FollowerGains, 'force_') + (
     control_period_parameter(),
     clock_mode_parameter(),
     ParameterSpec('wait_for_compensation', False,

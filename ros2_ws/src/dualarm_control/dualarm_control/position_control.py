@@ -26,9 +26,10 @@ from numpy.typing import NDArray
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import (
+    GRAVITY_PARAMETER,
     ParameterSpec,
-    arm_from_parameters,
-    arm_parameters,
+    role_arm,
+    role_arm_parameters,
     setting,
     setting_specs,
     settings_from,
@@ -93,7 +94,7 @@ class LeaderController:
         What the node and the twin both build: its own arm model (``leader_`` names), its
         gains omega and zeta.
         """
-        return cls(arm_from_parameters(values, 'leader_'), settings_from(LeaderGains, values))
+        return cls(role_arm(values, 'leader'), settings_from(LeaderGains, values))
 
     def __init__(self, arm: ArmModel, gains: LeaderGains | None = None) -> None:
         """Use ``arm``'s own model (no load) and torque limits."""
@@ -136,7 +137,8 @@ def position_error_norm(error: Vector) -> float:
 
 DELTA_PAPER = 0.004 * 0.0254   # the paper's bound: 0.004 in = 1.016e-4 m (PUMA 560 precision)
 
-LEADER_PARAMETERS = arm_parameters() + setting_specs(LeaderGains) + (
+LEADER_PARAMETERS = role_arm_parameters('leader') + (
+    GRAVITY_PARAMETER,) + setting_specs(LeaderGains) + (
     ParameterSpec('position_error_bound', DELTA_PAPER,
                   'delta: bound of the end-effector position error eps [m]', 1e-9, 1.0,
                   read_only=False),

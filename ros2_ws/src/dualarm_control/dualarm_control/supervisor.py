@@ -53,10 +53,9 @@ from dualarm_control.compensation import (
     SaturationCompensation,
 )
 from dualarm_control.config import (
-    arm_from_parameters,
-    arm_parameters,
+    GRAVITY_PARAMETER,
+    role_arm,
     role_arm_parameters,
-    role_arm_values,
     setting,
     setting_specs,
     settings_from,
@@ -364,10 +363,9 @@ class LowPass:
 
 def supervisor_parameters():
     """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
-    leader = role_arm_parameters('leader', exclude=('gravity',))
-    follower = role_arm_parameters('follower', (0.8, 0.0, 0.3),
-                                   exclude=('gravity', 'torque_limits'))
-    gravity = next(spec for spec in arm_parameters() if spec.name == 'gravity')
+    leader = role_arm_parameters('leader')
+    follower = role_arm_parameters('follower', (0.8, 0.0, 0.3), exclude=('torque_limits',))
+    gravity = GRAVITY_PARAMETER
     return leader + follower + (
         replace(gravity, description="gravity of both arms' models [m/s^2]; zeros: off"),
     ) + setting_specs(SupervisorSettings) + (control_period_parameter(),
@@ -380,9 +378,7 @@ def supervisor_arms(values: Mapping[str, Any]) -> tuple[ArmModel, ArmModel]:
     What the node, the twin and the offline replay build: both arms in ``gravity``, the
     leader with its torque limits, the follower with its arm's own.
     """
-    defaults = {'gravity': values['gravity'], 'torque_limits': []}
-    return (arm_from_parameters(role_arm_values(values, 'leader', defaults), 'leader_'),
-            arm_from_parameters(role_arm_values(values, 'follower', defaults), 'follower_'))
+    return role_arm(values, 'leader'), role_arm(values, 'follower')
 
 
 def supervisor_settings(values) -> SupervisorSettings:

@@ -13,7 +13,6 @@
     load_lift_time: 0.5               # [s] the fixture lets go within this
 /**/leader_position_controller:
   ros__parameters:
-    torque_limits: [97.6, 186.4, 89.4, 24.2, 19.0, 21.3]          # [N m]
     trajectory: paper
 /**/compensation_supervisor:
   ros__parameters:

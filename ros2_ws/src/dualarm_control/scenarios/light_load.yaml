@@ -14,7 +14,6 @@
     follower_grasp_rpy: [0.0, -1.5707963267948966, 0.0]   # [rad] sensor z along -x
 /**/leader_position_controller:
   ros__parameters:
-    torque_limits: [97.6, 186.4, 89.4, 24.2, 20.1, 3.0]          # [N m]
     trajectory: paper_printed         # Eqs. 47-50 as printed (ends before their stop)
 /**/compensation_supervisor:
   ros__parameters:

@@ -50,18 +50,10 @@
     follower_sensor_bias: [-0.5, 0.2, 0.8, -0.01, 0.02, 0.015] # [N, N m]
 /**/leader_position_controller:
   ros__parameters:
-    arm: ur5
-    base_xyz: [0.0, 0.0, 0.0]         # [m] as the plant's leader_base_xyz
-    base_rpy: [0.0, 0.0, 0.0]         # [rad]
     q_i: [0.0, -1.3, 1.9, -2.1707963267948966, -1.5707963267948966, 0.0]   # [rad]
     trajectory: excitation            # the default faded sines about q_i
     excitation_duration: 10.0         # [s]
     excitation_ramp: 1.0              # [s]
-/**/follower_force_controller:
-  ros__parameters:
-    arm: ur5
-    base_xyz: [1.3641498, 0.2183, 0.0]            # [m] as the plant's follower_base_xyz
-    base_rpy: [0.0, 0.0, 3.141592653589793]       # [rad]
 /**/compensation_supervisor:
   ros__parameters:
     measured_gravity: true            # the wrists' weight fed forward from the lift-off on

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dualarm_control.config import (
+    GRAVITY_PARAMETER,
     ConfigError,
     ParameterSpec,
     role_arm_parameters,
@@ -120,11 +121,9 @@ def estimator_parameters():
     """Return the load_estimator node's parameter specs (units in the descriptions)."""
     from dualarm_control.exchange import control_period_parameter
 
-    return (role_arm_parameters('leader', exclude=('gravity', 'torque_limits'))
-            + role_arm_parameters('follower', (0.8, 0.0, 0.3),
-                                  exclude=('gravity', 'torque_limits')) + (
-        ParameterSpec('gravity', [0.0, 0.0, -9.81], 'gravity in world [m/s^2]; zeros: off',
-                      lengths=(3,)),
+    return (role_arm_parameters('leader', exclude=('torque_limits',))
+            + role_arm_parameters('follower', (0.8, 0.0, 0.3), exclude=('torque_limits',)) + (
+        GRAVITY_PARAMETER,
         control_period_parameter(),
         ParameterSpec('wrench_delay_periods', 0.0,
                       'more delay, in control periods: 0.5 pairs a reading with the middle of '

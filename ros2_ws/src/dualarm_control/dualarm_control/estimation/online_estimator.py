@@ -441,10 +441,7 @@ class LoadEstimator:
 
 def estimator_from_parameters(values) -> LoadEstimator:
     """Build the estimator (both arm models and its settings) from parameter values."""
-    from dualarm_control.config import arm_from_parameters, role_arm_values
+    from dualarm_control.config import role_arm
 
-    defaults = {'gravity': values['gravity'], 'torque_limits': []}
-    return LoadEstimator(
-        arm_from_parameters(role_arm_values(values, 'leader', defaults), 'leader_'),
-        arm_from_parameters(role_arm_values(values, 'follower', defaults), 'follower_'),
-        settings_from_parameters(values))
+    return LoadEstimator(role_arm(values, 'leader'), role_arm(values, 'follower'),
+                         settings_from_parameters(values))

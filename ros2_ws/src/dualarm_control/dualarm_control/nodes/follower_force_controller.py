@@ -103,7 +103,7 @@ class FollowerForceController(Node):
         self.health.on_restart = self.restart
         self.health.extra = self._compensations.diagnostics
         self.add_on_set_parameters_callback(self.parameters_callback)
-        self.get_logger().info(f"{values['arm']} follower, kp {values['force_kp']:g}, "
+        self.get_logger().info(f"{values['follower_arm']} follower, kp {values['force_kp']:g}, "
                                f"ki {values['force_ki']:g} 1/s")
 
     def parameters_callback(self, parameters) -> SetParametersResult:

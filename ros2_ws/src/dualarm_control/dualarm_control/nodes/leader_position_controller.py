@@ -82,7 +82,7 @@ class LeaderPositionController(Node):
         self.health.extra = self._feedforward.diagnostics
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
-            f"{values['arm']} leader, trajectory {values['trajectory']}, omega "
+            f"{values['leader_arm']} leader, trajectory {values['trajectory']}, omega "
             f"{values['omega']:g} rad/s, delta {self._bound * 1e3:.4f} mm")
 
     def parameters_callback(self, parameters) -> SetParametersResult:

@@ -194,7 +194,7 @@ def check_trajectory(section: Mapping[str, Any], duration: float,
     outside the leader's joint limits while the plant stops there (``safety_joint_limits``,
     trajectory.check_joint_limits).
     """
-    from dualarm_control.config import arm_from_parameters, resolve
+    from dualarm_control.config import resolve, role_arm
     from dualarm_control.position_control import LEADER_PARAMETERS
     from dualarm_control.trajectory import (
         check_duration,
@@ -207,7 +207,7 @@ def check_trajectory(section: Mapping[str, Any], duration: float,
     trajectory, start = trajectory_from_parameters(values), float(values['trajectory_start'])
     check_duration(trajectory, start, duration)
     if plant.get('safety_joint_limits', True):
-        arm = arm_from_parameters(values, 'leader_')
+        arm = role_arm(values, 'leader')
         check_joint_limits(trajectory, start, duration, *arm.position_limits)
 
 
