@@ -19,7 +19,6 @@ import argparse
 import json
 from pathlib import Path
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_sim import identification
 from dualarm_sim.benchmarks.identification_benchmark import (
     EXCITATIONS,
@@ -28,6 +27,7 @@ from dualarm_sim.benchmarks.identification_benchmark import (
     identification_run,
     worst_over_seeds,
 )
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import scenario_values
 from dualarm_sim.comparison import replace_between
 

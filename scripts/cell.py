@@ -27,7 +27,7 @@ import math
 from pathlib import Path
 import sys
 
-from dualarm_control.bringup.tools.ros2_verbs import (
+from dualarm_sim.bringup.tools.ros2_verbs import (
     bag_info,
     node_list,
     param_describe,

@@ -25,7 +25,7 @@ from multiprocessing import Pool
 from pathlib import Path
 import sys
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.comparison import (
     DIFFERENCES,
     SCENARIOS,
@@ -100,7 +100,7 @@ def main() -> int:
             written = replace_between(written, *DIFFERENCES, found)
         path.write_text(written)
     if args.figures is not None:
-        from dualarm_control.scenario_check import node_section
+        from dualarm_sim.scenario_check import node_section
         args.figures.mkdir(parents=True, exist_ok=True)
         for scenario in args.scenarios:
             runs = [r for r in results if r[0].scenario == scenario]

@@ -25,12 +25,12 @@ import sys
 
 import yaml
 
-from dualarm_control.bringup.bag import bag_file, read_run
-from dualarm_control.bringup.offline.estimator_replay import live_comparison, replay, summary
 from dualarm_control.config import ConfigError, resolve
 from dualarm_control.estimation.estimator_settings import estimator_parameters
 from dualarm_control.estimation.online_estimator import estimator_from_parameters
-from dualarm_control.scenario_check import (
+from dualarm_sim.bringup.bag import bag_file, read_run
+from dualarm_sim.bringup.offline.estimator_replay import live_comparison, replay, summary
+from dualarm_sim.scenario_check import (
     assignment_value,
     check_values,
     node_parameters,

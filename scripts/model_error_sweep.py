@@ -17,7 +17,7 @@ from pathlib import Path
 import sys
 import time
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.comparison import STRATEGIES, replace_between
 from dualarm_sim.model_error_sweep import SCENARIOS, SEEDS, SPREADS, jobs, sweep, table
 

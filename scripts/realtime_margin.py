@@ -20,8 +20,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_control.supervisor import STRATEGIES
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import scenario_values
 from dualarm_sim.margin import SCALES, sweep, table
 from dualarm_sim.timing import fitted_model

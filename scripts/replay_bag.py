@@ -25,7 +25,7 @@ from pathlib import Path
 import sys
 import time
 
-from dualarm_control.bringup.bag import (
+from dualarm_sim.bringup.bag import (
     BEST_EFFORT,
     KEEP_ALL,
     KEEP_LAST,

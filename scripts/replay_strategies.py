@@ -24,11 +24,11 @@ import sys
 
 import numpy as np
 
-from dualarm_control.bringup.bag import bag_file, read_run
-from dualarm_control.bringup.offline.supervisor_replay import agreement, figures, replay
 from dualarm_control.config import ConfigError, resolve
-from dualarm_control.scenario_check import scenario_sections
 from dualarm_control.supervisor import STRATEGIES, supervisor_parameters
+from dualarm_sim.bringup.bag import bag_file, read_run
+from dualarm_sim.bringup.offline.supervisor_replay import agreement, figures, replay
+from dualarm_sim.scenario_check import scenario_sections
 
 # the supervisor's parameters renamed since: the old name a bag may hold -> the new
 RENAMED = {'leader_gravity': 'gravity'}

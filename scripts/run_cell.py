@@ -12,7 +12,7 @@ Starts plant_simulator, leader_position_controller, follower_force_controller,
 compensation_supervisor and load_estimator from their installed executables (as `ros2 run`
 would), on a private ROS_DOMAIN_ID with localhost discovery, once every section and key of
 the scenario (and of each -p) is one its node declares, of its type and range
-(dualarm_control/scenario_check.py: a misspelled name is refused with the closest known
+(dualarm_sim/scenario_check.py: a misspelled name is refused with the closest known
 one); waits until every node is
 heard, runs the scenario to its end in lockstep (or, with --realtime, on the plant's
 wall-clock timer), stops the graph with SIGINT and checks every exit code.
@@ -32,9 +32,9 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.bringup.live_view import DEFAULT_PORT
-from dualarm_control.bringup.starter.run_command import run_command
 from dualarm_control.supervisor import STRATEGIES
+from dualarm_sim.bringup.live_view import DEFAULT_PORT
+from dualarm_sim.bringup.starter.run_command import run_command
 
 
 def main() -> int:

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.scenario_check import node_parameters
+from dualarm_sim.scenario_check import node_parameters
 
 README = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'dualarm_control' / \
     'scenarios' / 'README.md'

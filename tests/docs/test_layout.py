@@ -109,18 +109,18 @@ def _external_imports(path: Path) -> set[str]:
 
 def test_the_core_imports_no_ros_and_no_layer_above_it():
     """dualarm_control's core (the model, the laws, estimation, distribution, the exchange
-    protocol, the parameter specs) imports no rclpy, mcap or ROS message, and none of
-    nodes/, transport/, bringup/; nodes/ and transport/ import no bringup/."""
+    protocol, the parameter specs) imports no rclpy, mcap or ROS message, and neither of
+    nodes/, transport/; no module of dualarm_control imports dualarm_sim (the simulated
+    cell, its twin and its bringup sit above the control package, never below it)."""
     package = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'dualarm_control'
     wrong = []
     for path in package.rglob('*.py'):
         layer = path.relative_to(package).parts[0]
         imports = _external_imports(path)
+        wrong += [(str(path.relative_to(package)), name) for name in imports
+                  if name.split('.')[0] == 'dualarm_sim']
         if layer not in LAYERS:
             wrong += [(str(path.relative_to(package)), name) for name in imports
                       if name.split('.')[0] in ROS_SIDE
                       or any(name.startswith(f'dualarm_control.{up}') for up in LAYERS)]
-        elif layer in ('nodes', 'transport'):
-            wrong += [(str(path.relative_to(package)), name) for name in imports
-                      if name.startswith('dualarm_control.bringup')]
     assert not wrong, f'imports across the layers: {wrong}'

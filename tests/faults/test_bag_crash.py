@@ -23,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 
-from dualarm_control.bringup.bag import read_messages
+from dualarm_sim.bringup.bag import read_messages
 
 SECOND = 1_000_000_000
 DT_NS = 1_000_000                       # the plant's default step
@@ -115,7 +115,7 @@ def test_a_recorder_killed_mid_run_loses_at_most_the_last_second(tmp_path):
         plant = start_node('dualarm_sim', 'plant_simulator', env,
                            [share('dualarm_sim', 'config', 'plant_simulator.yaml')],
                            ['clock_mode:=realtime', 'autostart:=false'])
-        recorder = start_node('dualarm_control', 'bag_recorder', env, (), [f'path:={bag}'])
+        recorder = start_node('dualarm_sim', 'bag_recorder', env, (), [f'path:={bag}'])
         try:
             # before /sim/start the plant sends state 0 every 0.25 s: once the recorder has
             # written it on every plant topic, it hears every step from the first one on
@@ -192,7 +192,7 @@ def test_a_recorder_killed_at_low_traffic_has_closed_its_chunks_on_time(tmp_path
             sent.append(now)
 
         listener.node.create_timer(1.0 / HEARTBEAT_HZ, beat)
-        recorder = start_node('dualarm_control', 'bag_recorder', env, (), [f'path:={bag}'])
+        recorder = start_node('dualarm_sim', 'bag_recorder', env, (), [f'path:={bag}'])
         try:
             listener.wait(lambda: _recording(listener, [HEARTBEAT])
                           or recorder.poll() is not None, 60.0,
@@ -228,8 +228,8 @@ def test_a_bag_writer_closes_its_chunk_on_time_and_the_open_file_reads(tmp_path,
 
     from rclpy.serialization import serialize_message
 
-    import dualarm_control.bringup.bag as bag_module
-    from dualarm_control.bringup.bag import BagWriter
+    import dualarm_sim.bringup.bag as bag_module
+    from dualarm_sim.bringup.bag import BagWriter
 
     now = [100.0]
     monkeypatch.setattr(bag_module, 'time', SimpleNamespace(monotonic=lambda: now[0]))

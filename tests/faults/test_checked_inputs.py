@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from dualarm_control.scenario_check import (
+from dualarm_sim.scenario_check import (
     ScenarioError,
     node_section,
     parse_assignment,

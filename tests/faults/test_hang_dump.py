@@ -13,8 +13,8 @@ import time
 
 from ros_graph import graph_environment, private_domain, start_node
 
-from dualarm_control.bringup.starter import processes
 from dualarm_control.transport import runner
+from dualarm_sim.bringup.starter import processes
 
 HUNG = """
 import faulthandler, signal, sys, time

@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
 from ros_graph import Listener, graph_environment, private_domain, share, start_node, stop
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 
 PLANT_PARAMS = share('dualarm_sim', 'config', 'plant_simulator.yaml')
 

@@ -257,7 +257,7 @@ def test_a_latched_value_reaches_every_client():
         publisher = node.create_publisher(String, '/live_view_test/latched', LATCHED_QOS)
         publisher.publish(String(data='load 8.0 kg'))
         port = free_port()
-        bridge = start_node('dualarm_control', 'live_view',
+        bridge = start_node('dualarm_sim', 'live_view',
                             graph_environment(int(os.environ['ROS_DOMAIN_ID'])),
                             overrides=[f'port:={port}'])
         try:
@@ -282,7 +282,7 @@ def test_live_view_refuses_a_port_in_use():
         taken.listen()
         port = taken.getsockname()[1]
         process = subprocess.run(
-            [str(executable('dualarm_control', 'live_view')), '--ros-args', '-p',
+            [str(executable('dualarm_sim', 'live_view')), '--ros-args', '-p',
              f'port:={port}'], env=graph_environment(domain_id), capture_output=True,
             text=True, timeout=30)
     assert process.returncode == 2, process.stdout + process.stderr

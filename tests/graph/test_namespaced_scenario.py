@@ -10,7 +10,7 @@ import subprocess
 from rcl_interfaces.srv import GetParameters
 from ros_graph import Listener, executable, graph_environment, private_domain, share, stop
 
-from dualarm_control.scenario_check import node_section
+from dualarm_sim.scenario_check import node_section
 
 SCENARIO = share('dualarm_control', 'scenarios', 'paper_section4.yaml')
 PLANT_DEFAULTS = share('dualarm_sim', 'config', 'plant_simulator.yaml')

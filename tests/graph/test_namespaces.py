@@ -19,7 +19,7 @@ from rcl_interfaces.msg import Log, ParameterEvent
 from rclpy.serialization import deserialize_message
 from ros_graph import graph_environment, private_domain
 
-from dualarm_control.bringup.bag import (
+from dualarm_sim.bringup.bag import (
     GRAPH_TOPICS,
     KEEP_LAST,
     TRANSIENT_LOCAL,
@@ -30,7 +30,7 @@ from dualarm_control.bringup.bag import (
     read_run,
     read_topics,
 )
-from dualarm_control.bringup.starter.dds_environment import DomainLock
+from dualarm_sim.bringup.starter.dds_environment import DomainLock
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'

@@ -25,9 +25,9 @@ from ros_graph import (
 )
 from sensor_msgs.msg import JointState
 
-from dualarm_control.bringup.starter.dds_environment import use_dds_environment
 from dualarm_control.nodes import conversions
 from dualarm_msgs.msg import LoadEstimate
+from dualarm_sim.bringup.starter.dds_environment import use_dds_environment
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 
 EXECUTABLE = executable('dualarm_sim', 'plant_simulator')

@@ -19,7 +19,7 @@ import pytest
 import yaml
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.margin import figures, holds
 
@@ -93,7 +93,7 @@ def test_a_loop_made_to_diverge_ends_in_a_protective_stop(tmp_path):
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from dualarm_control.bringup.bag import read_messages
+    from dualarm_sim.bringup.bag import read_messages
 
     limits = {role: load_arm('puma560', f'{role}_').torque_limits for role in ('leader',
                                                                            'follower')}

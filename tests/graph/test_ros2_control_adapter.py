@@ -45,10 +45,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.bringup.starter.node_arguments import REALTIME_SETTINGS
 from dualarm_control.nodes.conversions import make_joint_state, nanoseconds_to_stamp
 from dualarm_control.transport import scheduling
 from dualarm_msgs.msg import LeaderTracking
+from dualarm_sim.bringup.starter.node_arguments import REALTIME_SETTINGS
 from dualarm_sim.closed_loop import run_scenario
 from dualarm_sim.margin import EPS_ALLOWANCE
 

@@ -18,8 +18,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
-from dualarm_control.bringup.bag import bag_file
 from dualarm_control.position_control import DELTA_PAPER
+from dualarm_sim.bringup.bag import bag_file
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
 ROOT = Path(__file__).resolve().parents[2]

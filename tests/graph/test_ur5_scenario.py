@@ -22,7 +22,7 @@ SCENARIO = ROOT / 'ros2_ws' / 'src' / 'dualarm_control' / 'scenarios' / 'ur5_pai
 def test_every_key_of_the_scenario_is_one_its_node_declares():
     """A misspelled key would be dropped by rclpy without a word: check them all here."""
     from dualarm_control.config import resolve
-    from dualarm_control.scenario_check import node_parameters, node_section
+    from dualarm_sim.scenario_check import node_parameters, node_section
 
     for node in ('plant_simulator', 'leader_position_controller', 'follower_force_controller',
                  'compensation_supervisor', 'load_estimator'):
@@ -34,8 +34,8 @@ def test_every_key_of_the_scenario_is_one_its_node_declares():
 
 def test_the_ur5_pair_closes_its_chain_far_from_singularities():
     """The plant's start: the follower's inverse kinematics closes the chain at q_i."""
-    from dualarm_control.scenario_check import node_section
     from dualarm_sim.plant import DualArmPlant
+    from dualarm_sim.scenario_check import node_section
     from dualarm_sim.simulator_parameters import simulator_settings
 
     values = node_section(SCENARIO, 'plant_simulator')

@@ -27,7 +27,7 @@ from ros_graph import (
 )
 from sensor_msgs.msg import JointState
 
-from dualarm_control.bringup.starter.dds_environment import (
+from dualarm_sim.bringup.starter.dds_environment import (
     PROFILE_VARIABLE,
     cell_environment,
     dds_environment,

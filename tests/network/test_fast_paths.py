@@ -139,9 +139,9 @@ def test_a_run_reports_each_nodes_memory_and_the_step_period_percentiles(tmp_pat
 IMPORTS_DURING_RUN = """
 import sys
 from pathlib import Path
-from dualarm_control.bringup.starter.cell_run import run
-from dualarm_control.bringup.starter.monitor import Monitor
-from dualarm_control.bringup.starter.run_options import RunOptions
+from dualarm_sim.bringup.starter.cell_run import run
+from dualarm_sim.bringup.starter.monitor import Monitor
+from dualarm_sim.bringup.starter.run_options import RunOptions
 seen = {}
 start_plant, plant_status = Monitor.start_plant, Monitor.plant_status
 def started(self, *args):

@@ -8,8 +8,8 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from ros_graph import graph_environment, private_domain, spin_until, start_python, stop
 
-from dualarm_control.bringup.starter.dds_environment import DDS_VARIABLES
 from dualarm_msgs.msg import CompensationStatus, LoadEstimate
+from dualarm_sim.bringup.starter.dds_environment import DDS_VARIABLES
 
 
 @pytest.fixture

@@ -50,7 +50,7 @@ import pytest
 from ros_graph import ROOT, executable, graph_environment, private_domain, share
 
 from dualarm_control.arm_model import load_arm
-from dualarm_control.scenario_check import node_section
+from dualarm_sim.scenario_check import node_section
 
 HERE = Path(__file__).resolve().parent
 SCENARIO = share('dualarm_control', 'scenarios', 'paper_section4.yaml')

@@ -10,7 +10,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
-from dualarm_control.bringup.bag import SEPARATOR, msg_definition
+from dualarm_sim.bringup.bag import SEPARATOR, msg_definition
 
 
 def decoded(type_name: str, message):

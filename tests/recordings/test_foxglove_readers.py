@@ -4,7 +4,7 @@ A lockstep run of the cell records a bag; node runs tests/foxglove_reader/read_b
 (@mcap/core's indexed and stream readers, @foxglove/rosmsg's schema parser and
 @foxglove/rosmsg2-serialization's MessageReader, as Foxglove reads a ROS 2 MCAP file), and
 over a copy cut short as a killed recorder leaves one (no summary, a chunk half written).
-Against the Python readers (mcap_ros2's decoder; dualarm_control.bringup.bag's, metadata.yaml's
+Against the Python readers (mcap_ros2's decoder; dualarm_sim.bringup.bag's, metadata.yaml's
 counts): the same topics and counts, no decode error, every decoded message equal field by
 field (floats to the bit), the latched topics transient local.
 
@@ -25,7 +25,7 @@ import pytest
 from ros_graph import recorded_run
 import yaml
 
-from dualarm_control.bringup.bag import (
+from dualarm_sim.bringup.bag import (
     TRANSIENT_LOCAL,
     VOLATILE,
     bag_file,
@@ -89,14 +89,14 @@ def mcap_ros2_read(path: Path, cut: bool = False) -> dict[str, dict[int, dict]]:
                 topics.setdefault(channel.topic, {})[message.sequence] = {
                     'log_time': message.log_time, 'publish_time': message.publish_time,
                     'message': plain(decoded)}
-        except (McapError, EOFError, struct.error):     # as dualarm_control.bringup.bag reads one
+        except (McapError, EOFError, struct.error):     # as dualarm_sim.bringup.bag reads one
             if not cut:
                 raise
     return topics
 
 
 def counts_of(path: Path) -> dict[str, int]:
-    """Return each topic's message count, by dualarm_control.bringup.bag's reader (file order)."""
+    """Return each topic's message count, by dualarm_sim.bringup.bag's reader (file order)."""
     counts: dict[str, int] = {}
     for topic, *_ in read_messages(path):
         counts[topic] = counts.get(topic, 0) + 1

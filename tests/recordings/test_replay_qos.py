@@ -15,7 +15,7 @@ import pytest
 from rclpy.serialization import serialize_message
 from ros_graph import Listener, graph_environment, private_domain, stop
 
-from dualarm_control.bringup.bag import (
+from dualarm_sim.bringup.bag import (
     HISTORY_UNKNOWN,
     KEEP_LAST,
     RELIABLE,

@@ -29,7 +29,7 @@ def test_sample_bag_decodes_and_matches_its_metadata():
 
 
 def test_sample_bag_says_its_qos_and_its_run():
-    from dualarm_control.bringup.bag import (
+    from dualarm_sim.bringup.bag import (
         TRANSIENT_LOCAL,
         VOLATILE,
         offered_qos,

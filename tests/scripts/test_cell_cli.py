@@ -13,8 +13,8 @@ import pytest
 from rcl_interfaces.msg import ParameterType
 from ros_graph import Listener, graph_environment, private_domain, share, start_node, stop
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
-from dualarm_control.bringup.tools.ros2_verbs import fill_message, parameter_value
+from dualarm_sim.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.tools.ros2_verbs import fill_message, parameter_value
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'cell.py'

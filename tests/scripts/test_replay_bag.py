@@ -8,8 +8,8 @@ import time
 from rclpy.serialization import deserialize_message
 from ros_graph import Listener, graph_environment, private_domain, recorded_run
 
-from dualarm_control.bringup.bag import read_messages
 from dualarm_msgs.msg import LeaderTracking
+from dualarm_sim.bringup.bag import read_messages
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -41,8 +41,8 @@ def test_latched_topics_replay_latched_with_the_simulation_s_clock(tmp_path):
     from builtin_interfaces.msg import Time  # noqa: F401 - rosgraph's Clock needs it
     from rosgraph_msgs.msg import Clock
 
-    from dualarm_control.bringup.bag import TRANSIENT_LOCAL, offered_qos, read_topics
     from dualarm_msgs.msg import LoadEstimate
+    from dualarm_sim.bringup.bag import TRANSIENT_LOCAL, offered_qos, read_topics
 
     bag = recorded_run(tmp_path)
     # the publishers' own QoS is in the bag, and in metadata.yaml

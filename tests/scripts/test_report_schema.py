@@ -13,8 +13,8 @@ import sys
 
 import pytest
 
-from dualarm_control.bringup.bag import read_run
-from dualarm_control.scenario_check import REAL_CELL_NODES, node_parameters
+from dualarm_sim.bringup.bag import read_run
+from dualarm_sim.scenario_check import REAL_CELL_NODES, node_parameters
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / 'docs' / 'report.md'

@@ -5,7 +5,7 @@ from pathlib import Path
 import subprocess
 import sys
 
-from dualarm_control.bringup.bag import bag_file
+from dualarm_sim.bringup.bag import bag_file
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scripts' / 'run_cell.py'
@@ -83,8 +83,8 @@ def estimates_in_bag(path):
     """Return the bag's /load_estimate messages: stamp -> (samples, parameters)."""
     from rclpy.serialization import deserialize_message
 
-    from dualarm_control.bringup.bag import read_messages
     from dualarm_msgs.msg import LoadEstimate
+    from dualarm_sim.bringup.bag import read_messages
 
     estimates = {}
     for topic, _type, data, _log, _publish in read_messages(path):

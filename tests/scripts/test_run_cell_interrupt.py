@@ -149,7 +149,7 @@ def test_a_stop_signal_ends_the_run_and_leaves_no_process(tmp_path, moment, targ
         assert result['steps'] > 0                  # it was stepping
     if record and moment == 'running':
         # the recorder is stopped last: the bag it leaves is whole and readable
-        from dualarm_control.bringup.bag import read_messages
+        from dualarm_sim.bringup.bag import read_messages
 
         assert sum(1 for _ in read_messages(report / 'run')) > 0
         # the report covers what the bag holds: the starter stops the nodes first and the
@@ -187,7 +187,7 @@ def bag_stamps(bag: Path) -> dict[str, set[int]]:
     """Return each topic's distinct header stamps [ns] in a bag."""
     import struct
 
-    from dualarm_control.bringup.bag import read_messages
+    from dualarm_sim.bringup.bag import read_messages
 
     stamps: dict[str, set[int]] = {}
     for topic, _, data, *_ in read_messages(bag):
@@ -210,7 +210,7 @@ def test_a_first_signal_in_the_clean_up_joins_the_stop_a_second_hurries_it(signa
     """A Ctrl-C that comes as a run ends (its processes already being stopped) lets them end
     as they do; only a second one kills them at once (a run that ended cleanly was reported
     failed, every node -9, when the first one already did)."""
-    from dualarm_control.bringup.starter.processes import Interruption, stop_processes
+    from dualarm_sim.bringup.starter.processes import Interruption, stop_processes
 
     child = subprocess.Popen([sys.executable, '-c', SLOW_STOP], stdout=subprocess.PIPE,
                              text=True)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.comparison import (
     DIFFERENCES,
     SCENARIOS,

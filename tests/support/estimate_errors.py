@@ -6,8 +6,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
-from dualarm_control.bringup.bag import bag_file
 from dualarm_msgs.msg import LoadEstimate
+from dualarm_sim.bringup.bag import bag_file
 from dualarm_sim.closed_loop import scenario_values
 from dualarm_sim.plant import DualArmPlant
 from dualarm_sim.simulator_parameters import simulator_settings

@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from dualarm_control.bringup.starter.dds_environment import (
+from dualarm_sim.bringup.starter.dds_environment import (
     DomainLock,
     localhost_environment,
     use_dds_environment,
@@ -272,7 +272,7 @@ def lockstep_cell(scenario: Path, *plant_overrides: str) -> dict[str, tuple[str,
     runs long (a test stops it), both arms wait for the supervisor's wrenches of the step
     before.
     """
-    from dualarm_control.bringup.starter.node_arguments import LOCKSTEP_WAITS
+    from dualarm_sim.bringup.starter.node_arguments import LOCKSTEP_WAITS
 
     plant_defaults = share('dualarm_sim', 'config', 'plant_simulator.yaml')
     nodes = {'plant_simulator': ('dualarm_sim', [plant_defaults, scenario],

@@ -31,8 +31,6 @@ setup(
             'dualarm_control.nodes.compensation_supervisor:main',
             'load_estimator = dualarm_control.nodes.load_estimator:main',
             'ros2_control_adapter = dualarm_control.nodes.ros2_control_adapter:main',
-            'bag_recorder = dualarm_control.bringup.bag_recorder:main',
-            'live_view = dualarm_control.bringup.live_view:main',
         ],
     },
 )

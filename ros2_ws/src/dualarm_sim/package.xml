@@ -4,8 +4,10 @@
   <name>dualarm_sim</name>
   <version>0.1.0</version>
   <description>
-    Plant simulator of the dual-arm cell: two arms rigidly holding one load, closed-chain
-    constrained dynamics with pinocchio, wrist force/torque sensor models.
+    The simulated dual-arm cell: its plant (two arms rigidly holding one load, closed-chain
+    dynamics with pinocchio or MuJoCo, wrist force/torque sensor models), the twin that runs
+    every node's law in one loop, and the bringup that starts, records and replays the cell
+    (the starter, the bag library and recorder, the live view, the ros2 verbs).
   </description>
   <maintainer email="dualarm-cell@example.com">Dual-arm cell developers</maintainer>
   <license>Apache-2.0</license>
@@ -17,7 +19,10 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <!-- pinocchio and numpy come from the pinned Python environment (requirements/). -->
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <!-- pinocchio, numpy, mujoco and mcap come from the pinned Python environment
+       (requirements/). -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -18,11 +18,14 @@ setup(
     zip_safe=True,
     maintainer='Dual-arm cell developers',
     maintainer_email='dualarm-cell@example.com',
-    description='Plant simulator of the dual-arm cell (pinocchio closed-chain dynamics).',
+    description='The simulated dual-arm cell: its plant (pinocchio or MuJoCo), the twin, and '
+                'the bringup that starts, records and replays it.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'plant_simulator = dualarm_sim.nodes.plant_simulator:main',
+            'bag_recorder = dualarm_sim.bringup.bag_recorder:main',
+            'live_view = dualarm_sim.bringup.live_view:main',
         ],
     },
 )

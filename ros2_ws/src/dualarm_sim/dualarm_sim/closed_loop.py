@@ -35,7 +35,6 @@ from dualarm_control.exchange import (
 )
 from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerController
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
-from dualarm_control.scenario_check import CELL_NODES, scenario_sections
 from dualarm_control.supervisor import (
     Supervisor,
     TrackingInput,
@@ -50,6 +49,7 @@ from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 from dualarm_sim.plant_state import PlantState
 from dualarm_sim.plant_stepping import PlantStepping
+from dualarm_sim.scenario_check import CELL_NODES, scenario_sections
 from dualarm_sim.simulator_parameters import simulator_settings
 from dualarm_sim.timing import TimingModel
 

@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate import estimate_errors
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.plant import true_load_parameters
 from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS, simulator_settings

@@ -50,23 +50,12 @@ class ScenarioError(ConfigError):
 
 def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
     """Return every node of the cell by name with the specs it declares (one map)."""
-    from dualarm_control.estimation.estimator_settings import estimator_parameters
-    from dualarm_control.exchange import INPUT_PARAMETERS, WATCHDOG_PARAMETERS
-    from dualarm_control.force_control import FOLLOWER_PARAMETERS
-    from dualarm_control.position_control import LEADER_PARAMETERS
-    from dualarm_control.ros2_control_mapping import ADAPTER_PARAMETERS
-    from dualarm_control.supervisor import supervisor_parameters
+    from dualarm_control.cell_parameters import control_node_parameters
+    from dualarm_control.exchange import INPUT_PARAMETERS
     from dualarm_sim.simulator_parameters import SIMULATOR_PARAMETERS
 
-    return {   # each node's own table, then what its NodeHealth declares
-        'plant_simulator': SIMULATOR_PARAMETERS + INPUT_PARAMETERS,
-        'leader_position_controller': LEADER_PARAMETERS + INPUT_PARAMETERS,
-        'follower_force_controller': FOLLOWER_PARAMETERS + INPUT_PARAMETERS,
-        'compensation_supervisor': supervisor_parameters() + WATCHDOG_PARAMETERS
-        + INPUT_PARAMETERS,
-        'load_estimator': estimator_parameters() + WATCHDOG_PARAMETERS + INPUT_PARAMETERS,
-        'ros2_control_adapter': ADAPTER_PARAMETERS + INPUT_PARAMETERS,
-    }
+    return {'plant_simulator': SIMULATOR_PARAMETERS + INPUT_PARAMETERS,
+            **control_node_parameters()}
 
 
 def read_yaml(path: str | Path) -> Any:

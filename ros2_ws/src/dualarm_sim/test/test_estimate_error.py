@@ -11,8 +11,8 @@ solution's sensitivity to the differentiation window (model_sensitivity) are how
 import numpy as np
 import pytest
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_control.estimation.estimate_status import CONVERGED
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.plant import DualArmPlant
 from dualarm_sim.simulator_parameters import simulator_settings

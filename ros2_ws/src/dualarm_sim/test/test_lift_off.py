@@ -10,9 +10,9 @@ model of five processes).
 
 import pytest
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.verdict import DELTA_TOLERANCE
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.timing import fitted_model
 

@@ -31,7 +31,7 @@ ROLES = ('leader', 'follower')
 
 
 def _ur5_config() -> tuple[PlantConfig, np.ndarray]:
-    from dualarm_control.bringup.starter.install_paths import scenario_path
+    from dualarm_sim.bringup.starter.install_paths import scenario_path
     settings = simulator_settings(scenario_values(scenario_path('ur5_pair'))['plant_simulator'])
     return (replace(settings.plant, load_lift_time=0.0),
             np.asarray(settings.leader_initial_q))

@@ -196,7 +196,7 @@ def test_position_hold_pulls_back_and_brake_only_damps():
 def test_the_shipped_parameters_file_is_the_default_cell():
     from pathlib import Path
 
-    from dualarm_control.scenario_check import node_section
+    from dualarm_sim.scenario_check import node_section
     from dualarm_sim.simulator_parameters import simulator_settings
 
     path = Path(__file__).resolve().parents[1] / 'config' / 'plant_simulator.yaml'

@@ -10,7 +10,7 @@ far later answers than measured must end in the protective stop, not in a thrown
 import numpy as np
 import pytest
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 from dualarm_sim.margin import figures, holds
 from dualarm_sim.timing import Distribution, TimingModel, TimingRecord, fit, fitted_model

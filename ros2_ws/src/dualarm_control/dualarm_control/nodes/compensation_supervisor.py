@@ -42,13 +42,13 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from dualarm_control.cell_parameters import control_node_parameters
 from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import SUPERVISOR_INPUT_DEPTH
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.scenario_check import node_parameters
 from dualarm_control.supervisor import (
     STRATEGIES,
     TrackingInput,
@@ -78,7 +78,7 @@ class CompensationSupervisor(Node):
     def __init__(self) -> None:
         """Declare parameters, load both arms' models, subscribe the step's inputs."""
         super().__init__('compensation_supervisor')
-        values = declare_all(self, node_parameters()['compensation_supervisor'])
+        values = declare_all(self, control_node_parameters()['compensation_supervisor'])
         self._leader, self._follower = supervisor_arms(values)
         self._exchange = SupervisorExchange(self._leader, self._follower,
                                             supervisor_settings(values),

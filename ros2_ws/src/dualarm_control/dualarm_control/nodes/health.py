@@ -136,7 +136,7 @@ class NodeHealth:
         self._unnamed: set[str] = set()        # inputs with a publisher not named yet
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._timer = wall_timer(node, period, self.publish)
-        # declared here, unless the node's table (scenario_check.node_parameters) had it
+        # declared here, unless the node's table (cell_parameters.control_node_parameters) had it
         if not node.has_parameter('one_publisher'):
             declare_all(node, INPUT_PARAMETERS)
         if node.get_parameter('one_publisher').value:

@@ -23,13 +23,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from dualarm_control.cell_parameters import control_node_parameters
 from dualarm_control.config import resolve
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.nodes import conversions
 from dualarm_control.nodes.health import NodeHealth
 from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.scenario_check import node_parameters
 from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS
 from dualarm_control.transport.runner import run_node
 from dualarm_msgs.msg import LoadEstimate
@@ -67,7 +67,7 @@ class LoadEstimatorNode(Node):
     def __init__(self, **kwargs) -> None:
         """Declare parameters, build both arms' models, subscribe, offer the services."""
         super().__init__('load_estimator', **kwargs)
-        self._specs = node_parameters()['load_estimator']
+        self._specs = control_node_parameters()['load_estimator']
         self._values = values = declare_all(self, self._specs)
         self._stream = EstimationStream.from_parameters(values)
         self._estimator = self._stream.estimator

@@ -164,7 +164,7 @@ def bench_bag(messages: int, repeats: int) -> tuple[float, float]:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from dualarm_control.bringup.bag import BagWriter, read_messages
+    from dualarm_sim.bringup.bag import BagWriter, read_messages
 
     msg = JointState(name=[f'leader_joint_{j}' for j in range(1, 7)],
                      position=[0.1] * 6, velocity=[0.2] * 6, effort=[0.3] * 6)

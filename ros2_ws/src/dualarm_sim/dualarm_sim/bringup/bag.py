@@ -95,7 +95,7 @@ def offered_profile(qos_text: str) -> OfferedQos:
 
     DDS discovery does not carry a writer's history: rosbag2 writes what the graph says,
     history 3 (unknown) and depth 0, and so do bags recorded before the recorder wrote the
-    depth its publishers keep (:mod:`dualarm_control.bringup.bag_recorder`).
+    depth its publishers keep (:mod:`dualarm_sim.bringup.bag_recorder`).
     """
     values: dict[str, int] = {}
     for line in qos_text.splitlines():
@@ -246,7 +246,7 @@ class BagWriter:
         self._stream = _DirectStream(self.path)
         self._writer = Writer(self._stream, chunk_size=chunk_size,
                               compression=CompressionType.ZSTD)
-        self._writer.start(profile='ros2', library='dualarm_control.bringup.bag')
+        self._writer.start(profile='ros2', library='dualarm_sim.bringup.bag')
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, tuple[int, str]] = {}
         self._qos: dict[str, str] = {}

@@ -24,7 +24,7 @@ Killed (SIGKILL, a crash), it leaves a file that ``bringup.bag.read_messages`` r
 up to its last closed chunk: chunks close as they fill (64 KiB), and at the latest
 ``flush_period`` (0.5 s) after the oldest message not yet written out, when a timer closes,
 writes out and fsyncs the open one even if no message comes. So a kill loses at most the last
-``flush_period`` of messages. The bag format is in dualarm_control/bringup/bag.py.
+``flush_period`` of messages. The bag format is in dualarm_sim/bringup/bag.py.
 """
 
 from __future__ import annotations
@@ -44,7 +44,14 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from dualarm_control.bringup.bag import (
+from dualarm_control.config import ParameterSpec
+from dualarm_control.nodes.conversions import message_class
+from dualarm_control.nodes.health import wall_timer
+from dualarm_control.nodes.parameters import declare_all
+from dualarm_control.transport.cdr import cdr_stamp
+from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS
+from dualarm_control.transport.runner import run_node
+from dualarm_sim.bringup.bag import (
     BEST_EFFORT,
     GRAPH_TOPICS,
     KEEP_ALL,
@@ -57,13 +64,6 @@ from dualarm_control.bringup.bag import (
     msg_definition,
     qos_yaml,
 )
-from dualarm_control.config import ParameterSpec
-from dualarm_control.nodes.conversions import message_class
-from dualarm_control.nodes.health import wall_timer
-from dualarm_control.nodes.parameters import declare_all
-from dualarm_control.transport.cdr import cdr_stamp
-from dualarm_control.transport.qos import LATCHED_QOS, LOOP_QOS
-from dualarm_control.transport.runner import run_node
 
 RECORDER_PARAMETERS = (
     ParameterSpec('path', 'bags/run',

@@ -3,7 +3,7 @@
 A bridge on foxglove-sdk's server: every topic of the graph, or ``topics`` only,
 /diagnostics among them, is advertised as a channel named by its fully qualified name, its
 schema the type (``sensor_msgs/msg/JointState``) with its ros2msg text and every
-dependency's, as the bag's MCAP schemas (:func:`dualarm_control.bringup.bag.msg_definition`), its
+dependency's, as the bag's MCAP schemas (:func:`dualarm_sim.bringup.bag.msg_definition`), its
 messages CDR as the DDS reader took them (a raw subscription: nothing decoded or
 re-encoded), stamped with their reception time.
 
@@ -11,7 +11,7 @@ Clients of both subprotocols connect on ``host``:``port`` (127.0.0.1:8765 by def
 port Foxglove opens): ``foxglove.sdk.v1`` (Foxglove) and the classic
 ``foxglove.websocket.v1`` (Lichtblick, older Foxglove Studio). The SDK's server accepts
 only the first, so it listens on a free loopback port, and that address is a
-:class:`~dualarm_control.bringup.subprotocol_relay.SubprotocolRelay`'s, which passes each
+:class:`~dualarm_sim.bringup.subprotocol_relay.SubprotocolRelay`'s, which passes each
 client's messages to and from it unchanged (the two are one wire format).
 
 An observer of the loop: a topic is subscribed only while a client subscribes to its
@@ -39,13 +39,13 @@ from foxglove.websocket import ChannelView, Client
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from dualarm_control.bringup.bag import msg_definition
-from dualarm_control.bringup.subprotocol_relay import SubprotocolRelay
 from dualarm_control.config import ConfigError, ParameterSpec
 from dualarm_control.nodes.conversions import message_class
 from dualarm_control.nodes.health import wall_timer
 from dualarm_control.nodes.parameters import declare_all
 from dualarm_control.transport.runner import run_node
+from dualarm_sim.bringup.bag import msg_definition
+from dualarm_sim.bringup.subprotocol_relay import SubprotocolRelay
 
 DEFAULT_PORT = 8765        # Foxglove's default connection
 LOOPBACK = '127.0.0.1'     # where the SDK's server listens, behind the relay

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarm_control.bringup.bag import read_messages, run_namespace
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimate_stream import EstimationStream
 from dualarm_control.exchange import stamp_nanoseconds
+from dualarm_sim.bringup.bag import read_messages, run_namespace
 
 TOPICS = {'/leader/joint_states': 'leader_state', '/follower/joint_states': 'follower_state',
           '/leader/wrench': 'leader_wrench', '/follower/wrench': 'follower_wrench'}

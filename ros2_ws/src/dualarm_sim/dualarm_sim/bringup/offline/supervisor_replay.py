@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarm_control.bringup.bag import read_messages, run_namespace
 from dualarm_control.distribution.load_sharing import KnownLoad
 from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import StampJoin
@@ -22,6 +21,7 @@ from dualarm_control.supervisor import (
     supervisor_arms,
     supervisor_settings,
 )
+from dualarm_sim.bringup.bag import read_messages, run_namespace
 
 INPUTS = {'/leader/joint_states': 'leader_state', '/leader/joint_reference': 'leader_reference',
           '/leader/tracking': 'tracking', '/follower/joint_states': 'follower_state',

@@ -30,14 +30,16 @@ import subprocess
 import sys
 import time
 
-from dualarm_control.bringup.starter import composed
-from dualarm_control.bringup.starter.dds_environment import (
+from dualarm_control.exchange import to_nanoseconds
+from dualarm_control.transport import scheduling
+from dualarm_sim.bringup.starter import composed
+from dualarm_sim.bringup.starter.dds_environment import (
     DomainLock,
     cell_environment,
     use_dds_environment,
 )
-from dualarm_control.bringup.starter.monitor import Monitor, recording_target
-from dualarm_control.bringup.starter.node_arguments import (
+from dualarm_sim.bringup.starter.monitor import Monitor, recording_target
+from dualarm_sim.bringup.starter.node_arguments import (
     RunFiles,
     composed_arguments,
     live_view_command,
@@ -46,17 +48,17 @@ from dualarm_control.bringup.starter.node_arguments import (
     starter_overrides,
     write_run_files,
 )
-from dualarm_control.bringup.starter.processes import (
+from dualarm_sim.bringup.starter.processes import (
     Interruption,
     launch,
     process_usage,
     stop_processes,
 )
-from dualarm_control.bringup.starter.run_options import RunOptions, prepare_outputs, resolve_run
-from dualarm_control.bringup.starter.run_plots import plot_run
-from dualarm_control.bringup.starter.run_progress import ProgressLines, progress_bar
-from dualarm_control.bringup.starter.run_report import write_report
-from dualarm_control.bringup.starter.step_cost import (
+from dualarm_sim.bringup.starter.run_options import RunOptions, prepare_outputs, resolve_run
+from dualarm_sim.bringup.starter.run_plots import plot_run
+from dualarm_sim.bringup.starter.run_progress import ProgressLines, progress_bar
+from dualarm_sim.bringup.starter.run_report import write_report
+from dualarm_sim.bringup.starter.step_cost import (
     BusyWatch,
     RatePlan,
     cpu_seconds,
@@ -68,10 +70,8 @@ from dualarm_control.bringup.starter.step_cost import (
     twin_step_cpu,
     twin_values,
 )
-from dualarm_control.bringup.starter.strangers import StrangerWatch, refusal
-from dualarm_control.exchange import to_nanoseconds
-from dualarm_control.scenario_check import CELL_NODES
-from dualarm_control.transport import scheduling
+from dualarm_sim.bringup.starter.strangers import StrangerWatch, refusal
+from dualarm_sim.scenario_check import CELL_NODES
 
 
 def run(options: RunOptions) -> dict:
@@ -422,7 +422,7 @@ def _read_bag(options: RunOptions, monitor: Monitor) -> dict[str, int] | None:
 
     The loop topics the monitor did not listen to come from the bag (Monitor.take_from_bag).
     """
-    from dualarm_control.bringup.bag import bag_layout, read_messages
+    from dualarm_sim.bringup.bag import bag_layout, read_messages
 
     if options.bag is None or not bag_layout(options.bag).is_file():
         return None

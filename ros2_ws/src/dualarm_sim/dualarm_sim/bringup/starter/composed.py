@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 import time
 
-from dualarm_control.bringup.starter.monitor import Monitor
+from dualarm_sim.bringup.starter.monitor import Monitor
 
 # DUALARM_INTRA_PROCESS=off: the composed nodes talk over DDS as separate processes do (to
 # measure what the bus buys: scripts/bench_infrastructure.py)
@@ -32,7 +32,7 @@ def compose(monitor: Monitor, bag: Path | None, described: Path) -> list:
     nodes = [LeaderPositionController(), FollowerForceController(), CompensationSupervisor(),
              LoadEstimatorNode(), PlantSimulator()]
     if bag is not None:
-        from dualarm_control.bringup.bag_recorder import BagRecorder
+        from dualarm_sim.bringup.bag_recorder import BagRecorder
 
         nodes.append(BagRecorder(parameter_overrides=[
             rclpy.parameter.Parameter('path', rclpy.Parameter.Type.STRING, str(bag)),

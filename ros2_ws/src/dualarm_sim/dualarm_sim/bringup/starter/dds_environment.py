@@ -9,7 +9,7 @@ from pathlib import Path
 import tempfile
 import time
 
-from dualarm_control.bringup.starter.install_paths import share
+from dualarm_sim.bringup.starter.install_paths import share
 
 # The graph's DDS: Fast DDS over UDP on the loopback only, no shared memory (dds_environment).
 # Fast DDS's shared-memory transport stalls every writer of a topic for seconds when a

@@ -8,9 +8,9 @@ import json
 import math
 import time
 
-from dualarm_control.bringup.starter.processes import Interruption
 from dualarm_control.exchange import stamp_nanoseconds
 from dualarm_control.transport.cdr import cdr_stamp
+from dualarm_sim.bringup.starter.processes import Interruption
 
 CHECK_PERIOD = 1e-3    # [s] wall time between two checks of what the monitor waits for
 DRAIN_BUDGET = 2e-2    # [s] composed: intra-process deliveries between two looks at DDS
@@ -118,7 +118,7 @@ class Monitor:
 
         The topics by their names in the cell (as ``TOPICS``).
         """
-        from dualarm_control.bringup.bag import cell_topic
+        from dualarm_sim.bringup.bag import cell_topic
 
         status = json.loads(self._recorder_status)
         namespace = self.node.get_namespace()

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import json
 from pathlib import Path
 
-from dualarm_control.bringup.starter.install_paths import executable, share
-from dualarm_control.bringup.starter.run_options import RunOptions
-from dualarm_control.scenario_check import CELL_NODES
+from dualarm_sim.bringup.starter.install_paths import executable, share
+from dualarm_sim.bringup.starter.run_options import RunOptions
+from dualarm_sim.scenario_check import CELL_NODES
 
 # parameters by node that make a controller wait for another node's output of the previous
 # step: lockstep only (in realtime nobody waits, the plant takes what has come)
@@ -80,7 +80,7 @@ def nodes_file(scenario: Path, options: RunOptions) -> Path:
     """
     import yaml
 
-    from dualarm_control.scenario_check import CELL_SECTION, read_yaml, scenario_sections
+    from dualarm_sim.scenario_check import CELL_SECTION, read_yaml, scenario_sections
 
     content = read_yaml(scenario)
     if not isinstance(content, dict) or CELL_SECTION not in map(str, content):
@@ -124,7 +124,7 @@ def describe_run(options: RunOptions, scenario: Path,
     ``run_parameters.json`` in the report folder: the recorder puts it into the bag
     (bag.BagWriter.add_run), the report takes its ``parameters``.
     """
-    from dualarm_control.scenario_check import assignment_values, resolved_parameters
+    from dualarm_sim.scenario_check import assignment_values, resolved_parameters
 
     files = {node: ([share('dualarm_sim', 'config', 'plant_simulator.yaml')]
                     if node == 'plant_simulator' else []) + [scenario] for _, node in CELL_NODES}
@@ -211,11 +211,11 @@ def node_command(options: RunOptions, files: RunFiles, overrides: Mapping[str, l
 
 def recorder_command(options: RunOptions, files: RunFiles) -> list[str]:
     """Return the command line of the bag recorder's process."""
-    return [str(executable('dualarm_control', 'bag_recorder')), '--ros-args',
+    return [str(executable('dualarm_sim', 'bag_recorder')), '--ros-args',
             '-p', f'path:={options.bag}', '-p', f'run_file:={files.described}'] + remaps(options)
 
 
 def live_view_command(options: RunOptions) -> list[str]:
     """Return the command line of the Foxglove live view's process."""
-    return [str(executable('dualarm_control', 'live_view')),
+    return [str(executable('dualarm_sim', 'live_view')),
             '--ros-args', '-p', f'port:={options.live}', *remaps(options)]

@@ -6,13 +6,13 @@ import argparse
 from pathlib import Path
 import sys
 
-from dualarm_control.bringup.live_view import connection_hint
-from dualarm_control.bringup.starter.cell_run import run
-from dualarm_control.bringup.starter.run_options import RunOptions
-from dualarm_control.bringup.starter.step_cost import cpu_rows
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
-from dualarm_control.scenario_check import parse_assignment
 from dualarm_control.verdict import EXIT_CODES
+from dualarm_sim.bringup.live_view import connection_hint
+from dualarm_sim.bringup.starter.cell_run import run
+from dualarm_sim.bringup.starter.run_options import RunOptions
+from dualarm_sim.bringup.starter.step_cost import cpu_rows
+from dualarm_sim.scenario_check import parse_assignment
 
 INTERRUPTED = EXIT_CODES['interrupted']   # a shell's for a process SIGINT ended: 128 + 2
 

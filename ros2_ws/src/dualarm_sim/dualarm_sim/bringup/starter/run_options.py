@@ -10,9 +10,9 @@ from pathlib import Path
 import shutil
 from typing import Any
 
-from dualarm_control.bringup.starter.install_paths import scenario_path
 from dualarm_control.exchange import DEFAULT_CONTROL_PERIOD
 from dualarm_control.supervisor import STRATEGIES
+from dualarm_sim.bringup.starter.install_paths import scenario_path
 
 # five processes in real time exchange at 250 Hz (physics still at the scenario's dt): on a
 # 2-core machine they keep that rate with <= 1 % late commands, not 500 Hz or 1 kHz
@@ -55,8 +55,8 @@ def resolve_run(options: RunOptions) -> tuple[RunOptions, Path, float, float]:
     folders (check_outputs), before anything starts. The options come back with the strategy
     set (the scenario's own, else the default); duration and control period in seconds.
     """
-    from dualarm_control.bringup.starter.dds_environment import check_domain_id
-    from dualarm_control.scenario_check import (
+    from dualarm_sim.bringup.starter.dds_environment import check_domain_id
+    from dualarm_sim.scenario_check import (
         REAL_CELL_NODES,
         ScenarioError,
         check_values,

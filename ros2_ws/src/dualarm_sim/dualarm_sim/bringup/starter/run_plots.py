@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarm_control.bringup.starter.monitor import Monitor, message_stamp, topic_series
+from dualarm_sim.bringup.starter.monitor import Monitor, message_stamp, topic_series
 
 
 def plot_run(monitor: Monitor, folder: Path, steps: int, heading: str) -> None:

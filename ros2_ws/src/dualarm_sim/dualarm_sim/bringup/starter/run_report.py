@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarm_control.bringup.starter.monitor import Monitor, message_stamp, topic_series
 from dualarm_control.exchange import to_nanoseconds
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
+from dualarm_sim.bringup.starter.monitor import Monitor, message_stamp, topic_series
 
 
 def write_report(options, scenario, monitor, steps, period, sim_wall, wall, exits, failure,

@@ -28,7 +28,7 @@ from pathlib import Path
 import time
 from typing import Any
 
-from dualarm_control.bringup.starter.processes import process_cpu_seconds
+from dualarm_sim.bringup.starter.processes import process_cpu_seconds
 
 # the graph's CPU per control step over the twin's for the same steps, rounded up from what
 # bench.py's {lockstep,realtime}_*_graph_over_twin and the runs of docs/realtime.md gave

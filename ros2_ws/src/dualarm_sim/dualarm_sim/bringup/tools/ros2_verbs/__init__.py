@@ -11,21 +11,21 @@ One module per verb group: graph (the node, discovery and QoS they share, and no
 topic, service, param and bag.
 """
 
-from dualarm_control.bringup.tools.ros2_verbs.bag import bag_info
-from dualarm_control.bringup.tools.ros2_verbs.graph import DISCOVERY, OWN_TOPICS, node_list
-from dualarm_control.bringup.tools.ros2_verbs.param import (
+from dualarm_sim.bringup.tools.ros2_verbs.bag import bag_info
+from dualarm_sim.bringup.tools.ros2_verbs.graph import DISCOVERY, OWN_TOPICS, node_list
+from dualarm_sim.bringup.tools.ros2_verbs.param import (
     param_describe,
     param_get,
     param_list,
     param_set,
     parameter_value,
 )
-from dualarm_control.bringup.tools.ros2_verbs.service import (
+from dualarm_sim.bringup.tools.ros2_verbs.service import (
     fill_message,
     service_call,
     service_class,
 )
-from dualarm_control.bringup.tools.ros2_verbs.topic import (
+from dualarm_sim.bringup.tools.ros2_verbs.topic import (
     QUIET_WARNING,
     message_yaml,
     topic_echo,

@@ -7,14 +7,14 @@ def bag_info(args) -> int:
     """ros2 bag info BAG: duration, messages, each topic with its type and count."""
     from mcap.reader import make_reader
 
-    from dualarm_control.bringup.bag import bag_file, read_run
+    from dualarm_sim.bringup.bag import bag_file, read_run
 
     path = bag_file(args.bag)
     with open(path, 'rb') as stream:
         summary = make_reader(stream).get_summary()
     if summary is None or summary.statistics is None:
         print(f'cell.py: {path} has no summary (a recorder killed mid-run): read it with '
-              'dualarm_control.bringup.bag.read_messages', file=sys.stderr)
+              'dualarm_sim.bringup.bag.read_messages', file=sys.stderr)
         return 1
     stats = summary.statistics
     start, end = stats.message_start_time, stats.message_end_time

@@ -2,7 +2,7 @@
 
 import sys
 
-from dualarm_control.bringup.tools.ros2_verbs.graph import _node
+from dualarm_sim.bringup.tools.ros2_verbs.graph import _node
 
 
 def _call(node, service_type, name: str, request, timeout: float = 5.0):

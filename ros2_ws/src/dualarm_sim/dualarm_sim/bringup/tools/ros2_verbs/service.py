@@ -3,8 +3,8 @@
 import importlib
 import sys
 
-from dualarm_control.bringup.tools.ros2_verbs.graph import _domain, _full_name, _node
 from dualarm_control.nodes.conversions import message_class
+from dualarm_sim.bringup.tools.ros2_verbs.graph import _domain, _full_name, _node
 
 
 def service_class(type_name: str):

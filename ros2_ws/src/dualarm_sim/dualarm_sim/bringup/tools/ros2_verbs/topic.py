@@ -4,7 +4,8 @@ import math
 import sys
 import time
 
-from dualarm_control.bringup.tools.ros2_verbs.graph import (
+from dualarm_control.nodes.conversions import message_class
+from dualarm_sim.bringup.tools.ros2_verbs.graph import (
     OWN_TOPICS,
     _discover,
     _domain,
@@ -17,7 +18,6 @@ from dualarm_control.bringup.tools.ros2_verbs.graph import (
     _spin_for,
     _types_of,
 )
-from dualarm_control.nodes.conversions import message_class
 
 QUIET_WARNING = 1.0    # [s] without a message before echo says what it waits for
 

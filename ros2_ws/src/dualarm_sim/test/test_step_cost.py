@@ -2,8 +2,8 @@
 
 import pytest
 
-from dualarm_control.bringup.starter import step_cost
-from dualarm_control.bringup.starter.step_cost import (
+from dualarm_sim.bringup.starter import step_cost
+from dualarm_sim.bringup.starter.step_cost import (
     GRAPH_OVERHEAD,
     LOAD_LIMIT,
     MIN_FREE_CORES,
@@ -96,7 +96,7 @@ def test_no_rate_kept_is_refused_even_as_default(two_cores):
 
 
 def test_the_twin_times_a_step_of_the_scenario_here():
-    from dualarm_control.bringup.starter.install_paths import scenario_path
+    from dualarm_sim.bringup.starter.install_paths import scenario_path
 
     values = step_cost.twin_values(scenario_path('paper_section4'),
                                    {'plant_simulator': {'load_mass': 3.0}})
