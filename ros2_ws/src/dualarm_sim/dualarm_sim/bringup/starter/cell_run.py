@@ -156,11 +156,16 @@ class _Graph:
         return dead
 
     def recording_everything(self) -> bool:
-        """Whether the recorder (if any) has written a message of every loop topic."""
+        """Whether the recorder (if any) has written every loop topic, and an estimate.
+
+        The estimate is latched: one the recorder subscribed to only once the estimator was
+        gone, at a short run's end, would be lost.
+        """
         if self.bag is None:
             return True
         counts = self.monitor.recorder_status()['messages']
-        return all(counts.get(topic, 0) > 0 for topic in self.monitor.TOPICS)
+        return all(counts.get(topic, 0) > 0 for topic in (*self.monitor.TOPICS,
+                                                           '/load_estimate'))
 
     def recorded_to_the_end(self, target: Mapping[str, int]) -> bool:
         """Whether the recorder (if any, and alive) has written each topic up to ``target``."""
