@@ -19,7 +19,7 @@ import pytest
 from ros_graph import Listener, graph_environment, private_domain, start_node, stop
 from sensor_msgs.msg import JointState
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.force_control import hold_torque
 from dualarm_control.nodes import conversions
 from dualarm_sim.plant import DualArmPlant

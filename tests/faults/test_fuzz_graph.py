@@ -29,7 +29,7 @@ from ros_graph import (
 )
 from sensor_msgs.msg import JointState
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.nodes import conversions
 from dualarm_msgs.msg import LeaderTracking, LoadEstimate
 

@@ -44,7 +44,7 @@ from ros_graph import (
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.nodes.conversions import make_joint_state, nanoseconds_to_stamp
 from dualarm_control.transport import scheduling
 from dualarm_msgs.msg import LeaderTracking

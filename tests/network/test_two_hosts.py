@@ -49,7 +49,7 @@ import numpy as np
 import pytest
 from ros_graph import ROOT, executable, graph_environment, private_domain, share
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_sim.scenario_check import node_section
 
 HERE = Path(__file__).resolve().parent

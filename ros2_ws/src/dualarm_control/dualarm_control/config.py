@@ -16,7 +16,8 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from dualarm_control.arm_model import ArmModel, load_arm
+from dualarm_control.arm_description import load_arm
+from dualarm_control.arm_model import ArmModel
 
 
 class ConfigError(ValueError):
@@ -199,6 +200,12 @@ def floats(values: Sequence[Any]) -> tuple[float, ...]:
     return tuple(float(v) for v in values)
 
 
+# The cell's default layout: each arm's base origin in world [m]. The follower stands on a
+# 0.3 m pedestal, 0.8 m along x from the leader, same heading: along the paper's trajectory
+# (Eqs. 47-50) its inverse kinematics stays on one branch inside the joint limits, with the
+# smallest singular value of its Jacobian at 0.18 or more.
+DEFAULT_BASE_XYZ = {'leader': (0.0, 0.0, 0.0), 'follower': (0.8, 0.0, 0.3)}
+
 GRAVITY_PARAMETER = ParameterSpec('gravity', [0.0, 0.0, -9.81],
                                   'gravity in world [m/s^2]; zeros: off', lengths=(3,))
 
@@ -216,8 +223,7 @@ def arm_parameters(base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
     )
 
 
-def role_arm_parameters(role: str, base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
-                        exclude: Iterable[str] = ()) -> tuple[ParameterSpec, ...]:
+def role_arm_parameters(role: str, exclude: Iterable[str] = ()) -> tuple[ParameterSpec, ...]:
     """Return :func:`arm_parameters` named ``<role>_...``, as every node that models it has.
 
     One name per fact of the cell: the leader's arm is ``leader_arm`` in the plant, the
@@ -227,7 +233,7 @@ def role_arm_parameters(role: str, base_xyz: Sequence[float] = (0.0, 0.0, 0.0),
     exclude = set(exclude)
     return tuple(ParameterSpec(f'{role}_{s.name}', s.default, f'{role} {s.description}',
                                s.low, s.high, s.choices, s.lengths)
-                 for s in arm_parameters(base_xyz) if s.name not in exclude)
+                 for s in arm_parameters(DEFAULT_BASE_XYZ[role]) if s.name not in exclude)
 
 
 def role_arm(values: Mapping[str, Any], role: str) -> ArmModel:

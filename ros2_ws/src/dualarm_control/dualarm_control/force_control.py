@@ -169,7 +169,7 @@ def hold_torque(arm: ArmModel, q: Vector, qd: Vector, q_hold: Vector,
     return np.minimum(np.maximum(required, -limit), limit), required
 
 
-FOLLOWER_PARAMETERS = role_arm_parameters('follower', (0.8, 0.0, 0.3)) + (
+FOLLOWER_PARAMETERS = role_arm_parameters('follower') + (
     GRAVITY_PARAMETER,) + setting_specs(FollowerGains, 'force_') + (
     control_period_parameter(),
     clock_mode_parameter(),

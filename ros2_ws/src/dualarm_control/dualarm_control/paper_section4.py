@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from dualarm_control.arm_model import load_puma560
+from dualarm_control.arm_description import load_puma560
 from dualarm_control.compensation import ForceCompensation
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.trajectory import PaperTrajectory, end_effector_motion

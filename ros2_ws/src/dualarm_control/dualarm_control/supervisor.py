@@ -364,7 +364,7 @@ class LowPass:
 def supervisor_parameters():
     """Return the compensation_supervisor's parameter specs (units in the descriptions)."""
     leader = role_arm_parameters('leader')
-    follower = role_arm_parameters('follower', (0.8, 0.0, 0.3), exclude=('torque_limits',))
+    follower = role_arm_parameters('follower', exclude=('torque_limits',))
     gravity = GRAVITY_PARAMETER
     return leader + follower + (
         replace(gravity, description="gravity of both arms' models [m/s^2]; zeros: off"),

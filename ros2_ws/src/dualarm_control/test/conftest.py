@@ -2,7 +2,7 @@
 
 import pytest
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_sim.plant import DualArmPlant
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pinocchio as pin
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.estimation.estimate import Sample
 from dualarm_control.estimation.estimator_settings import EstimatorSettings
 from dualarm_control.estimation.online_estimator import LoadEstimator

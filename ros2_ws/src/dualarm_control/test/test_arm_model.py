@@ -10,8 +10,13 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control import arm_model
-from dualarm_control.arm_model import load_arm, load_drive_data, load_example_robot, load_puma560
+from dualarm_control import arm_description
+from dualarm_control.arm_description import (
+    load_arm,
+    load_drive_data,
+    load_example_robot,
+    load_puma560,
+)
 
 # shared/puma560.md: a_{j-1} [m], alpha_{j-1} [rad], d_j [m]
 MDH_TABLE = [
@@ -271,7 +276,7 @@ def test_bad_requests_say_what_is_wrong(tmp_path):
     with pytest.raises(ValueError, match='unknown arm'):
         load_arm('puma600')
     with pytest.raises(FileNotFoundError, match='URDF not found'):
-        arm_model.load_urdf(tmp_path / 'missing.urdf', 'tool0')
+        arm_description.load_urdf(tmp_path / 'missing.urdf', 'tool0')
     with pytest.raises(KeyError, match='not in model'):
         load_puma560(ee_frame='gripper')
     with pytest.raises(ValueError, match='needs 6 values'):

@@ -4,7 +4,7 @@ import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
-from dualarm_control.arm_model import load_puma560
+from dualarm_control.arm_description import load_puma560
 from dualarm_control.config import ConfigError
 from dualarm_control.force_control import FollowerController, FollowerGains
 from dualarm_control.position_control import LeaderController, LeaderGains, position_error_norm

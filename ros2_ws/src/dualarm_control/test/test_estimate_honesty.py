@@ -20,7 +20,7 @@ from estimator_samples import (
 import numpy as np
 from numpy.testing import assert_allclose
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.estimation.consistency import is_physically_consistent
 from dualarm_control.estimation.estimate import Sample, estimate_errors
 from dualarm_control.estimation.estimate_status import (

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.config import ConfigError
 from dualarm_control.ros2_control_mapping import (
     ADAPTER_PARAMETERS,

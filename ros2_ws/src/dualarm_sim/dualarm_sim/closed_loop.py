@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.config import (
     resolve,
 )

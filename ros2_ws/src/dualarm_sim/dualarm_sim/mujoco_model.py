@@ -36,12 +36,12 @@ import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
-from dualarm_control.arm_model import (
+from dualarm_control.arm_description import (
     EXAMPLE_ROBOTS,
-    ArmModel,
     example_robot_data_dir,
     puma560_urdf_path,
 )
+from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import ConfigError
 from dualarm_sim.model_error import physical_body
 from dualarm_sim.plant_state import ARM_ROLES

@@ -30,7 +30,9 @@ import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
-from dualarm_control.arm_model import ArmModel, load_arm
+from dualarm_control.arm_description import load_arm
+from dualarm_control.arm_model import ArmModel
+from dualarm_control.config import DEFAULT_BASE_XYZ
 from dualarm_control.estimation.regressor import parameter_vector
 from dualarm_sim.model_error import ArmModelError, apply_model_error
 from dualarm_sim.plant_state import ARM_ROLES, PlantState, StateFields
@@ -68,12 +70,8 @@ class LoadSpec:
 
 
 def _default_follower_base() -> pin.SE3:
-    # On a 0.3 m pedestal, 0.8 m along x from the leader, same heading. Chosen by a search
-    # over base placements and grasps (kept in the commit message): along the paper's
-    # trajectory (Eqs. 47-50, 0 to 3.9 s) the follower's inverse kinematics stays on one
-    # branch inside the joint limits, with the smallest singular value of its Jacobian at
-    # 0.18 or more (the leader's own falls to 0.15 as it nears the wrist singularity of q_f).
-    return pin.SE3(np.eye(3), np.array([0.8, 0.0, 0.3]))
+    """Return the follower's base of the cell's default layout (config.DEFAULT_BASE_XYZ)."""
+    return pin.SE3(np.eye(3), np.array(DEFAULT_BASE_XYZ['follower']))
 
 
 # The follower's start pose that closes the chain at q_i with the default layout [deg].

@@ -5,7 +5,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 import pinocchio as pin
 import pytest
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_sim.model_error import (
     COMPLETION_MASS,
     DRAWS_PER_LINK,

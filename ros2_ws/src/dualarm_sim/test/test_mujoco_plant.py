@@ -16,7 +16,7 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
-from dualarm_control.arm_model import load_arm, load_urdf, puma560_urdf_path
+from dualarm_control.arm_description import load_arm, load_urdf, puma560_urdf_path
 from dualarm_control.config import ConfigError
 from dualarm_sim.closed_loop import scenario_values
 from dualarm_sim.mujoco_model import WELD_SOLIMP, build_cell_model

@@ -122,7 +122,7 @@ def estimator_parameters():
     from dualarm_control.exchange import control_period_parameter
 
     return (role_arm_parameters('leader', exclude=('torque_limits',))
-            + role_arm_parameters('follower', (0.8, 0.0, 0.3), exclude=('torque_limits',)) + (
+            + role_arm_parameters('follower', exclude=('torque_limits',)) + (
         GRAVITY_PARAMETER,
         control_period_parameter(),
         ParameterSpec('wrench_delay_periods', 0.0,

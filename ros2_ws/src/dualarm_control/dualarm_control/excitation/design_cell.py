@@ -21,7 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
-from dualarm_control.arm_model import ArmModel, load_arm
+from dualarm_control.arm_description import load_arm
+from dualarm_control.arm_model import ArmModel
 from dualarm_control.estimation.regressor import (
     parameter_vector,
     regressor,

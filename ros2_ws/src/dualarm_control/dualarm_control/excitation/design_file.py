@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from dualarm_control.arm_model import share_dir
+from dualarm_control.arm_description import share_dir
 
 DESIGN_FILE = 'fourier_excitation.yaml'
 

@@ -61,13 +61,15 @@ def bench_estimator(samples: int, repeats: int) -> tuple[float, float]:
     import numpy as np
     import pinocchio as pin
 
-    from dualarm_control.arm_model import load_arm
+    from dualarm_control.arm_description import load_arm
+    from dualarm_control.config import DEFAULT_BASE_XYZ
     from dualarm_control.estimation.estimate import Sample
     from dualarm_control.estimation.online_estimator import LoadEstimator
 
     rng = np.random.default_rng(0)
     estimator = LoadEstimator(load_arm('puma560', 'leader_'), load_arm(
-        'puma560', 'follower_', base_placement=pin.SE3(np.eye(3), np.array([0.8, 0.0, 0.3]))))
+        'puma560', 'follower_',
+        base_placement=pin.SE3(np.eye(3), np.array(DEFAULT_BASE_XYZ['follower']))))
     q_l, q_f = rng.normal(size=6), rng.normal(size=6)
     data = [Sample(k * 1_000_000, q_l, rng.normal(size=6), q_f, rng.normal(size=6),
                    rng.normal(size=6), rng.normal(size=6)) for k in range(samples)]
@@ -150,7 +152,7 @@ def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
 
 def bench_inprocess(duration: float, strategy: str = 'load_estimation') -> float:
     """Return the real-time factor of the whole cell's laws in one loop (run_scenario)."""
-    from dualarm_control.arm_model import share_dir
+    from dualarm_control.arm_description import share_dir
     from dualarm_sim.closed_loop import run_scenario, scenario_values
 
     values = scenario_values(share_dir() / 'scenarios' / 'paper_section4.yaml')

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from dualarm_control.arm_model import load_arm
+from dualarm_control.arm_description import load_arm
 from dualarm_control.estimation.estimate import Sample, estimate_errors
 from dualarm_control.estimation.estimate_status import STATUS_NAMES
 from dualarm_control.estimation.estimator_settings import EstimatorSettings

@@ -20,7 +20,7 @@ WARMUP = 20             # steps not counted
 
 MEASURE = f"""
 import json, sys, time
-from dualarm_control.arm_model import share_dir
+from dualarm_control.arm_description import share_dir
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 marks = []
 values = scenario_values(share_dir() / 'scenarios' / (sys.argv[1] + '.yaml'))
