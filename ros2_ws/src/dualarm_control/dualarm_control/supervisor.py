@@ -78,6 +78,7 @@ from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.trajectory import JointSample, end_effector_motion
 
 Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
 STRATEGIES = ('none', 'force_compensation', 'load_estimation', 'wrench_feedforward')
 DIRECTIONS = ('saturation', 'paper')
 FALLBACKS = ('force_compensation', 'none')
@@ -159,6 +160,35 @@ class TrackingInput:
 
 
 @dataclass(frozen=True)
+class SupervisorInputs:
+    """What the supervisor hears for one step, as arrays (the exchange's STEP_INPUTS).
+
+    Both arms' joints, the leader's reference and tracking, both wrists.
+    """
+
+    stamp_ns: int              # the step's stamp [ns]
+    q1: Vector                 # the leader's joints [rad]
+    qd1: Vector                # [rad/s]
+    q1_reference: Vector       # the leader's reference q_d of the step [rad]
+    qd1_reference: Vector      # [rad/s]
+    tracking: TrackingInput
+    q2: Vector                 # the follower's joints [rad]
+    qd2: Vector                # [rad/s]
+    follower_reading: Vector   # (6,) its wrist: what the load exerts on it, at the sensor
+                               # origin, sensor axes [N, N m]
+    leader_reading: Vector     # (6,) the leader's, the same way
+
+    @classmethod
+    def from_step(cls, stamp_ns: int, inputs) -> SupervisorInputs:
+        """Return them from a step's inputs by STEP_INPUTS name (what StampJoin gives)."""
+        (q1, qd1), (q1_reference, qd1_reference) = (inputs['leader_state'],
+                                                    inputs['leader_reference'])
+        q2, qd2 = inputs['follower_state']
+        return cls(stamp_ns, q1, qd1, q1_reference, qd1_reference, inputs['tracking'], q2, qd2,
+                   inputs['follower_wrench'], inputs['leader_wrench'])
+
+
+@dataclass(frozen=True)
 class SupervisorOutput:
     """What the arms are sent for one step, and what it came from."""
 
@@ -231,15 +261,12 @@ class Supervisor:
         self._previous_qd1 = None
         self._strategy1.restart()
 
-    def step(self, stamp_ns: int, q1: Vector, qd1: Vector, q1_ref: Vector, qd1_ref: Vector,
-             tracking: TrackingInput, q2: Vector, qd2: Vector,
-             follower_reading: Vector, leader_reading: Vector) -> SupervisorOutput:
-        """Return step ``stamp_ns``'s wrenches.
-
-        :param follower_reading: (6,) the follower's wrist sensor (what the load exerts on
-            it, at the sensor origin, sensor axes) [N, N m]; :param leader_reading: the
-            leader's, the same way.
-        """
+    def step(self, inputs: SupervisorInputs) -> SupervisorOutput:
+        """Return the wrenches of the step ``inputs`` are of."""
+        stamp_ns, tracking = inputs.stamp_ns, inputs.tracking
+        q1, qd1, q1_ref, qd1_ref = inputs.q1, inputs.qd1, inputs.q1_reference, inputs.qd1_reference
+        q2, qd2 = inputs.q2, inputs.qd2
+        follower_reading, leader_reading = inputs.follower_reading, inputs.leader_reading
         if self._offered:
             due = [entry for entry in self._offered if entry[0] <= stamp_ns]
             if due:
@@ -267,9 +294,10 @@ class Supervisor:
         weight = self._weight(kinematics, leader_reading, follower_reading, period, q1, qd1)
         share = self.settings.feedforward_share
         if self.strategy == 'load_estimation':
-            step = self._strategy1.step(q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2,
-                                        qd2, jacobian, error, tracking.torque_required,
-                                        tracking.torque_limit, kinematics, period)
+            step = self._strategy1.step(
+                q1, qd1, JointSample(q1_ref, qd1_ref, qdd1_ref), q2, qd2, jacobian1=jacobian,
+                error=error, torque_required=tracking.torque_required,
+                torque_limit=tracking.torque_limit, kinematics=kinematics, period=period)
             if weight is None:              # + 0.0: what adding a zero weight gives
                 return SupervisorOutput(step.follower_wrench + 0.0, step.leader_wrench + 0.0,
                                         error, step.fallback, step)
@@ -284,8 +312,7 @@ class Supervisor:
             result = self._saturation.update(jacobian, error, tracking.torque_required,
                                              tracking.torque_limit, capacity, period)
         else:
-            result = self._paper_step(q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking,
-                                      kinematics[1], follower_reading, jacobian, error, point)
+            result = self._paper_step(inputs, qdd1_ref, kinematics[1], jacobian, error, point)
             weight = None                  # Eqs. 42-46 as printed: nothing beyond them
         if weight is None:
             return SupervisorOutput(about_origin(result.follower_wrench, point) + 0.0,
@@ -314,16 +341,18 @@ class Supervisor:
                 + on_load(kinematics[1].placement(self.follower.sensor_frame),
                           follower_reading))
 
-    def _paper_step(self, q1, qd1, q1_ref, qd1_ref, qdd1_ref, tracking, follower_at_q2,
-                    follower_reading, jacobian, error, point) -> CompensationResult:
+    def _paper_step(self, inputs: SupervisorInputs, qdd1_ref: Vector, follower_at_q2,
+                    jacobian: Matrix, error: Vector, point: Vector) -> CompensationResult:
         """Eqs. 23-46 as printed, with the follower's wrench on the object as F2."""
         leader, follower = self.leader, self.follower
-        on_object = on_load(follower_at_q2.placement(follower.sensor_frame), follower_reading)
+        on_object = on_load(follower_at_q2.placement(follower.sensor_frame),
+                            inputs.follower_reading)
         w2 = np.concatenate([on_object[:3], on_object[3:] - cross(point, on_object[:3])])
         _, planned_velocity, planned_acceleration = end_effector_motion(
-            leader, JointSample(q1_ref, qd1_ref, qdd1_ref))
+            leader, JointSample(inputs.q1_reference, inputs.qd1_reference, qdd1_ref))
         return self._paper.update(
-            jacobian, error, tracking.at_limit, leader.inverse_dynamics(q1, qd1, qdd1_ref),
+            jacobian, error, inputs.tracking.at_limit,
+            leader.inverse_dynamics(inputs.q1, inputs.qd1, qdd1_ref),
             w2, planned_acceleration, planned_velocity, leader.gravity)
 
 

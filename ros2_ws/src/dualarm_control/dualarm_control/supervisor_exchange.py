@@ -16,6 +16,7 @@ from dualarm_control.arm_model import ArmModel
 from dualarm_control.exchange import StampJoin
 from dualarm_control.supervisor import (
     Supervisor,
+    SupervisorInputs,
     SupervisorOutput,
     SupervisorSettings,
     TrackingInput,
@@ -77,10 +78,7 @@ class SupervisorExchange:
 
     def step(self, stamp: int, inputs: dict[str, Any]) -> SupervisorOutput:
         """Return step ``stamp``'s wrenches from its inputs (those :meth:`offer` returned)."""
-        (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
-        q2, qd2 = inputs['follower_state']
-        return self.supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, inputs['tracking'], q2,
-                                    qd2, inputs['follower_wrench'], inputs['leader_wrench'])
+        return self.supervisor.step(SupervisorInputs.from_step(stamp, inputs))
 
     def status(self, output: SupervisorOutput, tracking: TrackingInput) -> dict[str, Any]:
         """Return what /compensation/status says of a step, but its header and wrenches.

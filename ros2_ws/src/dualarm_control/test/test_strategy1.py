@@ -14,7 +14,12 @@ from dualarm_control.distribution.known_load_strategy import KnownLoadStrategy
 from dualarm_control.distribution.load_sharing import KnownLoad, LoadSharing
 from dualarm_control.distribution.spatial import about_origin, in_frame
 from dualarm_control.position_control import DELTA_PAPER, LeaderController
-from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
+from dualarm_control.supervisor import (
+    Supervisor,
+    SupervisorInputs,
+    SupervisorSettings,
+    TrackingInput,
+)
 from dualarm_control.trajectory import JointSample
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 
@@ -83,13 +88,15 @@ def test_handover_fades_the_share_in_then_strategy_two_starts_afresh(cell):
     reference = JointSample(q1, zero, zero)
     overload = limit * 1.2                      # Strategy 2 acts and integrates
     error = np.array([0.0, 0.0, 1e-3])
-    before = strategy.step(q1, zero, reference, q2, zero, jacobian, error, overload, limit)
+    tracked = {'jacobian1': jacobian, 'error': error, 'torque_required': overload,
+               'torque_limit': limit}
+    before = strategy.step(q1, zero, reference, q2, zero, **tracked)
     assert before.share is None and before.handover == 0.0
     assert np.linalg.norm(before.follower_wrench) > 0 and not before.leader_wrench.any()
     strategy.set_load(load)
     fractions, steps = [], []
     for _ in range(6):
-        step = strategy.step(q1, zero, reference, q2, zero, jacobian, error, overload, limit)
+        step = strategy.step(q1, zero, reference, q2, zero, **tracked)
         fractions.append(step.handover)
         steps.append(step)
     assert fractions == [0.25, 0.5, 0.75, 1.0, 1.0, 1.0]
@@ -150,8 +157,8 @@ def test_supervisor_uses_an_estimate_only_after_its_latency(cell):
     supervisor.offer_load(10_000_000, load)              # data up to t = 10 ms
     known = []
     for k in range(70):
-        output = supervisor.step(k * 1_000_000, q1, zero, q1, zero, tracking, q2, zero, zero,
-                                 zero)
+        output = supervisor.step(SupervisorInputs(k * 1_000_000, q1, zero, q1, zero, tracking,
+                                                  q2, zero, zero, zero))
         known.append(output.strategy1.share is not None)
     assert known.index(True) == 60                       # 10 ms + 50 ms
     assert all(known[60:])

@@ -4,7 +4,12 @@ import numpy as np
 from numpy.testing import assert_array_equal
 import pytest
 
-from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
+from dualarm_control.supervisor import (
+    Supervisor,
+    SupervisorInputs,
+    SupervisorSettings,
+    TrackingInput,
+)
 from dualarm_control.supervisor_exchange import STEP_INPUTS, SupervisorExchange
 
 PERIOD_NS = 1_000_000
@@ -42,9 +47,9 @@ def test_a_step_is_computed_once_all_its_inputs_are_in_and_equals_the_laws(cell)
     assert resend == [] and set(step_inputs) == set(STEP_INPUTS)
     output = exchange.step(0, step_inputs)
     (q1, qd1), (q2, qd2) = inputs['leader_state'], inputs['follower_state']
-    expected = Supervisor(leader, follower, settings).step(
+    expected = Supervisor(leader, follower, settings).step(SupervisorInputs(
         0, q1, qd1, q1, qd1, inputs['tracking'], q2, qd2, inputs['follower_wrench'],
-        inputs['leader_wrench'])
+        inputs['leader_wrench']))
     assert_array_equal(output.follower_wrench, expected.follower_wrench)
     assert_array_equal(output.leader_wrench, expected.leader_wrench)
     assert output.compensation.active              # the leader is past its limit

@@ -12,6 +12,7 @@ from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.supervisor import (
     LowPass,
     Supervisor,
+    SupervisorInputs,
     SupervisorSettings,
     TrackingInput,
     on_load,
@@ -45,8 +46,8 @@ def test_the_two_readings_of_a_held_load_are_its_weight_and_the_follower_gets_it
     supervisor = Supervisor(leader, follower, settings)
     l_arm, f_arm = state.arms['leader'], state.arms['follower']
     tracking = TrackingInput(np.zeros(3), np.zeros(6), leader.torque_limits, np.zeros(6, bool))
-    output = supervisor.step(0, l_arm.q, l_arm.qd, l_arm.q, l_arm.qd, tracking, f_arm.q,
-                             f_arm.qd, f_arm.wrench, l_arm.wrench)
+    output = supervisor.step(SupervisorInputs(0, l_arm.q, l_arm.qd, l_arm.q, l_arm.qd, tracking,
+                                              f_arm.q, f_arm.qd, f_arm.wrench, l_arm.wrench))
     total = output.follower_wrench + output.leader_wrench
     mass = config.load.mass
     com = plant.load_placement().translation

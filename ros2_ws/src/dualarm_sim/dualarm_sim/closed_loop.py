@@ -37,6 +37,7 @@ from dualarm_control.force_control import FOLLOWER_PARAMETERS, FollowerControlle
 from dualarm_control.position_control import LEADER_PARAMETERS, LeaderController, LeaderGains
 from dualarm_control.supervisor import (
     Supervisor,
+    SupervisorInputs,
     TrackingInput,
     supervisor_parameters,
 )
@@ -338,11 +339,11 @@ class _Run:
                 estimate.mass, estimate.com, estimate.inertia))
         command, desired = self.tracking[k]
         arm_l, arm_f = state.arms['leader'], state.arms['follower']
-        output = cell.supervisor.step(
+        output = cell.supervisor.step(SupervisorInputs(
             k * cell.period_ns, arm_l.q, arm_l.qd, desired.q, desired.qd,
             TrackingInput(command.position_error, command.torque_required,
                           cell.leader.torque_limits, command.at_limit),
-            arm_f.q, arm_f.qd, arm_f.wrench, arm_l.wrench)
+            arm_f.q, arm_f.qd, arm_f.wrench, arm_l.wrench))
         self._record(k, command, output)
         return output
 

@@ -97,7 +97,7 @@ class KnownLoadStrategy:
         """Fade the distribution in again (the strategy was switched to this one)."""
         self._since = 0
 
-    def step(self, q1: Vector, qd1: Vector, reference, q2: Vector, qd2: Vector,
+    def step(self, q1: Vector, qd1: Vector, reference, q2: Vector, qd2: Vector, *,
              jacobian1: Matrix, error: Vector, torque_required: Vector,
              torque_limit: Vector,
              kinematics: tuple[ArmKinematics, ArmKinematics] | None = None,

@@ -175,7 +175,7 @@ def wrench_in_frame(msg: WrenchStamped | None, worldMframe) -> Vector:
 
 
 def make_load_estimate(mass: float, com: Vector, inertia_com: NDArray[np.float64],
-                       parameters: Vector, stamp: Time, frame_id: str, status: int,
+                       parameters: Vector, stamp: Time, frame_id: str, status: int, *,
                        status_message: str = '',
                        covariance: NDArray[np.float64] | None = None,
                        condition_number: float = 0.0, sample_count: int = 0,
@@ -203,8 +203,9 @@ def estimate_to_message(estimate, frame_id: str) -> LoadEstimate:
     msg = make_load_estimate(
         estimate.mass, estimate.com, estimate.inertia, estimate.parameters,
         nanoseconds_to_stamp(max(estimate.stamp_ns, 0)), frame_id, estimate.status,
-        estimate.message, estimate.covariance, estimate.condition_number, estimate.samples,
-        estimate.residual_rms, estimate.consistent)
+        status_message=estimate.message, covariance=estimate.covariance,
+        condition_number=estimate.condition_number, sample_count=estimate.samples,
+        residual_rms=estimate.residual_rms, physically_consistent=estimate.consistent)
     msg.wrench_offset = np.asarray(estimate.bias, dtype=float).tolist()
     return msg
 

@@ -121,9 +121,14 @@ def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
     """Return the median [us] of one supervisor step: Strategy 2, then Strategy 1."""
     import numpy as np
 
-    from dualarm_control.arm_model import load_arm
+    from dualarm_control.arm_description import load_arm
     from dualarm_control.distribution.load_sharing import KnownLoad
-    from dualarm_control.supervisor import Supervisor, SupervisorSettings, TrackingInput
+    from dualarm_control.supervisor import (
+        Supervisor,
+        SupervisorInputs,
+        SupervisorSettings,
+        TrackingInput,
+    )
 
     plant = DualArmPlant()
     plant.reset()
@@ -143,8 +148,8 @@ def bench_supervisor(steps: int, repeats: int) -> tuple[float, float]:
         for _ in range(repeats):
             start = time.perf_counter()
             for k in range(steps):
-                supervisor.step(k * 1_000_000, q1, qd1, q1, qd1, tracking, q2, qd2, np.zeros(6),
-                                np.zeros(6))
+                supervisor.step(SupervisorInputs(k * 1_000_000, q1, qd1, q1, qd1, tracking, q2,
+                                                 qd2, np.zeros(6), np.zeros(6)))
             times.append((time.perf_counter() - start) / steps * 1e6)
         results.append(statistics.median(times))
     return results[0], results[1]

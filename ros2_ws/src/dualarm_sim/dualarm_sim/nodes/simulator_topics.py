@@ -68,7 +68,7 @@ class SimulatorTopics:
         mass, com, inertia, parameters = plant.true_load_parameters('follower')
         self._truth_pub.publish(conversions.make_load_estimate(
             mass, com, inertia, parameters, conversions.nanoseconds_to_stamp(0), frame_id,
-            LoadEstimate.STATUS_GROUND_TRUTH, 'true load of the simulator'))
+            LoadEstimate.STATUS_GROUND_TRUTH, status_message='true load of the simulator'))
 
     def publish_status(self, status: dict) -> None:
         """Publish /sim/status: ``status`` as JSON (latched)."""

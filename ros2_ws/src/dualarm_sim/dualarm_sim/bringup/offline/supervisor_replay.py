@@ -17,6 +17,7 @@ from dualarm_control.estimation.estimate_status import CONVERGED
 from dualarm_control.exchange import StampJoin
 from dualarm_control.supervisor import (
     Supervisor,
+    SupervisorInputs,
     TrackingInput,
     supervisor_arms,
     supervisor_settings,
@@ -83,11 +84,9 @@ def replay(bag: Path, values: dict, strategies: list[str]) -> dict:
         inputs = join.offer(stamp, name, value)
         if inputs is None:
             continue
-        (q1, qd1), (q1_ref, qd1_ref) = inputs['leader_state'], inputs['leader_reference']
-        q2, qd2 = inputs['follower_state']
+        step = SupervisorInputs.from_step(stamp, inputs)
         for strategy, supervisor in supervisors.items():
-            out = supervisor.step(stamp, q1, qd1, q1_ref, qd1_ref, inputs['tracking'], q2,
-                                  qd2, inputs['follower_wrench'], inputs['leader_wrench'])
+            out = supervisor.step(step)
             steps[strategy].append((stamp, out.follower_wrench, out.leader_wrench))
     return {'steps': steps, 'recorded': recorded}
 
