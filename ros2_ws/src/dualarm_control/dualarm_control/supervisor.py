@@ -44,7 +44,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-import pinocchio as pin
 
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.compensation import (
@@ -66,7 +65,7 @@ from dualarm_control.distribution.known_load_strategy import (
     follower_capacity_at,
 )
 from dualarm_control.distribution.load_sharing import KnownLoad, LoadSharing
-from dualarm_control.distribution.spatial import about_origin, cross
+from dualarm_control.distribution.spatial import about_origin, cross, on_load
 from dualarm_control.exchange import (
     DEFAULT_CONTROL_PERIOD,
     StepPeriod,
@@ -354,17 +353,6 @@ class Supervisor:
             jacobian, error, inputs.tracking.at_limit,
             leader.inverse_dynamics(inputs.q1, inputs.qd1, qdd1_ref),
             w2, planned_acceleration, planned_velocity, leader.gravity)
-
-
-def on_load(worldMsensor: pin.SE3, reading: Vector) -> Vector:
-    """Return what an arm exerts on the load, world axes about the world origin [N, N m].
-
-    ``reading`` (6,) is its wrist sensor's: what the load exerts on the arm, at the sensor
-    origin in sensor axes (the hardware contract); the arm exerts its opposite.
-    """
-    reading = np.asarray(reading, dtype=float)
-    force = worldMsensor.act(pin.Force(-reading[:3], -reading[3:]))
-    return np.concatenate([force.linear, force.angular])
 
 
 class LowPass:

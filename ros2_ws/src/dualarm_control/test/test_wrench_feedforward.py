@@ -8,6 +8,7 @@ from numpy.testing import assert_allclose
 import pinocchio as pin
 import pytest
 
+from dualarm_control.distribution.spatial import on_load
 from dualarm_control.position_control import DELTA_PAPER
 from dualarm_control.supervisor import (
     LowPass,
@@ -15,7 +16,6 @@ from dualarm_control.supervisor import (
     SupervisorInputs,
     SupervisorSettings,
     TrackingInput,
-    on_load,
 )
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 

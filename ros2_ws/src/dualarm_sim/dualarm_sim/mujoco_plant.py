@@ -28,9 +28,9 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from dualarm_control.config import ConfigError
+from dualarm_control.trajectory import PAPER_Q_I_DEG
 from dualarm_sim.mujoco_model import build_cell_model
 from dualarm_sim.plant import (
-    PAPER_Q_I_DEG,
     SENSOR_BLOCK,
     PlantConfig,
     SteppedPlant,

@@ -34,6 +34,7 @@ from dualarm_control.arm_description import load_arm
 from dualarm_control.arm_model import ArmModel
 from dualarm_control.config import DEFAULT_BASE_XYZ
 from dualarm_control.estimation.regressor import parameter_vector
+from dualarm_control.trajectory import PAPER_Q_I_DEG
 from dualarm_sim.model_error import ArmModelError, apply_model_error
 from dualarm_sim.plant_state import ARM_ROLES, PlantState, StateFields
 from dualarm_sim.sensors import SensorBank, SensorSpec
@@ -41,7 +42,6 @@ from dualarm_sim.sensors import SensorBank, SensorSpec
 Vector = NDArray[np.float64]
 Matrix3 = NDArray[np.float64]
 
-PAPER_Q_I_DEG = (-90.0, -90.0, 0.0, 0.0, 90.0, 90.0)   # Eq. 47
 SENSOR_BLOCK = 256     # steps the sensors keep per block (their noise drawn at once)
 
 

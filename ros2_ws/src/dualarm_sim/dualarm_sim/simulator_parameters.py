@@ -15,9 +15,10 @@ import pinocchio as pin
 
 from dualarm_control.config import ConfigError, ParameterSpec, floats, resolve
 from dualarm_control.exchange import CLOCK_MODES, control_period_parameter, substeps
+from dualarm_control.trajectory import PAPER_Q_I_DEG
 from dualarm_sim.drives import HOLD_MODES, HoldSpec
 from dualarm_sim.physics import PHYSICS
-from dualarm_sim.plant import ARM_ROLES, PAPER_Q_I_DEG, LoadSpec, PlantConfig
+from dualarm_sim.plant import ARM_ROLES, LoadSpec, PlantConfig
 from dualarm_sim.safety import SafetyLimits, safety_limits, safety_parameters
 from dualarm_sim.sensors import SensorSpec
 

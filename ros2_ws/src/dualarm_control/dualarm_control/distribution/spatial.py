@@ -12,7 +12,8 @@ Frames and signs (world axes throughout):
 Every F with W F = F0 is F = W^+ F0 + N z, where W^+ F0 is the minimum-norm split (no
 internal wrench) and N (12, 6) spans the null space of W (:func:`internal_wrench_basis`).
 :func:`cross`, :func:`about_origin` and :func:`in_frame` move a wrench between points and
-frames.
+frames, :func:`on_load` turns a wrist reading into what the arm exerts on the load: every
+frame change of a wrench is one of these.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+import pinocchio as pin
 
 from dualarm_control.arm_model import STANDARD_GRAVITY
 from dualarm_control.distribution.arguments import _array
@@ -163,3 +165,14 @@ def in_frame(wrench: Vector, worldMframe) -> Vector:
     moment = np.array([n0 - (o1 * f2 - o2 * f1), n1 - (o2 * f0 - o0 * f2),
                        n2 - (o0 * f1 - o1 * f0)])
     return np.concatenate((rotation_t @ wrench[:3], rotation_t @ moment))
+
+
+def on_load(worldMsensor: pin.SE3, reading: Vector) -> Vector:
+    """Return what an arm exerts on the load, world axes about the world origin [N, N m].
+
+    ``reading`` (6,) is its wrist sensor's: what the load exerts on the arm, at the sensor
+    origin in sensor axes (the hardware contract); the arm exerts its opposite.
+    """
+    reading = np.asarray(reading, dtype=float)
+    force = worldMsensor.act(pin.Force(-reading[:3], -reading[3:]))
+    return np.concatenate([force.linear, force.angular])
