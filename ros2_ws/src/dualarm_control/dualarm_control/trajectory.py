@@ -441,6 +441,19 @@ def check_joint_limits(trajectory, start: float, duration: float, lower, upper,
                 'there; keep the path inside (its amplitudes, q_i, q_f)')
 
 
+def check_leader_path(trajectory, start: float, duration: float,
+                      position_limits: tuple[Vector, Vector] | None) -> None:
+    """Refuse a run the leader's path cannot make safely, as the starter and the twin do.
+
+    The printed profile past its velocity step (:func:`check_duration`), and, given the
+    leader's (lower, upper) joint limits (None: the plant's joint-limit stop is off), a
+    reference outside them (:func:`check_joint_limits`).
+    """
+    check_duration(trajectory, start, duration)
+    if position_limits is not None:
+        check_joint_limits(trajectory, start, duration, *position_limits)
+
+
 def trajectory_from_parameters(values):
     """Build the leader's trajectory from its parameters (see LEADER_PARAMETERS)."""
     kind = values['trajectory']

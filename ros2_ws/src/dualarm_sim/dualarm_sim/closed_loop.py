@@ -41,11 +41,7 @@ from dualarm_control.supervisor import (
     TrackingInput,
     supervisor_parameters,
 )
-from dualarm_control.trajectory import (
-    check_duration,
-    check_joint_limits,
-    trajectory_from_parameters,
-)
+from dualarm_control.trajectory import check_leader_path, trajectory_from_parameters
 from dualarm_control.verdict import DELTA_TOLERANCE, run_verdict
 from dualarm_sim.plant import DualArmPlant, PlantConfig
 from dualarm_sim.plant_state import PlantState
@@ -196,9 +192,9 @@ def run_scenario(values: Mapping[str, Mapping[str, Any]], duration: float | None
     if timing is None:
         timing = TimingModel.zero(cell.period)
     duration = cell.plant_settings.duration if duration is None else duration
-    check_duration(cell.trajectory, cell.start, duration)
-    if cell.plant_settings.safety.joint_limits:       # as the starter refuses it
-        check_joint_limits(cell.trajectory, cell.start, duration, *cell.leader.position_limits)
+    check_leader_path(cell.trajectory, cell.start, duration,
+                      cell.leader.position_limits if cell.plant_settings.safety.joint_limits
+                      else None)
     steps = int(round(duration / cell.period))
     return _Run(cell, timing, steps, seed, on_step).run()
 

@@ -107,9 +107,7 @@ class PlantStepping:
                            if params.duration else None)
         self.gate = LockstepGate(ARM_ROLES, params.lockstep_timeout)
         self.choice = CommandChoice(ARM_ROLES, params.command_timeout)
-        self.safety = SafetyMonitor(params.safety, arms['leader'],
-                                    {role: arms[role].torque_limits for role in ARM_ROLES},
-                                    {role: arms[role].position_limits for role in ARM_ROLES})
+        self.safety = SafetyMonitor(params.safety, {role: arms[role] for role in ARM_ROLES})
         self.references = References(REFERENCES_KEPT)
         self.period_ns = self._dt_ns * self._substeps
         self.timing = TimingRecord(self._last_step + 1 if self._last_step else 0)

@@ -120,23 +120,19 @@ class ProtectiveStop:
 class SafetyMonitor:
     """Watch every state and the commands that answered it; trip once a bound is passed."""
 
-    def __init__(self, limits: SafetyLimits, leader: ArmModel,
-                 torque_limits: Mapping[str, Vector],
-                 position_limits: Mapping[str, tuple[Vector, Vector]]) -> None:
-        """Watch with the driver's model of the leader and each arm's limits.
+    def __init__(self, limits: SafetyLimits, arms: Mapping[str, ArmModel]) -> None:
+        """Watch with the driver's models of the arms, by role.
 
-        ``leader``: its end effector's placement; ``torque_limits``: per arm [N m];
-        ``position_limits``: per arm, its joints' (lower, upper) [rad].
+        The leader's places its end effector; each arm's gives its torque and position
+        limits.
         """
         self.limits = limits
-        self.leader = leader
-        self.torque_limits = {role: np.asarray(v, dtype=float)
-                              for role, v in torque_limits.items()}
-        # the limits as floats, read once: a command is checked against them every step
+        self.leader = arms['leader']
+        self.torque_limits = {role: arm.torque_limits for role, arm in arms.items()}
+        # the limits as floats, read once: every step is checked against them
         self._limit_values = {role: limit.tolist() for role, limit in self.torque_limits.items()}
-        self._position_limits = {role: (np.asarray(low, dtype=float).tolist(),
-                                        np.asarray(high, dtype=float).tolist())
-                                 for role, (low, high) in position_limits.items()}
+        self._position_limits = {role: tuple(bound.tolist() for bound in arm.position_limits)
+                                 for role, arm in arms.items()}
         self.stop: ProtectiveStop | None = None
         # per arm: the time at a limit net of the time off it (>= 0), and the last check's
         # (time, whether at a limit)
@@ -185,21 +181,24 @@ class SafetyMonitor:
     def _reason(self, time, state, commands, q_reference) -> str | None:
         limits = self.limits
         arms = state.arms
+        # each arm's joints and grasp wrench as floats, once for every check below
+        joints = {role: arm.q.tolist() for role, arm in arms.items()}
+        wrenches = {role: arm.true_wrench.tolist() for role, arm in arms.items()}
         for role, arm in arms.items():
             # a sum is finite only if every term is (a NaN or inf anywhere makes it not)
-            if not math.isfinite(sum(arm.q.tolist()) + sum(arm.qd.tolist())
-                                 + sum(arm.true_wrench.tolist())):
+            if not math.isfinite(sum(joints[role]) + sum(arm.qd.tolist())
+                                 + sum(wrenches[role])):
                 return f'the {role} state is not finite'
         if limits.joint_limits:
-            for role, arm in arms.items():
-                outside = _outside(arm.q.tolist(), *self._position_limits[role])
+            for role, q in joints.items():
+                outside = _outside(q, *self._position_limits[role])
                 if outside is not None:
                     joint, value, low, high = outside
                     return (f'{role} joint {joint} is at {math.degrees(value):.2f} deg, '
                             f'outside its limits [{math.degrees(low):.1f}, '
                             f'{math.degrees(high):.1f}] deg')
-        for role, arm in arms.items():
-            f0, f1, f2, n0, n1, n2 = arm.true_wrench.tolist()
+        for role, wrench in wrenches.items():
+            f0, f1, f2, n0, n1, n2 = wrench
             force = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
             torque = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
             if limits.grasp_force > 0 and force > limits.grasp_force:

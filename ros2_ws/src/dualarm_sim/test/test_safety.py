@@ -20,9 +20,7 @@ def plant():
 
 def monitor(plant, **limits):
     arms = plant.arms
-    return SafetyMonitor(SafetyLimits(**limits), arms['leader'],
-                         {role: arms[role].torque_limits for role in arms},
-                         {role: arms[role].position_limits for role in arms})
+    return SafetyMonitor(SafetyLimits(**limits), arms)
 
 
 def holding(plant):

@@ -188,27 +188,20 @@ def check_namespace(namespace: str) -> None:
 
 def check_trajectory(section: Mapping[str, Any], duration: float,
                      plant: Mapping[str, Any]) -> None:
-    """Refuse a run the leader's trajectory cannot make safely.
+    """Refuse a run the leader's trajectory cannot make safely (trajectory.check_leader_path).
 
-    The printed profile past its velocity step (trajectory.check_duration), and a reference
-    outside the leader's joint limits while the plant stops there (``safety_joint_limits``,
-    trajectory.check_joint_limits).
+    Its joint limits are checked while the plant stops there (``safety_joint_limits``).
     """
     from dualarm_control.config import resolve, role_arm
     from dualarm_control.position_control import LEADER_PARAMETERS
-    from dualarm_control.trajectory import (
-        check_duration,
-        check_joint_limits,
-        trajectory_from_parameters,
-    )
+    from dualarm_control.trajectory import check_leader_path, trajectory_from_parameters
+    from dualarm_sim.safety import SafetyLimits
 
     values = resolve(LEADER_PARAMETERS, {k: v for k, v in section.items()
                                          if k not in ('use_sim_time',)})
-    trajectory, start = trajectory_from_parameters(values), float(values['trajectory_start'])
-    check_duration(trajectory, start, duration)
-    if plant.get('safety_joint_limits', True):
-        arm = role_arm(values, 'leader')
-        check_joint_limits(trajectory, start, duration, *arm.position_limits)
+    stops = plant.get('safety_joint_limits', SafetyLimits().joint_limits)
+    check_leader_path(trajectory_from_parameters(values), float(values['trajectory_start']),
+                      duration, role_arm(values, 'leader').position_limits if stops else None)
 
 
 def run_control_period(options: RunOptions, plant: Mapping) -> float:
