@@ -18,12 +18,16 @@ SCENARIOS = ('paper_section4', 'lift_and_carry')
 PERIOD = 0.004          # [s] the five processes' realtime default (250 Hz)
 WARMUP = 20             # steps not counted
 
+# runs in every checkout measured, the baseline's too: it names only what all of them have
+# (the scenarios beside the dualarm_control package, run_scenario and scenario_values)
 MEASURE = f"""
 import json, sys, time
-from dualarm_control.arm_description import share_dir
+from pathlib import Path
+import dualarm_control
 from dualarm_sim.closed_loop import run_scenario, scenario_values
 marks = []
-values = scenario_values(share_dir() / 'scenarios' / (sys.argv[1] + '.yaml'))
+scenarios = Path(dualarm_control.__file__).resolve().parents[1] / 'scenarios'
+values = scenario_values(scenarios / (sys.argv[1] + '.yaml'))
 run_scenario(values, control_period={PERIOD},
              on_step=lambda record: marks.append(time.process_time()))
 counted = marks[{WARMUP}:]
